@@ -1,0 +1,35 @@
+"""Simulation stages: ``ASVEnv`` (stage 1, batched torch) and their parameter dataclasses."""
+
+from asvrl.envs.asv_env import PARAM_KEYS, ASVEnv
+from asvrl.envs.params import (
+    BOLLARD_PULL_TABLE,
+    HydrostaticParams,
+    RewardWeights,
+    TaskParams,
+    ThrusterParams,
+    VesselParams,
+)
+
+__all__ = [
+    "ASVEnv",
+    "PARAM_KEYS",
+    "BOLLARD_PULL_TABLE",
+    "HydrostaticParams",
+    "RewardWeights",
+    "TaskParams",
+    "ThrusterParams",
+    "VesselParams",
+]
+
+
+def _register() -> None:
+    import gymnasium as gym
+
+    if "asvrl/KingfisherCapture-v0" not in gym.registry:
+        gym.register(
+            id="asvrl/KingfisherCapture-v0",
+            entry_point="asvrl.envs.gym_adapter:KingfisherCaptureGym",
+        )
+
+
+_register()

@@ -1,0 +1,326 @@
+"""Stage 1: the batched, TensorDict-native Kingfisher point-goal capture environment."""
+
+from __future__ import annotations
+
+import math
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from asvrl.envs import dynamics as fd
+from asvrl.envs.capture import REWARD_TERMS, capture_observation, goal_in_body, reward_terms
+from asvrl.envs.params import RewardWeights, TaskParams, VesselParams
+
+__all__ = ["ASVEnv", "PARAM_KEYS"]
+
+#: Per-env physical parameters, their trailing shapes, settable at reset as ``("params", key)``.
+PARAM_KEYS: dict[str, tuple[int, ...]] = {
+    "mass": (),  # m [kg]
+    "izz": (),  # yaw inertia about the CG [kg m^2]
+    "cog": (2,),  # (x_g, y_g) [m]
+    "linear_damping": (3,),  # D_l for (u, v, r)
+    "quadratic_damping": (3,),  # D_q for (u, v, r)
+    "thrust_gain": (2,),  # multiplier of each thruster's table thrust (left, right)
+    "external_wrench": (3,),  # constant body-frame (F_x [N], F_y [N], M_z [N m])
+}
+
+_INIT_KEYS: dict[str, int] = {"pose": 3, "velocity": 3, "goal": 2, "prev_action": 2}
+
+
+class ASVEnv(EnvBase):
+    """Batched planar Kingfisher capture task (stage 1 of the paper's two-stage methodology).
+
+    The vessel follows the 3-DOF Fossen model of :mod:`asvrl.envs.dynamics`, integrated with
+    semi-implicit Euler at ``task.physics_dt`` for ``task.decimation`` substeps per policy step
+    (10 Hz policy). Each episode starts at the origin with a heading U[-pi, pi] and a goal at
+    range U[1, 10] m and bearing U[-pi, pi] from the start pose; reaching d < 0.1 m terminates
+    with success, 60 s truncates.
+
+    =================  ========  ===================================================
+    key                shape     meaning
+    =================  ========  ===================================================
+    ``action``         [N, 2]    thruster commands (left, right) in [-1, 1]
+    ``pose``           [N, 3]    measured world (x, y, psi) (a copy of the true pose)
+    ``velocity``       [N, 3]    measured body (u, v, r)
+    ``goal``           [N, 2]    measured world goal (x, y)
+    ``prev_action``    [N, 2]    the policy's previous action
+    ``observation``    [N, 8]    ``[a_L, a_R, u, v, r, cos beta, sin beta, d]``
+    ``reward_terms``   [N, 1]s   the seven unweighted terms, by name (for logging)
+    ``reward``         [N, 1]    sum of the weighted terms
+    ``terminated``     [N, 1]    success (d < success_distance)
+    ``truncated``      [N, 1]    time limit
+    =================  ========  ===================================================
+
+    Start states and per-env physics are chosen at reset through optional entries of the reset
+    tensordict (only rows being reset are read): ``("init", k)`` for k in ``pose``, ``velocity``,
+    ``goal``, ``prev_action`` and ``("params", k)`` for k in :data:`PARAM_KEYS`. Parameters not
+    given return to the nominal ``VesselParams`` at every reset (randomization never accumulates).
+    Through a ``TransformedEnv`` (which filters reset inputs) use :meth:`set_reset_state`.
+
+    Commands outside [-1, 1] saturate at full scale, as the ESC does.
+
+    Args:
+        num_envs: batch size N.
+        device: torch device; everything stays on it, ``_step`` makes no host syncs.
+        seed: seed of the env's own ``torch.Generator`` (random when ``None``).
+        vessel: vessel parameters (Kingfisher defaults).
+        task: timing, goal distribution and reward weights.
+
+    Examples:
+        >>> env = ASVEnv(num_envs=4, seed=0)
+        >>> td = env.rollout(10)
+        >>> td["next", "observation"].shape
+        torch.Size([4, 10, 8])
+    """
+
+    batch_locked = True
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        device: str | torch.device = "cpu",
+        seed: int | None = None,
+        vessel: VesselParams | None = None,
+        task: TaskParams | None = None,
+    ):
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        super().__init__(device=torch.device(device), batch_size=torch.Size([num_envs]))
+        self.vessel = vessel if vessel is not None else VesselParams()
+        self.task = task if task is not None else TaskParams()
+        self.num_envs = num_envs
+        n, dev = num_envs, self.device
+        f32 = dict(dtype=torch.float32, device=dev)
+        self._table = torch.tensor(self.vessel.thrusters.table, **f32)
+        self._thruster_xy = torch.tensor(self.vessel.thrusters.positions, **f32)
+        self._nominal = self._nominal_params()
+        self._params = self._nominal.clone()
+        self._coef = self._coefficients()
+        self._eta = torch.zeros(n, 3, **f32)
+        self._nu = torch.zeros(n, 3, **f32)
+        self._goal = torch.zeros(n, 2, **f32)
+        self._prev_action = torch.zeros(n, 2, **f32)
+        self._d_prev = torch.zeros(n, **f32)
+        self._cos_beta_prev = torch.zeros(n, **f32)
+        self._steps = torch.zeros(n, dtype=torch.int64, device=dev)
+        self._pending: TensorDictBase | None = None
+        self._make_specs()
+        if seed is None:
+            seed = int(torch.empty((), dtype=torch.int64).random_().item())
+        self.set_seed(seed)
+
+    # ------------------------------------------------------------------ specs and params
+    def _make_specs(self) -> None:
+        n, dev = self.num_envs, self.device
+        self.action_spec = Bounded(-1.0, 1.0, shape=(n, 2), device=dev)
+        terms = Composite(
+            {k: Unbounded(shape=(n, 1), device=dev) for k in REWARD_TERMS}, shape=(n,), device=dev
+        )
+        self.observation_spec = Composite(
+            pose=Unbounded(shape=(n, 3), device=dev),
+            velocity=Unbounded(shape=(n, 3), device=dev),
+            goal=Unbounded(shape=(n, 2), device=dev),
+            prev_action=Bounded(-1.0, 1.0, shape=(n, 2), device=dev),
+            observation=Unbounded(shape=(n, 8), device=dev),
+            reward_terms=terms,
+            shape=(n,),
+            device=dev,
+        )
+        self.reward_spec = Unbounded(shape=(n, 1), device=dev)
+        self.done_spec = Composite(
+            done=Categorical(2, shape=(n, 1), dtype=torch.bool, device=dev),
+            terminated=Categorical(2, shape=(n, 1), dtype=torch.bool, device=dev),
+            truncated=Categorical(2, shape=(n, 1), dtype=torch.bool, device=dev),
+            shape=(n,),
+            device=dev,
+        )
+
+    def _nominal_params(self) -> TensorDict:
+        v, n, dev = self.vessel, self.num_envs, self.device
+
+        def rep(x) -> torch.Tensor:
+            t = torch.as_tensor(x, dtype=torch.float32, device=dev)
+            return t.expand(n, *t.shape).clone()
+
+        return TensorDict(
+            mass=rep(v.mass),
+            izz=rep(v.izz),
+            cog=rep(v.cog[:2]),
+            linear_damping=rep(v.planar_linear_damping),
+            quadratic_damping=rep(v.planar_quadratic_damping),
+            thrust_gain=rep((1.0, 1.0)),
+            external_wrench=rep((0.0, 0.0, 0.0)),
+            batch_size=[n],
+            device=dev,
+        )
+
+    def _coefficients(self) -> fd.PlanarCoefficients:
+        p = self._params
+        return fd.planar_coefficients(
+            p["mass"], p["izz"], p["cog"][:, 0].contiguous(), p["cog"][:, 1].contiguous(),
+            p["linear_damping"], p["quadratic_damping"],
+        )  # fmt: skip
+
+    def nominal_params(self) -> TensorDict:
+        """A copy of the nominal per-env parameters ``[N]`` (see :data:`PARAM_KEYS`)."""
+        return self._nominal.clone()
+
+    @property
+    def params(self) -> TensorDict:
+        """A copy of the per-env physical parameters in use."""
+        return self._params.clone()
+
+    def state(self) -> TensorDict:
+        """A copy of the true state: ``eta`` [N, 3], ``nu`` [N, 3], ``goal`` [N, 2]."""
+        return TensorDict(
+            eta=self._eta.clone(), nu=self._nu.clone(), goal=self._goal.clone(),
+            batch_size=self.batch_size, device=self.device,
+        )  # fmt: skip
+
+    def set_reset_state(self, env_mask: torch.Tensor | None = None, **entries) -> None:
+        """Queues start states or parameters for the next reset of the envs in ``env_mask``.
+
+        Keyword names are the ``init`` keys (``pose``, ``velocity``, ``goal``, ``prev_action``)
+        and the :data:`PARAM_KEYS`; values are ``[N, ...]`` tensors (rows outside the mask are
+        ignored). Consumed by the next reset; useful through a ``TransformedEnv``.
+        """
+        n = self.num_envs
+        mask = torch.ones(n, dtype=torch.bool, device=self.device) if env_mask is None else env_mask
+        td = TensorDict(batch_size=[n], device=self.device)
+        for k, val in entries.items():
+            group = "init" if k in _INIT_KEYS else "params" if k in PARAM_KEYS else None
+            if group is None:
+                raise KeyError(f"unknown reset entry {k!r}; use {list(_INIT_KEYS)} or {list(PARAM_KEYS)}")
+            td[group, k] = torch.as_tensor(val, dtype=torch.float32, device=self.device)
+        td["mask"] = mask.to(self.device).reshape(n)
+        self._pending = td
+
+    # ------------------------------------------------------------------ torchrl hooks
+    def _set_seed(self, seed: int | None) -> None:
+        self.rng = torch.Generator(device=self.device)
+        self.rng.manual_seed(int(seed) if seed is not None else 0)
+
+    def _rand(self, *shape: int, low: float = 0.0, high: float = 1.0) -> torch.Tensor:
+        u = torch.rand(*shape, generator=self.rng, device=self.device)
+        return low + (high - low) * u
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        n, task = self.num_envs, self.task
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict["_reset"].reshape(n)
+        else:
+            mask = torch.ones(n, dtype=torch.bool, device=self.device)
+        given = tensordict if tensordict is not None else TensorDict(batch_size=[n])
+        if self._pending is not None:
+            pend, self._pending = self._pending, None
+            pmask = pend.pop("mask") & mask
+            merged = given.clone(False)
+            for key in pend.keys(True, True):
+                old = merged.get(key, None)
+                new = pend[key]
+                if old is not None:
+                    new = torch.where(pmask.view(-1, *[1] * (new.dim() - 1)), new, old)
+                elif not pmask.all():
+                    raise ValueError("a queued reset entry without a value for every env needs a full mask")
+                merged.set(key, new)
+            given = merged
+
+        # fresh episode: start at the origin, heading U[-pi, pi], goal relative to the start pose
+        heading = self._rand(n, low=-math.pi, high=math.pi)
+        eta0 = torch.stack((torch.zeros_like(heading), torch.zeros_like(heading), heading), -1)
+        rng_ = self._rand(n, low=task.goal_range[0], high=task.goal_range[1])
+        brg = self._rand(n, low=task.goal_bearing[0], high=task.goal_bearing[1])
+        goal0 = torch.stack((rng_ * torch.cos(heading + brg), rng_ * torch.sin(heading + brg)), -1)
+        init = {
+            "pose": eta0,
+            "velocity": torch.zeros_like(self._nu),
+            "goal": goal0,
+            "prev_action": torch.zeros_like(self._prev_action),
+        }
+        for k, width in _INIT_KEYS.items():
+            val = given.get(("init", k), None)
+            if val is not None:
+                init[k] = self._check_entry(("init", k), val, (width,))
+
+        params = {}
+        for k, shape in PARAM_KEYS.items():
+            val = given.get(("params", k), None)
+            params[k] = self._nominal[k] if val is None else self._check_entry(("params", k), val, shape)
+
+        m = mask.unsqueeze(-1)
+        self._eta = torch.where(m, init["pose"], self._eta)
+        self._nu = torch.where(m, init["velocity"], self._nu)
+        self._goal = torch.where(m, init["goal"], self._goal)
+        self._prev_action = torch.where(m, init["prev_action"], self._prev_action)
+        self._steps = torch.where(mask, torch.zeros_like(self._steps), self._steps)
+        for k, val in params.items():
+            old = self._params[k]
+            self._params.set_(k, torch.where(mask.view(-1, *[1] * (old.dim() - 1)), val, old))
+        self._coef = self._coefficients()
+        d, beta = goal_in_body(self._eta, self._goal)
+        self._d_prev = torch.where(mask, d, self._d_prev)
+        self._cos_beta_prev = torch.where(mask, torch.cos(beta), self._cos_beta_prev)
+
+        zeros = torch.zeros(n, 1, device=self.device)
+        out = self._measurements()
+        out["reward_terms"] = TensorDict(
+            {k: zeros for k in REWARD_TERMS}, batch_size=[n], device=self.device
+        )
+        false = torch.zeros(n, 1, dtype=torch.bool, device=self.device)
+        out.update({"done": false, "terminated": false, "truncated": false.clone()})
+        return out
+
+    def _check_entry(self, key, val: torch.Tensor, trailing: tuple[int, ...]) -> torch.Tensor:
+        expected = (self.num_envs, *trailing)
+        if tuple(val.shape) != expected:
+            raise ValueError(f"reset entry {key} has shape {tuple(val.shape)}, expected {expected}")
+        return val.to(device=self.device, dtype=torch.float32)
+
+    def _measurements(self) -> TensorDict:
+        obs = capture_observation(self._eta, self._nu, self._goal, self._prev_action)
+        return TensorDict(
+            pose=self._eta.clone(),
+            velocity=self._nu.clone(),
+            goal=self._goal.clone(),
+            prev_action=self._prev_action.clone(),
+            observation=obs,
+            batch_size=self.batch_size,
+            device=self.device,
+        )
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        task, p = self.task, self._params
+        action = tensordict["action"].clamp(-1.0, 1.0)
+        thrust = fd.thrust_from_command(action, self._table) * p["thrust_gain"]
+        tau = fd.thruster_wrench(thrust, self._thruster_xy) + p["external_wrench"]
+        eta, nu = fd.integrate(self._eta, self._nu, tau, self._coef, task.physics_dt, task.decimation)
+        self._eta, self._nu, self._prev_action = eta, nu, action
+        self._steps = self._steps + 1
+
+        d, beta = goal_in_body(eta, self._goal)
+        w: RewardWeights = task.rewards
+        terms = reward_terms(
+            w, action, nu[:, 0], self._d_prev, d, self._cos_beta_prev, beta,
+            task.control_dt, task.success_distance,
+        )  # fmt: skip
+        reward = sum(getattr(w, k) * t for k, t in terms.items())
+        self._d_prev, self._cos_beta_prev = d, torch.cos(beta)
+
+        terminated = (d < task.success_distance).unsqueeze(-1)
+        truncated = (self._steps >= task.max_steps).unsqueeze(-1) & ~terminated
+        out = self._measurements()
+        out["reward_terms"] = TensorDict(
+            {k: t.unsqueeze(-1) for k, t in terms.items()}, batch_size=self.batch_size,
+            device=self.device,
+        )  # fmt: skip
+        out.update(
+            {
+                "reward": reward.unsqueeze(-1),
+                "terminated": terminated,
+                "truncated": truncated,
+                "done": terminated | truncated,
+            }
+        )
+        return out
+

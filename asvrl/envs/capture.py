@@ -1,0 +1,132 @@
+"""The point-goal capture task: goal geometry, observation and the seven reward terms.
+
+Pure batched functions, shared by the stage-1 env (on its true state) and by
+:class:`asvrl.transforms.CaptureObservation` (on the perturbed measurements), so the two can
+never disagree on the formula. Reward terms follow the paper's table (`RewardWeights`).
+"""
+
+from __future__ import annotations
+
+import torch
+
+from asvrl.envs.params import RewardWeights
+
+__all__ = [
+    "goal_in_body",
+    "capture_observation",
+    "distance_progress",
+    "bearing_progress",
+    "bearing_bonus",
+    "energy",
+    "speed_window",
+    "time_penalty",
+    "success_bonus",
+    "REWARD_TERMS",
+]
+
+
+def goal_in_body(pose: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Distance d [m] and bearing beta [rad] of a world-frame goal seen from ``pose``.
+
+    Args:
+        pose: ``[..., 3]`` world (x, y, psi).
+        goal: ``[..., 2]`` world (x, y).
+
+    Returns:
+        ``(d, beta)``, each ``[...]``; beta = atan2(y_b, x_b) of the goal in the body frame.
+    """
+    dx = goal[..., 0] - pose[..., 0]
+    dy = goal[..., 1] - pose[..., 1]
+    c, s = torch.cos(pose[..., 2]), torch.sin(pose[..., 2])
+    xb = c * dx + s * dy
+    yb = -s * dx + c * dy
+    return torch.hypot(xb, yb), torch.atan2(yb, xb)
+
+
+def capture_observation(
+    pose: torch.Tensor, velocity: torch.Tensor, goal: torch.Tensor, prev_action: torch.Tensor
+) -> torch.Tensor:
+    """The 8-dim policy input ``[a_L, a_R, u, v, r, cos beta, sin beta, d]``, ``[..., 8]``."""
+    d, beta = goal_in_body(pose, goal)
+    # filling a preallocated tensor is ~5x cheaper than cat/stack at N = 4096
+    out = torch.empty(*d.shape, 8, dtype=pose.dtype, device=pose.device)
+    out[..., 0:2] = prev_action
+    out[..., 2:5] = velocity
+    torch.cos(beta, out=out[..., 5])
+    torch.sin(beta, out=out[..., 6])
+    out[..., 7] = d
+    return out
+
+
+# --- reward terms: each f(...) -> Tensor[...], unweighted; weights live in RewardWeights ---
+
+
+def distance_progress(d_prev: torch.Tensor, d: torch.Tensor) -> torch.Tensor:
+    """rho_1 = d(t-1) - d(t)."""
+    return d_prev - d
+
+
+def bearing_progress(cos_beta_prev: torch.Tensor, cos_beta: torch.Tensor) -> torch.Tensor:
+    """rho_2 = cos beta(t) - cos beta(t-1)."""
+    return cos_beta - cos_beta_prev
+
+
+def bearing_bonus(beta: torch.Tensor, threshold: float) -> torch.Tensor:
+    """rho_3 = max(0, 1 - (beta / delta_thr)^2)."""
+    return (1.0 - (beta / threshold) ** 2).clamp_min(0.0)
+
+
+def energy(action: torch.Tensor, dt: float, energy_max: float) -> torch.Tensor:
+    """rho_4 = (a_L^2 + a_R^2) dt / E_max."""
+    return (action * action).sum(-1).mul_(dt / energy_max)
+
+
+def speed_window(u: torch.Tensor, v_min: float, v_max: float, kappa: float) -> torch.Tensor:
+    """rho_5 = exp(kappa max(0, u - v_max, v_min - u)) - 1 (zero inside the window, < 0 outside)."""
+    excess = torch.maximum((u - v_max).clamp_min(0.0), (v_min - u).clamp_min(0.0))
+    return torch.expm1(kappa * excess)
+
+
+def time_penalty(d: torch.Tensor) -> torch.Tensor:
+    """rho_6 = 1 (shaped like ``d``)."""
+    return torch.ones_like(d)
+
+
+def success_bonus(d: torch.Tensor, threshold: float) -> torch.Tensor:
+    """rho_7 = 1 when d < d_thr (the episode terminates there, so it is paid once)."""
+    return (d < threshold).to(d.dtype)
+
+
+#: Term names in the order of the paper's table, with the ``RewardWeights`` field of each weight.
+REWARD_TERMS: tuple[str, ...] = (
+    "distance_progress",
+    "bearing_progress",
+    "bearing_bonus",
+    "energy",
+    "speed_window",
+    "time",
+    "success",
+)
+
+
+def reward_terms(
+    w: RewardWeights,
+    action: torch.Tensor,
+    u: torch.Tensor,
+    d_prev: torch.Tensor,
+    d: torch.Tensor,
+    cos_beta_prev: torch.Tensor,
+    beta: torch.Tensor,
+    dt: float,
+    success_distance: float,
+) -> dict[str, torch.Tensor]:
+    """All seven unweighted terms by name (see :data:`REWARD_TERMS`)."""
+    return {
+        "distance_progress": distance_progress(d_prev, d),
+        "bearing_progress": bearing_progress(cos_beta_prev, torch.cos(beta)),
+        "bearing_bonus": bearing_bonus(beta, w.bearing_threshold),
+        "energy": energy(action, dt, w.energy_max),
+        "speed_window": speed_window(u, w.speed_min, w.speed_max, w.speed_kappa),
+        "time": time_penalty(d),
+        "success": success_bonus(d, success_distance),
+    }

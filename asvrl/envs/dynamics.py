@@ -1,0 +1,294 @@
+"""Planar 3-DOF rigid-body dynamics of a surface vessel, as pure batched torch functions.
+
+The model is Fossen's horizontal-plane manoeuvring model (Fossen, *Handbook of Marine Craft
+Hydrodynamics and Motion Control*, 2nd ed., 2021, Sec. 6.5 and 3.3):
+
+    eta_dot = R(psi) nu
+    M_RB nu_dot + C_RB(nu) nu + D(nu) nu = tau_thrusters + tau_external
+
+with eta = (x, y, psi) in the world (north-east style but x/y-up, psi counter-clockwise),
+nu = (u, v, r) in the body frame (x forward, y left), r_g = (x_g, y_g) the centre of gravity
+relative to the body origin CO, and diagonal linear + quadratic damping
+D(nu) nu = (D_l + D_q |nu|) nu. There is no added mass or fluid Coriolis here, as in the
+authors' training environment; the stage-2 twin adds them.
+
+Every function takes tensors with any leading batch shape ``[...]`` and is free of host syncs.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import torch
+
+__all__ = [
+    "thrust_from_command",
+    "thruster_wrench",
+    "mass_matrix_rb",
+    "mass_matrix_rb_inverse",
+    "coriolis_rb",
+    "coriolis_rb_times_nu",
+    "damping_times_nu",
+    "rotation_yaw",
+    "eta_dot",
+    "nu_dot",
+    "semi_implicit_euler_step",
+    "PlanarCoefficients",
+    "planar_coefficients",
+    "integrate",
+]
+
+
+def thrust_from_command(command: torch.Tensor, table: torch.Tensor) -> torch.Tensor:
+    """Bollard-pull thrust [N] of each command by linear interpolation in ``table``.
+
+    Args:
+        command: thruster commands in [-1, 1], shape ``[..., k]``; values outside are saturated
+            at the table ends (the ESC cannot exceed full scale).
+        table: thrust [N] at ``len(table)`` equally spaced commands from -1 to +1.
+
+    Returns:
+        Thrust of the same shape as ``command``; exact at the table points.
+    """
+    n = table.shape[-1] - 1
+    x = (command.clamp(-1.0, 1.0) + 1.0) * (n / 2.0)
+    idx = x.floor().clamp(0, n - 1)
+    frac = x - idx
+    idx = idx.long()
+    lo = table[idx]
+    hi = table[idx + 1]
+    return lo + frac * (hi - lo)
+
+
+def thruster_wrench(thrust: torch.Tensor, positions: torch.Tensor) -> torch.Tensor:
+    """Body-frame wrench tau = (X, Y, N) of thrusters pushing along body +x.
+
+    Args:
+        thrust: thrust of each thruster [N], shape ``[..., k]``.
+        positions: (x, y) of each thruster [m], shape ``[k, 2]``.
+
+    Returns:
+        ``[..., 3]``: X = sum T_i, Y = 0, N = sum (x_i * 0 - y_i * T_i) = -sum y_i T_i.
+    """
+    x_force = thrust.sum(-1)
+    yaw_moment = -(thrust * positions[:, 1]).sum(-1)
+    return torch.stack((x_force, torch.zeros_like(x_force), yaw_moment), dim=-1)
+
+
+def mass_matrix_rb(
+    mass: torch.Tensor, iz_cg: torch.Tensor, x_g: torch.Tensor, y_g: torch.Tensor
+) -> torch.Tensor:
+    """Rigid-body mass matrix M_RB about CO for a CG at (x_g, y_g) (Fossen eq. 6.93, 3 DOF).
+
+    I_z about CO follows from the parallel-axis theorem: I_z = I_z,cg + m (x_g^2 + y_g^2).
+    Returns ``[..., 3, 3]``.
+    """
+    i_z = iz_cg + mass * (x_g * x_g + y_g * y_g)
+    zero = torch.zeros_like(mass)
+    rows = (
+        torch.stack((mass, zero, -mass * y_g), -1),
+        torch.stack((zero, mass, mass * x_g), -1),
+        torch.stack((-mass * y_g, mass * x_g, i_z), -1),
+    )
+    return torch.stack(rows, -2)
+
+
+def mass_matrix_rb_inverse(
+    mass: torch.Tensor, iz_cg: torch.Tensor, x_g: torch.Tensor, y_g: torch.Tensor
+) -> tuple[torch.Tensor, ...]:
+    """The six distinct entries (00, 01, 02, 11, 12, 22) of M_RB^-1 in closed form.
+
+    From the cofactors of :func:`mass_matrix_rb`: det M_RB = m^2 I_z,cg, and with
+    I_z = I_z,cg + m (x_g^2 + y_g^2),
+
+        M^-1 = [[(I_z - m x_g^2) / (m I_z,cg), -x_g y_g / I_z,cg,          y_g / I_z,cg],
+                [.,                             (I_z - m y_g^2) / (m I_z,cg), -x_g / I_z,cg],
+                [.,                             .,                            1 / I_z,cg ]].
+
+    Cheaper than a batched ``linalg.inv`` by two orders of magnitude at N = 4096.
+    """
+    i_z = iz_cg + mass * (x_g * x_g + y_g * y_g)
+    inv_izg = 1.0 / iz_cg
+    return (
+        (i_z - mass * x_g * x_g) * inv_izg / mass,
+        -x_g * y_g * inv_izg,
+        y_g * inv_izg,
+        (i_z - mass * y_g * y_g) * inv_izg / mass,
+        -x_g * inv_izg,
+        inv_izg,
+    )
+
+
+def coriolis_rb(mass: torch.Tensor, x_g: torch.Tensor, y_g: torch.Tensor, nu: torch.Tensor):
+    """Rigid-body Coriolis-centripetal matrix C_RB(nu) (Fossen eq. 6.99, 3 DOF), ``[..., 3, 3]``.
+
+    C_RB = [[0, 0, -m (x_g r + v)], [0, 0, m (u - y_g r)], [m (x_g r + v), -m (u - y_g r), 0]]
+    is skew-symmetric, so it does no work: nu^T C_RB(nu) nu = 0.
+    """
+    u, v, r = nu.unbind(-1)
+    a = mass * (x_g * r + v)
+    b = mass * (u - y_g * r)
+    zero = torch.zeros_like(a)
+    rows = (
+        torch.stack((zero, zero, -a), -1),
+        torch.stack((zero, zero, b), -1),
+        torch.stack((a, -b, zero), -1),
+    )
+    return torch.stack(rows, -2)
+
+
+def coriolis_rb_times_nu(
+    mass: torch.Tensor, x_g: torch.Tensor, y_g: torch.Tensor, nu: torch.Tensor
+) -> torch.Tensor:
+    """C_RB(nu) nu without forming the matrix (the hot-path form of :func:`coriolis_rb`)."""
+    u, v, r = nu.unbind(-1)
+    a = mass * (x_g * r + v)
+    b = mass * (u - y_g * r)
+    return torch.stack((-a * r, b * r, a * u - b * v), dim=-1)
+
+
+def damping_times_nu(d_lin: torch.Tensor, d_quad: torch.Tensor, nu: torch.Tensor) -> torch.Tensor:
+    """Diagonal linear + quadratic damping D(nu) nu = (D_l + D_q |nu|) nu, ``[..., 3]``."""
+    return (d_lin + d_quad * nu.abs()) * nu
+
+
+def rotation_yaw(psi: torch.Tensor) -> torch.Tensor:
+    """R(psi), body to world, ``[..., 3, 3]`` (Fossen eq. 2.60)."""
+    c, s = torch.cos(psi), torch.sin(psi)
+    zero, one = torch.zeros_like(psi), torch.ones_like(psi)
+    rows = (
+        torch.stack((c, -s, zero), -1),
+        torch.stack((s, c, zero), -1),
+        torch.stack((zero, zero, one), -1),
+    )
+    return torch.stack(rows, -2)
+
+
+def eta_dot(eta: torch.Tensor, nu: torch.Tensor) -> torch.Tensor:
+    """Kinematics eta_dot = R(psi) nu, written out (no matrix), ``[..., 3]``."""
+    psi = eta[..., 2]
+    c, s = torch.cos(psi), torch.sin(psi)
+    u, v, r = nu.unbind(-1)
+    return torch.stack((c * u - s * v, s * u + c * v, r), dim=-1)
+
+
+def nu_dot(
+    nu: torch.Tensor,
+    tau: torch.Tensor,
+    m_inv: torch.Tensor,
+    mass: torch.Tensor,
+    x_g: torch.Tensor,
+    y_g: torch.Tensor,
+    d_lin: torch.Tensor,
+    d_quad: torch.Tensor,
+) -> torch.Tensor:
+    """nu_dot = M_RB^-1 (tau - C_RB(nu) nu - D(nu) nu), ``[..., 3]``.
+
+    ``m_inv`` is M_RB^-1 ``[..., 3, 3]``, computed once when the parameters change.
+    """
+    rhs = tau - coriolis_rb_times_nu(mass, x_g, y_g, nu) - damping_times_nu(d_lin, d_quad, nu)
+    return (m_inv @ rhs.unsqueeze(-1)).squeeze(-1)
+
+
+def semi_implicit_euler_step(
+    eta: torch.Tensor,
+    nu: torch.Tensor,
+    dt: float,
+    tau: torch.Tensor,
+    m_inv: torch.Tensor,
+    mass: torch.Tensor,
+    x_g: torch.Tensor,
+    y_g: torch.Tensor,
+    d_lin: torch.Tensor,
+    d_quad: torch.Tensor,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """One semi-implicit (symplectic) Euler step: nu first, then eta with the new nu.
+
+    This is the integrator of rigid-body engines such as PhysX (which ran the authors' training
+    environment). It is first order, stable for this strongly damped vessel at dt = 0.02 s
+    (the fastest mode, sway, has a time constant m / D_l,v = 0.35 s), and exact at equilibrium,
+    so steady speeds match the closed form.
+    """
+    nu_next = nu + dt * nu_dot(nu, tau, m_inv, mass, x_g, y_g, d_lin, d_quad)
+    eta_next = eta + dt * eta_dot(eta, nu_next)
+    return eta_next, nu_next
+
+
+# --------------------------------------------------------------------------- hot path
+class PlanarCoefficients(NamedTuple):
+    """Per-env constants of the planar model, unpacked into ``[N]`` columns once per reset.
+
+    ``m_inv`` holds the six distinct entries of the symmetric M_RB^-1 (row-major upper triangle:
+    00, 01, 02, 11, 12, 22, see :func:`mass_matrix_rb_inverse`); ``mass``, ``x_g``, ``y_g`` enter C_RB; ``dl_*``/``dq_*`` are the
+    diagonal damping coefficients of u, v, r.
+    """
+
+    m_inv: tuple[torch.Tensor, ...]
+    mass: torch.Tensor
+    x_g: torch.Tensor
+    y_g: torch.Tensor
+    dl: tuple[torch.Tensor, torch.Tensor, torch.Tensor]
+    dq: tuple[torch.Tensor, torch.Tensor, torch.Tensor]
+
+
+def planar_coefficients(
+    mass: torch.Tensor,
+    iz_cg: torch.Tensor,
+    x_g: torch.Tensor,
+    y_g: torch.Tensor,
+    d_lin: torch.Tensor,
+    d_quad: torch.Tensor,
+) -> PlanarCoefficients:
+    """Builds :class:`PlanarCoefficients` from ``[N]`` rigid-body and ``[N, 3]`` damping values."""
+    return PlanarCoefficients(
+        mass_matrix_rb_inverse(mass, iz_cg, x_g, y_g),
+        mass,
+        x_g,
+        y_g,
+        tuple(d_lin.unbind(-1)),
+        tuple(d_quad.unbind(-1)),
+    )
+
+
+def integrate(
+    eta: torch.Tensor,
+    nu: torch.Tensor,
+    tau: torch.Tensor,
+    k: PlanarCoefficients,
+    dt: float,
+    steps: int,
+    wrap_yaw: bool = True,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """``steps`` semi-implicit Euler steps of the planar model under a constant wrench ``tau``.
+
+    Numerically the same model as :func:`semi_implicit_euler_step` (a test checks it), written
+    component-wise on ``[N]`` columns: at N = 4096 a 3x3 batched matmul or a ``stack`` costs
+    more than the arithmetic, so the hot path avoids both. Symbols as in Fossen:
+
+        a = m (x_g r + v),  b = m (u - y_g r)           (C_RB(nu) nu = (-a r, b r, a u - b v))
+        f = tau - C_RB(nu) nu - (D_l + D_q |nu|) nu
+        nu <- nu + dt M_RB^-1 f,   eta <- eta + dt R(psi) nu
+
+    With ``wrap_yaw`` the returned psi is wrapped to (-pi, pi].
+    """
+    x, y, psi = eta.unbind(-1)
+    u, v, r = nu.unbind(-1)
+    tx, ty, tn = tau.unbind(-1)
+    (m00, m01, m02, m11, m12, m22), mass = k.m_inv, k.mass
+    (dlu, dlv, dlr), (dqu, dqv, dqr) = k.dl, k.dq
+    for _ in range(steps):
+        a = mass * torch.addcmul(v, k.x_g, r)
+        b = mass * torch.addcmul(u, k.y_g, r, value=-1.0)
+        fu = torch.addcmul(tx, a, r) - torch.addcmul(dlu, dqu, u.abs()) * u
+        fv = torch.addcmul(ty, b, r, value=-1.0) - torch.addcmul(dlv, dqv, v.abs()) * v
+        fr = tn - torch.addcmul(a * u, b, v, value=-1.0) - torch.addcmul(dlr, dqr, r.abs()) * r
+        u = torch.add(u, torch.addcmul(torch.addcmul(m00 * fu, m01, fv), m02, fr), alpha=dt)
+        v = torch.add(v, torch.addcmul(torch.addcmul(m01 * fu, m11, fv), m12, fr), alpha=dt)
+        r = torch.add(r, torch.addcmul(torch.addcmul(m02 * fu, m12, fv), m22, fr), alpha=dt)
+        c, s = torch.cos(psi), torch.sin(psi)
+        x = torch.add(x, torch.addcmul(c * u, s, v, value=-1.0), alpha=dt)
+        y = torch.add(y, torch.addcmul(s * u, c, v), alpha=dt)
+        psi = torch.add(psi, r, alpha=dt)
+    if wrap_yaw:
+        psi = torch.atan2(torch.sin(psi), torch.cos(psi))
+    return torch.stack((x, y, psi), -1), torch.stack((u, v, r), -1)

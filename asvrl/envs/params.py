@@ -1,0 +1,185 @@
+"""Parameter dataclasses of the Kingfisher ASV and of the capture task.
+
+Every physical constant of the library lives here, with the defaults of the reference
+(`shared/reference/kingfisher.md`): the authors' training code and Gazebo description, where the
+paper and code disagree the default is the one marked **default** there. Both simulation stages
+read these dataclasses; nothing else is shared between them.
+
+Units are SI. Frames: body x forward, y left, z up; yaw counter-clockwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+__all__ = [
+    "BOLLARD_PULL_TABLE",
+    "ThrusterParams",
+    "VesselParams",
+    "HydrostaticParams",
+    "TaskParams",
+    "RewardWeights",
+]
+
+#: Bollard-pull thrust [N] of one thruster at commands -1.0, -0.9, ..., +1.0 (21 points).
+BOLLARD_PULL_TABLE: tuple[float, ...] = (
+    -4.0, -4.0, -4.0, -4.0, -2.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.5, 1.5, 4.75, 8.25, 16.0, 19.5, 19.5, 19.5,
+)  # fmt: skip
+
+
+@dataclass
+class ThrusterParams:
+    """The two fixed thrusters of the Kingfisher.
+
+    Attributes:
+        table: thrust [N] at equally spaced commands from -1 to +1 (linear interpolation).
+        positions: (x, y) [m] of the left and right thruster in the body frame.
+    """
+
+    table: tuple[float, ...] = BOLLARD_PULL_TABLE
+    positions: tuple[tuple[float, float], tuple[float, float]] = (
+        (-0.53, 0.377654),
+        (-0.53, -0.377654),
+    )
+
+    def __post_init__(self) -> None:
+        if len(self.table) < 2:
+            raise ValueError(f"thrust table needs at least 2 points, got {len(self.table)}")
+        if len(self.positions) != 2 or any(len(p) != 2 for p in self.positions):
+            raise ValueError("positions must be ((x_left, y_left), (x_right, y_right))")
+
+
+@dataclass
+class VesselParams:
+    """Rigid body and hydrodynamics of the vessel (diagonal Fossen damping, body frame).
+
+    Attributes:
+        mass: rigid-body mass m [kg] (training code and Gazebo: 35.0; paper text: 35.82).
+        izz: yaw inertia about the centre of gravity [kg m^2].
+        ixx, iyy: roll and pitch inertia about the CG [kg m^2] (6-DOF stage only).
+        cog: centre of gravity (x_g, y_g, z_g) [m] relative to the body origin.
+        linear_damping: D_l for [u, v, w, p, q, r] (system identification, final).
+        quadratic_damping: D_q for [u, v, w, p, q, r]; drag is -(D_l + D_q |nu|) nu.
+        thrusters: thruster geometry and bollard-pull table.
+    """
+
+    mass: float = 35.0
+    izz: float = 8.061
+    ixx: float = 1.0
+    iyy: float = 2.0
+    cog: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    linear_damping: tuple[float, ...] = (0.0, 99.99, 99.99, 13.0, 13.0, 5.83)
+    quadratic_damping: tuple[float, ...] = (17.257603, 99.99, 10.0, 5.0, 5.0, 17.33600724)
+    thrusters: ThrusterParams = field(default_factory=ThrusterParams)
+
+    def __post_init__(self) -> None:
+        if self.mass <= 0 or self.izz <= 0:
+            raise ValueError(f"mass and izz must be positive, got {self.mass}, {self.izz}")
+        if len(self.linear_damping) != 6 or len(self.quadratic_damping) != 6:
+            raise ValueError("damping vectors must have 6 entries [u, v, w, p, q, r]")
+        if len(self.cog) != 3:
+            raise ValueError("cog must be (x_g, y_g, z_g)")
+
+    @property
+    def planar_linear_damping(self) -> tuple[float, float, float]:
+        """D_l for (u, v, r)."""
+        d = self.linear_damping
+        return (d[0], d[1], d[5])
+
+    @property
+    def planar_quadratic_damping(self) -> tuple[float, float, float]:
+        """D_q for (u, v, r)."""
+        d = self.quadratic_damping
+        return (d[0], d[1], d[5])
+
+
+@dataclass
+class HydrostaticParams:
+    """Hull geometry for the 6-DOF stage (the stage-1 planar model does not use it).
+
+    Attributes:
+        water_density: rho [kg/m^3].
+        gravity: g [m/s^2].
+        hull_length, hull_width: the hydrostatic box of the catamaran [m].
+        waterplane_area: A_wp [m^2] of the two pontoons.
+        max_draught: the hull's depth below the deck line [m].
+    """
+
+    water_density: float = 997.0
+    gravity: float = 9.81
+    hull_length: float = 1.3
+    hull_width: float = 1.0
+    waterplane_area: float = 0.33
+    max_draught: float = 0.20
+
+
+@dataclass
+class RewardWeights:
+    """Weights lambda_1..7 and parameters of the seven reward terms (paper table, final code).
+
+    Attributes:
+        distance_progress: lambda_1 of d(t-1) - d(t).
+        bearing_progress: lambda_2 of cos beta(t) - cos beta(t-1).
+        bearing_bonus: lambda_3 of max(0, 1 - (beta / bearing_threshold)^2).
+        energy: lambda_4 of (a_L^2 + a_R^2) dt / energy_max.
+        speed_window: lambda_5 of exp(kappa max(0, u - v_max, v_min - u)) - 1.
+        time: lambda_6 of the constant 1.
+        success: lambda_7 of 1 once when d < success_distance.
+        bearing_threshold: delta_thr [rad].
+        energy_max: E_max.
+        speed_kappa: kappa.
+        speed_min, speed_max: the surge-speed window [m/s] (paper 0; authors' code -0.05).
+    """
+
+    distance_progress: float = 1.0
+    bearing_progress: float = 5.0
+    bearing_bonus: float = 0.01
+    energy: float = -0.1
+    speed_window: float = 1.0
+    time: float = -0.05
+    success: float = 10.0
+    bearing_threshold: float = 0.1
+    energy_max: float = 2.0
+    speed_kappa: float = -10.0
+    speed_min: float = 0.0
+    speed_max: float = 0.6
+
+
+@dataclass
+class TaskParams:
+    """Timing and goal distribution of the point-goal capture task.
+
+    Attributes:
+        physics_dt: integration step [s].
+        decimation: physics steps per policy step (0.02 s x 5 = 10 Hz policy).
+        episode_length_s: time limit [s]; reaching it truncates the episode.
+        goal_range: (min, max) [m] of the goal distance from the start pose.
+        goal_bearing: (min, max) [rad] of the goal bearing relative to the start heading.
+        success_distance: d_thr [m]; d below it terminates the episode with success.
+        rewards: reward weights and parameters.
+    """
+
+    physics_dt: float = 0.02
+    decimation: int = 5
+    episode_length_s: float = 60.0
+    goal_range: tuple[float, float] = (1.0, 10.0)
+    goal_bearing: tuple[float, float] = (-3.141592653589793, 3.141592653589793)
+    success_distance: float = 0.1
+    rewards: RewardWeights = field(default_factory=RewardWeights)
+
+    def __post_init__(self) -> None:
+        if self.physics_dt <= 0 or self.decimation < 1:
+            raise ValueError("physics_dt must be > 0 and decimation >= 1")
+        if not 0 <= self.goal_range[0] <= self.goal_range[1]:
+            raise ValueError(f"goal_range must be 0 <= min <= max, got {self.goal_range}")
+
+    @property
+    def control_dt(self) -> float:
+        """Policy period [s]."""
+        return self.physics_dt * self.decimation
+
+    @property
+    def max_steps(self) -> int:
+        """Policy steps per episode."""
+        return int(round(self.episode_length_s / self.control_dt))

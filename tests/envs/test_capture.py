@@ -1,0 +1,43 @@
+"""Reward terms and observation on hand-computed cases."""
+
+import math
+
+import pytest
+import torch
+
+from asvrl.envs import capture as cap
+
+
+def t(*x):
+    return torch.tensor(x, dtype=torch.float32)
+
+
+def test_goal_in_body_hand_computed():
+    pose = t(1.0, 1.0, math.pi / 2)  # at (1, 1) facing +y
+    d, beta = cap.goal_in_body(pose, t(1.0, 3.0))
+    assert d.item() == pytest.approx(2.0)
+    assert beta.item() == pytest.approx(0.0, abs=1e-6)
+    d, beta = cap.goal_in_body(pose, t(0.0, 1.0))  # to the boat's left
+    assert beta.item() == pytest.approx(math.pi / 2)
+    d, beta = cap.goal_in_body(pose, t(2.0, 1.0))  # to the right
+    assert beta.item() == pytest.approx(-math.pi / 2)
+
+
+def test_observation_layout():
+    obs = cap.capture_observation(t(0.0, 0.0, 0.0), t(0.5, 0.1, -0.2), t(3.0, 4.0), t(0.3, -0.4))
+    expected = [0.3, -0.4, 0.5, 0.1, -0.2, 0.6, 0.8, 5.0]
+    assert obs.tolist() == pytest.approx(expected, abs=1e-6)
+
+
+def test_reward_terms_hand_computed():
+    assert cap.distance_progress(t(5.0), t(4.8)).item() == pytest.approx(0.2)
+    assert cap.bearing_progress(t(0.5), t(0.8)).item() == pytest.approx(0.3)
+    assert cap.bearing_bonus(t(0.05), 0.1).item() == pytest.approx(0.75)
+    assert cap.bearing_bonus(t(-0.2), 0.1).item() == 0.0
+    assert cap.energy(t(1.0, -0.5), 0.1, 2.0).item() == pytest.approx(1.25 * 0.1 / 2.0)
+    assert cap.speed_window(t(0.3), 0.0, 0.6, -10.0).item() == 0.0
+    assert cap.speed_window(t(0.7), 0.0, 0.6, -10.0).item() == pytest.approx(math.exp(-1.0) - 1)
+    assert cap.speed_window(t(-0.05), 0.0, 0.6, -10.0).item() == pytest.approx(math.exp(-0.5) - 1)
+    assert cap.speed_window(t(-0.05), -0.05, 0.6, -10.0).item() == 0.0
+    assert cap.time_penalty(t(3.0, 1.0)).tolist() == [1.0, 1.0]
+    assert cap.success_bonus(t(0.09, 0.1, 0.2), 0.1).tolist() == [1.0, 0.0, 0.0]
