@@ -1,0 +1,5 @@
+"""Perception: camera model and water-plane projection (no RL here)."""
+
+from asvrl.perception.camera import AUTHORS_CALIBRATION, CameraModel
+
+__all__ = ["CameraModel", "AUTHORS_CALIBRATION"]

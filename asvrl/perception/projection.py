@@ -1,0 +1,99 @@
+"""Simulated detections of world-frame targets: the code shared by ``PerceptionNoise`` (stage 1)
+and the stage-2 simulated perception, so both model the camera in exactly one place.
+
+A target is projected into the image with the true camera pose, perturbed in the image plane,
+then projected back onto the water with the (possibly biased) nominal calibration and placed in
+the world with the boat's pose of that frame.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+
+from asvrl.perception.camera import CameraModel
+
+__all__ = ["pixel_noise", "miss_probability", "perceive_targets", "NOISE_MODES"]
+
+NOISE_MODES = ("authors", "uniform")
+
+
+def pixel_noise(
+    shape: tuple[int, ...], radius: float, mode: str, generator: torch.Generator, device
+) -> torch.Tensor:
+    """Image-plane offsets ``[*shape, 2]`` [px] of at most ``radius``.
+
+    ``"authors"``: radius U(0, R), angle U(0, 2 pi), each offset truncated to whole pixels (toward
+    zero, as their ``int()``); the radius is uniform, so the points crowd the centre.
+    ``"uniform"``: uniform over the disc (radius R sqrt(U)), sub-pixel.
+    """
+    if mode not in NOISE_MODES:
+        raise ValueError(f"noise mode must be one of {NOISE_MODES}, got {mode!r}")
+    if radius < 0:
+        raise ValueError(f"radius must be >= 0, got {radius}")
+    u = torch.rand((*shape, 2), generator=generator, device=device, dtype=torch.float64)
+    r = radius * (u[..., 0] if mode == "authors" else u[..., 0].sqrt())
+    th = 2 * math.pi * u[..., 1]
+    off = torch.stack((r * torch.cos(th), r * torch.sin(th)), -1)
+    return off.trunc() if mode == "authors" else off
+
+
+def miss_probability(distance: torch.Tensor) -> torch.Tensor:
+    """The authors' miss model p_drop(d) = sigmoid(0.4 d - 3)^0.99."""
+    return torch.sigmoid(0.4 * distance - 3.0) ** 0.99
+
+
+def perceive_targets(
+    camera: CameraModel,
+    pose: torch.Tensor,
+    targets: torch.Tensor,
+    *,
+    radius_px: float = 0.0,
+    noise: str = "authors",
+    generator: torch.Generator | None = None,
+    backprojection_camera: CameraModel | None = None,
+    miss_model: bool = False,
+    estimate_pose: torch.Tensor | None = None,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """One camera frame of planar targets seen from planar poses.
+
+    Args:
+        camera: the true camera (projection).
+        pose: ``[..., 3]`` true world (x, y, psi) of the boat at the image time.
+        targets: ``[..., 2]`` world target positions (same leading shape as ``pose``).
+        radius_px, noise: image-plane noise (see :func:`pixel_noise`).
+        generator: random source (required for noise or misses).
+        backprojection_camera: the nominal calibration used to go back to the water (default
+            ``camera``; a pitched copy models a calibration or attitude error).
+        miss_model: drop detections with :func:`miss_probability` of the true distance.
+        estimate_pose: the pose used to place the detection in the world (default ``pose``).
+
+    Returns:
+        ``(estimate [..., 2] world, valid [...], pixel [..., 2])``; ``valid`` is False where the
+        target is behind the camera, outside the image, above the horizon after noise, or missed.
+    """
+    pose64, tg = pose.to(torch.float64), targets.to(torch.float64)
+    c, s = torch.cos(pose64[..., 2]), torch.sin(pose64[..., 2])
+    dx, dy = tg[..., 0] - pose64[..., 0], tg[..., 1] - pose64[..., 1]
+    body = torch.stack((c * dx + s * dy, -s * dx + c * dy), -1)
+    px, visible = camera.project(body)
+    if radius_px > 0:
+        if generator is None:
+            raise ValueError("perceive_targets: a generator is needed for pixel noise")
+        px = px + pixel_noise(px.shape[:-1], radius_px, noise, generator, px.device)
+        px = torch.stack((px[..., 0].clamp(0, camera.width - 1), px[..., 1].clamp(0, camera.height - 1)), -1)
+    bp = backprojection_camera if backprojection_camera is not None else camera
+    xy, on_water = bp.backproject(px)
+    valid = visible & on_water
+    if miss_model:
+        if generator is None:
+            raise ValueError("perceive_targets: a generator is needed for the miss model")
+        p = miss_probability(torch.hypot(dx, dy))
+        valid = valid & (torch.rand(p.shape, generator=generator, device=p.device, dtype=p.dtype) >= p)
+    ep = pose64 if estimate_pose is None else estimate_pose.to(torch.float64)
+    ce, se = torch.cos(ep[..., 2]), torch.sin(ep[..., 2])
+    world = torch.stack(
+        (ep[..., 0] + ce * xy[..., 0] - se * xy[..., 1], ep[..., 1] + se * xy[..., 0] + ce * xy[..., 1]), -1
+    )
+    return world.to(targets.dtype), valid, px

@@ -1,0 +1,45 @@
+"""Composable TorchRL transforms for the realism effects of the paper, and the 14 conditions.
+
+Stack them nearest-the-env first, :class:`CaptureObservation` last::
+
+    env = TransformedEnv(ASVEnv(num_envs=64), Compose(
+        PerceptionNoise(radius_px=25), LocalizationDelay(0.1), ActuatorRateLimit(),
+        ThrusterLoE(0.3), CaptureObservation()))
+"""
+
+from asvrl.transforms.actuation import ActuatorRateLimit, ThrusterLoE
+from asvrl.transforms.conditions import (
+    CONDITIONS,
+    NO_RATE_LIMIT,
+    PAPER_CONDITIONS,
+    RATE_LIMITED,
+    Condition,
+    make_env,
+    register_condition,
+)
+from asvrl.transforms.observation import CaptureObservation
+from asvrl.transforms.perception import PerceptionNoise
+from asvrl.transforms.randomization import (
+    DomainRandomization,
+    DomainRandomizationConfig,
+    DynamicsPerturbation,
+)
+from asvrl.transforms.sensing import LocalizationDelay
+
+__all__ = [
+    "ActuatorRateLimit",
+    "ThrusterLoE",
+    "LocalizationDelay",
+    "PerceptionNoise",
+    "DomainRandomization",
+    "DomainRandomizationConfig",
+    "DynamicsPerturbation",
+    "CaptureObservation",
+    "CONDITIONS",
+    "PAPER_CONDITIONS",
+    "Condition",
+    "register_condition",
+    "make_env",
+    "RATE_LIMITED",
+    "NO_RATE_LIMIT",
+]

@@ -1,0 +1,101 @@
+"""Action-side transforms: the MCU slew-rate limiter and thruster loss of effectiveness."""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.envs.transforms import Transform
+
+from asvrl.transforms._common import StatefulTransform, reset_mask, rows
+
+__all__ = ["ActuatorRateLimit", "ThrusterLoE"]
+
+
+class ActuatorRateLimit(StatefulTransform):
+    """Slew-rate limit of the thruster commands, as the Kingfisher MCU applies it.
+
+    Each command moves toward the (saturated) policy command by at most ``rate * control_dt``
+    per policy step: 1.0 per second is 0.1 per 0.1 s step, so -1 -> +1 takes 2 s.
+
+    It limits per control step, not per physics substep: a transform acts at the policy rate and
+    the env holds the command over its 5 substeps. The authors' training code ramped per 0.02 s
+    substep (its time-averaged command lags ours by at most half a step's slew, 0.05); the real
+    MCU ticks at 20 Hz (Delta 0.05), which the stage-2 twin emulates exactly.
+
+    State ``applied_action`` [.., 2] (the command the thrusters got last) is carried in the
+    tensordict; at reset it starts from the reset's ``prev_action`` (domain randomization sets a
+    random initial command there). The policy's ``action`` is never modified in place.
+
+    Args:
+        rate: slew rate [1/s] of the normalised command.
+        control_dt: policy period [s].
+    """
+
+    state_shapes = {"applied_action": (2,)}
+
+    def __init__(self, rate: float = 1.0, control_dt: float = 0.1):
+        if rate <= 0 or control_dt <= 0:
+            raise ValueError(f"rate and control_dt must be positive, got {rate}, {control_dt}")
+        super().__init__(in_keys=[], out_keys=[], in_keys_inv=["action"], out_keys_inv=["action"])
+        self.rate, self.control_dt = float(rate), float(control_dt)
+        self.max_delta = self.rate * self.control_dt
+
+    def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if "action" not in tensordict.keys():
+            return tensordict
+        prev = tensordict.get("applied_action", None)
+        if prev is None:
+            raise KeyError("ActuatorRateLimit: no 'applied_action' state in the input; reset the env first")
+        target = tensordict.get("action").clamp(-1.0, 1.0)
+        applied = prev + (target - prev).clamp(-self.max_delta, self.max_delta)
+        tensordict.set("action", applied)
+        tensordict.set("applied_action", applied)
+        return tensordict
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        next_tensordict.set("applied_action", tensordict.get("applied_action"))
+        return next_tensordict
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        init = tensordict_reset.get("prev_action")
+        prev = tensordict.get("applied_action", None) if tensordict is not None else None
+        if prev is not None:
+            mask = reset_mask(tensordict, init.shape[:-1], init.device)
+            init = torch.where(rows(mask, init), init, prev)
+        tensordict_reset.set("applied_action", init.clone())
+        return tensordict_reset
+
+
+class ThrusterLoE(Transform):
+    """Loss of effectiveness of one thruster, applied to its command: u <- (1 - alpha) u.
+
+    Conditions 05-07 use the right thruster with alpha = 0.1, 0.3, 0.5. Place it above
+    :class:`ActuatorRateLimit` in a stack (later in the list) to scale the command the MCU
+    receives, as a software fault injection on the boat does.
+
+    Args:
+        alpha: fraction of effectiveness lost, in [0, 1].
+        side: ``"left"`` or ``"right"``.
+    """
+
+    def __init__(self, alpha: float, side: str = "right"):
+        if not 0.0 <= alpha <= 1.0:
+            raise ValueError(f"alpha must be in [0, 1], got {alpha}")
+        if side not in ("left", "right"):
+            raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        super().__init__(in_keys=[], out_keys=[], in_keys_inv=["action"], out_keys_inv=["action"])
+        self.alpha, self.side = float(alpha), side
+        scale = [1.0, 1.0 - self.alpha] if side == "right" else [1.0 - self.alpha, 1.0]
+        self.register_buffer("scale", torch.tensor(scale))
+
+    def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if "action" in tensordict.keys():
+            a = tensordict.get("action")
+            tensordict.set("action", a * self.scale.to(a.device))
+        return tensordict
+
+    def _reset_env_preprocess(self, tensordict):
+        return tensordict
+
+    def forward(self, tensordict):
+        return tensordict

@@ -1,0 +1,108 @@
+"""Simulated-perception goal: the paper's camera-in-the-loop goal estimate in stage 1."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from tensordict import TensorDictBase
+
+from asvrl.perception.camera import CameraModel, pitched
+from asvrl.perception.projection import NOISE_MODES, perceive_targets
+from asvrl.transforms._common import StatefulTransform, make_generator, reset_mask, rows
+
+__all__ = ["PerceptionNoise"]
+
+
+class PerceptionNoise(StatefulTransform):
+    """The goal as the paper's simulated perception gives it.
+
+    At each camera frame (``frame_rate`` Hz, every ``1 / (frame_rate control_dt)`` policy steps)
+    the true ``goal`` is projected into the image with the camera model and the ``pose`` seen at
+    this transform's place in the stack (put it directly above the env: the true pose), perturbed
+    in the image plane, projected back onto the water with the nominal calibration (optionally
+    off in pitch), stored in the world frame with the pose of that frame and held until the next
+    frame. Between frames the policy sees the held world goal through its current pose (the
+    observation is built from it). A goal outside the image, above the horizon or missed keeps the
+    last estimate; at reset, an invisible goal starts from the true goal (the mission hands it over).
+
+    State: ``perceived_goal`` [.., 2] and ``frame_clock`` [.., 1] (policy steps since the frame).
+
+    Args:
+        radius_px: image-plane noise radius R [px] (conditions 10-12: 5, 25, 50).
+        camera: the camera (authors' calibration by default).
+        frame_rate: detections per second.
+        control_dt: policy period [s].
+        noise: ``"authors"`` (radius U(0, R), angle U(0, 2 pi), whole pixels) or ``"uniform"``.
+        pitch_bias_deg: pitch error of the back-projection [deg].
+        pitch_mode: ``"pure"`` rig pitch or the ``"authors"`` rotation-vector injection.
+        miss_model: drop frames with p_drop(d) = sigmoid(0.4 d - 3)^0.99.
+        seed: seed of the transform's own generator.
+    """
+
+    state_shapes = {"perceived_goal": (2,), "frame_clock": (1,)}
+
+    def __init__(
+        self,
+        radius_px: float = 0.0,
+        camera: CameraModel | None = None,
+        frame_rate: float = 2.0,
+        control_dt: float = 0.1,
+        noise: str = "authors",
+        pitch_bias_deg: float = 0.0,
+        pitch_mode: str = "pure",
+        miss_model: bool = False,
+        seed: int | None = None,
+    ):
+        period = 1.0 / (frame_rate * control_dt) if frame_rate > 0 else 0
+        if frame_rate <= 0 or round(period) < 1 or abs(round(period) - period) > 1e-9:
+            raise ValueError(
+                f"frame_rate {frame_rate} Hz must divide the policy rate {1 / control_dt:g} Hz"
+            )
+        if radius_px < 0:
+            raise ValueError(f"radius_px must be >= 0, got {radius_px}")
+        if noise not in NOISE_MODES:
+            raise ValueError(f"noise must be one of {NOISE_MODES}, got {noise!r}")
+        super().__init__(in_keys=["pose", "goal"], out_keys=["goal"])
+        self.radius_px, self.noise, self.miss_model = float(radius_px), noise, bool(miss_model)
+        self.camera = camera if camera is not None else CameraModel()
+        self.bp_camera = (
+            pitched(self.camera, math.radians(pitch_bias_deg), pitch_mode) if pitch_bias_deg else self.camera
+        )
+        self.period = int(round(period))
+        self._seed, self._gen = seed, None
+
+    def _frame(self, pose: torch.Tensor, goal: torch.Tensor):
+        if self._gen is None or self._gen.device != pose.device:
+            self._gen = make_generator(self._seed, pose.device)
+        est, valid, _ = perceive_targets(
+            self.camera, pose, goal, radius_px=self.radius_px, noise=self.noise, generator=self._gen,
+            backprojection_camera=self.bp_camera, miss_model=self.miss_model,
+        )  # fmt: skip
+        return est, valid
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        held = tensordict.get("perceived_goal")
+        clock = tensordict.get("frame_clock") + 1
+        take = clock >= self.period
+        est, valid = self._frame(next_tensordict.get("pose"), next_tensordict.get("goal"))
+        held = torch.where(take & valid.unsqueeze(-1), est, held)
+        next_tensordict.set("frame_clock", torch.where(take, torch.zeros_like(clock), clock))
+        next_tensordict.set("perceived_goal", held)
+        next_tensordict.set("goal", held.clone())
+        return next_tensordict
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        true_goal = tensordict_reset.get("goal")
+        est, valid = self._frame(tensordict_reset.get("pose"), true_goal)
+        held = torch.where(valid.unsqueeze(-1), est, true_goal)
+        clock = torch.zeros(*held.shape[:-1], 1, device=held.device)
+        prev = tensordict.get("perceived_goal", None) if tensordict is not None else None
+        if prev is not None:
+            mask = reset_mask(tensordict, held.shape[:-1], held.device)
+            held = torch.where(rows(mask, held), held, prev)
+            clock = torch.where(rows(mask, clock), clock, tensordict.get("frame_clock"))
+        tensordict_reset.set("perceived_goal", held)
+        tensordict_reset.set("frame_clock", clock)
+        tensordict_reset.set("goal", held.clone())
+        return tensordict_reset

@@ -1,0 +1,91 @@
+import cv2
+import numpy as np
+import pytest
+import torch
+
+from asvrl.perception import CameraModel
+from asvrl.perception.camera import pitched
+
+
+@pytest.fixture
+def cam():
+    return CameraModel()
+
+
+def _grid(cam, nu=40, nv=34):
+    u, v = np.meshgrid(np.linspace(0, cam.width - 1, nu), np.linspace(0, cam.height - 1, nv))
+    return np.stack((u.ravel(), v.ravel()), 1)
+
+
+def test_camera_centre_matches_reference(cam):
+    np.testing.assert_allclose(cam.center, [0.163, 0.002, 0.520], atol=1e-3)
+
+
+def test_projection_equals_cv2(cam):
+    rng = np.random.default_rng(0)
+    pts = np.column_stack((rng.uniform(1, 15, 500), rng.uniform(-6, 6, 500), np.zeros(500)))
+    px, vis = cam.project_np(pts)
+    ref, _ = cv2.projectPoints(pts, np.array(cam.rvec), np.array(cam.tvec), cam.K, np.array(cam.dist))
+    assert np.abs(px[vis] - ref[:, 0][vis]).max() < 1e-6
+    assert vis.sum() > 100
+
+
+def test_backprojection_agrees_with_cv2_undistort(cam):
+    pix = _grid(cam)
+    crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 200, 1e-15)
+    und = cv2.undistortPoints(pix.reshape(-1, 1, 2), cam.K, np.array(cam.dist), criteria=crit)[:, 0]
+    xd = torch.tensor(np.column_stack(((pix[:, 0] - cam.cx) / cam.fx, (pix[:, 1] - cam.cy) / cam.fy)))
+    ours = cam.undistort(xd).numpy()
+    assert np.abs(ours - und).max() * cam.fx < 1e-6
+    # and the water point agrees with the plane homography route
+    xy, valid = cam.backproject_np(pix)
+    hu = np.linalg.inv(cam.homography) @ np.column_stack((und * [cam.fx, cam.fy] + [cam.cx, cam.cy], np.ones(len(und)))).T
+    np.testing.assert_allclose(xy[valid], (hu[:2] / hu[2]).T[valid], atol=1e-6)
+
+
+def test_round_trip_over_the_image(cam):
+    pix = _grid(cam)
+    xy, valid = cam.backproject_np(pix)
+    assert valid.mean() > 0.8 and not valid.all()  # top rows look above the horizon
+    back, vis = cam.project_np(np.column_stack((xy[valid], np.zeros(valid.sum()))))
+    assert np.abs(back - pix[valid]).max() < 1e-6
+    assert np.all(np.isfinite(xy))
+    # water -> pixel -> water
+    pts = np.column_stack((np.linspace(1, 12, 50), np.linspace(-2, 2, 50)))
+    px, vis = cam.project_np(pts)
+    xy2, ok = cam.backproject_np(px)
+    assert np.abs(xy2 - pts)[vis & ok].max() < 1e-6
+
+
+def test_visibility_mask(cam):
+    _, vis = cam.project_np(np.array([[-3.0, 0.0, 0.0], [5.0, 0.0, 0.0], [5.0, 30.0, 0.0]]))
+    assert vis.tolist() == [False, True, False]
+
+
+@pytest.mark.parametrize("rng_m,expected", [(2.0, 0.10), (6.0, 0.88), (9.0, 2.1)])
+def test_ground_error_of_10px_matches_reference(cam, rng_m, expected):
+    """Targets straight ahead at a range from the camera centre, shifted 10 px up the image."""
+    x = cam.center[0] + rng_m
+    px, _ = cam.project_np(np.array([[x, 0.0, 0.0]]))
+    xy, _ = cam.backproject_np(px + [0.0, -10.0])
+    assert np.linalg.norm(xy[0] - [x, 0.0]) == pytest.approx(expected, rel=0.05)
+
+
+def test_yaml_round_trip(cam, tmp_path):
+    cam.to_yaml(tmp_path / "ost.yaml", tmp_path / "pose.yaml")
+    again = CameraModel.from_yaml(tmp_path / "ost.yaml", tmp_path / "pose.yaml")
+    assert again == cam
+    (tmp_path / "bad.yaml").write_text("foo: 1\n")
+    with pytest.raises(ValueError, match="camera_info"):
+        CameraModel.from_yaml(tmp_path / "bad.yaml")
+
+
+def test_pure_pitch_moves_far_points_more(cam):
+    bp = pitched(cam, np.radians(2.0), "pure")
+    errs = []
+    for d in (3.0, 6.0):
+        px, _ = cam.project_np(np.array([[d, 0.0, 0.0]]))
+        xy, _ = bp.backproject_np(px)
+        errs.append(np.linalg.norm(xy[0] - [d, 0]))
+    assert 0 < errs[0] < errs[1]
+    assert 1.0 < errs[1] < 4.5  # the reference: 1.7-4.1 m at 6 m for 2 degrees

@@ -1,0 +1,89 @@
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from tensordict import TensorDict
+from torchrl.envs import Compose, TransformedEnv
+
+from asvrl.envs import ASVEnv
+from asvrl.transforms import ActuatorRateLimit, CaptureObservation, ThrusterLoE
+
+from .helpers import run_checklist
+
+
+def test_rate_limit_checklist():
+    run_checklist(ActuatorRateLimit)
+
+
+def test_loe_checklist():
+    run_checklist(lambda: ThrusterLoE(0.3))
+
+
+def _received(env, actions, init=None):
+    """Commands the base env received (its prev_action before CaptureObservation rewrites it)."""
+    if init is not None:
+        env.base_env.set_reset_state(prev_action=init)
+    td = env.reset()
+    got = []
+    for a in actions:
+        td["action"] = a
+        td = env.step(td)["next"]
+        got.append(env.base_env._prev_action.clone())
+    return torch.stack(got)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.floats(-1.5, 1.5), min_size=2 * 15, max_size=2 * 15), st.floats(-0.35, 0.35))
+def test_rate_limit_never_exceeds_slew(values, start):
+    env = TransformedEnv(ASVEnv(num_envs=1, seed=0), Compose(ActuatorRateLimit(), CaptureObservation()))
+    acts = torch.tensor(values, dtype=torch.float32).reshape(15, 1, 2)
+    got = _received(env, acts, init=torch.full((1, 2), start))
+    prev = torch.cat((torch.full((1, 1, 2), start), got[:-1]))
+    assert ((got - prev).abs() <= 0.1 + 1e-6).all()
+    assert (got.abs() <= 1.0 + 1e-6).all()
+
+
+def test_rate_limit_reaches_constant_target_in_expected_time():
+    env = TransformedEnv(ASVEnv(num_envs=1, seed=0), Compose(ActuatorRateLimit(), CaptureObservation()))
+    acts = torch.ones(25, 1, 2)
+    got = _received(env, acts, init=-torch.ones(1, 2))  # -1 -> +1 at 1.0/s: 2 s = 20 steps
+    torch.testing.assert_close(got[:, 0, 0], torch.clamp(-1 + 0.1 * torch.arange(1, 26), max=1.0))
+    assert got[18, 0, 0] < 1.0 and got[19, 0, 0] == pytest.approx(1.0)
+
+
+def test_rate_limit_partial_reset_only_resets_masked_rows():
+    env = TransformedEnv(ASVEnv(num_envs=2, seed=0), Compose(ActuatorRateLimit(), CaptureObservation()))
+    td = env.reset()
+    for _ in range(3):
+        td["action"] = torch.ones(2, 2)
+        td = env.step(td)["next"]
+    before = td["applied_action"].clone()
+    td["_reset"] = torch.tensor([[True], [False]])
+    out = env.reset(td)
+    assert out["applied_action"][0].abs().max() == 0  # back to the reset command (0)
+    torch.testing.assert_close(out["applied_action"][1], before[1])
+
+
+@pytest.mark.parametrize("side,idx", [("right", 1), ("left", 0)])
+def test_loe_scales_exactly_one_side(side, idx):
+    env = TransformedEnv(ASVEnv(num_envs=3, seed=0), Compose(ThrusterLoE(0.5, side=side), CaptureObservation()))
+    acts = torch.rand(6, 3, 2) * 2 - 1
+    got = _received(env, acts)
+    expected = acts.clone()
+    expected[..., idx] *= 0.5
+    torch.testing.assert_close(got, expected)
+
+
+def test_invalid_arguments():
+    with pytest.raises(ValueError, match="alpha"):
+        ThrusterLoE(1.5)
+    with pytest.raises(ValueError, match="side"):
+        ThrusterLoE(0.1, side="middle")
+    with pytest.raises(ValueError, match="positive"):
+        ActuatorRateLimit(rate=0)
+
+
+def test_rate_limit_requires_state():
+    t = ActuatorRateLimit()
+    with pytest.raises(KeyError, match="applied_action"):
+        t._inv_call(TensorDict({"action": torch.zeros(1, 2)}, batch_size=[1]))

@@ -1,0 +1,103 @@
+import pytest
+import torch
+from torchrl.envs import Compose, TransformedEnv
+
+from asvrl.envs import ASVEnv
+from asvrl.transforms import (
+    ActuatorRateLimit,
+    CaptureObservation,
+    DomainRandomization,
+    DomainRandomizationConfig,
+    DynamicsPerturbation,
+)
+
+from .helpers import run_checklist
+
+
+def test_dr_checklist():
+    run_checklist(lambda: DomainRandomization(seed=0))
+
+
+def test_dynamics_perturbation_checklist():
+    run_checklist(lambda: DynamicsPerturbation(mass=41.25, cog_y=-0.1, surge_quad_damping=25.89))
+
+
+def _env(n, *ts):
+    return TransformedEnv(ASVEnv(num_envs=n, seed=0), Compose(*ts, CaptureObservation()))
+
+
+def test_dr_samples_stay_in_range_and_cog_never_drifts():
+    cfg = DomainRandomizationConfig()
+    env = _env(64, DomainRandomization(cfg, seed=1), ActuatorRateLimit())
+    cog_means = []
+    for _ in range(1000 // 64 + 1):
+        td = env.reset()
+        p = env.base_env.params
+        assert p["thrust_gain"].min() >= 0.9 and p["thrust_gain"].max() <= 1.1
+        assert p["cog"][:, 1].abs().max() <= 0.05 + 1e-7 and (p["cog"][:, 0] == 0).all()
+        assert p["external_wrench"].abs().max() <= 0.3 + 1e-7
+        assert td["prev_action"].abs().max() <= 0.35 + 1e-7
+        torch.testing.assert_close(td["applied_action"], td["prev_action"])  # the limiter starts there
+        assert td["velocity"][:, 0].abs().max() <= 0.7 and td["velocity"][:, 2].abs().max() <= 1.0
+        cog_means.append(p["cog"][:, 1].mean().item())
+    # 1,000+ resets: each draw is around the nominal 0, no random walk
+    assert abs(sum(cog_means) / len(cog_means)) < 0.005
+
+
+def test_dr_partial_reset_redraws_only_reset_rows():
+    env = _env(4, DomainRandomization(seed=2))
+    td = env.reset()
+    before = env.base_env.params
+    td["action"] = torch.zeros(4, 2)
+    td = env.step(td)["next"]
+    td["_reset"] = torch.tensor([[True], [False], [False], [True]])
+    env.reset(td)
+    after = env.base_env.params
+    torch.testing.assert_close(after["thrust_gain"][1:3], before["thrust_gain"][1:3])
+    assert not torch.equal(after["thrust_gain"][0], before["thrust_gain"][0])
+
+
+def test_dr_observation_noise_amplitude():
+    env = _env(2000, DomainRandomization(seed=3))
+    td = env.reset()
+    true = env.base_env.state()["eta"]
+    err = td["pose"] - true
+    assert err[:, :2].abs().max() <= 0.03 + 1e-6 and err[:, 2].abs().max() <= 0.025 + 1e-6
+    assert err[:, 0].abs().max() > 0.025  # uniform over the full range
+    assert err[:, 0].std().item() == pytest.approx(0.03 / 3**0.5, rel=0.1)
+
+
+def test_dr_authors_variant_has_no_noise():
+    cfg = DomainRandomizationConfig.authors_code()
+    env = _env(50, DomainRandomization(cfg, seed=4))
+    td = env.reset()
+    torch.testing.assert_close(td["pose"], env.base_env.state()["eta"])
+    assert td["velocity"][:, 0].min() >= 0
+
+
+def test_dr_rejects_bad_ranges():
+    with pytest.raises(ValueError, match="thrust_gain"):
+        DomainRandomizationConfig(thrust_gain=(1.1, 0.9))
+
+
+def test_dynamics_perturbation_sets_fixed_values_every_reset():
+    env = _env(3, DynamicsPerturbation(mass=41.25, cog_y=-0.2, surge_quad_damping=34.52))
+    for _ in range(2):
+        env.reset()
+        p = env.base_env.params
+        assert p["mass"].tolist() == [41.25] * 3
+        assert p["cog"][:, 1].tolist() == pytest.approx([-0.2] * 3)
+        assert p["quadratic_damping"][:, 0].tolist() == pytest.approx([34.52] * 3)
+        assert p["quadratic_damping"][:, 1].tolist() == pytest.approx([99.99] * 3)  # others nominal
+
+
+def test_heavier_boat_is_slower():
+    speeds = []
+    for t in (None, DynamicsPerturbation(surge_quad_damping=34.52)):
+        env = _env(1, *([t] if t else []))
+        td = env.reset()
+        for _ in range(200):
+            td["action"] = torch.ones(1, 2)
+            td = env.step(td)["next"]
+        speeds.append(td["velocity"][0, 0].item())
+    assert speeds[1] == pytest.approx((39 / 34.52) ** 0.5, rel=0.01) and speeds[1] < speeds[0]
