@@ -178,6 +178,31 @@ class ASVEnv(EnvBase):
             batch_size=self.batch_size, device=self.device,
         )  # fmt: skip
 
+    @property
+    def last_command(self) -> torch.Tensor:
+        """The (saturated) command the thrusters received at the last step, ``[N, 2]``."""
+        return self._prev_action.clone()
+
+    _SNAPSHOT = ("_eta", "_nu", "_goal", "_prev_action", "_d_prev", "_cos_beta_prev", "_steps")
+
+    def state_dict_full(self) -> dict:
+        """Everything needed to continue exactly: true state, parameters and generator state."""
+        out = {k: getattr(self, k).clone() for k in self._SNAPSHOT}
+        out["params"] = self._params.to_dict()
+        out["rng"] = self.rng.get_state()
+        return out
+
+    def load_state_dict_full(self, state: dict) -> None:
+        """Restores :meth:`state_dict_full` (shapes must match this env)."""
+        for k in self._SNAPSHOT:
+            if state[k].shape != getattr(self, k).shape:
+                raise ValueError(f"snapshot {k} has shape {tuple(state[k].shape)}, env has {tuple(getattr(self, k).shape)}")
+            setattr(self, k, state[k].to(self.device).clone())
+        for k, v in state["params"].items():
+            self._params.set_(k, v.to(self.device))
+        self._coef = self._coefficients()
+        self.rng.set_state(state["rng"])
+
     def set_reset_state(self, env_mask: torch.Tensor | None = None, **entries) -> None:
         """Queues start states or parameters for the next reset of the envs in ``env_mask``.
 

@@ -1,0 +1,89 @@
+"""Actor and critic of the paper (rsl_rl layout): 8 -> 64 -> 64 -> {2, 1}, ELU."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from tensordict.nn import TensorDictModule
+from torch import nn
+from torchrl.modules import IndependentNormal, ProbabilisticActor, ValueOperator
+
+__all__ = ["mlp", "GaussianActor", "Critic", "OutputRecorder", "make_actor_critic"]
+
+
+def mlp(sizes: list[int], activation: type[nn.Module] = nn.ELU) -> nn.Sequential:
+    """Linear layers with ``activation`` between them (none after the last)."""
+    layers: list[nn.Module] = []
+    for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
+        layers.append(nn.Linear(a, b))
+        if i < len(sizes) - 2:
+            layers.append(activation())
+    return nn.Sequential(*layers)
+
+
+class GaussianActor(nn.Module):
+    """Gaussian policy with a state-independent learned log-std (std 1.0 at start).
+
+    ``forward(obs) -> (loc, scale)``; ``net`` is the mean network that deployment exports.
+    """
+
+    def __init__(self, obs_dim: int = 8, act_dim: int = 2, hidden=(64, 64), init_std: float = 1.0):
+        super().__init__()
+        self.net = mlp([obs_dim, *hidden, act_dim])
+        self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
+
+    def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        loc = self.net(obs)
+        return loc, self.log_std.exp().expand_as(loc)
+
+
+class Critic(nn.Module):
+    def __init__(self, obs_dim: int = 8, hidden=(64, 64)):
+        super().__init__()
+        self.net = mlp([obs_dim, *hidden, 1])
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.net(obs)
+
+
+class OutputRecorder(nn.Module):
+    """Runs ``module`` and keeps its last output in ``last`` (lets the PPO update read the new
+    (loc, scale) of a minibatch from the loss's own forward, instead of a second forward for the KL).
+    """
+
+    def __init__(self, module: nn.Module):
+        super().__init__()
+        self.module = module
+        self.last = None
+
+    def forward(self, *args):
+        self.last = self.module(*args)
+        return self.last
+
+
+def make_actor_critic(
+    obs_dim: int = 8, act_dim: int = 2, hidden=(64, 64), init_std: float = 1.0, compile: bool = False
+):
+    """The plain modules and their torchrl wrappers (for ``ClipPPOLoss``).
+
+    With ``compile`` the wrappers call ``torch.compile``d views of the same modules (same
+    parameters): on a 2-core CPU the fused ELU/bias kernels cut a 49k-sample minibatch's forward
+    and backward by about a third, for ~10 s of compilation.
+
+    Returns ``(actor, critic, policy_module, value_module, recorder)``; ``recorder.last`` holds the
+    (loc, scale) of the policy module's last forward.
+    """
+    actor = GaussianActor(obs_dim, act_dim, hidden, init_std)
+    critic = Critic(obs_dim, hidden)
+    recorder = OutputRecorder(torch.compile(actor) if compile else actor)
+    critic_view = torch.compile(critic) if compile else critic
+    policy = ProbabilisticActor(
+        TensorDictModule(recorder, in_keys=["observation"], out_keys=["loc", "scale"]),
+        in_keys=["loc", "scale"],
+        distribution_class=IndependentNormal,
+        return_log_prob=True,
+        log_prob_key="action_log_prob",
+    )
+    value = ValueOperator(critic_view, in_keys=["observation"])
+    return actor, critic, policy, value, recorder

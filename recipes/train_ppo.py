@@ -1,0 +1,142 @@
+"""Train the capture policy with PPO (the paper's hyperparameters), export it, plot the curve.
+
+Reads top to bottom: parse the config, train (one or several seeds), export ``policy.pt``,
+evaluate the 15 paper goals in stage 1, write ``learning_curve.png`` and a summary.
+
+    python recipes/train_ppo.py                          # the paper run: 4096 envs x 200 iterations
+    python recipes/train_ppo.py --iterations 60          # shorter
+    python recipes/train_ppo.py --no-rate-limit          # the 03/04 policy
+    python recipes/train_ppo.py --dr authors --seeds 0 1 2 3 4
+    python recipes/train_ppo.py --out runs/ppo --resume  # continue exactly
+
+Every ``PPOConfig`` field is a flag (``--num-envs``, ``--lr``, ``--entropy-coef``, ...).
+Run directory: ``config.yaml``, ``checkpoint.pt``, ``train_log.csv``, ``policy.pt``,
+``learning_curve.png``, ``goals.csv``; with several seeds one subfolder each and ``summary.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import statistics
+import typing
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import torch  # noqa: E402
+
+from asvrl.deploy import export_controller  # noqa: E402
+from asvrl.evaluation import paper_goals, run_stage1  # noqa: E402
+from asvrl.training import PPOConfig, train  # noqa: E402
+
+
+def parse() -> tuple[argparse.Namespace, PPOConfig]:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    hints = typing.get_type_hints(PPOConfig)
+    for f in dataclasses.fields(PPOConfig):
+        flag = "--" + f.name.replace("_", "-")
+        if f.name in ("condition", "seed"):
+            continue
+        typ = hints[f.name]
+        if typ is bool:
+            ap.add_argument(flag, type=lambda s: s.lower() in ("1", "true", "yes"), default=f.default)
+        elif typing.get_origin(typ) is tuple:
+            ap.add_argument(flag, type=int, nargs="+", default=list(f.default))
+        else:
+            ap.add_argument(flag, type=typ, default=f.default)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0], help="one run per seed")
+    ap.add_argument("--no-rate-limit", action="store_true", help="train without the actuator rate limiter")
+    ap.add_argument("--dr", choices=("paper", "authors"), default="paper", help="domain-randomization variant")
+    ap.add_argument("--out", default="runs/ppo")
+    ap.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
+    ap.add_argument("--tensorboard", action="store_true", help="also log to OUT/tb through torchrl")
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args()
+    condition = "train" + ("-authors" if args.dr == "authors" else "") + ("-norate" if args.no_rate_limit else "")
+    kwargs = {f.name: getattr(args, f.name) for f in dataclasses.fields(PPOConfig) if hasattr(args, f.name)}
+    kwargs["hidden"] = tuple(kwargs["hidden"])
+    return args, PPOConfig(condition=condition, **kwargs)
+
+
+def plot_curve(log: list[dict], path: Path, title: str) -> None:
+    it = [r["iteration"] for r in log]
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.6))
+    a.plot(it, [r["mean_return"] for r in log])
+    a.set_xlabel("iteration")
+    a.set_ylabel("mean episode return")
+    b.plot(it, [r["success_rate"] for r in log], color="tab:green")
+    b.set_xlabel("iteration")
+    b.set_ylabel("episode success rate")
+    b.set_ylim(-0.02, 1.02)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def evaluate_goals(policy, out: Path) -> dict:
+    """The 15 paper goals in stage 1 without disturbances (01-Ideal): first-approach metrics."""
+    res = run_stage1(policy, "01-Ideal", paper_goals())
+    m, goals = res["metrics"], paper_goals()
+    with open(out / "goals.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["goal_range", "goal_bearing_deg", "NT", "NE", "ER", "FD", "PD", "SR"])
+        for i in range(len(goals)):
+            w.writerow([goals.ranges[i], goals.bearings_deg[i], *[f"{float(m[k][i]):.4f}" for k in ("NT", "NE", "ER", "FD", "PD", "SR")]])
+    return {"goals_reached": int((m["FD"] <= 0.15).sum()), "max_final_distance": float(m["FD"].max())}
+
+
+def run_one(cfg: PPOConfig, out: Path, args) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    logger = None
+    if args.tensorboard:
+        from torchrl.record.loggers import get_logger
+
+        logger = get_logger("tensorboard", logger_name=str(out), experiment_name="tb")
+
+    def callback(it, row, actor):
+        if logger is not None:
+            for k, v in row.items():
+                logger.log_scalar(k, v, step=it)
+
+    res = train(cfg, run_dir=out, resume=args.resume, progress=not args.no_progress, callback=callback)
+    policy = export_controller(res.actor, out / "policy.pt")
+    plot_curve(res.log, out / "learning_curve.png", f"PPO {cfg.condition}, seed {cfg.seed}")
+    goals = evaluate_goals(policy, out)
+    last = res.log[-1]
+    summary = {
+        "seed": cfg.seed, "wall_s": round(last["wall_s"], 1), "env_steps": int(last["env_steps"]),
+        "env_steps_per_s": round(last["env_steps"] / last["wall_s"]), "final_return": last["mean_return"],
+        "final_success": last["success_rate"], **goals,
+    }  # fmt: skip
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(json.dumps(summary))
+    return summary
+
+
+def main() -> None:
+    args, cfg = parse()
+    out = Path(args.out)
+    if len(args.seeds) == 1:
+        run_one(dataclasses.replace(cfg, seed=args.seeds[0]), out, args)
+        return
+    rows = [run_one(dataclasses.replace(cfg, seed=s), out / f"seed{s}", args) for s in args.seeds]
+    with open(out / "summary.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+        for stat, fn in (("mean", statistics.mean), ("std", statistics.stdev)):
+            w.writerow({k: (stat if k == "seed" else round(fn([r[k] for r in rows]), 4)) for k in rows[0]})
+    for k in ("final_return", "final_success", "goals_reached", "wall_s"):
+        vals = [r[k] for r in rows]
+        print(f"{k}: {statistics.mean(vals):.3f} +- {statistics.stdev(vals):.3f}")
+
+
+if __name__ == "__main__":
+    torch.set_num_threads(torch.get_num_threads())
+    main()

@@ -1,0 +1,99 @@
+"""Every metric on hand-built trajectories with known answers."""
+
+import math
+
+import pytest
+import torch
+
+from asvrl.evaluation import episode_metrics, first_crossing, paper_goals, sim_to_real_gap
+
+
+def traj(xy, psi, goal, cmd=None, dt=0.1):
+    xy = torch.tensor(xy, dtype=torch.float64).unsqueeze(0)
+    t = xy.shape[1]
+    pose = torch.cat((xy, torch.tensor(psi, dtype=torch.float64).view(1, t, 1)), -1)
+    cmd = torch.full((1, t, 2), 0.5, dtype=torch.float64) if cmd is None else torch.tensor(cmd).unsqueeze(0)
+    return {"pose": pose, "goal": torch.tensor([goal], dtype=torch.float64), "command": cmd, "dt": dt}
+
+
+def test_straight_line():
+    xs = [0.5 * i for i in range(9)]  # 0 .. 4 m, goal at 3 m: crossing at sample 6 (x = 3.0)
+    m = episode_metrics(traj([[x, 0.0] for x in xs], [0.0] * 9, [3.0, 0.0]))
+    assert m["steps"].item() == 7 and m["crossed"].item()
+    assert m["NT"].item() == pytest.approx(6 * 0.1 / 3.0)
+    assert m["NE"].item() == pytest.approx(7 * 1.0 / 3.0)  # samples 0..N, |0.5| + |0.5| each
+    assert m["NE_20Hz"].item() == pytest.approx(2 * 7 / 3.0)
+    assert m["ER"].item() == pytest.approx(0.0)
+    assert m["FD"].item() == pytest.approx(0.0)
+    assert m["PD"].item() == pytest.approx(0.0)
+    assert m["SR"].item() == 1.0
+
+
+def test_detour_path_deviation_and_rotation():
+    # out to the side and back: distance 3 -> 3.16 -> 1.41 -> 0 ; heading turns +0.3 then -0.6
+    xy = [[0.0, 0.0], [1.0, 1.0], [2.0, 1.0], [3.0, 0.0]]
+    psi = [0.0, 0.3, 0.0, -0.3]
+    m = episode_metrics(traj(xy, psi, [3.0, 0.0]))
+    d = [3.0, math.hypot(2, 1), math.hypot(1, 1), 0.0]
+    expected_pd = sum(abs(d[i] - d[i - 1]) for i in range(1, 4)) + d[-1] - d[0]
+    assert m["PD"].item() == pytest.approx(expected_pd)
+    assert m["PD"].item() > 0
+    assert m["ER"].item() == pytest.approx(0.3 + 0.3 + 0.3 - 0.0)
+
+
+def test_pass_that_misses():
+    xy = [[0.0, 0.0], [1.5, 0.4], [3.2, 0.4]]
+    m = episode_metrics(traj(xy, [0.0] * 3, [3.0, 0.0]))
+    assert m["crossed"].item() and m["steps"].item() == 3
+    assert m["FD"].item() == pytest.approx(math.hypot(0.2, 0.4))
+    assert m["SR"].item() == 0.0
+    assert episode_metrics(traj(xy, [0.0] * 3, [3.0, 0.0]), success_radius=0.5)["SR"].item() == 1.0
+
+
+def test_wrapped_heading():
+    xy = [[0.0, 0.0], [-1.0, 0.0], [-2.0, 0.0], [-3.0, 0.0]]
+    psi = [3.1, -3.1, 3.1, -3.1]  # each step crosses +-pi: |wrapped difference| = 2 pi - 6.2
+    m = episode_metrics(traj(xy, psi, [-3.0, 0.0]))
+    step = 2 * math.pi - 6.2
+    delta1 = abs(math.atan2(math.sin(math.pi - 3.1), math.cos(math.pi - 3.1)))
+    assert m["ER"].item() == pytest.approx(3 * step - delta1, abs=1e-9)
+
+
+def test_never_crosses_is_a_failure_not_dropped():
+    xy = [[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]]
+    m = episode_metrics(traj(xy, [0.0] * 3, [3.0, 0.0]))
+    assert not m["crossed"].item() and m["SR"].item() == 0.0
+    assert m["steps"].item() == 3 and m["FD"].item() == pytest.approx(2.0)
+
+
+def test_first_crossing_truncation_ignores_what_follows():
+    xy = [[0.0, 0.0], [2.0, 0.0], [3.0, 0.05], [5.0, 3.0], [0.0, 0.0]]
+    m = episode_metrics(traj(xy, [0.0, 0.0, 0.0, 1.0, 2.0], [3.0, 0.0]))
+    assert m["steps"].item() == 3 and m["ER"].item() == pytest.approx(0.0)
+    idx, crossed = first_crossing(torch.tensor([xy]), torch.zeros(1, 2), torch.tensor([[3.0, 0.0]]))
+    assert idx.item() == 2 and crossed.item()
+
+
+def test_batched_trials_of_different_lengths():
+    a = traj([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]], [0.0] * 4, [3.0, 0.0])
+    b = traj([[0.0, 0.0], [1.5, 0.0], [3.0, 0.0], [4.0, 0.0]], [0.0] * 4, [1.5, 0.0])
+    both = {k: torch.cat((a[k], b[k])) if k != "dt" else a[k] for k in a}
+    m = episode_metrics(both)
+    assert m["steps"].tolist() == [4, 2]
+    assert m["NT"].tolist() == pytest.approx([0.3 / 3.0, 0.1 / 1.5])
+
+
+def test_gap():
+    a = {"NT": torch.tensor([1.0, 2.0]), "FD": torch.tensor([0.1, 0.3])}
+    b = {"NT": torch.tensor([1.5, 1.0]), "FD": torch.tensor([0.1, 0.1])}
+    assert sim_to_real_gap(a, b, metrics=("NT", "FD")) == pytest.approx({"NT": 0.75, "FD": 0.1})
+    with pytest.raises(ValueError, match="unmatched"):
+        sim_to_real_gap(a, {"NT": torch.tensor([1.0]), "FD": torch.tensor([1.0])}, metrics=("NT",))
+
+
+def test_paper_goals():
+    g = paper_goals()
+    assert len(g) == 15
+    pos = g.positions()
+    assert torch.linalg.norm(pos, dim=-1).tolist() == pytest.approx([3.0] * 5 + [6.0] * 5 + [9.0] * 5, abs=1e-5)
+    assert math.degrees(math.atan2(pos[0, 1], pos[0, 0])) == pytest.approx(-30.0, abs=1e-4)
