@@ -30,7 +30,7 @@ def test_run_dir_artifacts_and_exact_resume(tmp_path):
         torch.testing.assert_close(resumed.actor.state_dict()[k], v, rtol=0, atol=0)
     rows = list(csv.DictReader(open(tmp_path / "b" / "train_log.csv")))
     assert [int(float(r["iteration"])) for r in rows] == [1, 2, 3, 4]
-    assert float(rows[-1]["mean_return"]) == pytest.approx(full.log[-1]["mean_return"])
+    assert float(rows[-1]["mean_step_reward"]) == pytest.approx(full.log[-1]["mean_step_reward"])
     del part
 
 
