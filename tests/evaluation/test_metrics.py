@@ -30,15 +30,16 @@ def test_straight_line():
 
 
 def test_detour_path_deviation_and_rotation():
-    # out to the side and back: distance 3 -> 3.16 -> 1.41 -> 0 ; heading turns +0.3 then -0.6
-    xy = [[0.0, 0.0], [1.0, 1.0], [2.0, 1.0], [3.0, 0.0]]
-    psi = [0.0, 0.3, 0.0, -0.3]
+    # out to the side and back: distance 3 -> 3.16 -> 2.12 -> 0 ; heading +1.0, -0.8, -0.7
+    xy = [[0.0, 0.0], [0.0, 1.0], [1.5, 1.5], [3.0, 0.0]]
+    psi = [0.0, 1.0, 0.2, -0.5]
     m = episode_metrics(traj(xy, psi, [3.0, 0.0]))
-    d = [3.0, math.hypot(2, 1), math.hypot(1, 1), 0.0]
+    d = [3.0, math.hypot(3, 1), math.hypot(1.5, 1.5), 0.0]
     expected_pd = sum(abs(d[i] - d[i - 1]) for i in range(1, 4)) + d[-1] - d[0]
     assert m["PD"].item() == pytest.approx(expected_pd)
     assert m["PD"].item() > 0
-    assert m["ER"].item() == pytest.approx(0.3 + 0.3 + 0.3 - 0.0)
+    assert m["PD"].item() == pytest.approx(2 * (math.hypot(3, 1) - 3.0))  # the excursion, out and back
+    assert m["ER"].item() == pytest.approx(1.0 + 0.8 + 0.7 - 0.0)
 
 
 def test_pass_that_misses():
