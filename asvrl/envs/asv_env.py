@@ -166,6 +166,10 @@ class ASVEnv(EnvBase):
         """A copy of the nominal per-env parameters ``[N]`` (see :data:`PARAM_KEYS`)."""
         return self._nominal.clone()
 
+    def nominal_param(self, key: str) -> torch.Tensor:
+        """The nominal ``[N, ...]`` tensor of one parameter (read-only view; do not modify)."""
+        return self._nominal[key]
+
     @property
     def params(self) -> TensorDict:
         """A copy of the per-env physical parameters in use."""

@@ -191,6 +191,7 @@ def train(
         term_sums = {k: torch.zeros((), device=device) for k in REWARD_TERMS}
         finished_ret, finished_len, finished_succ = [], [], []
         with torch.no_grad():
+            v_obs = critic(td["observation"])
             for _ in range(T):
                 obs = td["observation"]
                 loc, scale = actor(obs)
@@ -206,8 +207,9 @@ def train(
                 logp_b.append(logp)
                 loc_b.append(loc)
                 scale_b.append(scale)
-                v_b.append(critic(obs))
-                nv_b.append(critic(nxt["observation"]))
+                v_b.append(v_obs)
+                v_next = critic(nxt["observation"])
+                nv_b.append(v_next)
                 rew_b.append(reward)
                 done_b.append(done)
                 term_b.append(terminated)
@@ -217,7 +219,12 @@ def train(
                 ep_ret += reward.squeeze(-1)
                 ep_len += 1
                 d = done.squeeze(-1)
+                # the value of the next observation is that of the next step's, except where the
+                # env was reset: evaluate the critic only on those rows
+                v_obs = v_next
                 if d.any():
+                    idx = d.nonzero().squeeze(-1)
+                    v_obs = v_next.index_copy(0, idx, critic(td["observation"][idx]))
                     finished_ret.append(ep_ret[d])
                     finished_len.append(ep_len[d])
                     finished_succ.append(terminated.squeeze(-1)[d].float())

@@ -58,20 +58,19 @@ class DomainRandomizationConfig:
                        action_noise=0.0)  # fmt: skip
 
 
-def _uniform(g: torch.Generator, lo_hi, shape, device) -> torch.Tensor:
-    lo, hi = lo_hi
-    return lo + (hi - lo) * torch.rand(shape, generator=g, device=device)
-
-
 def _nominal(transform: Transform, td: TensorDictBase, key: str) -> torch.Tensor:
     """The value a lower transform already chose for ``("params", key)``, else the nominal one."""
     val = td.get(("params", key), None)
     if val is not None:
         return val
     base = transform.parent.base_env
-    if not hasattr(base, "nominal_params"):
+    if not hasattr(base, "nominal_param"):
         raise TypeError(f"{type(transform).__name__} needs an ASVEnv base env, got {type(base).__name__}")
-    return base.nominal_params()[key]
+    return base.nominal_param(key)
+
+
+def _device(transform: Transform, td: TensorDictBase) -> torch.device:
+    return td.device if td.device is not None else transform.parent.device
 
 
 def _reset_input(transform: Transform, td: TensorDictBase | None) -> TensorDictBase:
@@ -109,20 +108,20 @@ class DomainRandomization(Transform):
 
     def _reset_env_preprocess(self, tensordict):
         td = _reset_input(self, tensordict)
-        c, shape, dev = self.cfg, td.batch_size, td.device
-        g = self._g(dev)
+        c, shape, dev = self.cfg, td.batch_size, _device(self, td)
+        u = torch.rand((*shape, 9), generator=self._g(dev), device=dev).unbind(-1)
+
+        def draw(i: int, lo_hi) -> torch.Tensor:
+            return lo_hi[0] + (lo_hi[1] - lo_hi[0]) * u[i]
+
         cog = _nominal(self, td, "cog")
-        cog = torch.stack((cog[..., 0], cog[..., 1] + _uniform(g, c.cog_y_offset, shape, dev)), -1)
-        td.set(("params", "cog"), cog)
-        td.set(("params", "thrust_gain"), _uniform(g, c.thrust_gain, (*shape, 2), dev))
-        wrench = torch.stack(
-            [_uniform(g, r, shape, dev) for r in (c.force_x, c.force_y, c.torque_z)], -1
-        )
-        td.set(("params", "external_wrench"), wrench)
-        cmd = _uniform(g, c.initial_command, shape, dev)
+        td.set(("params", "cog"), torch.stack((cog[..., 0], cog[..., 1] + draw(0, c.cog_y_offset)), -1))
+        td.set(("params", "thrust_gain"), torch.stack((draw(1, c.thrust_gain), draw(2, c.thrust_gain)), -1))
+        td.set(("params", "external_wrench"),
+               torch.stack((draw(3, c.force_x), draw(4, c.force_y), draw(5, c.torque_z)), -1))  # fmt: skip
+        cmd = draw(6, c.initial_command)
         td.set(("init", "prev_action"), torch.stack((cmd, cmd), -1))
-        u0 = _uniform(g, c.initial_surge, shape, dev)
-        r0 = _uniform(g, c.initial_yaw_rate, shape, dev)
+        u0, r0 = draw(7, c.initial_surge), draw(8, c.initial_yaw_rate)
         td.set(("init", "velocity"), torch.stack((u0, torch.zeros_like(u0), r0), -1))
         return td
 
@@ -181,7 +180,7 @@ class DynamicsPerturbation(Transform):
 
     def _reset_env_preprocess(self, tensordict):
         td = _reset_input(self, tensordict)
-        o, shape, dev = self.overrides, td.batch_size, td.device
+        o, shape, dev = self.overrides, td.batch_size, _device(self, td)
 
         def full(x, trailing=()):
             return torch.as_tensor(x, dtype=torch.float32, device=dev).expand(*shape, *trailing).clone()
