@@ -1,0 +1,27 @@
+"""Stage 2: the independent higher-fidelity twin (6-DOF NumPy model, MCU, weather, sensors)."""
+
+from asvrl.envs.twin.gym_env import KingfisherTwinEnv, Scenario, observation_from, run_scenario, torchscript_controller
+from asvrl.envs.twin.sim import (
+    OTTER_ADDED_MASS_RATIOS,
+    KingfisherTwin,
+    MCUConfig,
+    SensorConfig,
+    TwinConfig,
+    TwinState,
+    WeatherConfig,
+)
+
+__all__ = [
+    "KingfisherTwin",
+    "KingfisherTwinEnv",
+    "Scenario",
+    "run_scenario",
+    "observation_from",
+    "torchscript_controller",
+    "TwinConfig",
+    "MCUConfig",
+    "WeatherConfig",
+    "SensorConfig",
+    "TwinState",
+    "OTTER_ADDED_MASS_RATIOS",
+]

@@ -1,0 +1,407 @@
+"""Stage 2: ``KingfisherTwin``, the higher-fidelity single-boat simulator (NumPy).
+
+On top of the 6-DOF hull model (:mod:`.model`): the MCU emulated at its own tick (slew limit,
+command timeout), the bollard-pull thrust table, per-thruster loss of effectiveness, current and
+wind as Ornstein-Uhlenbeck processes, an RTK/IMU sensor model with its own rates and noise, an
+optional localization delay, and payload changes mid-run. Every constant is a config field.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from asvrl.envs.params import HydrostaticParams, VesselParams
+from asvrl.envs.twin.model import HullGeometry, RigidBodyModel, ScalarModel, coriolis, euler_rate, rotation
+
+__all__ = ["MCUConfig", "WeatherConfig", "SensorConfig", "TwinConfig", "KingfisherTwin", "TwinState"]
+
+#: Fossen's added-mass ratios for the Otter USV (a 2 m catamaran), used here scaled by the
+#: Kingfisher's mass and inertia: (X_udot/m, Y_vdot/m, Z_wdot/m, K_pdot/I_x, M_qdot/I_y, N_rdot/I_z).
+OTTER_ADDED_MASS_RATIOS = (0.1, 1.5, 1.0, 0.2, 0.8, 1.7)
+
+
+@dataclass
+class MCUConfig:
+    """The thruster micro-controller: it ticks at ``tick_hz``, slews each command toward its target
+    by at most ``slew_per_s / tick_hz`` per tick, and drops the target to 0 when no command has
+    arrived for more than ``timeout_s``. ``enabled=False`` applies commands at once."""
+
+    enabled: bool = True
+    tick_hz: float = 20.0
+    slew_per_s: float = 1.0
+    timeout_s: float = 0.1
+
+
+@dataclass
+class WeatherConfig:
+    """Current (world-frame water velocity) and wind (wrench) as Ornstein-Uhlenbeck processes.
+
+    Defaults are calibrated so the unactuated boat drifts within the paper's field measurement over
+    7 minutes (surge -0.14 .. 0.29 m/s, sway -0.15 .. 0.06 m/s, yaw -0.15 .. 0.08 rad/s): over six
+    seeds u spans -0.12 .. 0.11, v -0.05 .. 0.04, r -0.05 .. 0.07. The field's asymmetry (more
+    forward surge than sway) suggests weathervaning in wind, which these heading-independent
+    processes do not model; they stay inside the envelope rather than fill it. The weather is
+    updated at the MCU tick (20 Hz), far faster than its correlation times. ``enabled=False`` is
+    calm water.
+
+    Attributes:
+        current_mean: mean water velocity (x, y) [m/s] in the world frame.
+        current_std, current_tau: stationary std [m/s] and correlation time [s] per component.
+        wind_force_std, wind_force_tau: wind force on the hull (world x, y) [N], [s].
+        wind_moment_std, wind_moment_tau: wind yaw moment [N m], [s].
+    """
+
+    enabled: bool = True
+    current_mean: tuple[float, float] = (0.0, 0.0)
+    current_std: float = 0.015
+    current_tau: float = 120.0
+    wind_force_std: float = 0.06
+    wind_force_tau: float = 40.0
+    wind_moment_std: float = 0.15
+    wind_moment_tau: float = 30.0
+
+
+@dataclass
+class SensorConfig:
+    """RTK-GNSS / IMU localization as the boat has it.
+
+    Attributes:
+        enabled: add noise and sample at the sensor rates (else the true state, every step).
+        position_std [m], velocity_std [m/s], attitude_std_deg [deg] (heading, roll, pitch).
+        gnss_rate_hz: position/velocity rate; imu_rate_hz: attitude rate.
+        delay_s: extra localization delay of everything the controller sees [s].
+    """
+
+    enabled: bool = True
+    position_std: float = 0.02
+    velocity_std: float = 0.03
+    attitude_std_deg: float = 0.5
+    gnss_rate_hz: float = 10.0
+    imu_rate_hz: float = 50.0
+    delay_s: float = 0.0
+
+
+@dataclass
+class TwinConfig:
+    """Everything the twin simulates; Kingfisher defaults.
+
+    Attributes:
+        vessel, hydrostatics: the shared parameter dataclasses.
+        physics_dt: RK4 step [s] (100 Hz: 30 steps per period of the 0.29 s roll mode).
+        control_dt: period at which commands arrive [s].
+        added_mass: use M_A from ``added_mass_ratios`` (and its Coriolis C_A if ``fluid_coriolis``).
+        heave_roll_pitch: simulate w, p, q (else the planar subsystem of the same equations).
+        cog_height: CG height above the design waterline [m] (the public model puts the CoM at
+            base_link, 0.22 m above the keel, i.e. 0.114 m above the waterline).
+        thruster_depth: thrust line below the waterline [m].
+        loss_of_effectiveness: (left, right) fraction lost, applied to the commands the MCU gets.
+        mcu, weather, sensors: sub-configs. seed: random seed of weather and sensor noise.
+    """
+
+    vessel: VesselParams = field(default_factory=VesselParams)
+    hydrostatics: HydrostaticParams = field(default_factory=HydrostaticParams)
+    physics_dt: float = 0.01
+    control_dt: float = 0.1
+    added_mass: bool = True
+    added_mass_ratios: tuple[float, ...] = OTTER_ADDED_MASS_RATIOS
+    fluid_coriolis: bool = True
+    heave_roll_pitch: bool = True
+    cog_height: float = 0.114
+    thruster_depth: float = 0.10
+    loss_of_effectiveness: tuple[float, float] = (0.0, 0.0)
+    mcu: MCUConfig = field(default_factory=MCUConfig)
+    weather: WeatherConfig = field(default_factory=WeatherConfig)
+    sensors: SensorConfig = field(default_factory=SensorConfig)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.physics_dt <= 0 or self.control_dt <= 0:
+            raise ValueError("physics_dt and control_dt must be positive")
+        k = self.control_dt / self.physics_dt
+        if abs(k - round(k)) > 1e-9:
+            raise ValueError(f"control_dt {self.control_dt} must be a multiple of physics_dt {self.physics_dt}")
+        if any(not 0 <= a <= 1 for a in self.loss_of_effectiveness):
+            raise ValueError("loss_of_effectiveness entries must be in [0, 1]")
+
+    @classmethod
+    def planar_reference(cls, **kw) -> TwinConfig:
+        """Everything beyond stage 1 switched off: no added mass or fluid Coriolis, planar,
+        no MCU, calm water, perfect sensors. Its trajectories should match stage 1's."""
+        return cls(added_mass=False, fluid_coriolis=False, heave_roll_pitch=False, mcu=MCUConfig(enabled=False),
+                   weather=WeatherConfig(enabled=False), sensors=SensorConfig(enabled=False), **kw)  # fmt: skip
+
+
+@dataclass
+class TwinState:
+    """True state: ``eta`` (x, y, z, phi, theta, psi) world, ``nu`` (u, v, w, p, q, r) body, time."""
+
+    eta: np.ndarray
+    nu: np.ndarray
+    t: float = 0.0
+
+
+class KingfisherTwin:
+    """The stage-2 simulator of one boat.
+
+    ``step(command)`` advances one control period with the command (left, right) in [-1, 1]
+    arriving at the MCU now; ``command=None`` sends nothing (the MCU times out). ``measured()``
+    is what the localization gives the controller, ``state`` the truth.
+
+    Examples:
+        >>> twin = KingfisherTwin(TwinConfig(weather=WeatherConfig(enabled=False)))
+        >>> twin.reset(pose=(0, 0, 0), velocity=(0.5, 0, 0))
+        >>> for _ in range(50):
+        ...     twin.step((0.6, 0.6))
+        >>> twin.state.nu[0]  # surge speed [m/s]
+    """
+
+    _PLANAR = np.array([0, 1, 5])
+
+    def __init__(self, config: TwinConfig | None = None):
+        self.cfg = config if config is not None else TwinConfig()
+        c, v, h = self.cfg, self.cfg.vessel, self.cfg.hydrostatics
+        self.keel_depth = v.mass / (h.water_density * h.waterplane_area)
+        self.hull = HullGeometry(h.hull_length, h.hull_width, h.waterplane_area, h.max_draught)
+        self._table = np.asarray(v.thrusters.table, dtype=float)
+        self._grid = np.linspace(-1.0, 1.0, len(self._table))
+        self._thr_pos = np.array([[x, y, -c.thruster_depth] for x, y in v.thrusters.positions])
+        self._n_sub = int(round(c.control_dt / c.physics_dt))
+        self.model = self._build_model(v.mass, v.cog, None)
+        self.reset()
+
+    # ---------------------------------------------------------------- construction
+    def _build_model(self, mass: float, cog, drag_scale) -> RigidBodyModel:
+        c, v, h = self.cfg, self.cfg.vessel, self.cfg.hydrostatics
+        inertia = (v.ixx, v.iyy, v.izz)
+        ratios = np.asarray(c.added_mass_ratios) if c.added_mass else np.zeros(6)
+        added = ratios * np.array([mass, mass, mass, *inertia])
+        d_lin, d_quad = np.asarray(v.linear_damping, float), np.asarray(v.quadratic_damping, float)
+        if drag_scale is not None:
+            d_lin, d_quad = d_lin * drag_scale, d_quad * drag_scale
+        r_g = (cog[0], cog[1], c.cog_height)
+        model = RigidBodyModel(mass, inertia, r_g, added, d_lin, d_quad, self.hull, h.water_density, h.gravity,
+                               self.keel_depth)  # fmt: skip
+        self._fast = ScalarModel(model, c.fluid_coriolis and c.added_mass)
+        return model
+
+    def set_payload(self, mass: float | None = None, cog_xy=None, drag_scale=None) -> None:
+        """Changes mass, CG (x, y) or drag (a factor on the damping vectors, or a 6-vector) mid-run.
+
+        The equilibrium draught follows from the live buoyancy: a heavier boat sinks deeper.
+        """
+        m = self.model.mass if mass is None else float(mass)
+        if m <= 0:
+            raise ValueError(f"mass must be positive, got {m}")
+        cog = self.model.cog[:2] if cog_xy is None else np.asarray(cog_xy, float)
+        self._drag_scale = self._drag_scale if drag_scale is None else np.broadcast_to(np.asarray(drag_scale, float), (6,))
+        # keep the hull geometry (keel depth is a property of the hull, not of the load)
+        self.model = self._build_model(m, cog, self._drag_scale)
+
+    # ---------------------------------------------------------------- reset
+    def reset(self, pose=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0), command=(0.0, 0.0), seed: int | None = None,
+              settle: bool = True) -> None:  # fmt: skip
+        """Starts at planar ``pose`` (x, y, psi) and ``velocity`` (u, v, r), MCU output ``command``.
+
+        With ``settle`` the hull starts at its hydrostatic equilibrium (no transient bob).
+        """
+        c = self.cfg
+        self.rng = np.random.default_rng(c.seed if seed is None else seed)
+        self._drag_scale = None
+        if getattr(self, "model", None) is None or self.model.mass != c.vessel.mass:
+            self.model = self._build_model(c.vessel.mass, c.vessel.cog, None)
+        x, y, psi = (float(a) for a in pose)
+        u, v, r = (float(a) for a in velocity)
+        self.state = TwinState(np.array([x, y, 0.0, 0.0, 0.0, psi]), np.array([u, v, 0.0, 0.0, 0.0, r]), 0.0)
+        if settle and c.heave_roll_pitch:
+            self.state.eta[2] = self._equilibrium_heave()
+        self.mcu_output = np.asarray(command, dtype=float).copy()
+        self.mcu_target = self.mcu_output.copy()
+        self._last_cmd_t = 0.0
+        self._next_tick = 0.0
+        self.current = np.array(c.weather.current_mean, dtype=float) if c.weather.enabled else np.zeros(2)
+        self.wind = np.zeros(3)
+        if c.weather.enabled:
+            w = c.weather
+            self.current = self.current + self.rng.normal(0.0, w.current_std, 2)
+            self.wind = self.rng.normal(0.0, 1.0, 3) * np.array([w.wind_force_std, w.wind_force_std, w.wind_moment_std])
+        self.thrust = np.zeros(2)
+        self._thrust_wrench()
+        self._meas = self._sense_now()
+        self._meas_hist: deque = deque()
+        self._next_gnss = self._next_imu = 0.0
+        self._push_measurement()
+
+    def _equilibrium_heave(self) -> float:
+        """Heave z where buoyancy balances weight for the level hull (solved on the prisms)."""
+        m = self.model
+        area = m.prism_area * len(m.prism_xy)
+        h = m.mass / (m.rho * area)  # immersion at the keel
+        return self.keel_depth - h
+
+    # ---------------------------------------------------------------- actuation
+    def thrust_from_command(self, command: np.ndarray) -> np.ndarray:
+        """Bollard-pull table lookup (np.interp, saturating at the ends)."""
+        return np.interp(np.clip(command, -1.0, 1.0), self._grid, self._table)
+
+    def _mcu_tick(self, t: float) -> None:
+        mc = self.cfg.mcu
+        if t - self._last_cmd_t > mc.timeout_s + 1e-9:
+            self.mcu_target = np.zeros(2)
+        step = mc.slew_per_s / mc.tick_hz
+        self.mcu_output = self.mcu_output + np.clip(self.mcu_target - self.mcu_output, -step, step)
+
+    def _thrust_wrench(self) -> None:
+        """Body wrench of the two thrusters for the current MCU output (constant between ticks)."""
+        thrust = self.thrust_from_command(self.mcu_output)
+        self.thrust = thrust
+        f = np.zeros(6)
+        for k in range(2):
+            force = np.array([thrust[k], 0.0, 0.0])
+            f[:3] += force
+            f[3:] += np.cross(self._thr_pos[k], force)
+        self._tau_thr = tuple(float(x) for x in f)
+
+    def _tau(self) -> tuple:
+        """Thrusters plus wind; the wind force is horizontal, rotated into body axes by the yaw."""
+        t = self._tau_thr
+        if not self.cfg.weather.enabled:
+            return t
+        psi = self.state.eta[5]
+        c, s = math.cos(psi), math.sin(psi)
+        fx, fy, mz = self.wind
+        return (t[0] + c * fx + s * fy, t[1] - s * fx + c * fy, t[2], t[3], t[4], t[5] + mz)
+
+    # ---------------------------------------------------------------- dynamics
+    def _deriv(self, eta: np.ndarray, nu: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        c, m = self.cfg, self.model
+        r_nb = rotation(eta[3], eta[4], eta[5])
+        nu_c = np.zeros(6)
+        if c.weather.enabled:
+            nu_c[:3] = r_nb.T @ np.array([self.current[0], self.current[1], 0.0])
+        nu_r = nu - nu_c
+        rhs = tau + m.hydrostatics(eta[2], r_nb) - coriolis(m.m_rb, nu) - m.damping(nu_r)
+        if c.fluid_coriolis and c.added_mass:
+            rhs = rhs - coriolis(m.m_a, nu_r)
+        if c.heave_roll_pitch:
+            nu_dot = m.m_inv @ rhs
+        else:
+            idx = self._PLANAR
+            mm = (m.m_rb + m.m_a)[np.ix_(idx, idx)]
+            nu_dot = np.zeros(6)
+            nu_dot[idx] = np.linalg.solve(mm, rhs[idx])
+        eta_dot = np.concatenate((r_nb @ nu[:3], euler_rate(eta[3], eta[4]) @ nu[3:]))
+        if not c.heave_roll_pitch:
+            eta_dot[2:5] = 0.0
+        return eta_dot, nu_dot
+
+    def _rk4(self, dt: float) -> None:
+        s, tau = self.state, self._tau()
+        if not self.cfg.heave_roll_pitch:  # planar subsystem: matrix form (reference path)
+            e0, n0, tv = s.eta, s.nu, np.asarray(tau)
+            k1e, k1n = self._deriv(e0, n0, tv)
+            k2e, k2n = self._deriv(e0 + 0.5 * dt * k1e, n0 + 0.5 * dt * k1n, tv)
+            k3e, k3n = self._deriv(e0 + 0.5 * dt * k2e, n0 + 0.5 * dt * k2n, tv)
+            k4e, k4n = self._deriv(e0 + dt * k3e, n0 + dt * k3n, tv)
+            s.eta = e0 + dt / 6.0 * (k1e + 2 * k2e + 2 * k3e + k4e)
+            s.nu = n0 + dt / 6.0 * (k1n + 2 * k2n + 2 * k3n + k4n)
+        else:
+            f, cur = self._fast.derivative, (float(self.current[0]), float(self.current[1]))
+            e0, n0 = tuple(s.eta.tolist()), tuple(s.nu.tolist())
+            k1e, k1n = f(e0, n0, tau, cur)
+            h = 0.5 * dt
+            k2e, k2n = f(tuple(a + h * b for a, b in zip(e0, k1e)), tuple(a + h * b for a, b in zip(n0, k1n)), tau, cur)
+            k3e, k3n = f(tuple(a + h * b for a, b in zip(e0, k2e)), tuple(a + h * b for a, b in zip(n0, k2n)), tau, cur)
+            k4e, k4n = f(tuple(a + dt * b for a, b in zip(e0, k3e)), tuple(a + dt * b for a, b in zip(n0, k3n)), tau, cur)
+            w = dt / 6.0
+            s.eta = np.array([a + w * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(e0, k1e, k2e, k3e, k4e)])
+            s.nu = np.array([a + w * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(n0, k1n, k2n, k3n, k4n)])
+        s.eta[5] = math.atan2(math.sin(s.eta[5]), math.cos(s.eta[5]))
+
+    def _weather_step(self, dt: float) -> None:
+        w = self.cfg.weather
+        if not w.enabled:
+            return
+
+        def ou(x, mean, std, tau):
+            a = math.exp(-dt / tau)
+            return mean + a * (x - mean) + std * math.sqrt(1 - a * a) * self.rng.normal(size=np.shape(x))
+
+        self.current = ou(self.current, np.asarray(w.current_mean), w.current_std, w.current_tau)
+        self.wind[:2] = ou(self.wind[:2], 0.0, w.wind_force_std, w.wind_force_tau)
+        self.wind[2] = ou(self.wind[2], 0.0, w.wind_moment_std, w.wind_moment_tau)
+
+    def step(self, command=None) -> None:
+        """One control period: the command reaches the MCU now, then physics at ``physics_dt``."""
+        c = self.cfg
+        s = self.state
+        if command is not None:
+            cmd = np.clip(np.asarray(command, dtype=float), -1.0, 1.0)
+            cmd = cmd * (1.0 - np.asarray(c.loss_of_effectiveness))
+            self._last_cmd_t = s.t
+            if c.mcu.enabled:
+                self.mcu_target = cmd
+            else:
+                self.mcu_output = cmd
+        for _ in range(self._n_sub):
+            if s.t + 1e-9 >= self._next_tick:  # MCU tick: slew, and the slow weather update
+                if c.mcu.enabled:
+                    self._mcu_tick(s.t)
+                self._thrust_wrench()
+                self._weather_step(1.0 / c.mcu.tick_hz)
+                self._next_tick += 1.0 / c.mcu.tick_hz
+            elif not c.mcu.enabled and command is not None and s.t == self._last_cmd_t:
+                self._thrust_wrench()  # without an MCU the new command acts at once
+            self._rk4(c.physics_dt)
+            s.t += c.physics_dt
+            self._push_measurement()
+
+    # ---------------------------------------------------------------- sensing
+    def _sense_now(self, full: bool = False) -> dict:
+        s = self.state
+        return {"t": s.t, "position": s.eta[:3].copy(), "attitude": s.eta[3:].copy(), "velocity": s.nu.copy()}
+
+    def _push_measurement(self) -> None:
+        """Samples the sensors that are due (GNSS: position, velocity; IMU: attitude, rates)."""
+        sc, st, t = self.cfg.sensors, self.state, self.state.t
+        if not sc.enabled:
+            self._meas = self._sense_now()
+            return
+        changed = False
+        if t + 1e-9 >= self._next_gnss:
+            n = self.rng.normal(0.0, 1.0, 5)
+            pos = st.eta[:3].copy()
+            pos[:2] += sc.position_std * n[:2]
+            vel = self._meas["velocity"].copy()
+            vel[:3] = st.nu[:3] + sc.velocity_std * n[2:]
+            self._meas = {**self._meas, "t": t, "position": pos, "velocity": vel}
+            self._next_gnss += 1.0 / sc.gnss_rate_hz
+            changed = True
+        if t + 1e-9 >= self._next_imu:
+            att = st.eta[3:] + math.radians(sc.attitude_std_deg) * self.rng.normal(0.0, 1.0, 3)
+            vel = self._meas["velocity"].copy()
+            vel[3:] = st.nu[3:]
+            self._meas = {**self._meas, "attitude": att, "velocity": vel}
+            self._next_imu += 1.0 / sc.imu_rate_hz
+            changed = True
+        if changed and sc.delay_s > 0:
+            self._meas_hist.append((t, self._meas))
+            while len(self._meas_hist) > 1 and t - self._meas_hist[1][0] >= sc.delay_s - 1e-9:
+                self._meas_hist.popleft()
+
+    def measured(self) -> dict:
+        """The localization as the controller sees it (``delay_s`` old): ``pose`` (x, y, psi),
+        ``velocity`` (u, v, r), ``attitude`` (phi, theta, psi), ``position`` (x, y, z), ``t``."""
+        delayed = self.cfg.sensors.enabled and self.cfg.sensors.delay_s > 0 and self._meas_hist
+        m = self._meas_hist[0][1] if delayed else self._meas
+        return {
+            "t": m["t"],
+            "pose": np.array([m["position"][0], m["position"][1], m["attitude"][2]]),
+            "velocity": np.array([m["velocity"][0], m["velocity"][1], m["velocity"][5]]),
+            "attitude": m["attitude"].copy(),
+            "position": m["position"].copy(),
+        }
+

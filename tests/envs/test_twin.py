@@ -1,0 +1,218 @@
+"""Stage-2 twin: closed forms, stage-1 agreement with the extras off, MCU, drift, interfaces."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from gymnasium.utils.env_checker import check_env
+
+from asvrl.envs import ASVEnv, VesselParams
+from asvrl.envs.twin import (
+    KingfisherTwin,
+    KingfisherTwinEnv,
+    MCUConfig,
+    Scenario,
+    SensorConfig,
+    TwinConfig,
+    WeatherConfig,
+    run_scenario,
+)
+from asvrl.envs.twin.model import ScalarModel, coriolis, rotation
+
+CALM = dict(weather=WeatherConfig(enabled=False), sensors=SensorConfig(enabled=False))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_planar_reference_matches_stage1(seed):
+    rng = np.random.default_rng(seed)
+    cmds = np.clip(np.cumsum(rng.normal(0, 0.15, (300, 2)), 0), -1, 1)  # 30 s
+    twin = KingfisherTwin(TwinConfig.planar_reference())
+    twin.reset(pose=(0, 0, 0.3), velocity=(0.2, 0, 0))
+    env = ASVEnv(num_envs=1, seed=0)
+    env.set_reset_state(pose=torch.tensor([[0.0, 0.0, 0.3]]), velocity=torch.tensor([[0.2, 0.0, 0.0]]))
+    td = env.reset()
+    err = []
+    for c in cmds:
+        twin.step(c)
+        td["action"] = torch.tensor(c, dtype=torch.float32).view(1, 2)
+        td = env.step(td)["next"]
+        err.append(np.hypot(*(twin.state.eta[:2] - td["pose"][0, :2].numpy())))
+    assert max(err) < 0.05
+
+
+def test_scalar_model_equals_matrix_form():
+    twin = KingfisherTwin(TwinConfig())
+    m = twin.model
+    fast = ScalarModel(m, True)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        eta = np.concatenate((rng.normal(0, 2, 2), rng.normal(0, 0.02, 1), rng.normal(0, 0.1, 2), rng.normal(0, 2, 1)))
+        nu, tau, cur = rng.normal(0, 0.5, 6), rng.normal(0, 5, 6), rng.normal(0, 0.1, 2)
+        r = rotation(*eta[3:])
+        nu_r = nu.copy()
+        nu_r[:3] -= r.T @ np.array([*cur, 0.0])
+        ref = m.m_inv @ (tau + m.hydrostatics(eta[2], r) - coriolis(m.m_rb, nu) - coriolis(m.m_a, nu_r) - m.damping(nu_r))
+        _, nd = fast.derivative(tuple(eta), tuple(nu), tuple(tau), tuple(cur))
+        np.testing.assert_allclose(nd, ref, atol=1e-10)
+
+
+def test_coriolis_does_no_work():
+    twin = KingfisherTwin(TwinConfig())
+    nu = np.random.default_rng(1).normal(size=6)
+    for m in (twin.model.m_rb, twin.model.m_a):
+        assert abs(nu @ coriolis(m, nu)) < 1e-10
+
+
+def test_full_thrust_steady_surge_speed():
+    twin = KingfisherTwin(TwinConfig(**CALM))
+    twin.reset()
+    for _ in range(300):
+        twin.step((1.0, 1.0))
+    expected = math.sqrt(39.0 / VesselParams().quadratic_damping[0])
+    assert twin.state.nu[0] == pytest.approx(expected, rel=0.01)
+
+
+def test_static_draught_from_live_buoyancy():
+    twin = KingfisherTwin(TwinConfig(**CALM))
+    twin.reset(settle=False)
+    twin.state.eta[2] = 0.05  # dropped from 5 cm too high
+    for _ in range(100):
+        twin.step((0.0, 0.0))
+    keel_immersion = twin.keel_depth - twin.state.eta[2]
+    assert twin.keel_depth == pytest.approx(35.0 / (997.0 * 0.33), rel=1e-6)
+    assert keel_immersion == pytest.approx(0.106, abs=0.001)
+    twin.set_payload(mass=41.25)  # the net fills: the boat sinks deeper by dm / (rho A)
+    for _ in range(100):
+        twin.step((0.0, 0.0))
+    assert twin.keel_depth - twin.state.eta[2] == pytest.approx(41.25 / (997.0 * 0.33), abs=0.001)
+
+
+def _period(signal, dt):
+    s = np.asarray(signal) - np.mean(signal[-len(signal) // 4 :])
+    crossings = [i * dt for i in range(1, len(s)) if s[i - 1] < 0 <= s[i]]
+    return np.diff(crossings).mean()
+
+
+@pytest.mark.parametrize("mode", ["heave", "roll", "pitch"])
+def test_small_amplitude_periods_match_linear_hydrostatics(mode):
+    cfg = TwinConfig(cog_height=0.0, mcu=MCUConfig(enabled=False), physics_dt=0.002, control_dt=0.002, **CALM)
+    twin = KingfisherTwin(cfg)
+    twin.reset()
+    m, h = twin.model, cfg.hydrostatics
+    rho_g, d0 = h.water_density * h.gravity, twin.keel_depth
+    xy, a = m.prism_xy, m.prism_area
+    idx = {"heave": 2, "roll": 3, "pitch": 4}[mode]
+    twin.state.eta[idx] += {"heave": 0.005, "roll": 0.01, "pitch": 0.01}[mode]
+    trace = []
+    for _ in range(2500):  # 5 s
+        twin.step(None if trace else (0.0, 0.0))
+        trace.append(twin.state.eta[idx])
+    if mode == "heave":
+        k, inertia, c = rho_g * a * len(xy), m.mass + m.m_a[2, 2], m.d_lin[2]
+    else:
+        arm = xy[:, 1] if mode == "roll" else xy[:, 0]
+        k = rho_g * a * (arm**2).sum() - m.mass * h.gravity * d0 / 2  # rho g I - m g (z_G - z_B), z_G = 0
+        i_g = (cfg.vessel.ixx, cfg.vessel.iyy)[idx - 3]
+        inertia, c = i_g + m.m_a[idx, idx], m.d_lin[idx]
+    wn = math.sqrt(k / inertia)
+    zeta = c / (2 * math.sqrt(k * inertia))
+    expected = 2 * math.pi / (wn * math.sqrt(1 - zeta**2))
+    assert _period(trace, 0.002) == pytest.approx(expected, rel=0.03)
+
+
+def test_mcu_slew_and_timeout():
+    twin = KingfisherTwin(TwinConfig(**CALM))
+    twin.reset()
+    outs = []
+    for _ in range(3):  # 0.3 s of +1 commands: ticks at 0, 0.05, ... -> +0.05 each
+        twin.step((1.0, 1.0))
+        outs.append(twin.mcu_output[0])
+    assert outs == pytest.approx([0.10, 0.20, 0.30])
+    twin.step(None)  # no command: the tick at 0.30 still slews up (0.1 s since the last command),
+    assert twin.mcu_output[0] == pytest.approx(0.30)  # the one at 0.35 has timed out: back down
+    twin.step(None)
+    assert twin.mcu_output[0] == pytest.approx(0.20)
+    twin.step((-1.0, -1.0))
+    assert twin.mcu_output[0] == pytest.approx(0.10)
+
+
+def test_loss_of_effectiveness_scales_one_command():
+    twin = KingfisherTwin(TwinConfig(loss_of_effectiveness=(0.0, 0.5), mcu=MCUConfig(enabled=False), **CALM))
+    twin.reset()
+    twin.step((0.8, 0.8))
+    assert twin.mcu_output.tolist() == pytest.approx([0.8, 0.4])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_unactuated_drift_stays_within_the_field_ranges(seed):
+    twin = KingfisherTwin(TwinConfig(sensors=SensorConfig(enabled=False), seed=seed))
+    twin.reset()
+    nu = []
+    for _ in range(4200):  # 7 minutes
+        twin.step(None)
+        nu.append(twin.state.nu.copy())
+    nu = np.array(nu)[300:]  # after the first 30 s
+    u, v, r = nu[:, 0], nu[:, 1], nu[:, 5]
+    assert -0.14 <= u.min() and u.max() <= 0.29
+    assert -0.15 <= v.min() and v.max() <= 0.06
+    assert -0.15 <= r.min() and r.max() <= 0.08
+    assert np.ptp(u) > 0.02 and np.ptp(r) > 0.02  # it does drift
+
+
+def test_camera_attitude_moves_with_the_hull():
+    twin = KingfisherTwin(TwinConfig(**CALM))
+    twin.reset()
+    pitch = []
+    for _ in range(40):  # full thrust below the CG pitches the bow up (negative theta here)
+        twin.step((1.0, 1.0))
+        pitch.append(twin.measured()["attitude"][1])
+    assert min(pitch) < -0.002
+
+
+def test_sensor_noise_and_rates():
+    twin = KingfisherTwin(TwinConfig(weather=WeatherConfig(enabled=False)))
+    twin.reset()
+    errs = []
+    for _ in range(500):
+        twin.step((0.5, 0.5))
+        errs.append(twin.measured()["pose"][:2] - twin.state.eta[:2])
+    e = np.array(errs)
+    assert np.std(e) == pytest.approx(0.02, rel=0.2)
+
+
+def test_localization_delay():
+    cfg = TwinConfig(sensors=SensorConfig(enabled=True, position_std=0.0, velocity_std=0.0, attitude_std_deg=0.0,
+                                          delay_s=0.2), weather=WeatherConfig(enabled=False))  # fmt: skip
+    twin = KingfisherTwin(cfg)
+    twin.reset(velocity=(0.5, 0, 0))
+    xs = []
+    for _ in range(20):
+        twin.step((0.5, 0.5))
+        xs.append(twin.state.eta[0])
+    assert twin.measured()["pose"][0] == pytest.approx(xs[-3], abs=1e-9)
+
+
+def test_gymnasium_checker_and_registration():
+    check_env(KingfisherTwinEnv(), skip_render_check=True)
+    env = gym.make("asvrl/KingfisherTwin-v0").unwrapped
+    obs, info = env.reset(seed=0, options={"pose": (0, 0, 0), "goal": (5.0, 0.0)})
+    assert obs.shape == (8,) and obs[7] == pytest.approx(5.0, abs=0.1)
+    obs, r, term, trunc, info = env.step(np.array([0.5, 0.5], np.float32))
+    assert {"eta", "nu", "measured_pose", "thrust"} <= set(info)
+
+
+def test_run_scenario_with_a_torchscript_policy(tmp_path):
+    from asvrl.deploy import export_controller
+    from asvrl.envs.twin import torchscript_controller
+    from asvrl.training import GaussianActor
+
+    torch.manual_seed(0)
+    policy = export_controller(GaussianActor(), tmp_path / "p.pt")
+    sc = Scenario(duration_s=5.0, goals=[(5.0, 0.0), (5.0, 5.0)], goal_hold_s=2.5,
+                  payload_events=[(2.0, {"mass": 41.25})])  # fmt: skip
+    out = run_scenario(torchscript_controller(policy), sc)
+    assert out["eta"].shape == (51, 6) and out["command"].shape == (51, 2)
+    assert np.allclose(out["goal"][0], [5, 0]) and np.allclose(out["goal"][-1], [5, 5])
+    assert np.all(np.abs(out["command"]) <= 1)
