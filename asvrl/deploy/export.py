@@ -22,16 +22,16 @@ class DeployedPolicy(nn.Module):
     """``obs [..., 8] -> action [..., 2]``: d clipped at ``max_distance`` (as on the boat), the
     mean network, then a clamp to the command range [-1, 1]."""
 
-    def __init__(self, net: nn.Sequential, max_distance: float = 9.0, distance_index: int = 7):
+    def __init__(self, net: nn.Sequential, max_distance: float = 9.0, distance_index: int = 7, obs_dim: int = 8):
         super().__init__()
         self.net = net
         self.max_distance = float(max_distance)
-        self.distance_index = int(distance_index)
+        limit = torch.full((obs_dim,), float("inf"))
+        limit[distance_index] = self.max_distance
+        self.register_buffer("limit", limit)  # one elementwise min clips d and nothing else
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        d = obs[..., self.distance_index : self.distance_index + 1].clamp(max=self.max_distance)
-        x = torch.cat((obs[..., : self.distance_index], d, obs[..., self.distance_index + 1 :]), -1)
-        return self.net(x).clamp(-1.0, 1.0)
+        return self.net(torch.minimum(obs, self.limit)).clamp(-1.0, 1.0)
 
 
 def mean_network_from_state_dict(state: Mapping[str, torch.Tensor]) -> nn.Sequential:
@@ -87,8 +87,10 @@ def export_controller(
     else:
         state = actor
     state = {k: v.detach().cpu().float() for k, v in state.items()}
-    module = DeployedPolicy(mean_network_from_state_dict(state), max_distance).eval()
-    scripted = torch.jit.script(module)
+    net = mean_network_from_state_dict(state)
+    module = DeployedPolicy(net, max_distance, obs_dim=net[0].in_features).eval()
+    # freezing inlines the weights as constants (a few microseconds less per call on one thread)
+    scripted = torch.jit.freeze(torch.jit.script(module))
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     scripted.save(str(path))
     return scripted

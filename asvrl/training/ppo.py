@@ -126,7 +126,8 @@ def train(
             when ``None``).
         resume: continue exactly from ``run_dir/checkpoint.pt``.
         progress: show a tqdm bar with the live return and success rate.
-        callback: called as ``callback(iteration, log_row, actor)`` after every iteration.
+        callback: called as ``callback(iteration, log_row, actor)`` after every iteration; its time is
+            excluded from the logged ``wall_s``.
     """
     from asvrl.transforms import make_env  # training sits above transforms
 
@@ -325,6 +326,8 @@ def train(
                     run / "checkpoint.pt",
                 )
         if callback is not None:
+            t_cb = time.perf_counter()
             callback(it + 1, row, actor)
+            t_start += time.perf_counter() - t_cb  # evaluation callbacks do not count as training time
     bar.close()
     return TrainResult(actor, critic, log, time.perf_counter() - t_start)
