@@ -3,6 +3,7 @@
 from asvrl.evaluation.goals import GoalSet, goal_set, paper_goals
 from asvrl.evaluation.metrics import METRICS, episode_metrics, first_crossing, sim_to_real_gap
 from asvrl.evaluation.stage1 import run_stage1, steady_command
+from asvrl.evaluation.stage2 import run_stage2, run_stage2_trial, twin_config_for
 
 __all__ = [
     "GoalSet",
@@ -14,4 +15,7 @@ __all__ = [
     "sim_to_real_gap",
     "run_stage1",
     "steady_command",
+    "run_stage2",
+    "run_stage2_trial",
+    "twin_config_for",
 ]

@@ -55,6 +55,7 @@ def perceive_targets(
     backprojection_camera: CameraModel | None = None,
     miss_model: bool = False,
     estimate_pose: torch.Tensor | None = None,
+    hull: torch.Tensor | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """One camera frame of planar targets seen from planar poses.
 
@@ -68,6 +69,10 @@ def perceive_targets(
             ``camera``; a pitched copy models a calibration or attitude error).
         miss_model: drop detections with :func:`miss_probability` of the true distance.
         estimate_pose: the pose used to place the detection in the world (default ``pose``).
+        hull: ``[..., 3]`` true heave z [m], roll phi and pitch theta [rad] of the hull at the image
+            time (the stage-2 twin's attitude; ZYX Euler, z up). The camera is fixed to the hull, so
+            the true projection sees the target through the tilted rig, while the back-projection
+            still assumes the calibration's level pose.
 
     Returns:
         ``(estimate [..., 2] world, valid [...], pixel [..., 2])``; ``valid`` is False where the
@@ -76,8 +81,18 @@ def perceive_targets(
     pose64, tg = pose.to(torch.float64), targets.to(torch.float64)
     c, s = torch.cos(pose64[..., 2]), torch.sin(pose64[..., 2])
     dx, dy = tg[..., 0] - pose64[..., 0], tg[..., 1] - pose64[..., 1]
-    body = torch.stack((c * dx + s * dy, -s * dx + c * dy), -1)
-    px, visible = camera.project(body)
+    # target in the yaw-aligned level frame at the boat
+    level = torch.stack((c * dx + s * dy, -s * dx + c * dy, torch.zeros_like(dx)), -1)
+    if hull is not None:
+        h = hull.to(torch.float64)
+        level = level - torch.stack((torch.zeros_like(h[..., 0]), torch.zeros_like(h[..., 0]), h[..., 0]), -1)
+        cf, sf, ct, st = torch.cos(h[..., 1]), torch.sin(h[..., 1]), torch.cos(h[..., 2]), torch.sin(h[..., 2])
+        # body = (Ry(theta) Rx(phi))^T level
+        x1 = ct * level[..., 0] - st * level[..., 2]
+        z1 = st * level[..., 0] + ct * level[..., 2]
+        y1 = level[..., 1]
+        level = torch.stack((x1, cf * y1 + sf * z1, -sf * y1 + cf * z1), -1)
+    px, visible = camera.project(level)
     if radius_px > 0:
         if generator is None:
             raise ValueError("perceive_targets: a generator is needed for pixel noise")

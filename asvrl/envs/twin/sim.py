@@ -180,6 +180,8 @@ class KingfisherTwin:
         ratios = np.asarray(c.added_mass_ratios) if c.added_mass else np.zeros(6)
         added = ratios * np.array([mass, mass, mass, *inertia])
         d_lin, d_quad = np.asarray(v.linear_damping, float), np.asarray(v.quadratic_damping, float)
+        if getattr(self, "_dq_override", None) is not None:
+            d_quad = self._dq_override.copy()
         if drag_scale is not None:
             d_lin, d_quad = d_lin * drag_scale, d_quad * drag_scale
         r_g = (cog[0], cog[1], c.cog_height)
@@ -188,18 +190,28 @@ class KingfisherTwin:
         self._fast = ScalarModel(model, c.fluid_coriolis and c.added_mass)
         return model
 
-    def set_payload(self, mass: float | None = None, cog_xy=None, drag_scale=None) -> None:
-        """Changes mass, CG (x, y) or drag (a factor on the damping vectors, or a 6-vector) mid-run.
+    def set_payload(self, mass: float | None = None, cog_xy=None, drag_scale=None, quadratic_damping=None,
+                    resettle: bool = False) -> None:  # fmt: skip
+        """Changes mass, CG (x, y) or drag mid-run (the net fills).
 
-        The equilibrium draught follows from the live buoyancy: a heavier boat sinks deeper.
+        ``drag_scale`` multiplies both damping vectors (a scalar or a 6-vector);
+        ``quadratic_damping`` replaces D_q (6 entries, ``None`` entries keep their value). The hull
+        is unchanged, so a heavier boat floats deeper (live buoyancy). ``resettle`` puts it at its
+        new equilibrium at once (a load present from the start rather than added).
         """
         m = self.model.mass if mass is None else float(mass)
         if m <= 0:
             raise ValueError(f"mass must be positive, got {m}")
         cog = self.model.cog[:2] if cog_xy is None else np.asarray(cog_xy, float)
-        self._drag_scale = self._drag_scale if drag_scale is None else np.broadcast_to(np.asarray(drag_scale, float), (6,))
-        # keep the hull geometry (keel depth is a property of the hull, not of the load)
+        if drag_scale is not None:
+            self._drag_scale = np.broadcast_to(np.asarray(drag_scale, float), (6,)).copy()
+        if quadratic_damping is not None:
+            base = np.asarray(self.cfg.vessel.quadratic_damping, float)
+            self._dq_override = np.array([b if q is None else float(q) for b, q in zip(base, quadratic_damping)])
         self.model = self._build_model(m, cog, self._drag_scale)
+        if resettle and self.cfg.heave_roll_pitch:
+            self.state.eta[2] = self._equilibrium_heave()
+            self.state.eta[3:5] = 0.0
 
     # ---------------------------------------------------------------- reset
     def reset(self, pose=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0), command=(0.0, 0.0), seed: int | None = None,
@@ -211,8 +223,8 @@ class KingfisherTwin:
         c = self.cfg
         self.rng = np.random.default_rng(c.seed if seed is None else seed)
         self._drag_scale = None
-        if getattr(self, "model", None) is None or self.model.mass != c.vessel.mass:
-            self.model = self._build_model(c.vessel.mass, c.vessel.cog, None)
+        self._dq_override = None
+        self.model = self._build_model(c.vessel.mass, c.vessel.cog, None)
         x, y, psi = (float(a) for a in pose)
         u, v, r = (float(a) for a in velocity)
         self.state = TwinState(np.array([x, y, 0.0, 0.0, 0.0, psi]), np.array([u, v, 0.0, 0.0, 0.0, r]), 0.0)

@@ -1,0 +1,266 @@
+"""The matched 14-condition ablation in both stages: per-trial records, summary, report, figures."""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from asvrl.evaluation.goals import GoalSet, paper_goals
+from asvrl.evaluation.metrics import METRICS, episode_metrics
+from asvrl.evaluation.stage1 import run_stage1
+from asvrl.evaluation.stage2 import run_stage2
+
+__all__ = ["METRIC_COLUMNS", "run_ablation", "summarize", "write_metrics_csv", "write_summary_csv",
+           "load_paper_table", "write_report", "plot_trajectories", "plot_metric_bars", "plot_worst_commands"]  # fmt: skip
+
+#: metrics.csv columns: the design's schema, then the documented variants.
+METRIC_COLUMNS = ["stage", "condition", "goal_range", "goal_bearing_deg", *METRICS, "NE_20Hz", "NE_applied",
+                  "PD_measured", "crossed"]  # fmt: skip
+
+
+def _trial_rows(stage: int, condition: str, goals: GoalSet, trajs: list[dict], success_radius: float) -> list[dict]:
+    rows = []
+    for i, tr in enumerate(trajs):
+        m = tr["metrics"]
+        applied = episode_metrics({**tr, "command": tr["applied_command"]}, success_radius=success_radius)
+        measured = episode_metrics(tr, success_radius=success_radius, distance_key="measured_distance")
+        rows.append({
+            "stage": stage, "condition": condition, "goal_range": goals.ranges[i], "goal_bearing_deg": goals.bearings_deg[i],
+            **{k: float(m[k][0]) for k in METRICS}, "NE_20Hz": float(m["NE_20Hz"][0]), "NE_applied": float(applied["NE"][0]),
+            "PD_measured": float(measured["PD"][0]), "crossed": int(m["crossed"][0]),
+            "_traj": tr,
+        })  # fmt: skip
+    return rows
+
+
+def _split(traj: dict) -> list[dict]:
+    """A batched stage-1 trajectory -> one dict per trial (each truncated to its own first crossing)."""
+    g = traj["pose"].shape[0]
+    out = []
+    for i in range(g):
+        one = {k: (v[i : i + 1] if torch.is_tensor(v) and v.dim() >= 1 and v.shape[0] == g else v) for k, v in traj.items()
+               if k != "metrics"}  # fmt: skip
+        one["metrics"] = episode_metrics(one)
+        n = int(one["metrics"]["steps"][0])
+        for k in ("pose", "command", "applied_command", "perceived_goal", "measured_distance"):
+            one[k] = one[k][:, :n]
+        one["metrics"] = episode_metrics(one)
+        out.append(one)
+    return out
+
+
+def run_ablation(
+    policies: dict[str, Callable],
+    conditions: Sequence[str],
+    goals: GoalSet | None = None,
+    stages: Sequence[int] = (1, 2),
+    seed: int = 0,
+    success_radius: float = 0.15,
+    progress: bool = True,
+    twin_policies: dict[str, Callable] | None = None,
+) -> list[dict]:
+    """Runs every condition on every goal in each stage; one row per (stage, condition, goal).
+
+    Args:
+        policies: ``{"rate_limited": policy, "no_rate_limit": policy}`` (torch modules
+            obs [B, 8] -> action [B, 2], e.g. ``torch.jit.load("policy.pt")``); each condition
+            uses the one its definition names.
+        twin_policies: the same as NumPy callables obs [8] -> command [2] for stage 2 (default:
+            wrappers of ``policies``).
+    """
+    from asvrl.envs.twin import torchscript_controller
+    from asvrl.transforms import CONDITIONS
+
+    goals = goals or paper_goals()
+    twin_policies = twin_policies or {k: torchscript_controller(p) for k, p in policies.items()}
+    rows: list[dict] = []
+    bar = tqdm(total=len(conditions) * len(stages), desc="ablation", disable=not progress)
+    for cond in conditions:
+        kind = CONDITIONS[cond].policy
+        if kind not in policies:
+            raise KeyError(f"condition {cond} needs the {kind!r} policy; given: {list(policies)}")
+        if 1 in stages:
+            traj = run_stage1(policies[kind], cond, goals, seed=seed, success_radius=success_radius)
+            rows += _trial_rows(1, cond, goals, _split(traj), success_radius)
+            bar.update()
+        if 2 in stages:
+            trajs = run_stage2(twin_policies[kind], cond, goals, seed=seed, success_radius=success_radius)
+            rows += _trial_rows(2, cond, goals, trajs, success_radius)
+            bar.update()
+        bar.set_postfix(condition=cond)
+    bar.close()
+    return rows
+
+
+def summarize(rows: list[dict]) -> list[dict]:
+    """Per condition: the stage means (``s1_*``, ``s2_*``) and the matched-trial gap ``gap_*``."""
+    conds = list(dict.fromkeys(r["condition"] for r in rows))
+    out = []
+    for c in conds:
+        s1 = [r for r in rows if r["condition"] == c and r["stage"] == 1]
+        s2 = [r for r in rows if r["condition"] == c and r["stage"] == 2]
+        row = {"experiment": c}
+        for name, rs in (("s1", s1), ("s2", s2)):
+            for k in (*METRICS, "NE_20Hz"):
+                row[f"{name}_{k}"] = float(np.mean([r[k] for r in rs])) if rs else math.nan
+        for k in (*METRICS, "NE_20Hz"):
+            if s1 and s2:
+                pairs = {(r["goal_range"], r["goal_bearing_deg"]): r[k] for r in s2}
+                row[f"gap_{k}"] = float(np.mean([abs(r[k] - pairs[(r["goal_range"], r["goal_bearing_deg"])]) for r in s1]))
+            else:
+                row[f"gap_{k}"] = math.nan
+        out.append(row)
+    return out
+
+
+def write_metrics_csv(rows: list[dict], path: Path) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=METRIC_COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.5f}" if isinstance(v, float) else v) for k, v in r.items() if k in METRIC_COLUMNS})
+
+
+def write_summary_csv(summary: list[dict], path: Path) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(summary[0]))
+        w.writeheader()
+        for r in summary:
+            w.writerow({k: (f"{v:.4f}" if isinstance(v, float) else v) for k, v in r.items()})
+
+
+def load_paper_table(path: str | Path) -> dict[str, dict[str, float]]:
+    """The paper's results table (``table-metrics-results.csv``) by experiment name."""
+    with open(path) as f:
+        return {r["experiment"]: {k: float(v) for k, v in r.items() if k != "experiment"} for r in csv.DictReader(f)}
+
+
+def _fmt(x: float) -> str:
+    return "–" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.2f}"
+
+
+def write_report(summary: list[dict], path: Path, paper: dict | None = None, notes: Sequence[str] = ()) -> None:
+    """Markdown: our stage 1 / stage 2 / gap beside the paper's sim / field / gap, and a reading."""
+    ms = ("NT", "NE", "ER", "FD", "PD", "SR")
+    lines = ["# Robustness ablation: 14 conditions x 15 goals, stage 1 and stage 2", ""]
+    lines += ["NE is the 20 Hz equivalent of the policy's commands (comparable with the paper); stage 1 plays the",
+              "paper's simulation column, stage 2 (the twin, with simulated perception) its field column.", ""]  # fmt: skip
+    head = "| condition | stage | " + " | ".join(ms) + " |"
+    lines += [head, "|" + "---|" * (len(ms) + 2)]
+    for r in summary:
+        c = r["experiment"]
+        for label, pre, ppre in (("ours s1", "s1", "sim"), ("ours s2", "s2", "field"), ("ours gap", "gap", "gap")):
+            vals = [r[f"{pre}_{'NE_20Hz' if m == 'NE' else m}"] for m in ms]
+            lines.append(f"| {c} | {label} | " + " | ".join(_fmt(v) for v in vals) + " |")
+            if paper and c in paper:
+                pv = [paper[c][f"{ppre}_{m}"] for m in ms]
+                lines.append(f"| | paper {ppre} | " + " | ".join(_fmt(v) for v in pv) + " |")
+                diff = [a - b for a, b in zip(vals, pv)]
+                lines.append("| | difference | " + " | ".join(("+" if d >= 0 else "") + _fmt(d) for d in diff) + " |")
+    lines += ["", "## Automatic reading", ""]
+    base = next((r for r in summary if r["experiment"].startswith("01")), None)
+    if base is not None:
+        for stage, pre in (("stage 1", "s1"), ("stage 2", "s2")):
+            worst = {}
+            for m, sign in (("NT", 1), ("NE_20Hz", 1), ("ER", 1), ("FD", 1), ("PD", 1), ("SR", -1)):
+                deltas = [(sign * (r[f"{pre}_{m}"] - base[f"{pre}_{m}"]), r["experiment"]) for r in summary]
+                d, c = max(deltas)
+                worst[m] = (c, d)
+            lines.append(f"- {stage}: most degraded per metric (vs 01-Ideal): "
+                         + "; ".join(f"**{m}** {c} ({'+' if d >= 0 else ''}{d:.2f})" for m, (c, d) in worst.items()))  # fmt: skip
+            fails = [r["experiment"] for r in summary if r[f"{pre}_SR"] < 1.0]
+            lines.append(f"- {stage}: success below 1.0 in: {', '.join(fails) if fails else 'none'}")
+    lines += ["", *notes]
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def plot_trajectories(rows: list[dict], path: Path, stage: int) -> None:
+    """Paths up to the first crossing, one panel per condition (like the paper's path figure)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    conds = list(dict.fromkeys(r["condition"] for r in rows if r["stage"] == stage))
+    cols = 5
+    nrow = math.ceil(len(conds) / cols)
+    fig, axes = plt.subplots(nrow, cols, figsize=(3.2 * cols, 3.0 * nrow), squeeze=False)
+    for ax, c in zip(axes.flat, conds):
+        for r in rows:
+            if r["stage"] != stage or r["condition"] != c:
+                continue
+            tr = r["_traj"]
+            n = int(tr["metrics"]["steps"][0])
+            p = tr["pose"][0, :n].numpy()
+            start = p[0]
+            cs, sn = math.cos(-start[2]), math.sin(-start[2])
+            rel = (p[:, :2] - start[:2]) @ np.array([[cs, sn], [-sn, cs]])
+            g = (tr["goal"][0].numpy() - start[:2]) @ np.array([[cs, sn], [-sn, cs]])
+            ax.plot(rel[:, 0], rel[:, 1], lw=1, color="tab:red" if r["SR"] < 1 else "tab:blue")
+            ax.plot(*g, "kx", ms=4)
+        ax.set_title(c, fontsize=9)
+        ax.set_aspect("equal")
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[len(conds):]:
+        ax.axis("off")
+    fig.suptitle(f"Stage {stage}: first approaches (red: miss)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_metric_bars(summary: list[dict], path: Path, paper: dict | None = None) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ms = ("NT", "NE", "ER", "FD", "PD", "SR")
+    names = [r["experiment"] for r in summary]
+    x = np.arange(len(names))
+    fig, axes = plt.subplots(len(ms), 1, figsize=(12, 2.1 * len(ms)), sharex=True)
+    for ax, m in zip(axes, ms):
+        key = "NE_20Hz" if m == "NE" else m
+        ax.bar(x - 0.3, [r[f"s1_{key}"] for r in summary], 0.2, label="ours stage 1")
+        ax.bar(x - 0.1, [r[f"s2_{key}"] for r in summary], 0.2, label="ours stage 2")
+        if paper:
+            ax.bar(x + 0.1, [paper.get(n, {}).get(f"sim_{m}", np.nan) for n in names], 0.2, label="paper sim")
+            ax.bar(x + 0.3, [paper.get(n, {}).get(f"field_{m}", np.nan) for n in names], 0.2, label="paper field")
+        ax.set_ylabel(m)
+    axes[0].legend(ncol=4, fontsize=8)
+    axes[-1].set_xticks(x, names, rotation=45, ha="right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_worst_commands(rows: list[dict], path: Path) -> dict:
+    """Thruster commands of the worst trial (largest excess rotation); returns that row."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    worst = max(rows, key=lambda r: r["ER"])
+    tr = worst["_traj"]
+    n = int(tr["metrics"]["steps"][0])
+    t = np.arange(n) * tr["dt"]
+    fig, ax = plt.subplots(figsize=(8, 3))
+    ax.plot(t, tr["command"][0, :n, 0].numpy(), label="left (policy)")
+    ax.plot(t, tr["command"][0, :n, 1].numpy(), label="right (policy)")
+    ax.plot(t, tr["applied_command"][0, :n, 1].numpy(), "--", label="right (applied)")
+    ax.set_xlabel("time since goal [s]")
+    ax.set_ylabel("command")
+    ax.set_title(f"Worst trial: stage {worst['stage']} {worst['condition']} {worst['goal_range']:g} m "
+                 f"{worst['goal_bearing_deg']:+g} deg (ER {worst['ER']:.2f} rad)")  # fmt: skip
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return worst

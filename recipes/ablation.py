@@ -1,0 +1,90 @@
+"""The paper's robustness ablation: 14 conditions x 15 goals, in stage 1 and stage 2.
+
+    python recipes/ablation.py --policy runs/main/rate_limited/policy.pt \
+        --policy-norate runs/main/no_rate_limit/policy.pt --out runs/main/ablation
+
+Writes ``metrics.csv`` (one row per stage, condition, goal), ``summary.csv`` (per-condition means
+of each stage and the matched gap, like the paper's table), ``report.md`` (beside the paper's
+numbers, with an automatic reading), and figures: ``trajectories_stage1.png``,
+``trajectories_stage2.png``, ``metrics.png``, ``worst_commands.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import torch
+
+from asvrl.evaluation import paper_goals
+from asvrl.evaluation.ablation import (
+    load_paper_table,
+    plot_metric_bars,
+    plot_trajectories,
+    plot_worst_commands,
+    run_ablation,
+    summarize,
+    write_metrics_csv,
+    write_report,
+    write_summary_csv,
+)
+from asvrl.transforms import PAPER_CONDITIONS
+
+PAPER_TABLE = Path(__file__).resolve().parent.parent / "asvrl" / "evaluation" / "data" / "paper_table_metrics.csv"
+
+NOTES = [
+    "## How the numbers are made",
+    "",
+    "- Trials start at 0.5 m/s: in stage 1 in that steady state; in stage 2 after a run-up that holds it",
+    "  within 0.05 m/s for 2 s (the authors' harness). Metrics stop at the first crossing of the line through",
+    "  the goal orthogonal to the start-goal segment; a trial that never crosses is a failure.",
+    "- NE sums the policy's commands; the report shows its 20 Hz equivalent (2x the 10 Hz sum, the rate of the",
+    "  authors' command stream). `metrics.csv` also has NE at 10 Hz and `NE_applied` (after loss of effectiveness).",
+    "- PD uses the true distance; `PD_measured` uses the distance the policy saw.",
+    "- Stage 2 receives every goal through simulated perception (2 Hz, 100 ms delay, the condition's pixel",
+    "  noise, the hull's live attitude), with sensor noise, current and wind, the MCU at 20 Hz.",
+]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", required=True, help="policy.pt trained with the rate limiter")
+    ap.add_argument("--policy-norate", help="policy.pt trained without it (conditions 03, 04)")
+    ap.add_argument("--out", default="runs/ablation")
+    ap.add_argument("--conditions", nargs="+", default=list(PAPER_CONDITIONS))
+    ap.add_argument("--stages", nargs="+", type=int, default=[1, 2])
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--success-radius", type=float, default=0.15)
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(1)  # single-boat work: one thread is fastest
+
+    policies = {"rate_limited": torch.jit.load(args.policy)}
+    if args.policy_norate:
+        policies["no_rate_limit"] = torch.jit.load(args.policy_norate)
+    conditions = [c for c in args.conditions if args.policy_norate or c not in ("03-NoRateLim", "04-LDandNRL")]
+    t0 = time.perf_counter()
+    rows = run_ablation(policies, conditions, paper_goals(), stages=args.stages, seed=args.seed,
+                        success_radius=args.success_radius, progress=not args.no_progress)  # fmt: skip
+    summary = summarize(rows)
+    paper = load_paper_table(PAPER_TABLE)
+    write_metrics_csv(rows, out / "metrics.csv")
+    write_summary_csv(summary, out / "summary.csv")
+    for s in args.stages:
+        plot_trajectories(rows, out / f"trajectories_stage{s}.png", s)
+    plot_metric_bars(summary, out / "metrics.png", paper)
+    worst = plot_worst_commands(rows, out / "worst_commands.png")
+    wall = time.perf_counter() - t0
+    notes = [*NOTES, "", f"Run: {len(rows)} trials in {wall:.0f} s; worst trial (largest ER): stage {worst['stage']} "
+             f"{worst['condition']} {worst['goal_range']:g} m {worst['goal_bearing_deg']:+g} deg."]  # fmt: skip
+    write_report(summary, out / "report.md", paper, notes)
+    (out / "config.json").write_text(json.dumps(vars(args), indent=2))
+    print(f"{len(rows)} trials in {wall:.0f} s -> {out}")
+
+
+if __name__ == "__main__":
+    main()
