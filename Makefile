@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/python recipes/demo.py
+	$(VENV)/bin/python recipes/main.py
 
 test: $(STAMP)
 	$(VENV)/bin/python -m pytest

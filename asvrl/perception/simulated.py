@@ -12,35 +12,14 @@ The projection is :func:`asvrl.perception.projection.perceive_targets`, shared w
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-
 import numpy as np
 import torch
 
 from asvrl.perception.camera import CameraModel, pitched
+from asvrl.perception.detection import Detection
 from asvrl.perception.projection import NOISE_MODES, perceive_targets
 
-__all__ = ["Detection", "SimulatedPerception"]
-
-
-@dataclass(frozen=True)
-class Detection:
-    """One detected target.
-
-    Attributes:
-        target: index of the programmed target (simulation ground truth; -1 for real detections).
-        world: estimated world position (x, y) [m].
-        pixel: image position (u, v) [px] (after noise).
-        stamp: image time [s]; available: when the pipeline delivers it [s].
-        score: detector confidence (1 for simulated detections).
-    """
-
-    target: int
-    world: tuple[float, float]
-    pixel: tuple[float, float]
-    stamp: float
-    available: float
-    score: float = 1.0
+__all__ = ["SimulatedPerception"]
 
 
 class SimulatedPerception:
@@ -91,8 +70,8 @@ class SimulatedPerception:
         rng = torch.hypot(tg[:, 0] - pose[:, 0], tg[:, 1] - pose[:, 1])
         valid = valid & (rng <= self.max_range)
         out = [
-            Detection(i, (float(world[i, 0]), float(world[i, 1])), (float(px[i, 0]), float(px[i, 1])), t,
-                      t + self.processing_delay)  # fmt: skip
+            Detection(pixel=(float(px[i, 0]), float(px[i, 1])), stamp=t, world=(float(world[i, 0]), float(world[i, 1])),
+                      target=i, available=t + self.processing_delay)  # fmt: skip
             for i in range(k)
             if bool(valid[i])
         ]

@@ -1,0 +1,60 @@
+"""The main job (``make demo``): train -> export -> evaluate -> report, on embedded defaults.
+
+1. trains the rate-limited policy and the policy without the rate limiter (PPO, 4096 envs;
+   120 iterations by default, ``--full`` for the paper's 200), each exported as TorchScript and
+   checked on the 15 paper goals in stage 1;
+2. runs the 14-condition ablation in stage 1 and stage 2 with both policies;
+3. writes ``runs/main/REPORT.md`` with the training figures and the ablation table.
+
+    python recipes/main.py [--out runs/main] [--full] [--iterations N] [--dr authors|paper] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def run(*args: str) -> None:
+    print("+", " ".join(args), flush=True)
+    subprocess.run([sys.executable, *args], check=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="runs/main")
+    ap.add_argument("--full", action="store_true", help="the paper's 200 iterations")
+    ap.add_argument("--iterations", type=int, default=120)
+    ap.add_argument("--dr", choices=("paper", "authors"), default="authors",
+                    help="domain randomization: the authors' training code (default) or the paper's text")  # fmt: skip
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    out = Path(args.out)
+    iters = "200" if args.full else str(args.iterations)
+    common = ["--iterations", iters, "--dr", args.dr, "--seeds", str(args.seed), "--no-progress"]
+    run(str(HERE / "train_ppo.py"), "--out", str(out / "rate_limited"), *common)
+    run(str(HERE / "train_ppo.py"), "--out", str(out / "no_rate_limit"), "--no-rate-limit", *common)
+    run(str(HERE / "ablation.py"), "--policy", str(out / "rate_limited" / "policy.pt"),
+        "--policy-norate", str(out / "no_rate_limit" / "policy.pt"), "--out", str(out / "ablation"), "--no-progress")  # fmt: skip
+
+    lines = ["# asvrl main run", ""]
+    for name in ("rate_limited", "no_rate_limit"):
+        s = json.loads((out / name / "summary.json").read_text())
+        lines += [f"## Policy `{name}`", "",
+                  f"- {s['env_steps']:,} env steps in {s['wall_s']:.0f} s ({s['env_steps_per_s']:,} steps/s), "
+                  f"final return {s['final_return']:.2f}, episode success {s['final_success']:.3f}",
+                  f"- 15 paper goals in stage 1 (01-Ideal): {s['goals_reached']}/15 within 0.15 m, "
+                  f"largest final distance {s['max_final_distance']:.3f} m",
+                  f"- ![curve]({name}/learning_curve.png)", ""]  # fmt: skip
+    lines += ["## Ablation", "", (out / "ablation" / "report.md").read_text()]
+    (out / "REPORT.md").write_text("\n".join(lines))
+    print(f"report: {out / 'REPORT.md'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,88 @@
+"""A small end-to-end ablation (2 conditions x 3 goals, both stages) with a scripted policy."""
+
+import csv
+import math
+
+import pytest
+import torch
+
+from asvrl.evaluation import goal_set, run_stage1, run_stage2_trial, steady_command
+from asvrl.evaluation.ablation import (
+    METRIC_COLUMNS,
+    load_paper_table,
+    plot_metric_bars,
+    plot_trajectories,
+    plot_worst_commands,
+    run_ablation,
+    summarize,
+    write_metrics_csv,
+    write_report,
+    write_summary_csv,
+)
+
+
+class LineOfSight(torch.nn.Module):
+    """obs -> commands: forward thrust with cos(beta), differential with beta (a stand-in policy)."""
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        beta = torch.atan2(obs[..., 6], obs[..., 5])
+        fwd = 0.45 + 0.2 * obs[..., 5].clamp(min=0.0)
+        turn = 0.6 * torch.tanh(2.0 * beta)
+        return torch.stack((fwd - turn, fwd + turn), -1).clamp(-1.0, 1.0)
+
+
+def test_steady_command_holds_half_a_metre_per_second():
+    c = steady_command(0.5)
+    assert 0.4 < c < 0.5  # 2.16 N per thruster: between the table points 1.5 N (0.4) and 4.75 N (0.5)
+    assert c == pytest.approx(0.4 + 0.1 * (17.257603 * 0.25 / 2 - 1.5) / 3.25)
+    with pytest.raises(ValueError, match="outside the table"):
+        steady_command(3.0)
+
+
+def test_stage1_runner_first_approach():
+    goals = goal_set((3.0,), (-30.0, 0.0, 30.0))
+    res = run_stage1(torch.jit.script(LineOfSight()), "01-Ideal", goals)
+    m = res["metrics"]
+    assert m["crossed"].all() and (m["FD"] < 0.6).all()
+    assert (m["NT"] > 1.0).all()  # 3 m at <= ~1 m/s
+
+
+def test_stage2_trial_records():
+    tr = run_stage2_trial(lambda o: LineOfSight()(torch.as_tensor(o)).numpy(), "07-ThrLoE50", 3.0, 0.0, seed=1)
+    assert tr["pose"].shape[0] == 1 and tr["pose"].shape[-1] == 3
+    # loss of effectiveness shows in the applied right command
+    c, a = tr["command"][0, :-1], tr["applied_command"][0, :-1]
+    torch.testing.assert_close(a[:, 1], 0.5 * c[:, 1].double(), rtol=0, atol=1e-9)
+
+
+def test_small_ablation_writes_every_artifact(tmp_path):
+    goals = goal_set((3.0,), (-15.0, 0.0, 15.0))
+    pol = torch.jit.script(LineOfSight())
+    rows = run_ablation({"rate_limited": pol}, ["01-Ideal", "07-ThrLoE50"], goals, stages=(1, 2), progress=False)
+    assert len(rows) == 2 * 2 * 3
+    summary = summarize(rows)
+    write_metrics_csv(rows, tmp_path / "metrics.csv")
+    write_summary_csv(summary, tmp_path / "summary.csv")
+    paper = load_paper_table(__import__("asvrl.evaluation.ablation", fromlist=["x"]).__file__.replace("ablation.py", "data/paper_table_metrics.csv"))
+    write_report(summary, tmp_path / "report.md", paper)
+    plot_trajectories(rows, tmp_path / "t1.png", 1)
+    plot_metric_bars(summary, tmp_path / "m.png", paper)
+    plot_worst_commands(rows, tmp_path / "w.png")
+    with open(tmp_path / "metrics.csv") as f:
+        reader = csv.DictReader(f)
+        assert reader.fieldnames == METRIC_COLUMNS
+        recs = list(reader)
+    assert {r["stage"] for r in recs} == {"1", "2"} and len(recs) == 12
+    assert list(summary[0])[:3] == ["experiment", "s1_NT", "s1_NE"]
+    # the gap is the mean absolute difference over matched goals
+    ids = [(r["goal_range"], r["goal_bearing_deg"]) for r in rows if r["stage"] == 1 and r["condition"] == "01-Ideal"]
+    s1 = {(r["goal_range"], r["goal_bearing_deg"]): r["NT"] for r in rows if r["stage"] == 1 and r["condition"] == "01-Ideal"}
+    s2 = {(r["goal_range"], r["goal_bearing_deg"]): r["NT"] for r in rows if r["stage"] == 2 and r["condition"] == "01-Ideal"}
+    assert summary[0]["gap_NT"] == pytest.approx(sum(abs(s1[i] - s2[i]) for i in ids) / 3)
+    # loss of effectiveness costs energy
+    ne = {r["experiment"]: r["s1_NE"] for r in summary}
+    assert ne["07-ThrLoE50"] > ne["01-Ideal"]
+    text = (tmp_path / "report.md").read_text()
+    assert "paper sim" in text and "Automatic reading" in text
+    assert all((tmp_path / n).stat().st_size > 0 for n in ("t1.png", "m.png", "w.png"))
+    assert not math.isnan(summary[1]["gap_FD"])
