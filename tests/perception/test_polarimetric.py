@@ -96,7 +96,9 @@ def test_exact_mode_matches_numpy_reference_on_a_varying_scene():
     ours = pol.glare_suppressed(raw, "exact").astype(float)
     ref = numpy_reference_imin(raw)
     inner = (slice(2, -2), slice(2, -2))
-    assert np.abs(ours[inner] - ref[inner]).max() <= 1.0  # rounding only
+    # the only difference is rounding: the four debayered images are integers (as the sensor data)
+    assert np.abs(ours[inner] - ref[inner]).max() <= 1.5
+    assert np.abs(ours[inner] - ref[inner]).mean() < 0.5
     fast = pol.glare_suppressed(raw, "fast").astype(float)
     diff = np.abs(fast[inner] - ours[inner])
     assert diff.max() <= 12 and diff.mean() < 1.5  # the documented fast-mode difference
