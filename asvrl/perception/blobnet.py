@@ -2,7 +2,7 @@
 
 No trained weights can be downloaded here, so the detector path (load -> preprocess -> infer ->
 NMS) is exercised with this small network: on a stride-8 grid, each cell that is a local maximum
-of image mass predicts a box centred on the intensity-weighted centroid of its 24 x 24 window.
+of image mass (intensity above a background floor) predicts a box centred on the intensity-weighted centroid of its 24 x 24 window.
 It finds blobs brighter than the background and of up to ~8 px radius at the network input. It
 is a stand-in for users' own PoTATO-trained YOLO weights, with the same output tensors.
 
@@ -24,7 +24,7 @@ class BlobNet(nn.Module):
     """Input (1, 3, H, W) in [0, 1] -> (1, N, 5 + nc) (YOLOv5) or (1, 4 + nc, N) (YOLOv8)."""
 
     def __init__(self, width: int = 640, height: int = 640, layout: str = "yolov5", threshold: float = 2.0,
-                 box: float = 16.0, nc: int = 1):  # fmt: skip
+                 box: float = 16.0, nc: int = 1, floor: float = 0.1):  # fmt: skip
         super().__init__()
         if layout not in ("yolov5", "yolov8"):
             raise ValueError(f"layout must be 'yolov5' or 'yolov8', got {layout!r}")
@@ -32,10 +32,10 @@ class BlobNet(nn.Module):
                                 indexing="ij")  # fmt: skip
         self.register_buffer("xs", xs.view(1, 1, height, width))
         self.register_buffer("ys", ys.view(1, 1, height, width))
-        self.layout, self.threshold, self.box, self.nc = layout, threshold, box, nc
+        self.layout, self.threshold, self.box, self.nc, self.floor = layout, threshold, box, nc, floor
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        i = x.mean(1, keepdim=True)
+        i = F.relu(x.mean(1, keepdim=True) - self.floor)  # intensity above the background floor
         cell = F.avg_pool2d(i, 8) * 64.0  # mass per 8 x 8 cell
         peak = torch.sigmoid(4.0 * (cell - F.max_pool2d(cell, 3, 1, 1))) * 2.0  # 1 at local maxima
         obj = peak * torch.sigmoid(5.0 * (cell - self.threshold))

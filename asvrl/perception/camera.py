@@ -21,7 +21,7 @@ import numpy as np
 import torch
 import yaml
 
-__all__ = ["CameraModel", "AUTHORS_CALIBRATION", "pitched", "rot_y"]
+__all__ = ["CameraModel", "AUTHORS_CALIBRATION", "pitched", "rot_y", "with_attitude"]
 
 #: The authors' calibration at the 1224 x 1024 extracted resolution (shared/reference/perception.md).
 AUTHORS_CALIBRATION = dict(
@@ -194,8 +194,19 @@ class CameraModel:
         return px.numpy(), vis.numpy()
 
     def backproject_np(self, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        xy, valid = self.backproject(torch.from_numpy(np.asarray(pixels, dtype=np.float64)))
-        return xy.numpy(), valid.numpy()
+        """NumPy back-projection (the fast path for a few detections on the CPU): OpenCV's
+        ``undistortPoints`` iterated to convergence (40 iterations, eps 1e-12: < 1e-10 px here, its
+        default 5 iterations leave up to 0.06 px), then the same ray-plane intersection."""
+        px = np.asarray(pixels, dtype=np.float64)
+        shape = px.shape[:-1]
+        crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-12)
+        xu = cv2.undistortPoints(px.reshape(-1, 1, 2), self.K, np.asarray(self.dist), criteria=crit).reshape(-1, 2)
+        ray = np.column_stack((xu, np.ones(len(xu)))) @ self.R  # R^T ray, row form
+        c = self.center
+        valid = ray[:, 2] < -1e-12
+        lam = -c[2] / np.where(valid, ray[:, 2], -1.0)
+        xy = c[:2] + lam[:, None] * ray[:, :2]
+        return xy.reshape(*shape, 2), valid.reshape(shape)
 
     # ----------------------------------------------------------------- YAML
     @classmethod
@@ -264,3 +275,20 @@ def pitched(camera: CameraModel, angle: float, mode: str = "pure") -> CameraMode
         rv = cv2.Rodrigues(camera.R @ rot_y(angle).T)[0].reshape(3)
         return camera.with_extrinsics(tuple(rv))
     raise ValueError(f"pitch mode must be 'pure' or 'authors', got {mode!r}")
+
+
+def with_attitude(camera: CameraModel, roll: float, pitch: float, heave: float = 0.0) -> CameraModel:
+    """The camera as mounted on a hull at roll ``phi``, pitch ``theta`` and heave ``z`` (ZYX, z up),
+    expressed in the yaw-aligned level frame whose z = 0 is the water (pitch compensation).
+
+    The calibration maps hull-frame points to the camera; a hull tilted by R_a = Ry(theta) Rx(phi)
+    and raised by z sees a level-frame point X as R R_a^T (X - z e_z) + t, so the extrinsics
+    relative to the water become R' = R R_a^T and t' = t - R' (0, 0, z). Back-projecting with them
+    removes the attitude error of the fixed calibration.
+    """
+    cf, sf, ct, st = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cf, -sf], [0.0, sf, cf]])
+    r_att = rot_y(pitch) @ rx
+    r_new = camera.R @ r_att.T
+    t_new = camera.t - r_new @ np.array([0.0, 0.0, heave])
+    return camera.with_extrinsics(tuple(cv2.Rodrigues(r_new)[0].reshape(3)), tuple(t_new))

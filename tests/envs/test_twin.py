@@ -184,7 +184,7 @@ def test_sensor_noise_and_rates():
 
 def test_localization_delay():
     cfg = TwinConfig(sensors=SensorConfig(enabled=True, position_std=0.0, velocity_std=0.0, attitude_std_deg=0.0,
-                                          delay_s=0.2), weather=WeatherConfig(enabled=False))  # fmt: skip
+                                          roll_pitch_std_deg=0.0, delay_s=0.2), weather=WeatherConfig(enabled=False))  # fmt: skip
     twin = KingfisherTwin(cfg)
     twin.reset(velocity=(0.5, 0, 0))
     xs = []

@@ -43,6 +43,14 @@ def test_backprojection_agrees_with_cv2_undistort(cam):
     np.testing.assert_allclose(xy[valid], (hu[:2] / hu[2]).T[valid], atol=1e-6)
 
 
+def test_numpy_and_torch_backprojection_agree(cam):
+    pix = _grid(cam)
+    a, va = cam.backproject_np(pix)
+    b, vb = cam.backproject(torch.from_numpy(pix))
+    assert (va == vb.numpy()).all()
+    assert np.abs(a[va] - b.numpy()[va]).max() < 1e-6
+
+
 def test_round_trip_over_the_image(cam):
     pix = _grid(cam)
     xy, valid = cam.backproject_np(pix)

@@ -71,7 +71,8 @@ class SensorConfig:
 
     Attributes:
         enabled: add noise and sample at the sensor rates (else the true state, every step).
-        position_std [m], velocity_std [m/s], attitude_std_deg [deg] (heading, roll, pitch).
+        position_std [m], velocity_std [m/s], attitude_std_deg [deg] (heading),
+        roll_pitch_std_deg [deg] (an IMU's roll and pitch are far better than the heading).
         gnss_rate_hz: position/velocity rate; imu_rate_hz: attitude rate.
         delay_s: extra localization delay of everything the controller sees [s].
     """
@@ -80,6 +81,7 @@ class SensorConfig:
     position_std: float = 0.02
     velocity_std: float = 0.03
     attitude_std_deg: float = 0.5
+    roll_pitch_std_deg: float = 0.1
     gnss_rate_hz: float = 10.0
     imu_rate_hz: float = 50.0
     delay_s: float = 0.0
@@ -393,7 +395,8 @@ class KingfisherTwin:
             self._next_gnss += 1.0 / sc.gnss_rate_hz
             changed = True
         if t + 1e-9 >= self._next_imu:
-            att = st.eta[3:] + math.radians(sc.attitude_std_deg) * self.rng.normal(0.0, 1.0, 3)
+            std = np.radians([sc.roll_pitch_std_deg, sc.roll_pitch_std_deg, sc.attitude_std_deg])
+            att = st.eta[3:] + std * self.rng.normal(0.0, 1.0, 3)
             vel = self._meas["velocity"].copy()
             vel[3:] = st.nu[3:]
             self._meas = {**self._meas, "attitude": att, "velocity": vel}
