@@ -1,7 +1,6 @@
 """Simulation stages: ``ASVEnv`` (stage 1, batched torch) and their parameter dataclasses."""
 
 from asvrl.envs.asv_env import PARAM_KEYS, ASVEnv
-from asvrl.envs.twin import KingfisherTwin, KingfisherTwinEnv, TwinConfig
 from asvrl.envs.params import (
     BOLLARD_PULL_TABLE,
     HydrostaticParams,
@@ -10,6 +9,7 @@ from asvrl.envs.params import (
     ThrusterParams,
     VesselParams,
 )
+from asvrl.envs.twin import KingfisherTwin, KingfisherTwinEnv, TwinConfig
 
 __all__ = [
     "ASVEnv",

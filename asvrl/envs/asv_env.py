@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded

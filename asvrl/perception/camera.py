@@ -286,7 +286,7 @@ def with_attitude(camera: CameraModel, roll: float, pitch: float, heave: float =
     relative to the water become R' = R R_a^T and t' = t - R' (0, 0, z). Back-projecting with them
     removes the attitude error of the fixed calibration.
     """
-    cf, sf, ct, st = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
+    cf, sf = np.cos(roll), np.sin(roll)
     rx = np.array([[1.0, 0.0, 0.0], [0.0, cf, -sf], [0.0, sf, cf]])
     r_att = rot_y(pitch) @ rx
     r_new = camera.R @ r_att.T

@@ -12,6 +12,7 @@ The projection is :func:`asvrl.perception.projection.perceive_targets`, shared w
 from __future__ import annotations
 
 import math
+
 import numpy as np
 import torch
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from asvrl.envs import ASVEnv, BOLLARD_PULL_TABLE, VesselParams
+from asvrl.envs import BOLLARD_PULL_TABLE, ASVEnv, VesselParams
 from asvrl.envs import dynamics as fd
 
 
