@@ -56,6 +56,8 @@ def parse() -> tuple[argparse.Namespace, PPOConfig]:
     ap.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
     ap.add_argument("--tensorboard", action="store_true", help="also log to OUT/tb through torchrl")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--eval-every", type=int, default=10,
+                    help="check the 15 paper goals every K iterations (not counted as training time; 0: off)")  # fmt: skip
     args = ap.parse_args()
     condition = "train" + ("-authors" if args.dr == "authors" else "") + ("-norate" if args.no_rate_limit else "")
     kwargs = {f.name: getattr(args, f.name) for f in dataclasses.fields(PPOConfig) if hasattr(args, f.name)}
@@ -99,12 +101,25 @@ def run_one(cfg: PPOConfig, out: Path, args) -> dict:
 
         logger = get_logger("tensorboard", logger_name=str(out), experiment_name="tb")
 
+    progress_rows: list[dict] = []
+
     def callback(it, row, actor):
         if logger is not None:
             for k, v in row.items():
                 logger.log_scalar(k, v, step=it)
+        if args.eval_every and (it % args.eval_every == 0 or it == cfg.iterations):
+            m = run_stage1(export_controller(actor, out / "policy_eval.pt"), "01-Ideal", paper_goals())["metrics"]
+            progress_rows.append({"iteration": it, "wall_s": round(row["wall_s"], 2),
+                                  "goals_reached": int((m["FD"] <= 0.15).sum()), "max_final_distance": float(m["FD"].max())})  # fmt: skip
 
     res = train(cfg, run_dir=out, resume=args.resume, progress=not args.no_progress, callback=callback)
+    first_all = next((r for r in progress_rows if r["goals_reached"] == 15), None)
+    if progress_rows:
+        with open(out / "goal_progress.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(progress_rows[0]))
+            w.writeheader()
+            w.writerows(progress_rows)
+        (out / "policy_eval.pt").unlink(missing_ok=True)
     policy = export_controller(res.actor, out / "policy.pt")
     plot_curve(res.log, out / "learning_curve.png", f"PPO {cfg.condition}, seed {cfg.seed}")
     goals = evaluate_goals(policy, out)
@@ -113,6 +128,8 @@ def run_one(cfg: PPOConfig, out: Path, args) -> dict:
         "seed": cfg.seed, "wall_s": round(last["wall_s"], 1), "env_steps": int(last["env_steps"]),
         "env_steps_per_s": round(last["env_steps"] / last["wall_s"]), "final_return": last["mean_return"],
         "final_success": last["success_rate"], **goals,
+        "all_goals_first_iteration": first_all["iteration"] if first_all else None,
+        "all_goals_first_wall_s": first_all["wall_s"] if first_all else None,
     }  # fmt: skip
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(json.dumps(summary))
