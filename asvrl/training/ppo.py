@@ -60,6 +60,9 @@ class PPOConfig:
         checkpoint_every: iterations between checkpoints (and one at the end).
         threads: torch intra-op threads (0: leave torch's default).
         compile: ``torch.compile`` the networks used in the update (~10 s once, ~30 % faster).
+        update_chunks: each minibatch's gradient is accumulated over this many equal chunks before
+            its single optimizer step: the same update (up to float rounding), but the 64-wide
+            activations of a chunk stay in cache on a CPU (~10 % faster at 49k samples).
     """
 
     condition: str = "train"
@@ -84,6 +87,7 @@ class PPOConfig:
     checkpoint_every: int = 50
     threads: int = 0
     compile: bool = True
+    update_chunks: int = 2
 
     def __post_init__(self) -> None:
         if self.schedule not in ("adaptive", "fixed"):
@@ -93,6 +97,8 @@ class PPOConfig:
                 raise ValueError(f"{name} must be >= 1")
         if (self.num_envs * self.steps_per_env) % self.minibatches:
             raise ValueError("num_envs * steps_per_env must be divisible by minibatches")
+        if self.update_chunks < 1 or (self.num_envs * self.steps_per_env // self.minibatches) % self.update_chunks:
+            raise ValueError("the minibatch size must be divisible by update_chunks (>= 1)")
 
 
 @dataclass
@@ -180,6 +186,7 @@ def train(
             w.writerows(log)
 
     T, mb_size = cfg.steps_per_env, n * cfg.steps_per_env // cfg.minibatches
+    chunk = mb_size // cfg.update_chunks
     log_2pi = math.log(2 * math.pi)
     t_start = time.perf_counter() - wall0
     bar = tqdm(range(start_it, cfg.iterations), disable=not progress, desc="PPO", initial=start_it,
@@ -261,26 +268,33 @@ def train(
         for _ in range(cfg.epochs):
             for i in range(cfg.minibatches):
                 mb = flat[i * mb_size : (i + 1) * mb_size]
-                out = loss_fn(mb)
-                # analytic KL of this minibatch between rollout-time and current (pre-step) policy,
-                # from the loss's own actor forward
-                loc_new, scale_new = (x.detach() for x in recorder.last)
-                kl = float(gaussian_kl(mb["old_loc"], mb["old_scale"], loc_new, scale_new).mean())
+                optim.zero_grad(set_to_none=True)
+                kl = clip_f = v_l = p_l = 0.0
+                for c in range(cfg.update_chunks):
+                    part = mb[c * chunk : (c + 1) * chunk] if cfg.update_chunks > 1 else mb
+                    out = loss_fn(part)
+                    total = out["loss_objective"] + out["loss_critic"]
+                    if "loss_entropy" in out.keys():
+                        total = total + out["loss_entropy"]
+                    (total / cfg.update_chunks).backward()
+                    # analytic KL between rollout-time and current (pre-step) policy, from the
+                    # loss's own actor forward
+                    loc_new, scale_new = (x.detach() for x in recorder.last)
+                    kl += float(gaussian_kl(part["old_loc"], part["old_scale"], loc_new, scale_new).mean())
+                    clip_f += float(out["clip_fraction"])
+                    v_l += float(out["loss_critic"].detach())
+                    p_l += float(out["loss_objective"].detach())
+                kl /= cfg.update_chunks
                 kls.append(kl)
-                if cfg.schedule == "adaptive":
+                clips.append(clip_f / cfg.update_chunks)
+                vlosses.append(v_l / cfg.update_chunks)
+                plosses.append(p_l / cfg.update_chunks)
+                if cfg.schedule == "adaptive":  # the lr of this minibatch's step, from its KL
                     lr = adaptive_lr(lr, kl, cfg.desired_kl)
                     for g in optim.param_groups:
                         g["lr"] = lr
-                total = out["loss_objective"] + out["loss_critic"]
-                if "loss_entropy" in out.keys():
-                    total = total + out["loss_entropy"]
-                optim.zero_grad(set_to_none=True)
-                total.backward()
                 torch.nn.utils.clip_grad_norm_(list(actor.parameters()) + list(critic.parameters()), cfg.max_grad_norm)
                 optim.step()
-                clips.append(float(out["clip_fraction"]))
-                vlosses.append(float(out["loss_critic"].detach()))
-                plosses.append(float(out["loss_objective"].detach()))
         # ------------------------------------------------------------------ log
         fr = torch.cat(finished_ret) if finished_ret else torch.empty(0)
         row = {

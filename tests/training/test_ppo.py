@@ -39,3 +39,13 @@ def test_config_validation():
         PPOConfig(num_envs=10, steps_per_env=3, minibatches=4)
     with pytest.raises(ValueError, match="schedule"):
         PPOConfig(schedule="cosine")
+
+
+def test_chunked_gradient_accumulation_is_the_same_update():
+    a = train(small(iterations=2, update_chunks=1), progress=False)
+    b = train(small(iterations=2, update_chunks=3), progress=False)
+    for k, v in a.actor.state_dict().items():
+        torch.testing.assert_close(b.actor.state_dict()[k], v, rtol=0, atol=1e-4)
+    assert a.log[-1]["kl"] == pytest.approx(b.log[-1]["kl"], rel=1e-3)
+    with pytest.raises(ValueError, match="update_chunks"):
+        PPOConfig(num_envs=10, steps_per_env=4, minibatches=4, update_chunks=3)
