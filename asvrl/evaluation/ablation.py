@@ -254,7 +254,8 @@ def plot_worst_commands(rows: list[dict], path: Path) -> dict:
     fig, ax = plt.subplots(figsize=(8, 3))
     ax.plot(t, tr["command"][0, :n, 0].numpy(), label="left (policy)")
     ax.plot(t, tr["command"][0, :n, 1].numpy(), label="right (policy)")
-    ax.plot(t, tr["applied_command"][0, :n, 1].numpy(), "--", label="right (applied)")
+    ax.plot(t, tr["applied_command"][0, :n, 0].numpy(), ":", label="left (applied)")
+    ax.plot(t, tr["applied_command"][0, :n, 1].numpy(), "--", label="right (applied: LoE, rate limit / MCU)")
     ax.set_xlabel("time since goal [s]")
     ax.set_ylabel("command")
     ax.set_title(f"Worst trial: stage {worst['stage']} {worst['condition']} {worst['goal_range']:g} m "

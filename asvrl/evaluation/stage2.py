@@ -118,8 +118,9 @@ def run_stage2_trial(
             break
         cmd = np.clip(np.asarray(policy(obs), dtype=float).reshape(2), -1.0, 1.0)
         rec["command"].append(tuple(cmd))
-        rec["applied_command"].append(tuple(cmd * (1.0 - np.asarray(cfg.loss_of_effectiveness))))
         twin.step(cmd)
+        # what the thrusters ran on: the MCU output (loss of effectiveness and slew applied)
+        rec["applied_command"].append(tuple(twin.mcu_output))
         prev = cmd
     out = {k: torch.tensor(np.asarray(v, dtype=np.float64)).unsqueeze(0) for k, v in rec.items()}
     traj = {

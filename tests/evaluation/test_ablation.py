@@ -50,9 +50,11 @@ def test_stage1_runner_first_approach():
 def test_stage2_trial_records():
     tr = run_stage2_trial(lambda o: LineOfSight()(torch.as_tensor(o)).numpy(), "07-ThrLoE50", 3.0, 0.0, seed=1)
     assert tr["pose"].shape[0] == 1 and tr["pose"].shape[-1] == 3
-    # loss of effectiveness shows in the applied right command
-    c, a = tr["command"][0, :-1], tr["applied_command"][0, :-1]
-    torch.testing.assert_close(a[:, 1], 0.5 * c[:, 1].double(), rtol=0, atol=1e-9)
+    # loss of effectiveness and the MCU's slew show in the applied commands
+    c, a = tr["command"][0, :-1].double(), tr["applied_command"][0, :-1]
+    assert (a[:, 1].abs() <= 0.5 * c[:, 1].abs().max() + 1e-9).all()
+    assert (a[1:] - a[:-1]).abs().max() <= 0.1 + 1e-9  # 1.0 per second at 10 Hz
+    assert (a[:, 0] - c[:, 0]).abs().max() > 0.01  # the left command is slewed, not copied
 
 
 def test_small_ablation_writes_every_artifact(tmp_path):
