@@ -29,32 +29,40 @@ from asvrl.transforms import (
 )
 
 
-def steps_per_s(env, n: int, steps: int) -> float:
-    td = env.reset()
-    act = torch.rand(n, 2) * 2 - 1
-    for _ in range(10):
-        td["action"] = act
-        _, td = env.step_and_maybe_reset(td)
-    t = time.perf_counter()
-    for _ in range(steps):
-        td["action"] = act
-        _, td = env.step_and_maybe_reset(td)
-    return steps / (time.perf_counter() - t)
+class Runner:
+    """Steps an env in blocks; the best block is the figure (robust to a noisy machine)."""
+
+    def __init__(self, env, n: int):
+        self.env, self.td, self.act = env, env.reset(), torch.rand(n, 2) * 2 - 1
+        self.block(10)
+        self.best = float("inf")
+
+    def block(self, steps: int) -> None:
+        t = time.perf_counter()
+        for _ in range(steps):
+            self.td["action"] = self.act
+            _, self.td = self.env.step_and_maybe_reset(self.td)
+        self.best = min(getattr(self, "best", float("inf")), (time.perf_counter() - t) / steps)
+
+
+def interleaved(runners: list[Runner], steps: int, rounds: int) -> list[float]:
+    """Best per-step seconds of each runner, measured in alternating blocks."""
+    for _ in range(rounds):
+        for r in runners:
+            r.block(steps)
+    return [r.best for r in runners]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--num-envs", type=int, default=4096)
-    ap.add_argument("--steps", type=int, default=150)
+    ap.add_argument("--steps", type=int, default=300, help="steps per env (in blocks of 20)")
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     n = args.num_envs
-    base_env = ASVEnv(num_envs=n, seed=0)
-    base = steps_per_s(base_env, n, args.steps)
-    floor = steps_per_s(TransformedEnv(ASVEnv(num_envs=n, seed=0), CaptureObservation()), n, args.steps)
-    print(f"base ASVEnv step: {1e6 / base:8.0f} us  ({base * n:,.0f} env-steps/s)")
-    print(f"+ CaptureObservation: {1e6 / floor:8.0f} us  (+{100 * (base / floor - 1):.0f} % of base)")
+    base = Runner(ASVEnv(num_envs=n, seed=0), n)
+    floor = Runner(TransformedEnv(ASVEnv(num_envs=n, seed=0), CaptureObservation()), n)
     cases = {
         "ActuatorRateLimit": ActuatorRateLimit,
         "ThrusterLoE(0.3)": lambda: ThrusterLoE(0.3),
@@ -63,16 +71,20 @@ def main() -> None:
         "DynamicsPerturbation": lambda: DynamicsPerturbation(mass=41.25, cog_y=-0.1),
         "PerceptionNoise(25 px)": lambda: PerceptionNoise(25.0, seed=0),
     }
+    runners = {k: Runner(TransformedEnv(ASVEnv(num_envs=n, seed=0), Compose(f(), CaptureObservation())), n)
+               for k, f in cases.items()}  # fmt: skip
+    stacks = {k: Runner(make_env(k, num_envs=n, seed=0), n) for k in ("train", "14-CombPertStr")}
+    rounds = max(3, args.steps // 20)
+    interleaved([base, floor, *runners.values(), *stacks.values()], 20, rounds)
+    b, f = base.best, floor.best
+    print(f"base ASVEnv step: {1e6 * b:8.0f} us  ({n / b:,.0f} env-steps/s)   [best of {rounds} blocks of 20 steps]")
+    print(f"+ CaptureObservation (the floor of every stack): {1e6 * f:8.0f} us  (+{100 * (f / b - 1):.0f} % of base)")
     print(f"{'transform':<24} {'us/step':>8} {'% of base step':>15}")
-    for name, make in cases.items():
-        env = TransformedEnv(ASVEnv(num_envs=n, seed=0), Compose(make(), CaptureObservation()))
-        s = steps_per_s(env, n, args.steps)
-        extra = 1e6 / s - 1e6 / floor
-        print(f"{name:<24} {extra:8.0f} {100 * extra * base / 1e6:14.1f}%")
-    for stack in ("train", "14-CombPertStr"):
-        s = steps_per_s(make_env(stack, num_envs=n, seed=0), n, args.steps)
-        print(f"stack {stack!r}: {s * n:,.0f} env-steps/s = {s / base:.2f} x base env")
-
+    for name, r in runners.items():
+        extra = r.best - f
+        print(f"{name:<24} {1e6 * extra:8.0f} {100 * extra / b:14.1f}%")
+    for name, r in stacks.items():
+        print(f"stack {name!r}: {n / r.best:,.0f} env-steps/s = {b / r.best:.2f} x base env")
 
 if __name__ == "__main__":
     main()

@@ -85,8 +85,15 @@ class PerceptionNoise(StatefulTransform):
         held = tensordict.get("perceived_goal")
         clock = tensordict.get("frame_clock") + 1
         take = clock >= self.period
-        est, valid = self._frame(next_tensordict.get("pose"), next_tensordict.get("goal"))
-        held = torch.where(take & valid.unsqueeze(-1), est, held)
+        # project only the envs whose camera frame is due (one in five at 2 Hz): the selection
+        # costs one host sync, far less than projecting every env every step
+        rows_ = take.reshape(-1).nonzero().squeeze(-1)
+        if rows_.numel():
+            flat_held = held.reshape(-1, 2)
+            pose = next_tensordict.get("pose").reshape(-1, 3)[rows_]
+            est, valid = self._frame(pose, next_tensordict.get("goal").reshape(-1, 2)[rows_])
+            new = torch.where(valid.unsqueeze(-1), est, flat_held[rows_])
+            held = flat_held.index_copy(0, rows_, new).reshape(held.shape)
         next_tensordict.set("frame_clock", torch.where(take, torch.zeros_like(clock), clock))
         next_tensordict.set("perceived_goal", held)
         next_tensordict.set("goal", held.clone())
