@@ -95,10 +95,10 @@ def run_stage2_trial(
     start = twin.state.eta[:2].copy()
     sp = SimulatedPerception(radius_px=radius, seed=seed)
     t0 = twin.state.t
-    sp.reset(t0)
+    # the goal is issued with the image taken now; the next images follow at the frame rate
     first = sp.capture(t0, twin.state.eta, goal, m0["pose"])
     held = np.array(first[0].world) if first else goal.copy()
-    sp._next_frame = t0 + sp.frame_period
+    sp.reset(t0, first_frame=t0 + sp.frame_period)
     prev = twin.mcu_output.copy()
     axis = goal - start
     rec = {k: [] for k in ("pose", "perceived_goal", "command", "applied_command", "measured_distance", "attitude")}

@@ -52,8 +52,9 @@ class SimulatedPerception:
         self._next_frame = 0.0
         self._pending: list[Detection] = []
 
-    def reset(self, t: float = 0.0) -> None:
-        self._next_frame = t
+    def reset(self, t: float = 0.0, first_frame: float | None = None) -> None:
+        """Forgets pending detections; the next image is taken at ``first_frame`` (default ``t``)."""
+        self._next_frame = t if first_frame is None else first_frame
         self._pending = []
 
     def capture(self, t: float, true_pose6, targets, measured_pose) -> list[Detection]:

@@ -374,7 +374,7 @@ class KingfisherTwin:
             self._push_measurement()
 
     # ---------------------------------------------------------------- sensing
-    def _sense_now(self, full: bool = False) -> dict:
+    def _sense_now(self) -> dict:
         s = self.state
         return {"t": s.t, "position": s.eta[:3].copy(), "attitude": s.eta[3:].copy(), "velocity": s.nu.copy()}
 
