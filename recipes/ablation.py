@@ -20,6 +20,7 @@ import torch
 
 from asvrl.evaluation import paper_goals
 from asvrl.evaluation.ablation import (
+    PAPER_TABLE_PATH,
     load_paper_table,
     plot_metric_bars,
     plot_trajectories,
@@ -32,7 +33,6 @@ from asvrl.evaluation.ablation import (
 )
 from asvrl.transforms import PAPER_CONDITIONS
 
-PAPER_TABLE = Path(__file__).resolve().parent.parent / "asvrl" / "evaluation" / "data" / "paper_table_metrics.csv"
 
 NOTES = [
     "## How the numbers are made",
@@ -72,7 +72,7 @@ def main() -> None:
     rows = run_ablation(policies, conditions, paper_goals(), stages=args.stages, seed=args.seed,
                         success_radius=args.success_radius, progress=not args.no_progress)  # fmt: skip
     summary = summarize(rows)
-    paper = load_paper_table(PAPER_TABLE)
+    paper = load_paper_table(PAPER_TABLE_PATH)
     write_metrics_csv(rows, out / "metrics.csv")
     write_summary_csv(summary, out / "summary.csv")
     for s in args.stages:

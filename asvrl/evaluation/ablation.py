@@ -16,8 +16,11 @@ from asvrl.evaluation.metrics import METRICS, episode_metrics
 from asvrl.evaluation.stage1 import run_stage1
 from asvrl.evaluation.stage2 import run_stage2
 
-__all__ = ["METRIC_COLUMNS", "run_ablation", "summarize", "write_metrics_csv", "write_summary_csv",
+__all__ = ["METRIC_COLUMNS", "PAPER_TABLE_PATH", "run_ablation", "summarize", "write_metrics_csv", "write_summary_csv",
            "load_paper_table", "write_report", "plot_trajectories", "plot_metric_bars", "plot_worst_commands"]  # fmt: skip
+
+#: The paper's results table, shipped with the package.
+PAPER_TABLE_PATH = Path(__file__).resolve().parent / "data" / "paper_table_metrics.csv"
 
 #: metrics.csv columns: the design's schema, then the documented variants.
 METRIC_COLUMNS = ["stage", "condition", "goal_range", "goal_bearing_deg", *METRICS, "NE_20Hz", "NE_applied",

@@ -8,6 +8,7 @@ import torch
 
 from asvrl.evaluation import goal_set, run_stage1, run_stage2_trial, steady_command
 from asvrl.evaluation.ablation import (
+    PAPER_TABLE_PATH,
     METRIC_COLUMNS,
     load_paper_table,
     plot_metric_bars,
@@ -65,7 +66,7 @@ def test_small_ablation_writes_every_artifact(tmp_path):
     summary = summarize(rows)
     write_metrics_csv(rows, tmp_path / "metrics.csv")
     write_summary_csv(summary, tmp_path / "summary.csv")
-    paper = load_paper_table(__import__("asvrl.evaluation.ablation", fromlist=["x"]).__file__.replace("ablation.py", "data/paper_table_metrics.csv"))
+    paper = load_paper_table(PAPER_TABLE_PATH)
     write_report(summary, tmp_path / "report.md", paper)
     plot_trajectories(rows, tmp_path / "t1.png", 1)
     plot_metric_bars(summary, tmp_path / "m.png", paper)
