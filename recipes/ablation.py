@@ -33,7 +33,6 @@ from asvrl.evaluation.ablation import (
 )
 from asvrl.transforms import PAPER_CONDITIONS
 
-
 NOTES = [
     "## How the numbers are made",
     "",

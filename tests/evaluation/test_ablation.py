@@ -8,8 +8,8 @@ import torch
 
 from asvrl.evaluation import goal_set, run_stage1, run_stage2_trial, steady_command
 from asvrl.evaluation.ablation import (
-    PAPER_TABLE_PATH,
     METRIC_COLUMNS,
+    PAPER_TABLE_PATH,
     load_paper_table,
     plot_metric_bars,
     plot_trajectories,
