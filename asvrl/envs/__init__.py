@@ -1,15 +1,30 @@
-"""Simulation stages: ``ASVEnv`` (stage 1, batched torch) and their parameter dataclasses."""
+"""Simulation stages: ``ASVEnv`` (stage 1, batched torch), ``KingfisherTwin`` (stage 2, NumPy) and
+their parameter dataclasses.
 
-from asvrl.envs.asv_env import PARAM_KEYS, ASVEnv
+The env classes load on first use (PEP 562), so importing the plain parameter dataclasses (as
+:mod:`asvrl.conditions` does) pulls in neither torchrl nor the twin.
+"""
+
+from __future__ import annotations
+
+import importlib
+
 from asvrl.envs.params import (
     BOLLARD_PULL_TABLE,
+    PARAM_KEYS,
     HydrostaticParams,
     RewardWeights,
     TaskParams,
     ThrusterParams,
     VesselParams,
 )
-from asvrl.envs.twin import KingfisherTwin, KingfisherTwinEnv, TwinConfig
+
+_LAZY = {
+    "ASVEnv": "asvrl.envs.asv_env",
+    "KingfisherTwin": "asvrl.envs.twin",
+    "KingfisherTwinEnv": "asvrl.envs.twin",
+    "TwinConfig": "asvrl.envs.twin",
+}
 
 __all__ = [
     "ASVEnv",
@@ -24,6 +39,14 @@ __all__ = [
     "ThrusterParams",
     "VesselParams",
 ]
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'asvrl.envs' has no attribute {name!r}")
 
 
 def _register() -> None:

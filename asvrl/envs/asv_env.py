@@ -11,20 +11,9 @@ from torchrl.envs import EnvBase
 
 from asvrl.envs import dynamics as fd
 from asvrl.envs.capture import REWARD_TERMS, capture_observation, goal_in_body, reward_terms
-from asvrl.envs.params import RewardWeights, TaskParams, VesselParams
+from asvrl.envs.params import PARAM_KEYS, RewardWeights, TaskParams, VesselParams
 
 __all__ = ["ASVEnv", "PARAM_KEYS"]
-
-#: Per-env physical parameters, their trailing shapes, settable at reset as ``("params", key)``.
-PARAM_KEYS: dict[str, tuple[int, ...]] = {
-    "mass": (),  # m [kg]
-    "izz": (),  # yaw inertia about the CG [kg m^2]
-    "cog": (2,),  # (x_g, y_g) [m]
-    "linear_damping": (3,),  # D_l for (u, v, r)
-    "quadratic_damping": (3,),  # D_q for (u, v, r)
-    "thrust_gain": (2,),  # multiplier of each thruster's table thrust (left, right)
-    "external_wrench": (3,),  # constant body-frame (F_x [N], F_y [N], M_z [N m])
-}
 
 _INIT_KEYS: dict[str, int] = {"pose": 3, "velocity": 3, "goal": 2, "prev_action": 2}
 
@@ -55,11 +44,15 @@ class ASVEnv(EnvBase):
 
     Start states and per-env physics are chosen at reset through optional entries of the reset
     tensordict (only rows being reset are read): ``("init", k)`` for k in ``pose``, ``velocity``,
-    ``goal``, ``prev_action`` and ``("params", k)`` for k in :data:`PARAM_KEYS`. Parameters not
-    given return to the nominal ``VesselParams`` at every reset (randomization never accumulates).
+    ``goal``, ``prev_action`` and, for k in :data:`PARAM_KEYS`, ``("params", k)`` (absolute),
+    ``("param_factor", k)`` and ``("param_offset", k)``: the episode runs on
+    ``(absolute or nominal) * factor + offset``. Parameters not given return to the nominal
+    ``VesselParams`` at every reset (randomization never accumulates). Non-finite entries, a
+    non-positive mass or inertia, negative damping or thrust gains raise ``ValueError``.
     Through a ``TransformedEnv`` (which filters reset inputs) use :meth:`set_reset_state`.
 
-    Commands outside [-1, 1] saturate at full scale, as the ESC does.
+    Commands outside [-1, 1] saturate at full scale, as the ESC does; a non-finite command raises
+    ``ValueError`` naming the envs (it would poison the state for the rest of the episode).
 
     Args:
         num_envs: batch size N.
@@ -222,7 +215,10 @@ class ASVEnv(EnvBase):
             group = "init" if k in _INIT_KEYS else "params" if k in PARAM_KEYS else None
             if group is None:
                 raise KeyError(f"unknown reset entry {k!r}; use {list(_INIT_KEYS)} or {list(PARAM_KEYS)}")
-            td[group, k] = torch.as_tensor(val, dtype=torch.float32, device=self.device)
+            val = torch.as_tensor(val, dtype=torch.float32, device=self.device)
+            if not bool(torch.isfinite(val).all()):
+                raise ValueError(f"set_reset_state: {k} is not finite")
+            td[group, k] = val
         td["mask"] = mask.to(self.device).reshape(n)
         self._pending = td
 
@@ -271,13 +267,9 @@ class ASVEnv(EnvBase):
         for k, width in _INIT_KEYS.items():
             val = given.get(("init", k), None)
             if val is not None:
-                init[k] = self._check_entry(("init", k), val, (width,))
+                init[k] = self._check_entry(("init", k), val, (width,), mask)
 
-        params = {}
-        for k, shape in PARAM_KEYS.items():
-            val = given.get(("params", k), None)
-            params[k] = self._nominal[k] if val is None else self._check_entry(("params", k), val, shape)
-
+        params = self._reset_params(given, mask)
         m = mask.unsqueeze(-1)
         self._eta = torch.where(m, init["pose"], self._eta)
         self._nu = torch.where(m, init["velocity"], self._nu)
@@ -301,11 +293,43 @@ class ASVEnv(EnvBase):
         out.update({"done": false, "terminated": false, "truncated": false.clone()})
         return out
 
-    def _check_entry(self, key, val: torch.Tensor, trailing: tuple[int, ...]) -> torch.Tensor:
+    def _check_entry(self, key, val: torch.Tensor, trailing: tuple[int, ...], mask: torch.Tensor) -> torch.Tensor:
         expected = (self.num_envs, *trailing)
         if tuple(val.shape) != expected:
             raise ValueError(f"reset entry {key} has shape {tuple(val.shape)}, expected {expected}")
-        return val.to(device=self.device, dtype=torch.float32)
+        val = val.to(device=self.device, dtype=torch.float32)
+        bad = ~torch.isfinite(val).reshape(self.num_envs, -1).all(-1) & mask
+        if bool(bad.any()):
+            raise ValueError(f"reset entry {key} is not finite for env(s) {bad.nonzero().flatten()[:8].tolist()}")
+        return val
+
+    #: physical lower bounds checked at every reset: (key, bound, strict)
+    _BOUNDS = (("mass", 0.0, True), ("izz", 0.0, True), ("linear_damping", 0.0, False),
+               ("quadratic_damping", 0.0, False), ("thrust_gain", 0.0, False))  # fmt: skip
+
+    def _reset_params(self, given: TensorDictBase, mask: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Each parameter of the rows being reset: ``(absolute or nominal) * factor + offset``
+        from the ``("params" | "param_factor" | "param_offset", k)`` reset entries; validated."""
+        params = {}
+        for k, shape in PARAM_KEYS.items():
+            val = given.get(("params", k), None)
+            val = self._nominal[k] if val is None else self._check_entry(("params", k), val, shape, mask)
+            factor = given.get(("param_factor", k), None)
+            if factor is not None:
+                val = val * self._check_entry(("param_factor", k), factor, shape, mask)
+            offset = given.get(("param_offset", k), None)
+            if offset is not None:
+                val = val + self._check_entry(("param_offset", k), offset, shape, mask)
+            params[k] = val
+        for k, bound, strict in self._BOUNDS:
+            v = params[k].reshape(self.num_envs, -1)
+            bad = ((v <= bound) if strict else (v < bound)).any(-1) & mask
+            if bool(bad.any()):
+                raise ValueError(
+                    f"parameter {k!r} must be {'>' if strict else '>='} {bound} (got {v[bad][0].tolist()} "
+                    f"for env {int(bad.nonzero()[0])})"
+                )
+        return params
 
     def _measurements(self) -> TensorDict:
         obs = capture_observation(self._eta, self._nu, self._goal, self._prev_action)
@@ -321,7 +345,11 @@ class ASVEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         task, p = self.task, self._params
-        action = tensordict["action"].clamp(-1.0, 1.0)
+        action = tensordict["action"]
+        if not bool(torch.isfinite(action).all()):  # one host sync: a NaN would poison the state for good
+            bad = (~torch.isfinite(action)).any(-1).nonzero().flatten()[:8].tolist()
+            raise ValueError(f"action is not finite for env(s) {bad}")
+        action = action.clamp(-1.0, 1.0)
         thrust = fd.thrust_from_command(action, self._table) * p["thrust_gain"]
         tau = fd.thruster_wrench(thrust, self._thruster_xy) + p["external_wrench"]
         eta, nu = fd.integrate(self._eta, self._nu, tau, self._coef, task.physics_dt, task.decimation)

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 __all__ = [
     "BOLLARD_PULL_TABLE",
+    "PARAM_KEYS",
     "ThrusterParams",
     "VesselParams",
     "HydrostaticParams",
@@ -26,6 +27,19 @@ BOLLARD_PULL_TABLE: tuple[float, ...] = (
     -4.0, -4.0, -4.0, -4.0, -2.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.5, 1.5, 4.75, 8.25, 16.0, 19.5, 19.5, 19.5,
 )  # fmt: skip
+
+
+#: Per-env physical parameters of stage 1 and their trailing shapes; the names by which conditions,
+#: domain randomization and ``("params", key)`` reset entries refer to the vessel's physics.
+PARAM_KEYS: dict[str, tuple[int, ...]] = {
+    "mass": (),  # m [kg]
+    "izz": (),  # yaw inertia about the CG [kg m^2]
+    "cog": (2,),  # (x_g, y_g) [m]
+    "linear_damping": (3,),  # D_l for (u, v, r)
+    "quadratic_damping": (3,),  # D_q for (u, v, r)
+    "thrust_gain": (2,),  # multiplier of each thruster's table thrust (left, right)
+    "external_wrench": (3,),  # constant body-frame (F_x [N], F_y [N], M_z [N m])
+}
 
 
 @dataclass

@@ -7,6 +7,7 @@ Stack them nearest-the-env first, :class:`CaptureObservation` last::
         ThrusterLoE(0.3), CaptureObservation()))
 """
 
+from asvrl.conditions import DomainRandomizationConfig, LossOfEffectiveness, PerceptionSpec
 from asvrl.transforms.actuation import ActuatorRateLimit, ThrusterLoE
 from asvrl.transforms.conditions import (
     CONDITIONS,
@@ -14,16 +15,14 @@ from asvrl.transforms.conditions import (
     PAPER_CONDITIONS,
     RATE_LIMITED,
     Condition,
+    condition_transforms,
+    load_conditions,
     make_env,
     register_condition,
 )
 from asvrl.transforms.observation import CaptureObservation
 from asvrl.transforms.perception import PerceptionNoise
-from asvrl.transforms.randomization import (
-    DomainRandomization,
-    DomainRandomizationConfig,
-    DynamicsPerturbation,
-)
+from asvrl.transforms.randomization import DomainRandomization, DynamicsPerturbation
 from asvrl.transforms.sensing import LocalizationDelay
 
 __all__ = [
@@ -38,7 +37,11 @@ __all__ = [
     "CONDITIONS",
     "PAPER_CONDITIONS",
     "Condition",
+    "LossOfEffectiveness",
+    "PerceptionSpec",
     "register_condition",
+    "load_conditions",
+    "condition_transforms",
     "make_env",
     "RATE_LIMITED",
     "NO_RATE_LIMIT",

@@ -20,6 +20,55 @@ def rows(mask: torch.Tensor, like: torch.Tensor) -> torch.Tensor:
     return mask.reshape(*mask.shape, *([1] * (like.dim() - mask.dim())))
 
 
+def check_finite_tensor(name: str, value: torch.Tensor) -> None:
+    """``ValueError`` naming ``name`` when ``value`` holds a NaN or an infinity (one host sync)."""
+    if not bool(torch.isfinite(value).all()):
+        raise ValueError(f"{name} must be finite, got non-finite entries: {value[~torch.isfinite(value)][:4].tolist()}")
+
+
+#: The policy period a transform assumes when it wraps no env (the paper's 10 Hz).
+DEFAULT_CONTROL_DT = 0.1
+
+
+class Timed:
+    """Mixin of the transforms whose behaviour depends on the policy period: they take it from the
+    task of the env they wrap (``parent.base_env.task.control_dt``), so a ``TaskParams`` with
+    another decimation keeps their rates and delays in seconds. A ``control_dt`` given explicitly
+    must agree with the env's (``ValueError`` otherwise); without a parent env it is used as is
+    (default 0.1 s)."""
+
+    _control_dt_arg: float | None = None
+    _control_dt_resolved: float | None = None
+
+    @property
+    def control_dt(self) -> float:
+        if self._control_dt_resolved is not None:
+            return self._control_dt_resolved
+        try:
+            parent = self.parent
+        except AttributeError:  # not in an env yet
+            parent = None
+        task = getattr(getattr(parent, "base_env", None), "task", None) if parent is not None else None
+        if task is None:
+            return self._control_dt_arg if self._control_dt_arg is not None else DEFAULT_CONTROL_DT
+        dt = float(task.control_dt)
+        if self._control_dt_arg is not None and abs(self._control_dt_arg - dt) > 1e-12:
+            raise ValueError(
+                f"{type(self).__name__}: control_dt={self._control_dt_arg} s but the env it wraps runs its "
+                f"policy at {dt} s; leave control_dt unset to take the env's"
+            )
+        self._control_dt_resolved = dt
+        self._check_timing(dt)
+        return dt
+
+    def _check_timing(self, dt: float) -> None:
+        """Raises when the transform's timing cannot be met at policy period ``dt``."""
+
+    def set_container(self, container) -> None:
+        super().set_container(container)
+        self._control_dt_resolved = None
+
+
 def make_generator(seed: int | None, device) -> torch.Generator:
     g = torch.Generator(device=device)
     if seed is None:

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import math
+
 import torch
 from tensordict import TensorDictBase
 from torchrl.envs.transforms import Transform
 
-from asvrl.transforms._common import StatefulTransform, reset_mask, rows
+from asvrl.transforms._common import StatefulTransform, Timed, check_finite_tensor, reset_mask, rows
 
 __all__ = ["ActuatorRateLimit", "ThrusterLoE"]
 
 
-class ActuatorRateLimit(StatefulTransform):
+class ActuatorRateLimit(Timed, StatefulTransform):
     """Slew-rate limit of the thruster commands, as the Kingfisher MCU applies it.
 
     Each command moves toward the (saturated) policy command by at most ``rate * control_dt``
@@ -26,19 +28,28 @@ class ActuatorRateLimit(StatefulTransform):
     tensordict; at reset it starts from the reset's ``prev_action`` (domain randomization sets a
     random initial command there). The policy's ``action`` is never modified in place.
 
+    A non-finite policy command raises ``ValueError`` (it would poison the slew state).
+
     Args:
         rate: slew rate [1/s] of the normalised command.
-        control_dt: policy period [s].
+        control_dt: policy period [s]; by default the period of the env it wraps (a task with
+            decimation 10 keeps 1.0 per second, 0.2 per step).
     """
 
     state_shapes = {"applied_action": (2,)}
 
-    def __init__(self, rate: float = 1.0, control_dt: float = 0.1):
-        if rate <= 0 or control_dt <= 0:
-            raise ValueError(f"rate and control_dt must be positive, got {rate}, {control_dt}")
+    def __init__(self, rate: float = 1.0, control_dt: float | None = None):
+        if not math.isfinite(rate) or rate <= 0:
+            raise ValueError(f"rate must be positive and finite, got {rate}")
+        if control_dt is not None and (not math.isfinite(control_dt) or control_dt <= 0):
+            raise ValueError(f"control_dt must be positive, got {control_dt}")
         super().__init__(in_keys=[], out_keys=[], in_keys_inv=["action"], out_keys_inv=["action"])
-        self.rate, self.control_dt = float(rate), float(control_dt)
-        self.max_delta = self.rate * self.control_dt
+        self.rate, self._control_dt_arg = float(rate), control_dt
+
+    @property
+    def max_delta(self) -> float:
+        """Largest command change per policy step."""
+        return self.rate * self.control_dt
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
         if "action" not in tensordict.keys():
@@ -46,8 +57,11 @@ class ActuatorRateLimit(StatefulTransform):
         prev = tensordict.get("applied_action", None)
         if prev is None:
             raise KeyError("ActuatorRateLimit: no 'applied_action' state in the input; reset the env first")
-        target = tensordict.get("action").clamp(-1.0, 1.0)
-        applied = prev + (target - prev).clamp(-self.max_delta, self.max_delta)
+        action = tensordict.get("action")
+        check_finite_tensor("ActuatorRateLimit: action", action)
+        target = action.clamp(-1.0, 1.0)
+        step = self.max_delta
+        applied = prev + (target - prev).clamp(-step, step)
         tensordict.set("action", applied)
         tensordict.set("applied_action", applied)
         return tensordict

@@ -9,12 +9,12 @@ from tensordict import TensorDictBase
 
 from asvrl.perception.camera import CameraModel, pitched
 from asvrl.perception.projection import NOISE_MODES, perceive_targets
-from asvrl.transforms._common import StatefulTransform, make_generator, reset_mask, rows
+from asvrl.transforms._common import StatefulTransform, Timed, make_generator, reset_mask, rows
 
 __all__ = ["PerceptionNoise"]
 
 
-class PerceptionNoise(StatefulTransform):
+class PerceptionNoise(Timed, StatefulTransform):
     """The goal as the paper's simulated perception gives it.
 
     At each camera frame (``frame_rate`` Hz, every ``1 / (frame_rate control_dt)`` policy steps)
@@ -32,7 +32,7 @@ class PerceptionNoise(StatefulTransform):
         radius_px: image-plane noise radius R [px] (conditions 10-12: 5, 25, 50).
         camera: the camera (authors' calibration by default).
         frame_rate: detections per second.
-        control_dt: policy period [s].
+        control_dt: policy period [s]; by default the period of the env it wraps.
         noise: ``"authors"`` (radius U(0, R), angle U(0, 2 pi), whole pixels) or ``"uniform"``.
         pitch_bias_deg: pitch error of the back-projection [deg].
         pitch_mode: ``"pure"`` rig pitch or the ``"authors"`` rotation-vector injection.
@@ -47,18 +47,18 @@ class PerceptionNoise(StatefulTransform):
         radius_px: float = 0.0,
         camera: CameraModel | None = None,
         frame_rate: float = 2.0,
-        control_dt: float = 0.1,
+        control_dt: float | None = None,
         noise: str = "authors",
         pitch_bias_deg: float = 0.0,
         pitch_mode: str = "pure",
         miss_model: bool = False,
         seed: int | None = None,
     ):
-        period = 1.0 / (frame_rate * control_dt) if frame_rate > 0 else 0
-        if frame_rate <= 0 or round(period) < 1 or abs(round(period) - period) > 1e-9:
-            raise ValueError(
-                f"frame_rate {frame_rate} Hz must divide the policy rate {1 / control_dt:g} Hz"
-            )
+        for name, val in (("radius_px", radius_px), ("frame_rate", frame_rate), ("pitch_bias_deg", pitch_bias_deg)):
+            if not math.isfinite(val):
+                raise ValueError(f"PerceptionNoise: {name} must be finite, got {val}")
+        if frame_rate <= 0:
+            raise ValueError(f"frame_rate must be > 0, got {frame_rate}")
         if radius_px < 0:
             raise ValueError(f"radius_px must be >= 0, got {radius_px}")
         if noise not in NOISE_MODES:
@@ -69,8 +69,20 @@ class PerceptionNoise(StatefulTransform):
         self.bp_camera = (
             pitched(self.camera, math.radians(pitch_bias_deg), pitch_mode) if pitch_bias_deg else self.camera
         )
-        self.period = int(round(period))
+        self.frame_rate, self._control_dt_arg = float(frame_rate), control_dt
+        if control_dt is not None:
+            self._check_timing(control_dt)
         self._seed, self._gen = seed, None
+
+    def _check_timing(self, dt: float) -> None:
+        period = 1.0 / (self.frame_rate * dt)
+        if round(period) < 1 or abs(round(period) - period) > 1e-9:
+            raise ValueError(f"frame_rate {self.frame_rate} Hz must divide the policy rate {1 / dt:g} Hz")
+
+    @property
+    def period(self) -> int:
+        """Policy steps between camera frames."""
+        return int(round(1.0 / (self.frame_rate * self.control_dt)))
 
     def _frame(self, pose: torch.Tensor, goal: torch.Tensor):
         if self._gen is None or self._gen.device != pose.device:

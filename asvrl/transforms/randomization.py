@@ -1,72 +1,45 @@
-"""Domain randomization (training) and fixed dynamics perturbations (conditions 08, 09)."""
+"""Domain randomization (training) and fixed dynamics perturbations (conditions 08, 09).
+
+How reset contributions compose (any order of the two transforms gives the same parameters): each
+parameter of the next episode is ``(absolute or nominal) * factor + offset``, where
+:class:`DynamicsPerturbation` sets absolute values (``("params", k)``), and
+:class:`DomainRandomization` multiplies factors (``("param_factor", k)``: thrust gains) and adds
+offsets (``("param_offset", k)``: the lateral CoG, the external wrench). Factors multiply and
+offsets add across transforms; two transforms setting the same absolute value is an error. The
+base env (:class:`~asvrl.envs.ASVEnv`) applies the formula at reset.
+"""
 
 from __future__ import annotations
-
-from dataclasses import dataclass, replace
 
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.envs.transforms import Transform
 
+from asvrl.conditions import DomainRandomizationConfig
+from asvrl.envs.params import PARAM_KEYS
 from asvrl.transforms._common import make_generator
 
 __all__ = ["DomainRandomizationConfig", "DomainRandomization", "DynamicsPerturbation"]
 
 
-@dataclass
-class DomainRandomizationConfig:
-    """Ranges of the paper's domain randomization (uniform; defaults from the paper's text).
-
-    Per reset:
-        thrust_gain: multiplier of each thruster's thrust.
-        initial_command: the command both thrusters start from (rate-limiter state).
-        initial_surge: u at reset [m/s] (paper U[-0.7, 0.7]; authors' code U[0, 0.7]).
-        initial_yaw_rate: r at reset [rad/s].
-        cog_y_offset: lateral CoG offset [m], drawn around the nominal value every reset.
-        force_x, force_y: constant external body force [N]; torque_z: moment [N m].
-    Per step (uniform +-):
-        obs_position_noise [m], obs_heading_noise [rad] on the measured pose,
-        action_noise on the commands the thrusters receive.
-    """
-
-    thrust_gain: tuple[float, float] = (0.9, 1.1)
-    initial_command: tuple[float, float] = (-0.35, 0.35)
-    initial_surge: tuple[float, float] = (-0.7, 0.7)
-    initial_yaw_rate: tuple[float, float] = (-1.0, 1.0)
-    cog_y_offset: tuple[float, float] = (-0.05, 0.05)
-    force_x: tuple[float, float] = (-0.3, 0.3)
-    force_y: tuple[float, float] = (-0.3, 0.3)
-    torque_z: tuple[float, float] = (-0.3, 0.3)
-    obs_position_noise: float = 0.03
-    obs_heading_noise: float = 0.025
-    action_noise: float = 0.025
-
-    def __post_init__(self) -> None:
-        for name in ("thrust_gain", "initial_command", "initial_surge", "initial_yaw_rate",
-                     "cog_y_offset", "force_x", "force_y", "torque_z"):  # fmt: skip
-            lo, hi = getattr(self, name)
-            if lo > hi:
-                raise ValueError(f"{name}: low {lo} > high {hi}")
-        for name in ("obs_position_noise", "obs_heading_noise", "action_noise"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name} must be >= 0")
-
-    @classmethod
-    def authors_code(cls) -> DomainRandomizationConfig:
-        """The authors' final training code: no observation or action noise, u0 ~ U[0, 0.7]."""
-        return replace(cls(), initial_surge=(0.0, 0.7), obs_position_noise=0.0, obs_heading_noise=0.0,
-                       action_noise=0.0)  # fmt: skip
+def contribute(td: TensorDictBase, group: str, key: str, value: torch.Tensor) -> None:
+    """Adds one transform's reset contribution to ``td`` (see the module docstring)."""
+    old = td.get((group, key), None)
+    if old is None:
+        td.set((group, key), value)
+    elif group == "param_factor":
+        td.set((group, key), old * value)
+    elif group == "param_offset":
+        td.set((group, key), old + value)
+    else:
+        raise ValueError(f"two transforms set the absolute value of {key!r} at reset; combine them into one")
 
 
-def _nominal(transform: Transform, td: TensorDictBase, key: str) -> torch.Tensor:
-    """The value a lower transform already chose for ``("params", key)``, else the nominal one."""
-    val = td.get(("params", key), None)
-    if val is not None:
-        return val
+def _base(transform: Transform):
     base = transform.parent.base_env
     if not hasattr(base, "nominal_param"):
         raise TypeError(f"{type(transform).__name__} needs an ASVEnv base env, got {type(base).__name__}")
-    return base.nominal_param(key)
+    return base
 
 
 def _device(transform: Transform, td: TensorDictBase) -> torch.device:
@@ -83,10 +56,11 @@ def _reset_input(transform: Transform, td: TensorDictBase | None) -> TensorDictB
 class DomainRandomization(Transform):
     """The paper's domain randomization, every range a :class:`DomainRandomizationConfig` field.
 
-    At every reset (for the envs being reset) it draws thrust gains, the initial command, the
-    initial surge speed and yaw rate, a lateral CoG offset around the nominal CoG (never
-    accumulated across resets) and a constant external wrench, and hands them to the base env as
-    ``("params", k)`` / ``("init", k)`` reset entries. At every step it adds uniform noise to the
+    At every reset (for the envs being reset) it draws thrust-gain factors, the initial command,
+    the initial surge speed and yaw rate, a lateral CoG offset and an external-wrench offset
+    (around the nominal, or around a :class:`DynamicsPerturbation`'s values, in either order; never
+    accumulated across resets), and hands them to the base env as ``("param_factor", k)``,
+    ``("param_offset", k)`` and ``("init", k)`` reset entries. At every step it adds uniform noise to the
     measured pose and to the commands the thrusters receive (new tensors: the policy's ``action``
     is untouched).
 
@@ -114,11 +88,11 @@ class DomainRandomization(Transform):
         def draw(i: int, lo_hi) -> torch.Tensor:
             return lo_hi[0] + (lo_hi[1] - lo_hi[0]) * u[i]
 
-        cog = _nominal(self, td, "cog")
-        td.set(("params", "cog"), torch.stack((cog[..., 0], cog[..., 1] + draw(0, c.cog_y_offset)), -1))
-        td.set(("params", "thrust_gain"), torch.stack((draw(1, c.thrust_gain), draw(2, c.thrust_gain)), -1))
-        td.set(("params", "external_wrench"),
-               torch.stack((draw(3, c.force_x), draw(4, c.force_y), draw(5, c.torque_z)), -1))  # fmt: skip
+        zero = torch.zeros_like(u[0])
+        contribute(td, "param_offset", "cog", torch.stack((zero, draw(0, c.cog_y_offset)), -1))
+        contribute(td, "param_factor", "thrust_gain", torch.stack((draw(1, c.thrust_gain), draw(2, c.thrust_gain)), -1))
+        contribute(td, "param_offset", "external_wrench",
+                   torch.stack((draw(3, c.force_x), draw(4, c.force_y), draw(5, c.torque_z)), -1))  # fmt: skip
         cmd = draw(6, c.initial_command)
         td.set(("init", "prev_action"), torch.stack((cmd, cmd), -1))
         u0, r0 = draw(7, c.initial_surge), draw(8, c.initial_yaw_rate)
@@ -152,59 +126,67 @@ class DomainRandomization(Transform):
         return tensordict
 
 
+_ALIASES = {
+    "cog_x": ("cog", 0), "cog_y": ("cog", 1),
+    "surge_quad_damping": ("quadratic_damping", 0), "sway_quad_damping": ("quadratic_damping", 1),
+    "yaw_quad_damping": ("quadratic_damping", 2),
+}  # fmt: skip
+
+
+def dynamics_overrides(**kwargs) -> dict[str, list | float]:
+    """Overrides by :data:`PARAM_KEYS` name from keywords that may use the component aliases
+    (``cog_x``, ``cog_y``, ``surge/sway/yaw_quad_damping``); ``None`` entries keep the nominal."""
+    out: dict[str, list | float] = {}
+    for k, v in kwargs.items():
+        if v is None:
+            continue
+        if k in _ALIASES:
+            key, i = _ALIASES[k]
+            vec = out.setdefault(key, [None] * PARAM_KEYS[key][0])
+            vec[i] = v
+        elif k in PARAM_KEYS:
+            if PARAM_KEYS[k] and isinstance(out.get(k), list):
+                raise ValueError(f"{k!r} given both whole and by component")
+            out[k] = list(v) if PARAM_KEYS[k] else v
+        else:
+            raise KeyError(f"unknown dynamics override {k!r}; known: {list(PARAM_KEYS)} and {list(_ALIASES)}")
+    return out
+
+
 class DynamicsPerturbation(Transform):
-    """Fixed overrides of the vessel's physics at every reset (conditions 08 and 09).
+    """Fixed absolute overrides of the vessel's physics at every reset (conditions 08 and 09).
 
-    Each argument left ``None`` keeps the nominal value. Values are absolute.
+    Keywords are the :data:`PARAM_KEYS` (``mass``, ``izz``, ``cog``, ``linear_damping``,
+    ``quadratic_damping``, ``thrust_gain``, ``external_wrench``; a vector's ``None`` entries keep
+    the nominal value) or the component aliases ``cog_x``, ``cog_y``, ``surge_quad_damping``,
+    ``sway_quad_damping``, ``yaw_quad_damping``. Values are absolute; a :class:`DomainRandomization`
+    in the same stack adds its offsets and factors on top, in either order. Non-finite values,
+    a non-positive mass or inertia and negative damping or gains raise ``ValueError``.
 
-    Args:
-        mass: m [kg]. izz: yaw inertia about the CG [kg m^2].
-        cog_x, cog_y: CG position [m].
-        surge_quad_damping: D_q of u. sway_quad_damping: D_q of v. yaw_quad_damping: D_q of r.
-        thrust_gain: (left, right) multipliers.
-        external_wrench: constant (F_x, F_y, M_z).
+    Examples:
+        >>> DynamicsPerturbation(mass=41.25, cog_y=-0.10, surge_quad_damping=25.89).overrides
+        {'mass': 41.25, 'cog': [None, -0.1], 'quadratic_damping': [25.89, None, None]}
     """
 
-    def __init__(self, mass=None, izz=None, cog_x=None, cog_y=None, surge_quad_damping=None,
-                 sway_quad_damping=None, yaw_quad_damping=None, thrust_gain=None, external_wrench=None):  # fmt: skip
+    def __init__(self, **overrides):
+        from asvrl.conditions import _check_dynamics
+
         super().__init__(in_keys=[], out_keys=[])
-        self.overrides = dict(
-            mass=mass, izz=izz, cog_x=cog_x, cog_y=cog_y, surge_quad_damping=surge_quad_damping,
-            sway_quad_damping=sway_quad_damping, yaw_quad_damping=yaw_quad_damping,
-            thrust_gain=thrust_gain, external_wrench=external_wrench,
-        )  # fmt: skip
-        if mass is not None and mass <= 0:
-            raise ValueError(f"mass must be positive, got {mass}")
-        if izz is not None and izz <= 0:
-            raise ValueError(f"izz must be positive, got {izz}")
+        self.overrides = dynamics_overrides(**overrides)
+        _check_dynamics(self.overrides)
 
     def _reset_env_preprocess(self, tensordict):
         td = _reset_input(self, tensordict)
-        o, shape, dev = self.overrides, td.batch_size, _device(self, td)
-
-        def full(x, trailing=()):
-            return torch.as_tensor(x, dtype=torch.float32, device=dev).expand(*shape, *trailing).clone()
-
-        for key in ("mass", "izz"):
-            if o[key] is not None:
-                td.set(("params", key), full(o[key]))
-        if o["cog_x"] is not None or o["cog_y"] is not None:
-            cog = _nominal(self, td, "cog").clone()
-            for i, k in enumerate(("cog_x", "cog_y")):
-                if o[k] is not None:
-                    cog[..., i] = o[k]
-            td.set(("params", "cog"), cog)
-        damp = [o["surge_quad_damping"], o["sway_quad_damping"], o["yaw_quad_damping"]]
-        if any(x is not None for x in damp):
-            dq = _nominal(self, td, "quadratic_damping").clone()
-            for i, x in enumerate(damp):
-                if x is not None:
-                    dq[..., i] = x
-            td.set(("params", "quadratic_damping"), dq)
-        if o["thrust_gain"] is not None:
-            td.set(("params", "thrust_gain"), full(o["thrust_gain"], (2,)))
-        if o["external_wrench"] is not None:
-            td.set(("params", "external_wrench"), full(o["external_wrench"], (3,)))
+        shape, dev = td.batch_size, _device(self, td)
+        for key, val in self.overrides.items():
+            if PARAM_KEYS[key] == ():
+                value = torch.full(shape, float(val), dtype=torch.float32, device=dev)
+            else:
+                value = _base(self).nominal_param(key).to(dev).clone().expand(*shape, len(val)).clone()
+                for i, x in enumerate(val):
+                    if x is not None:
+                        value[..., i] = float(x)
+            contribute(td, "params", key, value)
         return td
 
     def forward(self, tensordict):

@@ -171,3 +171,25 @@ def test_measurements_are_copies():
 def test_invalid_num_envs():
     with pytest.raises(ValueError, match="num_envs"):
         ASVEnv(num_envs=0)
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf")])
+def test_non_finite_reset_inputs_raise_naming_the_input(bad):
+    env = ASVEnv(num_envs=3, seed=0)
+    with pytest.raises(ValueError, match="set_reset_state: goal is not finite"):
+        env.set_reset_state(goal=torch.tensor([[1.0, 0.0], [bad, 0.0], [2.0, 2.0]]))
+    td = TensorDict({"params": {"mass": torch.tensor([35.0, bad, 35.0])}}, batch_size=[3])
+    with pytest.raises(ValueError, match=r"reset entry \('params', 'mass'\) is not finite for env\(s\) \[1\]"):
+        env.reset(td)
+
+
+@pytest.mark.parametrize("key, value, match", [
+    ("mass", [35.0, 0.0, 35.0], "'mass' must be > 0"),
+    ("izz", [-1.0, 8.0, 8.0], "'izz' must be > 0"),
+    ("quadratic_damping", [[17.0, 99.0, 17.0], [17.0, -1.0, 17.0], [17.0, 99.0, 17.0]], "'quadratic_damping' must be >= 0"),
+])
+def test_unphysical_parameters_raise(key, value, match):
+    env = ASVEnv(num_envs=3, seed=0)
+    env.set_reset_state(**{key: torch.tensor(value)})
+    with pytest.raises(ValueError, match=match):
+        env.reset()

@@ -87,3 +87,29 @@ def test_rate_limit_requires_state():
     t = ActuatorRateLimit()
     with pytest.raises(KeyError, match="applied_action"):
         t._inv_call(TensorDict({"action": torch.zeros(1, 2)}, batch_size=[1]))
+
+
+def test_slew_is_per_second_whatever_the_task_decimation():
+    from asvrl.envs import TaskParams
+
+    env = TransformedEnv(ASVEnv(num_envs=1, seed=0, task=TaskParams(decimation=10)),
+                         Compose(ActuatorRateLimit(1.0), CaptureObservation()))  # fmt: skip
+    got = _received(env, torch.ones(12, 1, 2), init=-torch.ones(1, 2))  # 0.2 s period: 0.2 per step
+    torch.testing.assert_close(got[:, 0, 0], torch.clamp(-1 + 0.2 * torch.arange(1, 13), max=1.0))
+    assert got[8, 0, 0] < 1.0 and got[9, 0, 0] == pytest.approx(1.0)  # -1 -> +1 still takes 2 s
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf")])
+def test_non_finite_commands_and_rates_raise(bad):
+    with pytest.raises(ValueError, match="rate must be positive and finite"):
+        ActuatorRateLimit(rate=bad)
+    env = TransformedEnv(ASVEnv(num_envs=2, seed=0), Compose(ActuatorRateLimit(), CaptureObservation()))
+    td = env.reset()
+    td["action"] = torch.tensor([[0.1, 0.2], [bad, 0.0]])
+    with pytest.raises(ValueError, match="ActuatorRateLimit: action must be finite"):
+        env.step(td)
+    plain = ASVEnv(num_envs=2, seed=0)
+    td = plain.reset()
+    td["action"] = torch.tensor([[0.1, 0.2], [0.0, bad]])
+    with pytest.raises(ValueError, match=r"action is not finite for env\(s\) \[1\]"):
+        plain.step(td)

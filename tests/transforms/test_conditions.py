@@ -2,13 +2,19 @@ import pytest
 import torch
 from torchrl.envs.utils import check_env_specs
 
-from asvrl.transforms import CONDITIONS, NO_RATE_LIMIT, PAPER_CONDITIONS, Condition, make_env, register_condition
-
-
-def test_fourteen_paper_conditions_in_order():
-    assert len(PAPER_CONDITIONS) == 14
-    assert PAPER_CONDITIONS[0] == "01-Ideal" and PAPER_CONDITIONS[-1] == "14-CombPertStr"
-    assert {c for c in PAPER_CONDITIONS if CONDITIONS[c].policy == NO_RATE_LIMIT} == {"03-NoRateLim", "04-LDandNRL"}
+from asvrl.envs import TaskParams
+from asvrl.transforms import (
+    CONDITIONS,
+    ActuatorRateLimit,
+    Condition,
+    DomainRandomization,
+    DynamicsPerturbation,
+    LocalizationDelay,
+    PerceptionNoise,
+    ThrusterLoE,
+    condition_transforms,
+    make_env,
+)
 
 
 @pytest.mark.parametrize("name", list(CONDITIONS))
@@ -17,10 +23,22 @@ def test_every_condition_builds_and_passes_specs(name):
     check_env_specs(env)
 
 
+def test_stacks_of_the_paper_conditions():
+    kinds = lambda name: [type(t) for t in condition_transforms(name, 0)]  # noqa: E731
+    assert kinds("01-Ideal") == [ActuatorRateLimit]
+    assert kinds("04-LDandNRL") == [LocalizationDelay, ActuatorRateLimit]
+    assert kinds("14-CombPertStr") == [DynamicsPerturbation, PerceptionNoise, ActuatorRateLimit, ThrusterLoE]
+    assert kinds("train") == [DomainRandomization, ActuatorRateLimit]
+    assert kinds("train-norate") == [DomainRandomization]
+
+
 def test_condition_effects():
     env = make_env("09-DynPertStr", num_envs=2, seed=0)
     env.reset()
-    assert env.base_env.params["mass"].tolist() == [41.25, 41.25]
+    p = env.base_env.params
+    assert p["mass"].tolist() == [41.25, 41.25]
+    assert p["cog"][:, 1].tolist() == pytest.approx([-0.2, -0.2])
+    assert p["quadratic_damping"][:, 0].tolist() == pytest.approx([34.52, 34.52])
     env = make_env("train-norate", num_envs=2, seed=0)
     td = env.reset()
     assert "applied_action" not in td.keys()
@@ -28,11 +46,16 @@ def test_condition_effects():
     assert env.base_env.task.rewards.speed_min == -0.05
 
 
-def test_unknown_condition_and_registration():
+def test_unknown_condition_and_an_unregistered_condition_object():
     with pytest.raises(KeyError, match="unknown condition"):
         make_env("99-Nope")
-    cond = register_condition(Condition("my-cond", "none", "test", "rate_limited", lambda seed: []))
-    assert make_env("my-cond", num_envs=2, seed=0).rollout(3).shape == torch.Size([2, 3])
-    with pytest.raises(KeyError, match="already"):
-        register_condition(cond)
-    del CONDITIONS["my-cond"]
+    mine = Condition("mine", dynamics={"izz": 12.0, "external_wrench": [0.0, 1.0, 0.0]}, delay_s=0.2)
+    env = make_env(mine, num_envs=2, seed=0)
+    assert env.rollout(3).shape == torch.Size([2, 3])
+    assert env.base_env.params["izz"].tolist() == [12.0, 12.0]
+    assert env.base_env.params["external_wrench"][:, 1].tolist() == [1.0, 1.0]
+
+
+def test_a_delay_that_the_task_period_cannot_hold_raises_at_build():
+    with pytest.raises(ValueError, match="multiple of the policy period 0.2"):
+        make_env("02-LocDelay", num_envs=2, seed=0, task=TaskParams(decimation=10))

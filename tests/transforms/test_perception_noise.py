@@ -101,6 +101,14 @@ def test_miss_model_drops_far_goals_more():
 
 def test_invalid_frame_rate():
     with pytest.raises(ValueError, match="frame_rate"):
-        PerceptionNoise(frame_rate=3.0)
+        PerceptionNoise(frame_rate=3.0, control_dt=0.1)
+    from asvrl.conditions import Condition, PerceptionSpec
+    from asvrl.transforms import make_env
+
+    with pytest.raises(ValueError, match="frame_rate 3.0 Hz must divide the policy rate 10 Hz"):
+        make_env(Condition("x", perception=PerceptionSpec(frame_rate=3.0)), num_envs=2, seed=0)
+    for bad in (float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="radius_px must be finite"):
+            PerceptionNoise(radius_px=bad)
     with pytest.raises(ValueError, match="noise"):
         PerceptionNoise(noise="gaussian")

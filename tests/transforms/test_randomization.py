@@ -101,3 +101,53 @@ def test_heavier_boat_is_slower():
             td = env.step(td)["next"]
         speeds.append(td["velocity"][0, 0].item())
     assert speeds[1] == pytest.approx((39 / 34.52) ** 0.5, rel=0.01) and speeds[1] < speeds[0]
+
+
+def test_dr_and_dynamics_perturbation_compose_in_either_order():
+    cfg = DomainRandomizationConfig()
+    pert = dict(mass=41.25, cog_y=-0.2, thrust_gain=[0.8, None], external_wrench=[1.0, 0.0, 0.5])
+    params = []
+    for order in ("dr_first", "pert_first"):
+        dr, dp = DomainRandomization(cfg, seed=5), DynamicsPerturbation(**pert)
+        env = _env(64, *((dr, dp) if order == "dr_first" else (dp, dr)))
+        env.reset()
+        params.append(env.base_env.params)
+    a, b = params
+    for k in a.keys():
+        torch.testing.assert_close(a[k], b[k], rtol=0, atol=0)
+    # (absolute or nominal) * factor + offset, hand-checked on the parameters both set
+    assert a["mass"].unique().tolist() == [41.25]
+    assert ((a["cog"][:, 1] >= -0.25 - 1e-6) & (a["cog"][:, 1] <= -0.15 + 1e-6)).all()  # -0.2 + U[-0.05, 0.05]
+    assert ((a["thrust_gain"][:, 0] >= 0.72 - 1e-6) & (a["thrust_gain"][:, 0] <= 0.88 + 1e-6)).all()  # 0.8 x U[0.9, 1.1]
+    assert ((a["thrust_gain"][:, 1] >= 0.9) & (a["thrust_gain"][:, 1] <= 1.1)).all()
+    assert ((a["external_wrench"][:, 0] >= 0.7 - 1e-6) & (a["external_wrench"][:, 0] <= 1.3 + 1e-6)).all()
+    assert a["cog"][:, 1].std() > 0.01  # DR still draws around the perturbed value
+
+
+def test_two_absolute_overrides_of_one_parameter_are_an_error():
+    env = _env(2, DynamicsPerturbation(mass=40.0), DynamicsPerturbation(mass=41.0))
+    with pytest.raises(ValueError, match="two transforms set the absolute value of 'mass'"):
+        env.reset()
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(mass=float("nan")), "finite"),
+        (dict(izz=0.0), "must be > 0"),
+        (dict(sway_quad_damping=-1.0), ">= 0"),
+        (dict(external_wrench=[0.0, float("inf"), 0.0]), "finite"),
+        (dict(inertia=2.0), "unknown dynamics override"),
+    ],
+)
+def test_dynamics_perturbation_rejects_bad_values(kwargs, match):
+    with pytest.raises((ValueError, KeyError), match=match):
+        DynamicsPerturbation(**kwargs)
+
+
+@pytest.mark.parametrize("field", ["thrust_gain", "force_x", "initial_surge"])
+def test_dr_config_rejects_non_finite_ranges(field):
+    with pytest.raises(ValueError, match=f"DomainRandomizationConfig.{field} must be finite"):
+        DomainRandomizationConfig(**{field: (0.0, float("nan"))})
+    with pytest.raises(ValueError, match="obs_position_noise must be finite"):
+        DomainRandomizationConfig(obs_position_noise=float("inf"))

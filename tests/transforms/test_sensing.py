@@ -46,6 +46,24 @@ def test_delay_is_exact_k_step_shift_across_resets(k, seed):
 
 def test_delay_must_be_a_multiple_of_the_period():
     with pytest.raises(ValueError, match="multiple"):
-        LocalizationDelay(0.15)
-    with pytest.raises(ValueError, match="multiple"):
+        LocalizationDelay(0.15, control_dt=0.1)
+    with pytest.raises(ValueError, match="positive"):
         LocalizationDelay(0.0)
+    with pytest.raises(ValueError, match="positive"):
+        LocalizationDelay(float("nan"))
+
+
+def test_delay_is_in_seconds_whatever_the_task_decimation():
+    from torchrl.envs import Compose, TransformedEnv
+
+    from asvrl.envs import ASVEnv, TaskParams
+    from asvrl.transforms import CaptureObservation
+
+    # 0.2 s delay: one step at decimation 10 (0.2 s period), two at the default 0.1 s
+    for task, steps in ((TaskParams(decimation=10), 1), (TaskParams(), 2), (TaskParams(physics_dt=0.01, decimation=10), 2)):
+        env = TransformedEnv(ASVEnv(num_envs=2, seed=0, task=task), Compose(LocalizationDelay(0.2), CaptureObservation()))
+        assert env.transform[0].steps == steps
+        assert env.reset()["loc_delay_buffer"].shape == (2, steps, 6)
+    with pytest.raises(ValueError, match="control_dt=0.1 s but the env it wraps runs its policy at 0.2 s"):
+        env = TransformedEnv(ASVEnv(num_envs=2, seed=0, task=TaskParams(decimation=10)), LocalizationDelay(0.2, control_dt=0.1))
+        env.reset()

@@ -1,0 +1,99 @@
+"""Conditions as data: YAML round trips, validation, registration, no torchrl below the builders."""
+
+import subprocess
+import sys
+
+import pytest
+
+from asvrl.conditions import (
+    CONDITIONS,
+    NO_RATE_LIMIT,
+    PAPER_CONDITIONS,
+    Condition,
+    DomainRandomizationConfig,
+    LossOfEffectiveness,
+    PerceptionSpec,
+    load_conditions,
+    register_condition,
+    save_conditions,
+)
+
+
+def test_fourteen_paper_conditions_in_order_with_the_papers_values():
+    assert PAPER_CONDITIONS == (
+        "01-Ideal", "02-LocDelay", "03-NoRateLim", "04-LDandNRL", "05-ThrLoE10", "06-ThrLoE30", "07-ThrLoE50",
+        "08-DynPert", "09-DynPertStr", "10-PNoise05px", "11-PNoise25px", "12-PNoise50px", "13-CombPert",
+        "14-CombPertStr",
+    )  # fmt: skip
+    c = CONDITIONS
+    assert {n for n in PAPER_CONDITIONS if c[n].policy == NO_RATE_LIMIT} == {"03-NoRateLim", "04-LDandNRL"}
+    assert c["02-LocDelay"].delay_s == 0.1 and c["04-LDandNRL"].delay_s == 0.1
+    assert [c[n].loe.alpha for n in ("05-ThrLoE10", "06-ThrLoE30", "07-ThrLoE50")] == [0.1, 0.3, 0.5]
+    assert c["07-ThrLoE50"].loe.side == "right"
+    assert c["09-DynPertStr"].dynamics == {"mass": 41.25, "cog": [None, -0.20], "quadratic_damping": [34.52, None, None]}
+    assert [c[n].perception.radius_px for n in ("10-PNoise05px", "11-PNoise25px", "12-PNoise50px")] == [5, 25, 50]
+    assert all(c[n].rate_limit == 1.0 for n in PAPER_CONDITIONS)  # the boat's MCU limits every trial
+    assert c["train-norate"].rate_limit is None and c["train"].randomization == DomainRandomizationConfig()
+
+
+@pytest.mark.parametrize("name", list(CONDITIONS))
+def test_yaml_round_trip(name):
+    cond = CONDITIONS[name]
+    back = Condition.from_yaml(cond.to_yaml())
+    assert back == cond
+
+
+def test_yaml_file_registration_and_save(tmp_path):
+    path = tmp_path / "mine.yaml"
+    path.write_text(
+        "- name: my-crosswind\n  kind: transitions\n  dynamics: {external_wrench: [0.0, 2.0, 0.0], izz: 9.5}\n"
+        "- name: my-blind\n  perception: {radius_px: 80, pitch_bias_deg: 2.0}\n  loe: {alpha: 0.2, side: left}\n"
+    )
+    try:
+        a, b = load_conditions(path)
+        assert CONDITIONS["my-crosswind"].dynamics["external_wrench"] == [0.0, 2.0, 0.0]
+        assert b.perception == PerceptionSpec(radius_px=80.0, pitch_bias_deg=2.0)
+        assert b.loe == LossOfEffectiveness(0.2, "left") and b.loe.factors == (0.2, 0.0)
+        with pytest.raises(KeyError, match="already"):
+            load_conditions(path)
+        save_conditions(["my-crosswind", "my-blind"], tmp_path / "again.yaml")
+        again = load_conditions(tmp_path / "again.yaml", overwrite=True)
+        assert again == [a, b]
+    finally:
+        CONDITIONS.pop("my-crosswind", None)
+        CONDITIONS.pop("my-blind", None)
+
+
+@pytest.mark.parametrize(
+    "data, error, match",
+    [
+        ({"name": "x", "delay_s": "0.1"}, TypeError, "delay_s: expected a number"),
+        ({"name": "x", "rate_limit": float("nan")}, ValueError, "rate_limit must be finite"),
+        ({"name": "x", "rate_limit": 0.0}, ValueError, "rate_limit must be > 0"),
+        ({"name": "x", "dynamics": {"mass": -1.0}}, ValueError, "must be > 0"),
+        ({"name": "x", "dynamics": {"quadratic_damping": [1.0, -2.0, None]}}, ValueError, ">= 0"),
+        ({"name": "x", "dynamics": {"cog": [0.1]}}, ValueError, "2 entries"),
+        ({"name": "x", "dynamics": {"inertia": 3.0}}, KeyError, "unknown dynamics override"),
+        ({"name": "x", "dynamics": {"izz": float("inf")}}, ValueError, "finite"),
+        ({"name": "x", "loe": {"alpha": 1.5}}, TypeError, "alpha must be in"),
+        ({"name": "x", "policy": "mine"}, ValueError, "policy must be"),
+        ({"name": "x", "perception": {"radius_px": -5.0}}, TypeError, "radius_px must be >= 0"),
+        ({"name": "x", "colour": "red"}, KeyError, "unknown field"),
+    ],
+)
+def test_bad_condition_data_is_a_clear_error(data, error, match):
+    with pytest.raises(error, match=match):
+        Condition.from_dict(data)
+
+
+def test_register_rejects_duplicates_and_non_conditions():
+    with pytest.raises(KeyError, match="already"):
+        register_condition(Condition("01-Ideal"))
+    with pytest.raises(TypeError, match="expected a Condition"):
+        register_condition({"name": "x"})
+
+
+def test_condition_data_imports_nothing_of_torch():
+    code = "import sys, asvrl.conditions; print(sorted(m for m in sys.modules if m.split('.')[0] in ('torch', 'torchrl')))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
