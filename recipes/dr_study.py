@@ -16,11 +16,9 @@ import csv
 import statistics
 from pathlib import Path
 
-import numpy as np
 import torch
 
 from asvrl.deploy import export_controller
-from asvrl.envs.twin import torchscript_controller
 from asvrl.evaluation import paper_goals, run_stage1, run_stage2
 from asvrl.training import PPOConfig, train
 
@@ -43,11 +41,11 @@ def main() -> None:
             torch.set_num_threads(1)
             for c in ("03-NoRateLim", "04-LDandNRL"):
                 keys = ("NT", "NE_20Hz", "ER", "FD", "PD", "SR")
-                m1 = run_stage1(policy, c, paper_goals())["metrics"]
-                trials = run_stage2(torchscript_controller(policy), c, paper_goals())
+                m1 = run_stage1(policy, c, paper_goals()).metrics
+                m2 = run_stage2(policy, c, paper_goals()).metrics
                 means = {
                     1: {k: float(m1[k].mean()) for k in keys},
-                    2: {k: float(np.mean([float(t["metrics"][k][0]) for t in trials])) for k in keys},
+                    2: {k: float(m2[k].mean()) for k in keys},
                 }
                 for stage, vals in means.items():
                     rows.append({"variant": variant, "seed": seed, "condition": c, "stage": stage,

@@ -83,8 +83,8 @@ def plot_curve(log: list[dict], path: Path, title: str) -> None:
 
 def evaluate_goals(policy, out: Path) -> dict:
     """The 15 paper goals in stage 1 without disturbances (01-Ideal): first-approach metrics."""
-    res = run_stage1(policy, "01-Ideal", paper_goals())
-    m, goals = res["metrics"], paper_goals()
+    goals = paper_goals()
+    m = run_stage1(policy, "01-Ideal", goals).metrics
     with open(out / "goals.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["goal_range", "goal_bearing_deg", "NT", "NE", "ER", "FD", "PD", "SR"])
@@ -108,7 +108,7 @@ def run_one(cfg: PPOConfig, out: Path, args) -> dict:
             for k, v in row.items():
                 logger.log_scalar(k, v, step=it)
         if args.eval_every and (it % args.eval_every == 0 or it == cfg.iterations):
-            m = run_stage1(export_controller(actor, out / "policy_eval.pt"), "01-Ideal", paper_goals())["metrics"]
+            m = run_stage1(export_controller(actor, out / "policy_eval.pt"), "01-Ideal", paper_goals()).metrics
             progress_rows.append({"iteration": it, "wall_s": round(row["wall_s"], 2),
                                   "goals_reached": int((m["FD"] <= 0.15).sum()), "max_final_distance": float(m["FD"].max())})  # fmt: skip
 

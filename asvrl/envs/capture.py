@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import torch
 
+from asvrl import geometry
 from asvrl.envs.params import RewardWeights
 
 __all__ = [
@@ -35,12 +36,7 @@ def goal_in_body(pose: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, 
     Returns:
         ``(d, beta)``, each ``[...]``; beta = atan2(y_b, x_b) of the goal in the body frame.
     """
-    dx = goal[..., 0] - pose[..., 0]
-    dy = goal[..., 1] - pose[..., 1]
-    c, s = torch.cos(pose[..., 2]), torch.sin(pose[..., 2])
-    xb = c * dx + s * dy
-    yb = -s * dx + c * dy
-    return torch.hypot(xb, yb), torch.atan2(yb, xb)
+    return geometry.goal_in_body(pose, goal)
 
 
 def capture_observation(

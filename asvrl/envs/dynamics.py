@@ -19,10 +19,15 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import numpy as np
 import torch
+
+from asvrl.envs.params import VesselParams
+from asvrl.geometry import body_to_world
 
 __all__ = [
     "thrust_from_command",
+    "steady_command",
     "thruster_wrench",
     "mass_matrix_rb",
     "mass_matrix_rb_inverse",
@@ -58,6 +63,18 @@ def thrust_from_command(command: torch.Tensor, table: torch.Tensor) -> torch.Ten
     lo = table[idx]
     hi = table[idx + 1]
     return lo + frac * (hi - lo)
+
+
+def steady_command(speed: float, vessel: VesselParams | None = None) -> float:
+    """The equal command on both thrusters that holds surge ``speed`` [m/s] in calm water."""
+    v = vessel or VesselParams()
+    thrust = (v.planar_linear_damping[0] * speed + v.planar_quadratic_damping[0] * speed * speed) / 2.0
+    table = np.asarray(v.thrusters.table)
+    cmds = np.linspace(-1.0, 1.0, len(table))
+    rising = slice(int(np.argmax(table > 0)) - 1, int(np.argmax(table)) + 1)  # dead band end .. saturation
+    if not table[rising][0] <= thrust <= table[rising][-1]:
+        raise ValueError(f"speed {speed} m/s needs {thrust:.2f} N per thruster, outside the table")
+    return float(np.interp(thrust, table[rising], cmds[rising]))
 
 
 def thruster_wrench(thrust: torch.Tensor, positions: torch.Tensor) -> torch.Tensor:
@@ -166,10 +183,8 @@ def rotation_yaw(psi: torch.Tensor) -> torch.Tensor:
 
 def eta_dot(eta: torch.Tensor, nu: torch.Tensor) -> torch.Tensor:
     """Kinematics eta_dot = R(psi) nu, written out (no matrix), ``[..., 3]``."""
-    psi = eta[..., 2]
-    c, s = torch.cos(psi), torch.sin(psi)
     u, v, r = nu.unbind(-1)
-    return torch.stack((c * u - s * v, s * u + c * v, r), dim=-1)
+    return torch.stack((*body_to_world(u, v, eta[..., 2]), r), dim=-1)
 
 
 def nu_dot(

@@ -2,8 +2,9 @@
 
 from asvrl.evaluation.goals import GoalSet, goal_set, paper_goals
 from asvrl.evaluation.metrics import METRICS, episode_metrics, first_crossing, sim_to_real_gap
-from asvrl.evaluation.stage1 import run_stage1, steady_command
-from asvrl.evaluation.stage2 import run_stage2, run_stage2_trial, twin_config_for
+from asvrl.evaluation.result import StageResult, as_batch_controller, as_single_controller
+from asvrl.evaluation.stage1 import run_stage1
+from asvrl.evaluation.stage2 import run_stage2, run_stage2_trial
 
 __all__ = [
     "GoalSet",
@@ -14,8 +15,9 @@ __all__ = [
     "first_crossing",
     "sim_to_real_gap",
     "run_stage1",
-    "steady_command",
+    "StageResult",
+    "as_batch_controller",
+    "as_single_controller",
     "run_stage2",
     "run_stage2_trial",
-    "twin_config_for",
 ]

@@ -8,9 +8,9 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
-import torch
 from tqdm.auto import tqdm
 
+from asvrl.conditions import get_condition
 from asvrl.evaluation.goals import GoalSet, paper_goals
 from asvrl.evaluation.metrics import METRICS, episode_metrics
 from asvrl.evaluation.stage1 import run_stage1
@@ -27,35 +27,20 @@ METRIC_COLUMNS = ["stage", "condition", "goal_range", "goal_bearing_deg", *METRI
                   "PD_measured", "crossed"]  # fmt: skip
 
 
-def _trial_rows(stage: int, condition: str, goals: GoalSet, trajs: list[dict], success_radius: float) -> list[dict]:
+def _trial_rows(res, success_radius: float) -> list[dict]:
     rows = []
-    for i, tr in enumerate(trajs):
+    for i, tr in enumerate(res.trials):
         m = tr["metrics"]
         applied = episode_metrics({**tr, "command": tr["applied_command"]}, success_radius=success_radius)
         measured = episode_metrics(tr, success_radius=success_radius, distance_key="measured_distance")
         rows.append({
-            "stage": stage, "condition": condition, "goal_range": goals.ranges[i], "goal_bearing_deg": goals.bearings_deg[i],
+            "stage": res.stage, "condition": res.condition, "goal_range": res.goals.ranges[i],
+            "goal_bearing_deg": res.goals.bearings_deg[i],
             **{k: float(m[k][0]) for k in METRICS}, "NE_20Hz": float(m["NE_20Hz"][0]), "NE_applied": float(applied["NE"][0]),
             "PD_measured": float(measured["PD"][0]), "crossed": int(m["crossed"][0]),
             "_traj": tr,
         })  # fmt: skip
     return rows
-
-
-def _split(traj: dict) -> list[dict]:
-    """A batched stage-1 trajectory -> one dict per trial (each truncated to its own first crossing)."""
-    g = traj["pose"].shape[0]
-    out = []
-    for i in range(g):
-        one = {k: (v[i : i + 1] if torch.is_tensor(v) and v.dim() >= 1 and v.shape[0] == g else v) for k, v in traj.items()
-               if k != "metrics"}  # fmt: skip
-        one["metrics"] = episode_metrics(one)
-        n = int(one["metrics"]["steps"][0])
-        for k in ("pose", "command", "applied_command", "perceived_goal", "measured_distance"):
-            one[k] = one[k][:, :n]
-        one["metrics"] = episode_metrics(one)
-        out.append(one)
-    return out
 
 
 def run_ablation(
@@ -66,36 +51,26 @@ def run_ablation(
     seed: int = 0,
     success_radius: float = 0.15,
     progress: bool = True,
-    twin_policies: dict[str, Callable] | None = None,
 ) -> list[dict]:
     """Runs every condition on every goal in each stage; one row per (stage, condition, goal).
 
     Args:
-        policies: ``{"rate_limited": policy, "no_rate_limit": policy}`` (torch modules
-            obs [B, 8] -> action [B, 2], e.g. ``torch.jit.load("policy.pt")``); each condition
+        policies: ``{"rate_limited": policy, "no_rate_limit": policy}``: controllers as the stage
+            runners take them (a TorchScript ``policy.pt`` or a NumPy callable); each condition
             uses the one its definition names.
-        twin_policies: the same as NumPy callables obs [8] -> command [2] for stage 2 (default:
-            wrappers of ``policies``).
     """
-    from asvrl.envs.twin import torchscript_controller
-    from asvrl.transforms import CONDITIONS
-
     goals = goals or paper_goals()
-    twin_policies = twin_policies or {k: torchscript_controller(p) for k, p in policies.items()}
     rows: list[dict] = []
     bar = tqdm(total=len(conditions) * len(stages), desc="ablation", disable=not progress)
     for cond in conditions:
-        kind = CONDITIONS[cond].policy
+        kind = get_condition(cond).policy
         if kind not in policies:
             raise KeyError(f"condition {cond} needs the {kind!r} policy; given: {list(policies)}")
-        if 1 in stages:
-            traj = run_stage1(policies[kind], cond, goals, seed=seed, success_radius=success_radius)
-            rows += _trial_rows(1, cond, goals, _split(traj), success_radius)
-            bar.update()
-        if 2 in stages:
-            trajs = run_stage2(twin_policies[kind], cond, goals, seed=seed, success_radius=success_radius)
-            rows += _trial_rows(2, cond, goals, trajs, success_radius)
-            bar.update()
+        for stage, runner in ((1, run_stage1), (2, run_stage2)):
+            if stage in stages:
+                rows += _trial_rows(runner(policies[kind], cond, goals, seed=seed, success_radius=success_radius),
+                                    success_radius)  # fmt: skip
+                bar.update()
         bar.set_postfix(condition=cond)
     bar.close()
     return rows

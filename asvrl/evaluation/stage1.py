@@ -4,40 +4,49 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import numpy as np
 import torch
 
-from asvrl.envs.params import VesselParams
+from asvrl.conditions import Condition, get_condition
+from asvrl.envs.dynamics import steady_command
 from asvrl.evaluation.goals import GoalSet, paper_goals
 from asvrl.evaluation.metrics import episode_metrics, first_crossing
+from asvrl.evaluation.result import StageResult, as_batch_controller
 
-__all__ = ["steady_command", "run_stage1"]
+__all__ = ["run_stage1"]
+
+_PER_STEP = ("pose", "command", "applied_command", "perceived_goal", "measured_distance")
 
 
-def steady_command(speed: float, vessel: VesselParams | None = None) -> float:
-    """The equal command on both thrusters that holds surge ``speed`` [m/s] in calm water."""
-    v = vessel or VesselParams()
-    thrust = (v.planar_linear_damping[0] * speed + v.planar_quadratic_damping[0] * speed * speed) / 2.0
-    table = np.asarray(v.thrusters.table)
-    cmds = np.linspace(-1.0, 1.0, len(table))
-    rising = slice(int(np.argmax(table > 0)) - 1, int(np.argmax(table)) + 1)  # dead band end .. saturation
-    if not table[rising][0] <= thrust <= table[rising][-1]:
-        raise ValueError(f"speed {speed} m/s needs {thrust:.2f} N per thruster, outside the table")
-    return float(np.interp(thrust, table[rising], cmds[rising]))
+def _split(traj: dict, success_radius: float) -> list[dict]:
+    """A batched trajectory -> one dict per trial, each truncated to its own first crossing."""
+    g = traj["pose"].shape[0]
+    out = []
+    for i in range(g):
+        one = {k: (v[i : i + 1] if torch.is_tensor(v) and v.dim() >= 1 and v.shape[0] == g else v) for k, v in traj.items()}
+        n = int(episode_metrics(one, success_radius=success_radius)["steps"][0])
+        for k in _PER_STEP:
+            one[k] = one[k][:, :n]
+        one["metrics"] = episode_metrics(one, success_radius=success_radius)
+        out.append(one)
+    return out
 
 
 @torch.no_grad()
 def run_stage1(
-    policy: Callable[[torch.Tensor], torch.Tensor],
-    condition: str = "01-Ideal",
+    controller: Callable,
+    condition: str | Condition = "01-Ideal",
     goals: GoalSet | None = None,
     seed: int = 0,
     time_limit_s: float = 60.0,
     start_speed: float = 0.5,
-    device: str = "cpu",
     success_radius: float = 0.15,
-) -> dict:
-    """Runs ``policy`` on every goal of ``goals`` under ``condition`` (stage 1, one batched env).
+    device: str = "cpu",
+) -> StageResult:
+    """Runs ``controller`` on every goal of ``goals`` under ``condition`` (stage 1, one batched env).
+
+    ``controller``: a torch module (``torch.jit.load("policy.pt")``) on ``[B, 8]`` observations, or a
+    callable on one NumPy observation ``[8] -> [2]``; :func:`asvrl.evaluation.run_stage2` takes the
+    same arguments and returns the same :class:`StageResult`.
 
     The authors' harness first brings the boat to 0.5 m/s; here each trial starts in that steady
     state (surge ``start_speed``, both commands at :func:`steady_command`, heading 0 at the origin),
@@ -45,16 +54,17 @@ def run_stage1(
     boat has crossed the line through its goal orthogonal to the start-goal segment, or
     ``time_limit_s``.
 
-    Returns a dict with the trajectory (``pose`` true [G, T, 3], ``goal`` true [G, 2],
-    ``perceived_goal`` [G, T, 2], ``command`` the policy's saturated commands [G, T, 2],
-    ``applied_command`` what the thrusters got [G, T, 2], ``measured_distance`` [G, T], ``dt``)
-    and ``metrics`` (:func:`episode_metrics`; NE on the policy's commands).
+    Each trial holds ``pose`` true [1, T, 3], ``goal`` true [1, 2], ``perceived_goal`` [1, T, 2],
+    ``command`` the policy's saturated commands [1, T, 2], ``applied_command`` what the thrusters
+    got, ``measured_distance`` [1, T], ``dt`` and its ``metrics`` (NE on the policy's commands).
     """
     from asvrl.transforms import make_env
 
+    policy = as_batch_controller(controller)
+    cond = get_condition(condition)
     goals = goals or paper_goals()
     g = len(goals)
-    env = make_env(condition, num_envs=g, device=device, seed=seed)
+    env = make_env(cond, num_envs=g, device=device, seed=seed)
     base = env.base_env
     dt = base.task.control_dt
     goal_xy = goals.positions().to(device)
@@ -96,5 +106,4 @@ def run_stage1(
         "measured_distance": torch.stack(mdist, 1),
         "dt": dt,
     }
-    traj["metrics"] = episode_metrics(traj, success_radius=success_radius)
-    return traj
+    return StageResult(1, cond.name, goals, _split(traj, success_radius))

@@ -15,38 +15,15 @@ from dataclasses import replace
 import numpy as np
 import torch
 
-from asvrl.envs.twin import KingfisherTwin, TwinConfig, observation_from
+from asvrl.conditions import Condition, get_condition
+from asvrl.envs.dynamics import steady_command
+from asvrl.envs.twin import KingfisherTwin, TwinConfig, observation_from, twin_setup
 from asvrl.evaluation.goals import GoalSet, paper_goals
 from asvrl.evaluation.metrics import episode_metrics
-from asvrl.evaluation.stage1 import steady_command
+from asvrl.evaluation.result import StageResult, as_single_controller
 from asvrl.perception import SimulatedPerception
 
-__all__ = ["twin_config_for", "run_stage2_trial", "run_stage2"]
-
-
-def twin_config_for(condition: str, base: TwinConfig | None = None) -> tuple[TwinConfig, dict, float]:
-    """The twin configuration of a named condition: ``(config, payload, pixel_radius)``."""
-    from asvrl.transforms import CONDITIONS
-
-    if condition not in CONDITIONS:
-        raise KeyError(f"unknown condition {condition!r}")
-    cond = CONDITIONS[condition]
-    cfg = base if base is not None else TwinConfig()
-    if cond.delay:
-        cfg = replace(cfg, sensors=replace(cfg.sensors, delay_s=cond.delay))
-    if cond.loe:
-        side, alpha = cond.loe
-        cfg = replace(cfg, loss_of_effectiveness=(alpha, 0.0) if side == "left" else (0.0, alpha))
-    payload: dict = {}
-    if cond.dynamics:
-        d = cond.dynamics
-        if "mass" in d:
-            payload["mass"] = d["mass"]
-        if "cog_y" in d or "cog_x" in d:
-            payload["cog_xy"] = (d.get("cog_x", cfg.vessel.cog[0]), d.get("cog_y", cfg.vessel.cog[1]))
-        if "surge_quad_damping" in d:
-            payload["quadratic_damping"] = (d["surge_quad_damping"], None, None, None, None, None)
-    return cfg, payload, cond.perception_px
+__all__ = ["run_stage2_trial", "run_stage2"]
 
 
 def _speed_up(twin: KingfisherTwin, speed: float, hold_s: float, tol: float, max_s: float) -> float:
@@ -71,7 +48,7 @@ def _speed_up(twin: KingfisherTwin, speed: float, hold_s: float, tol: float, max
 
 def run_stage2_trial(
     policy: Callable[[np.ndarray], np.ndarray],
-    condition: str,
+    condition: str | Condition,
     goal_range: float,
     goal_bearing_deg: float,
     seed: int = 0,
@@ -81,8 +58,8 @@ def run_stage2_trial(
 ) -> dict:
     """One trial: run-up to ``start_speed``, issue the goal relative to the measured pose, then let
     ``policy`` (obs [8] -> command [2]) drive until the first crossing or ``time_limit_s``."""
-    cfg, payload, radius = twin_config_for(condition, base_config)
-    cfg = replace(cfg, seed=seed)
+    setup = twin_setup(condition, base_config)
+    cfg, payload, p = replace(setup.config, seed=seed), setup.payload, setup.perception
     twin = KingfisherTwin(cfg)
     twin.reset(seed=seed)
     if payload:
@@ -93,7 +70,8 @@ def run_stage2_trial(
     b = psi0 + math.radians(goal_bearing_deg)
     goal = np.array([x0 + goal_range * math.cos(b), y0 + goal_range * math.sin(b)])
     start = twin.state.eta[:2].copy()
-    sp = SimulatedPerception(radius_px=radius, seed=seed)
+    sp = SimulatedPerception(radius_px=p.radius_px, noise=p.noise, frame_rate=p.frame_rate, miss_model=p.miss_model,
+                             pitch_bias_deg=p.pitch_bias_deg, seed=seed)  # fmt: skip
     t0 = twin.state.t
     # the goal is issued with the image taken now; the next images follow at the frame rate
     first = sp.capture(t0, twin.state.eta, goal, m0["pose"])
@@ -138,21 +116,25 @@ def run_stage2_trial(
 
 
 def run_stage2(
-    policy: Callable[[np.ndarray], np.ndarray],
-    condition: str = "01-Ideal",
+    controller: Callable,
+    condition: str | Condition = "01-Ideal",
     goals: GoalSet | None = None,
     seed: int = 0,
     time_limit_s: float = 60.0,
+    start_speed: float = 0.5,
     success_radius: float = 0.15,
     base_config: TwinConfig | None = None,
-) -> list[dict]:
-    """All goals of ``goals`` under ``condition`` on the twin; one trajectory (with ``metrics``) each."""
+) -> StageResult:
+    """All goals of ``goals`` under ``condition`` on the twin, one trial each (trial ``i`` seeded
+    ``seed * 1000 + i``). Same arguments and result as :func:`asvrl.evaluation.run_stage1`;
+    ``controller`` is a torch module on ``[1, 8]`` observations or a NumPy callable ``[8] -> [2]``."""
+    policy = as_single_controller(controller)
+    cond = get_condition(condition)
     goals = goals or paper_goals()
     trials = []
     for i in range(len(goals)):
-        traj = run_stage2_trial(policy, condition, goals.ranges[i], goals.bearings_deg[i], seed=seed * 1000 + i,
-                                time_limit_s=time_limit_s, base_config=base_config)  # fmt: skip
+        traj = run_stage2_trial(policy, cond, goals.ranges[i], goals.bearings_deg[i], seed=seed * 1000 + i,
+                                time_limit_s=time_limit_s, start_speed=start_speed, base_config=base_config)  # fmt: skip
         traj["metrics"] = episode_metrics(traj, success_radius=success_radius)
         trials.append(traj)
-    return trials
-
+    return StageResult(2, cond.name, goals, trials)

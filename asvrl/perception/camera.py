@@ -21,6 +21,8 @@ import numpy as np
 import torch
 import yaml
 
+from asvrl.geometry import attitude_rotation, rot_y
+
 __all__ = ["CameraModel", "AUTHORS_CALIBRATION", "pitched", "rot_y", "with_attitude"]
 
 #: The authors' calibration at the 1224 x 1024 extracted resolution (shared/reference/perception.md).
@@ -254,12 +256,6 @@ class CameraModel:
             )
 
 
-def rot_y(angle: float) -> np.ndarray:
-    """Rotation about the robot's y axis; positive ``angle`` tips +x toward -z (bow down)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
 def pitched(camera: CameraModel, angle: float, mode: str = "pure") -> CameraModel:
     """The camera as seen by a back-projection that is off in pitch by ``angle`` [rad].
 
@@ -286,9 +282,7 @@ def with_attitude(camera: CameraModel, roll: float, pitch: float, heave: float =
     relative to the water become R' = R R_a^T and t' = t - R' (0, 0, z). Back-projecting with them
     removes the attitude error of the fixed calibration.
     """
-    cf, sf = np.cos(roll), np.sin(roll)
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cf, -sf], [0.0, sf, cf]])
-    r_att = rot_y(pitch) @ rx
+    r_att = attitude_rotation(roll, pitch)
     r_new = camera.R @ r_att.T
     t_new = camera.t - r_new @ np.array([0.0, 0.0, heave])
     return camera.with_extrinsics(tuple(cv2.Rodrigues(r_new)[0].reshape(3)), tuple(t_new))

@@ -16,6 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from asvrl.geometry import world_to_body
 from asvrl.perception.camera import CameraModel, with_attitude
 from asvrl.perception.detection import Detection
 from asvrl.perception.polarimetric import glare_suppressed
@@ -73,9 +74,7 @@ class PoseHistory:
 
 def to_body(world_xy, pose) -> np.ndarray:
     """World (x, y) -> body-frame (x, y) of a boat at ``pose`` (x, y, psi)."""
-    dx, dy = world_xy[0] - pose[0], world_xy[1] - pose[1]
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    return np.array([c * dx + s * dy, -s * dx + c * dy])
+    return np.array(world_to_body(world_xy[0] - pose[0], world_xy[1] - pose[1], float(pose[2])))
 
 
 class PerceptionPipeline:

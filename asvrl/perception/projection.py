@@ -12,6 +12,7 @@ import math
 
 import torch
 
+from asvrl.geometry import body_to_world, level_to_hull, world_to_body
 from asvrl.perception.camera import CameraModel
 
 __all__ = ["pixel_noise", "miss_probability", "perceive_targets", "NOISE_MODES"]
@@ -79,19 +80,14 @@ def perceive_targets(
         target is behind the camera, outside the image, above the horizon after noise, or missed.
     """
     pose64, tg = pose.to(torch.float64), targets.to(torch.float64)
-    c, s = torch.cos(pose64[..., 2]), torch.sin(pose64[..., 2])
     dx, dy = tg[..., 0] - pose64[..., 0], tg[..., 1] - pose64[..., 1]
     # target in the yaw-aligned level frame at the boat
-    level = torch.stack((c * dx + s * dy, -s * dx + c * dy, torch.zeros_like(dx)), -1)
+    xl, yl = world_to_body(dx, dy, pose64[..., 2])
+    level = torch.stack((xl, yl, torch.zeros_like(dx)), -1)
     if hull is not None:
         h = hull.to(torch.float64)
-        level = level - torch.stack((torch.zeros_like(h[..., 0]), torch.zeros_like(h[..., 0]), h[..., 0]), -1)
-        cf, sf, ct, st = torch.cos(h[..., 1]), torch.sin(h[..., 1]), torch.cos(h[..., 2]), torch.sin(h[..., 2])
-        # body = (Ry(theta) Rx(phi))^T level
-        x1 = ct * level[..., 0] - st * level[..., 2]
-        z1 = st * level[..., 0] + ct * level[..., 2]
-        y1 = level[..., 1]
-        level = torch.stack((x1, cf * y1 + sf * z1, -sf * y1 + cf * z1), -1)
+        # hull axes = (Ry(theta) Rx(phi))^T (level - heave e_z)
+        level = torch.stack(level_to_hull(xl, yl, -h[..., 0], h[..., 1], h[..., 2]), -1)
     px, visible = camera.project(level)
     if radius_px > 0:
         if generator is None:
@@ -107,8 +103,6 @@ def perceive_targets(
         p = miss_probability(torch.hypot(dx, dy))
         valid = valid & (torch.rand(p.shape, generator=generator, device=p.device, dtype=p.dtype) >= p)
     ep = pose64 if estimate_pose is None else estimate_pose.to(torch.float64)
-    ce, se = torch.cos(ep[..., 2]), torch.sin(ep[..., 2])
-    world = torch.stack(
-        (ep[..., 0] + ce * xy[..., 0] - se * xy[..., 1], ep[..., 1] + se * xy[..., 0] + ce * xy[..., 1]), -1
-    )
+    wx, wy = body_to_world(xy[..., 0], xy[..., 1], ep[..., 2])
+    world = torch.stack((ep[..., 0] + wx, ep[..., 1] + wy), -1)
     return world.to(targets.dtype), valid, px

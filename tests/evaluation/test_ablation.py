@@ -6,7 +6,8 @@ import math
 import pytest
 import torch
 
-from asvrl.evaluation import goal_set, run_stage1, run_stage2_trial, steady_command
+from asvrl.envs.dynamics import steady_command
+from asvrl.evaluation import goal_set, run_stage1, run_stage2, run_stage2_trial
 from asvrl.evaluation.ablation import (
     METRIC_COLUMNS,
     PAPER_TABLE_PATH,
@@ -43,7 +44,7 @@ def test_steady_command_holds_half_a_metre_per_second():
 def test_stage1_runner_first_approach():
     goals = goal_set((3.0,), (-30.0, 0.0, 30.0))
     res = run_stage1(torch.jit.script(LineOfSight()), "01-Ideal", goals)
-    m = res["metrics"]
+    m = res.metrics
     assert m["crossed"].all() and (m["FD"] < 0.6).all()
     assert (m["NT"] > 1.0).all()  # 3 m at <= ~1 m/s
 
@@ -89,3 +90,19 @@ def test_small_ablation_writes_every_artifact(tmp_path):
     assert "paper sim" in text and "Automatic reading" in text
     assert all((tmp_path / n).stat().st_size > 0 for n in ("t1.png", "m.png", "w.png"))
     assert not math.isnan(summary[1]["gap_FD"])
+
+
+def test_both_runners_take_the_same_arguments_and_return_the_same_type():
+    goals = goal_set((3.0,), (-30.0, 30.0))
+    scripted = torch.jit.script(LineOfSight())
+
+    def numpy_controller(obs):
+        return LineOfSight()(torch.as_tensor(obs)).numpy()
+
+    results = [run(c, "05-ThrLoE10", goals, 0) for run in (run_stage1, run_stage2) for c in (scripted, numpy_controller)]
+    assert [r.stage for r in results] == [1, 1, 2, 2]
+    assert all(r.condition == "05-ThrLoE10" and len(r) == 2 for r in results)
+    assert all(set(r.trials[0]) >= {"pose", "goal", "command", "applied_command", "perceived_goal", "metrics"} for r in results)
+    for a, b in ((results[0], results[1]), (results[2], results[3])):  # a NumPy callable runs the same trials
+        torch.testing.assert_close(a.metrics["FD"], b.metrics["FD"], rtol=0, atol=1e-5)
+    assert all(r.metrics["FD"].shape == (2,) for r in results)

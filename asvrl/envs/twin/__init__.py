@@ -1,6 +1,8 @@
 """Stage 2: the independent higher-fidelity twin (6-DOF NumPy model, MCU, weather, sensors)."""
 
-from asvrl.envs.twin.gym_env import KingfisherTwinEnv, Scenario, observation_from, run_scenario, torchscript_controller
+from asvrl.envs.twin.conditions import TwinSetup, twin_setup
+from asvrl.envs.twin.gym_env import KingfisherTwinEnv
+from asvrl.envs.twin.scenario import Scenario, observation_from, run_scenario, torchscript_controller
 from asvrl.envs.twin.sim import (
     OTTER_ADDED_MASS_RATIOS,
     KingfisherTwin,
@@ -12,6 +14,8 @@ from asvrl.envs.twin.sim import (
 )
 
 __all__ = [
+    "TwinSetup",
+    "twin_setup",
     "KingfisherTwin",
     "KingfisherTwinEnv",
     "Scenario",

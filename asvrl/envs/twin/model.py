@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from asvrl.geometry import rotation_zyx
+
 __all__ = ["skew", "rotation", "euler_rate", "coriolis", "RigidBodyModel", "HullGeometry"]
 
 
@@ -31,18 +33,8 @@ def skew(a: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 
 
-def rotation(phi: float, theta: float, psi: float) -> np.ndarray:
-    """R_b^n = Rz(psi) Ry(theta) Rx(phi) (body -> world)."""
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
-    return np.array(
-        [
-            [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
-            [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
-            [-st, ct * sf, ct * cf],
-        ]
-    )
+#: R_b^n (body -> world), the shared definition of :mod:`asvrl.geometry`
+rotation = rotation_zyx
 
 
 def euler_rate(phi: float, theta: float) -> np.ndarray:

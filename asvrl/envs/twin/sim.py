@@ -16,6 +16,7 @@ import numpy as np
 
 from asvrl.envs.params import HydrostaticParams, VesselParams
 from asvrl.envs.twin.model import HullGeometry, RigidBodyModel, ScalarModel, coriolis, euler_rate, rotation
+from asvrl.geometry import world_to_body
 
 __all__ = ["MCUConfig", "WeatherConfig", "SensorConfig", "TwinConfig", "KingfisherTwin", "TwinState"]
 
@@ -34,6 +35,14 @@ class MCUConfig:
     tick_hz: float = 20.0
     slew_per_s: float = 1.0
     timeout_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.tick_hz) and self.tick_hz > 0):
+            raise ValueError(f"MCUConfig.tick_hz must be positive and finite, got {self.tick_hz}")
+        if math.isnan(self.slew_per_s) or self.slew_per_s <= 0:
+            raise ValueError(f"MCUConfig.slew_per_s must be > 0 (inf: no limit), got {self.slew_per_s}")
+        if not (math.isfinite(self.timeout_s) and self.timeout_s > 0):
+            raise ValueError(f"MCUConfig.timeout_s must be positive and finite, got {self.timeout_s}")
 
 
 @dataclass
@@ -101,6 +110,8 @@ class TwinConfig:
             base_link, 0.22 m above the keel, i.e. 0.114 m above the waterline).
         thruster_depth: thrust line below the waterline [m].
         loss_of_effectiveness: (left, right) fraction lost, applied to the commands the MCU gets.
+        thrust_gain: (left, right) factor on each thruster's table thrust.
+        external_wrench: constant body-frame (F_x [N], F_y [N], M_z [N m]) on top of the weather.
         mcu, weather, sensors: sub-configs. seed: random seed of weather and sensor noise.
     """
 
@@ -115,6 +126,8 @@ class TwinConfig:
     cog_height: float = 0.114
     thruster_depth: float = 0.10
     loss_of_effectiveness: tuple[float, float] = (0.0, 0.0)
+    thrust_gain: tuple[float, float] = (1.0, 1.0)
+    external_wrench: tuple[float, float, float] = (0.0, 0.0, 0.0)
     mcu: MCUConfig = field(default_factory=MCUConfig)
     weather: WeatherConfig = field(default_factory=WeatherConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
@@ -128,6 +141,10 @@ class TwinConfig:
             raise ValueError(f"control_dt {self.control_dt} must be a multiple of physics_dt {self.physics_dt}")
         if any(not 0 <= a <= 1 for a in self.loss_of_effectiveness):
             raise ValueError("loss_of_effectiveness entries must be in [0, 1]")
+        if any(not (math.isfinite(g) and g >= 0) for g in self.thrust_gain):
+            raise ValueError(f"thrust_gain entries must be finite and >= 0, got {self.thrust_gain}")
+        if not all(math.isfinite(w) for w in self.external_wrench):
+            raise ValueError(f"external_wrench must be finite, got {self.external_wrench}")
 
     @classmethod
     def planar_reference(cls, **kw) -> TwinConfig:
@@ -172,16 +189,19 @@ class KingfisherTwin:
         self._grid = np.linspace(-1.0, 1.0, len(self._table))
         self._thr_pos = np.array([[x, y, -c.thruster_depth] for x, y in v.thrusters.positions])
         self._n_sub = int(round(c.control_dt / c.physics_dt))
+        self._thrust_gain = np.asarray(c.thrust_gain, dtype=float)
         self.model = self._build_model(v.mass, v.cog, None)
         self.reset()
 
     # ---------------------------------------------------------------- construction
     def _build_model(self, mass: float, cog, drag_scale) -> RigidBodyModel:
         c, v, h = self.cfg, self.cfg.vessel, self.cfg.hydrostatics
-        inertia = (v.ixx, v.iyy, v.izz)
+        inertia = (v.ixx, v.iyy, getattr(self, "_izz", None) or v.izz)
         ratios = np.asarray(c.added_mass_ratios) if c.added_mass else np.zeros(6)
         added = ratios * np.array([mass, mass, mass, *inertia])
         d_lin, d_quad = np.asarray(v.linear_damping, float), np.asarray(v.quadratic_damping, float)
+        if getattr(self, "_dl_override", None) is not None:
+            d_lin = self._dl_override.copy()
         if getattr(self, "_dq_override", None) is not None:
             d_quad = self._dq_override.copy()
         if drag_scale is not None:
@@ -193,23 +213,37 @@ class KingfisherTwin:
         return model
 
     def set_payload(self, mass: float | None = None, cog_xy=None, drag_scale=None, quadratic_damping=None,
-                    resettle: bool = False) -> None:  # fmt: skip
-        """Changes mass, CG (x, y) or drag mid-run (the net fills).
+                    linear_damping=None, izz: float | None = None, resettle: bool = False) -> None:  # fmt: skip
+        """Changes mass, yaw inertia, CG (x, y) or drag mid-run (the net fills).
 
         ``drag_scale`` multiplies both damping vectors (a scalar or a 6-vector);
-        ``quadratic_damping`` replaces D_q (6 entries, ``None`` entries keep their value). The hull
-        is unchanged, so a heavier boat floats deeper (live buoyancy). ``resettle`` puts it at its
-        new equilibrium at once (a load present from the start rather than added).
+        ``quadratic_damping`` / ``linear_damping`` replace D_q / D_l (6 entries, ``None`` entries
+        keep their value). The hull is unchanged, so a heavier boat floats deeper (live buoyancy).
+        ``resettle`` puts it at its new equilibrium at once (a load present from the start rather
+        than added). Non-finite values, a non-positive mass or inertia and negative damping raise.
         """
         m = self.model.mass if mass is None else float(mass)
-        if m <= 0:
-            raise ValueError(f"mass must be positive, got {m}")
+        if not (math.isfinite(m) and m > 0):
+            raise ValueError(f"mass must be positive and finite, got {m}")
+        if izz is not None:
+            if not (math.isfinite(izz) and izz > 0):
+                raise ValueError(f"izz must be positive and finite, got {izz}")
+            self._izz = float(izz)
         cog = self.model.cog[:2] if cog_xy is None else np.asarray(cog_xy, float)
+        if not np.all(np.isfinite(cog)):
+            raise ValueError(f"cog_xy must be finite, got {cog_xy}")
         if drag_scale is not None:
             self._drag_scale = np.broadcast_to(np.asarray(drag_scale, float), (6,)).copy()
-        if quadratic_damping is not None:
-            base = np.asarray(self.cfg.vessel.quadratic_damping, float)
-            self._dq_override = np.array([b if q is None else float(q) for b, q in zip(base, quadratic_damping)])
+        for name, given, attr in (("quadratic_damping", quadratic_damping, "_dq_override"),
+                                  ("linear_damping", linear_damping, "_dl_override")):  # fmt: skip
+            if given is None:
+                continue
+            current = getattr(self, attr, None)
+            base = current if current is not None else np.asarray(getattr(self.cfg.vessel, name), float)
+            new = np.array([b if q is None else float(q) for b, q in zip(base, given)])
+            if len(given) != 6 or not np.all(np.isfinite(new)) or np.any(new < 0):
+                raise ValueError(f"{name} needs 6 finite entries >= 0 (None keeps one), got {given}")
+            setattr(self, attr, new)
         self.model = self._build_model(m, cog, self._drag_scale)
         if resettle and self.cfg.heave_roll_pitch:
             self.state.eta[2] = self._equilibrium_heave()
@@ -225,7 +259,7 @@ class KingfisherTwin:
         c = self.cfg
         self.rng = np.random.default_rng(c.seed if seed is None else seed)
         self._drag_scale = None
-        self._dq_override = None
+        self._dq_override = self._dl_override = self._izz = None
         self.model = self._build_model(c.vessel.mass, c.vessel.cog, None)
         x, y, psi = (float(a) for a in pose)
         u, v, r = (float(a) for a in velocity)
@@ -243,6 +277,8 @@ class KingfisherTwin:
             self.current = self.current + self.rng.normal(0.0, w.current_std, 2)
             self.wind = self.rng.normal(0.0, 1.0, 3) * np.array([w.wind_force_std, w.wind_force_std, w.wind_moment_std])
         self.thrust = np.zeros(2)
+        self.failure: str | None = None
+        self.rejected_commands = 0
         self._thrust_wrench()
         self._meas = self._sense_now()
         self._meas_hist: deque = deque()
@@ -270,13 +306,15 @@ class KingfisherTwin:
 
     def _thrust_wrench(self) -> None:
         """Body wrench of the two thrusters for the current MCU output (constant between ticks)."""
-        thrust = self.thrust_from_command(self.mcu_output)
+        thrust = self.thrust_from_command(self.mcu_output) * self._thrust_gain
         self.thrust = thrust
         f = np.zeros(6)
         for k in range(2):
             force = np.array([thrust[k], 0.0, 0.0])
             f[:3] += force
             f[3:] += np.cross(self._thr_pos[k], force)
+        fx, fy, mz = self.cfg.external_wrench
+        f[0], f[1], f[5] = f[0] + fx, f[1] + fy, f[5] + mz
         self._tau_thr = tuple(float(x) for x in f)
 
     def _tau(self) -> tuple:
@@ -284,10 +322,9 @@ class KingfisherTwin:
         t = self._tau_thr
         if not self.cfg.weather.enabled:
             return t
-        psi = self.state.eta[5]
-        c, s = math.cos(psi), math.sin(psi)
-        fx, fy, mz = self.wind
-        return (t[0] + c * fx + s * fy, t[1] - s * fx + c * fy, t[2], t[3], t[4], t[5] + mz)
+        fx, fy, mz = (float(w) for w in self.wind)
+        bx, by = world_to_body(fx, fy, float(self.state.eta[5]))
+        return (t[0] + bx, t[1] + by, t[2], t[3], t[4], t[5] + mz)
 
     # ---------------------------------------------------------------- dynamics
     def _deriv(self, eta: np.ndarray, nu: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -348,10 +385,39 @@ class KingfisherTwin:
         self.wind[:2] = ou(self.wind[:2], 0.0, w.wind_force_std, w.wind_force_tau)
         self.wind[2] = ou(self.wind[2], 0.0, w.wind_moment_std, w.wind_moment_tau)
 
+    #: roll or pitch beyond which the hull counts as capsized [rad]
+    CAPSIZE_ANGLE = math.radians(60.0)
+
+    def hull_failure(self) -> str | None:
+        """``"capsized"`` (roll or pitch past 60 deg), ``"submerged"`` (every buoyancy prism fully
+        under water: the deck is awash and buoyancy cannot grow), else ``None``."""
+        if self.failure is not None:
+            return self.failure
+        e = self.state.eta
+        if not np.all(np.isfinite(e)) or abs(e[3]) > self.CAPSIZE_ANGLE or abs(e[4]) > self.CAPSIZE_ANGLE:
+            return "capsized"
+        if self.cfg.heave_roll_pitch:
+            m = self.model
+            keel = np.column_stack((m.prism_xy, np.full(len(m.prism_xy), -m.keel_depth)))
+            zw = e[2] + keel @ rotation(e[3], e[4], e[5])[2]
+            if np.all(-zw >= m.hull.height - 1e-9):
+                return "submerged"
+        return None
+
     def step(self, command=None) -> None:
-        """One control period: the command reaches the MCU now, then physics at ``physics_dt``."""
+        """One control period: the command reaches the MCU now, then physics at ``physics_dt``.
+
+        A command with a NaN or an infinity is treated as no command at all (the MCU's timeout
+        path: it holds, then drops to zero), so it never enters the state. After a capsize or a
+        submersion (:meth:`hull_failure`) the state is frozen and ``failure`` names it.
+        """
         c = self.cfg
         s = self.state
+        if self.failure is not None:
+            return
+        if command is not None and not np.all(np.isfinite(np.asarray(command, dtype=float))):
+            self.rejected_commands += 1
+            command = None
         if command is not None:
             cmd = np.clip(np.asarray(command, dtype=float), -1.0, 1.0)
             cmd = cmd * (1.0 - np.asarray(c.loss_of_effectiveness))
@@ -369,9 +435,14 @@ class KingfisherTwin:
                 self._next_tick += 1.0 / c.mcu.tick_hz
             elif not c.mcu.enabled and command is not None and s.t == self._last_cmd_t:
                 self._thrust_wrench()  # without an MCU the new command acts at once
-            self._rk4(c.physics_dt)
+            try:
+                self._rk4(c.physics_dt)
+            except FloatingPointError:  # Euler-angle singularity: pitch reached 90 deg
+                self.failure = "capsized"
+                return
             s.t += c.physics_dt
             self._push_measurement()
+        self.failure = self.hull_failure()
 
     # ---------------------------------------------------------------- sensing
     def _sense_now(self) -> dict:
