@@ -1,5 +1,5 @@
-"""Deployment: TorchScript export of the trained controller (no dependency on training)."""
+"""Deployment: the TorchScript controller (``policy.pt``), loadable without asvrl."""
 
-from asvrl.deploy.export import DeployedPolicy, export_controller, mean_network_from_state_dict
+from asvrl.deploy.export import DeployedPolicy, export_controller, mean_network_from_spec
 
-__all__ = ["DeployedPolicy", "export_controller", "mean_network_from_state_dict"]
+__all__ = ["DeployedPolicy", "export_controller", "mean_network_from_spec"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 
 import torch
@@ -9,39 +10,48 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 from torchrl.modules import IndependentNormal, ProbabilisticActor, ValueOperator
 
+from asvrl.nn import mlp
+
 __all__ = ["mlp", "GaussianActor", "Critic", "OutputRecorder", "make_actor_critic"]
-
-
-def mlp(sizes: list[int], activation: type[nn.Module] = nn.ELU) -> nn.Sequential:
-    """Linear layers with ``activation`` between them (none after the last)."""
-    layers: list[nn.Module] = []
-    for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
-        layers.append(nn.Linear(a, b))
-        if i < len(sizes) - 2:
-            layers.append(activation())
-    return nn.Sequential(*layers)
 
 
 class GaussianActor(nn.Module):
     """Gaussian policy with a state-independent learned log-std (std 1.0 at start).
 
-    ``forward(obs) -> (loc, scale)``; ``net`` is the mean network that deployment exports.
+    ``forward(obs) -> (loc, scale)``; :meth:`distribution` is the one definition of the policy's
+    distribution: sampling during collection and the PPO loss both use
+    :attr:`distribution_class` on these (loc, scale). :meth:`mean_network` and :attr:`spec` are
+    what deployment exports (:func:`asvrl.deploy.export_controller`).
     """
 
-    def __init__(self, obs_dim: int = 8, act_dim: int = 2, hidden=(64, 64), init_std: float = 1.0):
+    distribution_class = IndependentNormal
+
+    def __init__(self, obs_dim: int = 8, act_dim: int = 2, hidden=(64, 64), init_std: float = 1.0,
+                 activation: str = "ELU"):  # fmt: skip
         super().__init__()
-        self.net = mlp([obs_dim, *hidden, act_dim])
+        if not (math.isfinite(init_std) and init_std > 0):
+            raise ValueError(f"init_std must be positive and finite, got {init_std}")
+        self.spec = {"obs_dim": int(obs_dim), "act_dim": int(act_dim), "hidden": [int(h) for h in hidden],
+                     "activation": activation}  # fmt: skip
+        self.net = mlp([obs_dim, *hidden, act_dim], activation)
         self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
 
     def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         loc = self.net(obs)
         return loc, self.log_std.exp().expand_as(loc)
 
+    def distribution(self, loc: torch.Tensor, scale: torch.Tensor) -> torch.distributions.Distribution:
+        return self.distribution_class(loc, scale)
+
+    def mean_network(self) -> nn.Sequential:
+        """A detached CPU copy of the mean network (what the boat runs)."""
+        return copy.deepcopy(self.net).cpu().float().eval()
+
 
 class Critic(nn.Module):
-    def __init__(self, obs_dim: int = 8, hidden=(64, 64)):
+    def __init__(self, obs_dim: int = 8, hidden=(64, 64), activation: str = "ELU"):
         super().__init__()
-        self.net = mlp([obs_dim, *hidden, 1])
+        self.net = mlp([obs_dim, *hidden, 1], activation)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return self.net(obs)
@@ -63,7 +73,8 @@ class OutputRecorder(nn.Module):
 
 
 def make_actor_critic(
-    obs_dim: int = 8, act_dim: int = 2, hidden=(64, 64), init_std: float = 1.0, compile: bool = False
+    obs_dim: int = 8, act_dim: int = 2, hidden=(64, 64), init_std: float = 1.0, compile: bool = False,
+    actor: nn.Module | None = None, critic: nn.Module | None = None,
 ):
     """The plain modules and their torchrl wrappers (for ``ClipPPOLoss``).
 
@@ -71,17 +82,19 @@ def make_actor_critic(
     parameters): on a 2-core CPU the fused ELU/bias kernels cut a 49k-sample minibatch's forward
     and backward by about a third, for ~10 s of compilation.
 
+    ``actor`` / ``critic``: your own modules instead of the paper's.
+
     Returns ``(actor, critic, policy_module, value_module, recorder)``; ``recorder.last`` holds the
     (loc, scale) of the policy module's last forward.
     """
-    actor = GaussianActor(obs_dim, act_dim, hidden, init_std)
-    critic = Critic(obs_dim, hidden)
+    actor = actor if actor is not None else GaussianActor(obs_dim, act_dim, hidden, init_std)
+    critic = critic if critic is not None else Critic(obs_dim, hidden)
     recorder = OutputRecorder(torch.compile(actor) if compile else actor)
     critic_view = torch.compile(critic) if compile else critic
     policy = ProbabilisticActor(
         TensorDictModule(recorder, in_keys=["observation"], out_keys=["loc", "scale"]),
         in_keys=["loc", "scale"],
-        distribution_class=IndependentNormal,
+        distribution_class=actor.distribution_class,
         return_log_prob=True,
         log_prob_key="action_log_prob",
     )

@@ -1,35 +1,37 @@
-"""PPO with the paper's hyperparameters on torchrl's loss and advantage estimator.
+"""PPO training with the paper's hyperparameters: the config, and a thin loop over :class:`PPO`.
 
-rsl_rl semantics where they matter: 48 steps per env per iteration; values computed once, during
-collection (for the observation and the pre-reset next observation); GAE with time-outs
-bootstrapped (truncation is not termination); advantages normalised once per rollout; one shuffle
-reused across 5 epochs x 4 minibatches; grad-norm clip 1.0; the adaptive-KL learning rate fed
-the analytic Gaussian KL of each minibatch before its step.
+The algorithm (collection, GAE, the clipped update, the adaptive-KL learning rate) is
+:class:`asvrl.training.PPO`; this module holds its configuration and the loop that runs it on an
+env and keeps a run directory: ``config.yaml`` (everything the run used: PPO and the full
+condition, domain randomization and task), ``train_log.csv`` (rewritten atomically every
+iteration), and ``checkpoint.pt`` (atomic, checksummed, the previous one kept; ``resume`` continues
+exactly and refuses a different configuration).
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import torch
 from tensordict import TensorDict
 from torchrl.envs import EnvBase
-from torchrl.objectives import ClipPPOLoss
-from torchrl.objectives.value import GAE
 from tqdm.auto import tqdm
 
-from asvrl.config import save_yaml, to_dict
+from asvrl.checkpoint import load_checkpoint, save_checkpoint
+from asvrl.conditions import Condition, get_condition
+from asvrl.config import atomic_write_text, from_dict, load_yaml, save_yaml, to_dict
 from asvrl.envs.capture import REWARD_TERMS
+from asvrl.training.algorithm import PPO
 from asvrl.training.checkpoint import env_restore, env_snapshot
-from asvrl.training.networks import make_actor_critic
-from asvrl.training.schedule import adaptive_lr, gaussian_kl
 
-__all__ = ["PPOConfig", "TrainResult", "train", "LOG_COLUMNS"]
+__all__ = ["PPOConfig", "TrainResult", "train", "LOG_COLUMNS", "RESUMABLE_FIELDS", "load_run_config"]
 
 LOG_COLUMNS = [
     "iteration", "env_steps", "wall_s", "mean_return", "mean_step_reward", "success_rate", "mean_episode_length",
@@ -38,27 +40,37 @@ LOG_COLUMNS = [
     *[f"term_{k}" for k in REWARD_TERMS],
 ]  # fmt: skip
 
+#: the only PPOConfig fields a resumed run may change
+RESUMABLE_FIELDS = frozenset({"iterations", "checkpoint_every", "threads"})
+
+
+def _finite(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"PPOConfig.{name} must be a finite number, got {value!r}")
+    return value
+
 
 @dataclass
 class PPOConfig:
-    """PPO hyperparameters (defaults: the paper, rsl_rl style).
+    """PPO hyperparameters (defaults: the paper, rsl_rl style). Every field is range-checked.
 
     Attributes:
-        condition: the training stack of :func:`asvrl.transforms.make_env` (``"train"``: paper DR
+        condition: the training condition of :mod:`asvrl.conditions` (``"train"``: paper DR
             with the rate limiter; ``"train-norate"``; ``"train-authors"``, ``"train-authors-norate"``).
-        num_envs: parallel envs. iterations: PPO iterations. steps_per_env: horizon per iteration.
-        epochs, minibatches: passes over each rollout and minibatches per pass.
-        clip: PPO ratio clip epsilon (also the value clip).
-        value_coef: critic loss coefficient (L2). entropy_coef: entropy bonus (authors' final: 0).
-        gamma, lam: discount and GAE lambda.
-        lr: initial learning rate. schedule: ``"adaptive"`` (KL) or ``"fixed"``.
-        desired_kl: KL target of the adaptive schedule.
-        max_grad_norm: gradient-norm clip.
-        init_std: initial action std. hidden: hidden layer widths of both networks.
-        seed: seeds torch, the env and its transforms.
-        device: ``"cpu"`` or ``"cuda"``.
-        checkpoint_every: iterations between checkpoints (and one at the end).
-        threads: torch intra-op threads (0: leave torch's default).
+        num_envs: parallel envs (>= 1). iterations: PPO iterations (>= 1). steps_per_env: horizon per
+            iteration (>= 1).
+        epochs, minibatches: passes over each rollout and minibatches per pass (>= 1).
+        clip: PPO ratio clip epsilon, also the value clip (> 0).
+        value_coef: critic loss coefficient, L2 (>= 0). entropy_coef: entropy bonus (>= 0; authors' final: 0).
+        gamma, lam: discount in (0, 1] and GAE lambda in [0, 1].
+        lr: initial learning rate (> 0). schedule: ``"adaptive"`` (KL) or ``"fixed"``.
+        desired_kl: KL target of the adaptive schedule (> 0).
+        max_grad_norm: gradient-norm clip (> 0).
+        init_std: initial action std (> 0). hidden: hidden layer widths of both networks (each >= 1).
+        seed: seeds torch, the env and its transforms (>= 0).
+        device: ``"cpu"`` or ``"cuda[:i]"``.
+        checkpoint_every: iterations between checkpoints, and one at the end (>= 1).
+        threads: torch intra-op threads (0: leave torch's default; >= 0).
         compile: ``torch.compile`` the networks used in the update (~10 s once, ~30 % faster).
         update_chunks: each minibatch's gradient is accumulated over this many equal chunks before
             its single optimizer step: the same update (up to float rounding), but the 64-wide
@@ -90,14 +102,34 @@ class PPOConfig:
     update_chunks: int = 2
 
     def __post_init__(self) -> None:
+        for name in ("num_envs", "iterations", "steps_per_env", "epochs", "minibatches", "checkpoint_every",
+                     "update_chunks"):  # fmt: skip
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"PPOConfig.{name} must be an integer >= 1, got {v!r}")
+        for name in ("seed", "threads"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(f"PPOConfig.{name} must be an integer >= 0, got {v!r}")
+        for name in ("clip", "lr", "desired_kl", "max_grad_norm", "init_std"):
+            if _finite(name, getattr(self, name)) <= 0:
+                raise ValueError(f"PPOConfig.{name} must be > 0, got {getattr(self, name)}")
+        for name in ("value_coef", "entropy_coef"):
+            if _finite(name, getattr(self, name)) < 0:
+                raise ValueError(f"PPOConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if not 0.0 < _finite("gamma", self.gamma) <= 1.0:
+            raise ValueError(f"PPOConfig.gamma must be in (0, 1], got {self.gamma}")
+        if not 0.0 <= _finite("lam", self.lam) <= 1.0:
+            raise ValueError(f"PPOConfig.lam must be in [0, 1], got {self.lam}")
         if self.schedule not in ("adaptive", "fixed"):
             raise ValueError(f"schedule must be 'adaptive' or 'fixed', got {self.schedule!r}")
-        for name in ("num_envs", "iterations", "steps_per_env", "epochs", "minibatches"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be >= 1")
+        if not self.hidden or any(isinstance(h, bool) or not isinstance(h, int) or h < 1 for h in self.hidden):
+            raise ValueError(f"PPOConfig.hidden must be layer widths >= 1, got {self.hidden!r}")
+        if not isinstance(self.device, str) or not (self.device == "cpu" or self.device.startswith("cuda")):
+            raise ValueError(f"PPOConfig.device must be 'cpu' or 'cuda[:i]', got {self.device!r}")
         if (self.num_envs * self.steps_per_env) % self.minibatches:
             raise ValueError("num_envs * steps_per_env must be divisible by minibatches")
-        if self.update_chunks < 1 or (self.num_envs * self.steps_per_env // self.minibatches) % self.update_chunks:
+        if (self.num_envs * self.steps_per_env // self.minibatches) % self.update_chunks:
             raise ValueError("the minibatch size must be divisible by update_chunks (>= 1)")
 
 
@@ -109,9 +141,116 @@ class TrainResult:
     wall_s: float = 0.0
 
 
-def _explained_variance(pred: torch.Tensor, target: torch.Tensor) -> float:
-    var = target.var()
-    return float(1.0 - (target - pred).var() / var) if var > 0 else float("nan")
+
+def run_config(cfg: PPOConfig, condition: Condition | None) -> dict[str, Any]:
+    """Everything a run used, as plain data: the PPO config and the full condition (``None`` for
+    a user-supplied env)."""
+    return {"ppo": to_dict(cfg), "condition": condition.to_dict() if condition is not None else None}
+
+
+def load_run_config(path: str | Path) -> tuple[PPOConfig, Condition | None]:
+    """The ``(PPOConfig, Condition)`` of a run's ``config.yaml`` (type-checked)."""
+    data = load_yaml(path)
+    if not isinstance(data, dict) or "ppo" not in data:
+        raise ValueError(f"{path} is not a run config (no 'ppo' section)")
+    cfg = from_dict(PPOConfig, data["ppo"], f"{Path(path).name}: ppo")
+    cond = Condition.from_dict(data["condition"]) if data.get("condition") is not None else None
+    return cfg, cond
+
+
+def _check_resumable(stored: dict, current: dict, path: Path) -> None:
+    diffs = [f"ppo.{k}: {stored['ppo'].get(k)!r} -> {v!r}" for k, v in current["ppo"].items()
+             if k not in RESUMABLE_FIELDS and stored["ppo"].get(k) != v]  # fmt: skip
+    if stored.get("condition") != current.get("condition"):
+        diffs.append("condition differs")
+    if diffs:
+        raise ValueError(f"cannot resume {path}: the configuration changed ({'; '.join(diffs)}); only "
+                         f"{sorted(RESUMABLE_FIELDS)} may change")  # fmt: skip
+
+
+def _read_log(path: Path, upto: int) -> list[dict]:
+    """The rows of ``train_log.csv`` up to iteration ``upto``; a half-written last row is dropped."""
+    if not path.exists():
+        return []
+    rows = []
+    for row in csv.DictReader(io.StringIO(path.read_text())):
+        try:
+            rec = {k: float(row[k]) for k in LOG_COLUMNS}
+        except (KeyError, TypeError, ValueError):
+            continue  # truncated by a crash mid-write
+        if rec["iteration"] <= upto:
+            rows.append(rec)
+    return rows
+
+
+def _write_log(path: Path, log: list[dict]) -> None:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=LOG_COLUMNS)
+    w.writeheader()
+    w.writerows(log)
+    atomic_write_text(path, buf.getvalue())
+
+
+class _Episodes:
+    """Running returns and lengths per env; the finished episodes of the current iteration."""
+
+    def __init__(self, n: int, device):
+        self.ret, self.len = torch.zeros(n, device=device), torch.zeros(n, device=device)
+        self.term_sums = {k: torch.zeros((), device=device) for k in REWARD_TERMS}
+        self.finished: list[tuple[torch.Tensor, torch.Tensor, torch.Tensor]] = []
+
+    def add(self, nxt) -> None:
+        self.ret += nxt["reward"].squeeze(-1)
+        self.len += 1
+        if "reward_terms" in nxt.keys():
+            for k in REWARD_TERMS:
+                self.term_sums[k] = self.term_sums[k] + nxt["reward_terms", k].mean()
+        d = nxt["done"].squeeze(-1)
+        if d.any():
+            self.finished.append((self.ret[d], self.len[d], nxt["terminated"].squeeze(-1)[d].float()))
+            self.ret = torch.where(d, torch.zeros_like(self.ret), self.ret)
+            self.len = torch.where(d, torch.zeros_like(self.len), self.len)
+
+    def row(self, steps: int) -> dict[str, float]:
+        """Iteration statistics; resets the per-iteration sums."""
+        cat = [torch.cat(x) for x in zip(*self.finished)] if self.finished else None
+        out = {"mean_return": float(cat[0].mean()) if cat else math.nan,
+               "mean_episode_length": float(cat[1].mean()) if cat else math.nan,
+               "success_rate": float(cat[2].mean()) if cat else math.nan,
+               **{f"term_{k}": float(v) / steps for k, v in self.term_sums.items()}}  # fmt: skip
+        self.term_sums = {k: torch.zeros_like(v) for k, v in self.term_sums.items()}
+        self.finished = []
+        return out
+
+
+def _start(run: Path | None, config: dict, resume: bool, algo: PPO, env: EnvBase, eps: _Episodes):
+    """Prepares the run directory; on ``resume`` restores everything. Returns (start_it, wall0, log, td)."""
+    td = env.reset()
+    if run is None:
+        return 0, 0.0, [], td
+    run.mkdir(parents=True, exist_ok=True)
+    if not resume:
+        save_yaml(config, run / "config.yaml")
+        _write_log(run / "train_log.csv", [])
+        return 0, 0.0, [], td
+    ck = load_checkpoint(run / "checkpoint.pt", map_location=algo.device)
+    _check_resumable(ck["run_config"], config, run / "checkpoint.pt")
+    algo.load_state_dict(ck["algorithm"])
+    env_restore(env, ck["env"])
+    td = TensorDict.from_dict(ck["td"], batch_size=env.batch_size, device=algo.device)
+    eps.ret, eps.len = ck["ep_ret"].to(algo.device), ck["ep_len"].to(algo.device)
+    torch.set_rng_state(ck["torch_rng"])
+    save_yaml(config, run / "config.yaml")  # the resumed run's own iterations / threads
+    log = _read_log(run / "train_log.csv", ck["iteration"])
+    _write_log(run / "train_log.csv", log)
+    return ck["iteration"], ck["wall_s"], log, td
+
+
+def _checkpoint(run: Path, algo: PPO, it: int, wall: float, env, td, eps: _Episodes, config: dict) -> None:
+    save_checkpoint({"algorithm": algo.state_dict(), "actor": algo.actor.state_dict(), "actor_spec": algo.actor.spec,
+                     "iteration": it, "wall_s": wall, "env": env_snapshot(env), "td": td.to_dict(),
+                     "ep_ret": eps.ret, "ep_len": eps.len, "torch_rng": torch.get_rng_state(),
+                     "run_config": config}, run / "checkpoint.pt")  # fmt: skip
 
 
 def train(
@@ -121,227 +260,58 @@ def train(
     resume: bool = False,
     progress: bool = True,
     callback: Callable[[int, dict, torch.nn.Module], None] | None = None,
+    condition: Condition | None = None,
 ) -> TrainResult:
     """Trains a capture policy; returns the actor, critic and the per-iteration log.
 
     Args:
         cfg: hyperparameters.
         env: your own env stack (batched, emitting ``observation`` [N, 8]); by default
-            ``make_env(cfg.condition, cfg.num_envs, cfg.device, cfg.seed)``.
+            ``make_env(condition or cfg.condition, cfg.num_envs, cfg.device, cfg.seed)``.
         run_dir: where ``config.yaml``, ``train_log.csv`` and ``checkpoint.pt`` go (nothing written
             when ``None``).
-        resume: continue exactly from ``run_dir/checkpoint.pt``.
+        resume: continue exactly from ``run_dir/checkpoint.pt`` (the configuration must match).
         progress: show a tqdm bar with the live return and success rate.
         callback: called as ``callback(iteration, log_row, actor)`` after every iteration; its time is
             excluded from the logged ``wall_s``.
+        condition: a :class:`Condition` object to train on instead of the registered ``cfg.condition``.
     """
     from asvrl.transforms import make_env  # training sits above transforms
 
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
-    device = torch.device(cfg.device)
     torch.manual_seed(cfg.seed)
-    if env is None:
-        env = make_env(cfg.condition, num_envs=cfg.num_envs, device=device, seed=cfg.seed)
-    n = env.batch_size[0]
-    actor, critic, policy_module, value_module, recorder = make_actor_critic(
-        hidden=cfg.hidden, init_std=cfg.init_std, compile=cfg.compile
-    )
-    actor.to(device)
-    critic.to(device)
-    loss_fn = ClipPPOLoss(
-        policy_module, value_module, clip_epsilon=cfg.clip, entropy_bonus=cfg.entropy_coef > 0,
-        entropy_coeff=cfg.entropy_coef, critic_coeff=cfg.value_coef, loss_critic_type="l2",
-        clip_value=True, normalize_advantage=False,
-    )  # fmt: skip
-    gae = GAE(gamma=cfg.gamma, lmbda=cfg.lam, value_network=None)
-    optim = torch.optim.Adam(list(actor.parameters()) + list(critic.parameters()), lr=cfg.lr)
-    lr = cfg.lr
-
-    run = Path(run_dir) if run_dir is not None else None
-    log: list[dict] = []
-    start_it, wall0 = 0, 0.0
-    ep_ret = torch.zeros(n, device=device)
-    ep_len = torch.zeros(n, device=device)
-    td = env.reset()
-    if run is not None:
-        run.mkdir(parents=True, exist_ok=True)
-        if resume:
-            ck = torch.load(run / "checkpoint.pt", weights_only=True, map_location=device)
-            actor.load_state_dict(ck["actor"])
-            critic.load_state_dict(ck["critic"])
-            optim.load_state_dict(ck["optim"])
-            lr, start_it, wall0 = ck["lr"], ck["iteration"], ck["wall_s"]
-            env_restore(env, ck["env"])
-            td = TensorDict.from_dict(ck["td"], batch_size=[n], device=device)
-            ep_ret, ep_len = ck["ep_ret"].to(device), ck["ep_len"].to(device)
-            torch.set_rng_state(ck["torch_rng"])
-            with open(run / "train_log.csv") as f:
-                log = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)][:start_it]
-        else:
-            save_yaml(cfg, run / "config.yaml")
-        with open(run / "train_log.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=LOG_COLUMNS)
-            w.writeheader()
-            w.writerows(log)
-
-    T, mb_size = cfg.steps_per_env, n * cfg.steps_per_env // cfg.minibatches
-    chunk = mb_size // cfg.update_chunks
-    log_2pi = math.log(2 * math.pi)
+    cond = None if env is not None else (condition if condition is not None else get_condition(cfg.condition))
+    env = env if env is not None else make_env(cond, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed)
+    algo, eps = PPO.from_config(cfg), _Episodes(env.batch_size[0], torch.device(cfg.device))
+    run, config = (Path(run_dir) if run_dir is not None else None), run_config(cfg, cond)
+    start_it, wall0, log, td = _start(run, config, resume, algo, env, eps)
     t_start = time.perf_counter() - wall0
-    bar = tqdm(range(start_it, cfg.iterations), disable=not progress, desc="PPO", initial=start_it,
-               total=cfg.iterations)  # fmt: skip
+    bar = tqdm(range(start_it, cfg.iterations), disable=not progress, desc="PPO", initial=start_it, total=cfg.iterations)
     for it in bar:
-        # ------------------------------------------------------------------ collect
         t_iter = time.perf_counter()
-        obs_b, act_b, logp_b, loc_b, scale_b, v_b, nv_b = ([] for _ in range(7))
-        rew_b, done_b, term_b = [], [], []
-        term_sums = {k: torch.zeros((), device=device) for k in REWARD_TERMS}
-        finished_ret, finished_len, finished_succ = [], [], []
         with torch.no_grad():
-            v_obs = critic(td["observation"])
-            for _ in range(T):
-                obs = td["observation"]
-                loc, scale = actor(obs)
-                noise = torch.randn_like(loc)
-                action = loc + scale * noise
-                logp = (-0.5 * noise * noise - scale.log() - 0.5 * log_2pi).sum(-1, keepdim=True)
-                td["action"] = action
+            for _ in range(cfg.steps_per_env):
+                td["action"] = algo.act(td["observation"])
                 full, td = env.step_and_maybe_reset(td)
-                nxt = full["next"]
-                reward, done, terminated = nxt["reward"], nxt["done"], nxt["terminated"]
-                obs_b.append(obs)
-                act_b.append(action)
-                logp_b.append(logp)
-                loc_b.append(loc)
-                scale_b.append(scale)
-                v_b.append(v_obs)
-                v_next = critic(nxt["observation"])
-                nv_b.append(v_next)
-                rew_b.append(reward)
-                done_b.append(done)
-                term_b.append(terminated)
-                if "reward_terms" in nxt.keys():
-                    for k in REWARD_TERMS:
-                        term_sums[k] = term_sums[k] + nxt["reward_terms", k].mean()
-                ep_ret += reward.squeeze(-1)
-                ep_len += 1
-                d = done.squeeze(-1)
-                # the value of the next observation is that of the next step's, except where the
-                # env was reset: evaluate the critic only on those rows
-                v_obs = v_next
-                if d.any():
-                    idx = d.nonzero().squeeze(-1)
-                    v_obs = v_next.index_copy(0, idx, critic(td["observation"][idx]))
-                    finished_ret.append(ep_ret[d])
-                    finished_len.append(ep_len[d])
-                    finished_succ.append(terminated.squeeze(-1)[d].float())
-                    ep_ret = torch.where(d, torch.zeros_like(ep_ret), ep_ret)
-                    ep_len = torch.where(d, torch.zeros_like(ep_len), ep_len)
-        batch = TensorDict(
-            {
-                "observation": torch.stack(obs_b, 1),
-                "action": torch.stack(act_b, 1),
-                "action_log_prob": torch.stack(logp_b, 1).squeeze(-1),
-                "old_loc": torch.stack(loc_b, 1),
-                "old_scale": torch.stack(scale_b, 1),
-                "state_value": torch.stack(v_b, 1),
-                "next": {
-                    "state_value": torch.stack(nv_b, 1),
-                    "reward": torch.stack(rew_b, 1),
-                    "done": torch.stack(done_b, 1),
-                    "terminated": torch.stack(term_b, 1),
-                },
-            },
-            batch_size=[n, T],
-            device=device,
-        )
-        with torch.no_grad():
-            gae(batch)
-        adv = batch["advantage"]
-        batch["advantage"] = (adv - adv.mean()) / (adv.std() + 1e-8)
-        # one shuffle, gathered once and reused by every epoch (rsl_rl): minibatches are slices
-        flat = batch.reshape(-1)[torch.randperm(n * T, device=device)]
+                algo.process_env_step(full["next"], td["observation"])
+                eps.add(full["next"])
+        algo.compute_returns()
         t_collect = time.perf_counter() - t_iter
-        # ------------------------------------------------------------------ update
-        kls, clips, vlosses, plosses = [], [], [], []
-        for _ in range(cfg.epochs):
-            for i in range(cfg.minibatches):
-                mb = flat[i * mb_size : (i + 1) * mb_size]
-                optim.zero_grad(set_to_none=True)
-                kl = clip_f = v_l = p_l = 0.0
-                for c in range(cfg.update_chunks):
-                    part = mb[c * chunk : (c + 1) * chunk] if cfg.update_chunks > 1 else mb
-                    out = loss_fn(part)
-                    total = out["loss_objective"] + out["loss_critic"]
-                    if "loss_entropy" in out.keys():
-                        total = total + out["loss_entropy"]
-                    (total / cfg.update_chunks).backward()
-                    # analytic KL between rollout-time and current (pre-step) policy, from the
-                    # loss's own actor forward
-                    loc_new, scale_new = (x.detach() for x in recorder.last)
-                    kl += float(gaussian_kl(part["old_loc"], part["old_scale"], loc_new, scale_new).mean())
-                    clip_f += float(out["clip_fraction"])
-                    v_l += float(out["loss_critic"].detach())
-                    p_l += float(out["loss_objective"].detach())
-                kl /= cfg.update_chunks
-                kls.append(kl)
-                clips.append(clip_f / cfg.update_chunks)
-                vlosses.append(v_l / cfg.update_chunks)
-                plosses.append(p_l / cfg.update_chunks)
-                if cfg.schedule == "adaptive":  # the lr of this minibatch's step, from its KL
-                    lr = adaptive_lr(lr, kl, cfg.desired_kl)
-                    for g in optim.param_groups:
-                        g["lr"] = lr
-                torch.nn.utils.clip_grad_norm_(list(actor.parameters()) + list(critic.parameters()), cfg.max_grad_norm)
-                optim.step()
-        # ------------------------------------------------------------------ log
-        fr = torch.cat(finished_ret) if finished_ret else torch.empty(0)
-        row = {
-            "iteration": it + 1,
-            "env_steps": (it + 1) * n * T,
-            "wall_s": time.perf_counter() - t_start,
-            "mean_return": float(fr.mean()) if fr.numel() else float("nan"),
-            "mean_step_reward": float(batch["next", "reward"].mean()),
-            "success_rate": float(torch.cat(finished_succ).mean()) if finished_succ else float("nan"),
-            "mean_episode_length": float(torch.cat(finished_len).mean()) if finished_len else float("nan"),
-            "lr": lr,
-            "kl": sum(kls) / len(kls) if kls else float("nan"),
-            "clip_fraction": sum(clips) / len(clips),
-            "explained_variance": _explained_variance(flat["state_value"], flat["value_target"]),
-            "value_loss": sum(vlosses) / len(vlosses),
-            "policy_loss": sum(plosses) / len(plosses),
-            "action_std": float(actor.log_std.detach().exp().mean()),
-            "collect_s": t_collect,
-            "update_s": time.perf_counter() - t_iter - t_collect,
-            **{f"term_{k}": float(v) / T for k, v in term_sums.items()},
-        }
-        log.append(row)
+        stats = algo.update()
+        row = {"iteration": it + 1, "env_steps": (it + 1) * env.batch_size[0] * cfg.steps_per_env,
+               "wall_s": time.perf_counter() - t_start, **eps.row(cfg.steps_per_env), **stats, "lr": algo.lr,
+               "action_std": float(algo.actor.log_std.detach().exp().mean()), "collect_s": t_collect,
+               "update_s": time.perf_counter() - t_iter - t_collect}  # fmt: skip
+        log.append({k: row[k] for k in LOG_COLUMNS})
         bar.set_postfix(ret=f"{row['mean_return']:.2f}", succ=f"{row['success_rate']:.2f}")
         if run is not None:
-            with open(run / "train_log.csv", "a", newline="") as f:
-                csv.DictWriter(f, fieldnames=LOG_COLUMNS).writerow(row)
+            _write_log(run / "train_log.csv", log)
             if (it + 1) % cfg.checkpoint_every == 0 or it + 1 == cfg.iterations:
-                torch.save(
-                    {
-                        "actor": actor.state_dict(),
-                        "critic": critic.state_dict(),
-                        "optim": optim.state_dict(),
-                        "lr": lr,
-                        "iteration": it + 1,
-                        "wall_s": row["wall_s"],
-                        "env": env_snapshot(env),
-                        "td": td.to_dict(),
-                        "ep_ret": ep_ret,
-                        "ep_len": ep_len,
-                        "torch_rng": torch.get_rng_state(),
-                        "config": to_dict(cfg),
-                    },
-                    run / "checkpoint.pt",
-                )
+                _checkpoint(run, algo, it + 1, row["wall_s"], env, td, eps, config)
         if callback is not None:
             t_cb = time.perf_counter()
-            callback(it + 1, row, actor)
+            callback(it + 1, log[-1], algo.actor)
             t_start += time.perf_counter() - t_cb  # evaluation callbacks do not count as training time
     bar.close()
-    return TrainResult(actor, critic, log, time.perf_counter() - t_start)
+    return TrainResult(algo.actor, algo.critic, log, time.perf_counter() - t_start)

@@ -1,0 +1,49 @@
+"""The PPO class: one policy distribution (first ratio exactly 1), the rsl_rl method shape."""
+
+import torch
+
+from asvrl.training import PPO, PPOConfig
+from asvrl.transforms import make_env
+
+
+def _collect(algo, env, steps):
+    td = env.reset()
+    for _ in range(steps):
+        td["action"] = algo.act(td["observation"])
+        full, td = env.step_and_maybe_reset(td)
+        algo.process_env_step(full["next"], td["observation"])
+    return algo.compute_returns()
+
+
+def test_first_minibatch_ratio_is_exactly_one():
+    torch.manual_seed(0)
+    cfg = PPOConfig(num_envs=64, steps_per_env=8, minibatches=4, epochs=1, compile=False, update_chunks=1)
+    algo = PPO.from_config(cfg)
+    batch = _collect(algo, make_env("train", num_envs=64, seed=0), 8)
+    mb = batch.reshape(-1)[torch.randperm(64 * 8)][:128]
+    dist = algo.loss_fn.actor_network.get_dist(mb)
+    ratio = (dist.log_prob(mb["action"]) - mb["action_log_prob"]).exp()
+    assert torch.equal(ratio, torch.ones_like(ratio))
+    # and the loss sees no clipping before the first step
+    out = algo.loss_fn(mb)
+    assert float(out["clip_fraction"]) == 0.0
+
+
+def test_values_bootstrap_the_pre_reset_observation_and_the_class_round_trips():
+    cfg = PPOConfig(num_envs=32, steps_per_env=6, minibatches=2, epochs=1, compile=False, update_chunks=1)
+    algo = PPO.from_config(cfg)
+    env = make_env("train", num_envs=32, seed=1)
+    batch = _collect(algo, env, 6)
+    # next-step value of step t is the recorded value of step t+1 wherever the env did not reset
+    nv, v, done = batch["next", "state_value"], batch["state_value"], batch["next", "done"]
+    keep = ~done[:, :-1]
+    torch.testing.assert_close(nv[:, :-1][keep], v[:, 1:][keep])
+    with torch.no_grad():
+        torch.testing.assert_close(v, algo.critic(batch["observation"]))
+    stats = algo.update()
+    assert set(stats) >= {"kl", "clip_fraction", "value_loss", "policy_loss", "explained_variance"}
+    other = PPO.from_config(cfg)
+    other.load_state_dict(algo.state_dict())
+    for k, t in algo.actor.state_dict().items():
+        assert torch.equal(other.actor.state_dict()[k], t)
+    assert other.lr == algo.lr and algo.state_dict()["actor_spec"]["hidden"] == [64, 64]
