@@ -18,6 +18,7 @@ from pathlib import Path
 
 import torch
 
+from asvrl.conditions import CONDITIONS, NO_RATE_LIMIT, PAPER_CONDITIONS, load_conditions
 from asvrl.evaluation import paper_goals
 from asvrl.evaluation.ablation import (
     PAPER_TABLE_PATH,
@@ -31,7 +32,6 @@ from asvrl.evaluation.ablation import (
     write_report,
     write_summary_csv,
 )
-from asvrl.transforms import PAPER_CONDITIONS
 
 NOTES = [
     "## How the numbers are made",
@@ -53,12 +53,27 @@ def main() -> None:
     ap.add_argument("--policy", required=True, help="policy.pt trained with the rate limiter")
     ap.add_argument("--policy-norate", help="policy.pt trained without it (conditions 03, 04)")
     ap.add_argument("--out", default="runs/ablation")
-    ap.add_argument("--conditions", nargs="+", default=list(PAPER_CONDITIONS))
-    ap.add_argument("--stages", nargs="+", type=int, default=[1, 2])
+    ap.add_argument("--conditions", nargs="+", default=None,
+                    help="condition names (default: the paper's 14); your own from --conditions-file too")  # fmt: skip
+    ap.add_argument("--conditions-file", help="a YAML list of conditions to register first (asvrl.conditions)")
+    ap.add_argument("--stages", nargs="+", type=int, choices=(1, 2), default=[1, 2])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--success-radius", type=float, default=0.15)
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args()
+    if args.conditions_file:
+        load_conditions(args.conditions_file)
+    explicit = args.conditions is not None
+    args.conditions = args.conditions or list(PAPER_CONDITIONS)
+    unknown = [c for c in args.conditions if c not in CONDITIONS]
+    if unknown:
+        ap.error(f"unknown condition(s) {unknown}; known: {list(CONDITIONS)}")
+    needs_norate = [c for c in args.conditions if CONDITIONS[c].policy == NO_RATE_LIMIT]
+    if needs_norate and not args.policy_norate:
+        if explicit:
+            ap.error(f"condition(s) {needs_norate} evaluate the policy trained without the rate limiter: "
+                     "give it with --policy-norate")  # fmt: skip
+        print(f"note: skipping {needs_norate} (they need --policy-norate)", flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)  # single-boat work: one thread is fastest
@@ -66,7 +81,7 @@ def main() -> None:
     policies = {"rate_limited": torch.jit.load(args.policy)}
     if args.policy_norate:
         policies["no_rate_limit"] = torch.jit.load(args.policy_norate)
-    conditions = [c for c in args.conditions if args.policy_norate or c not in ("03-NoRateLim", "04-LDandNRL")]
+    conditions = [c for c in args.conditions if args.policy_norate or c not in needs_norate]
     t0 = time.perf_counter()
     rows = run_ablation(policies, conditions, paper_goals(), stages=args.stages, seed=args.seed,
                         success_radius=args.success_radius, progress=not args.no_progress)  # fmt: skip

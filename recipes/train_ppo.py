@@ -8,8 +8,11 @@ evaluate the 15 paper goals in stage 1, write ``learning_curve.png`` and a summa
     python recipes/train_ppo.py --no-rate-limit          # the 03/04 policy
     python recipes/train_ppo.py --dr authors --seeds 0 1 2 3 4
     python recipes/train_ppo.py --out runs/ppo --resume  # continue exactly
+    python recipes/train_ppo.py --config runs/ppo/config.yaml --out runs/again   # reproduce a run
 
-Every ``PPOConfig`` field is a flag (``--num-envs``, ``--lr``, ``--entropy-coef``, ...).
+Every ``PPOConfig`` field is a flag (``--num-envs``, ``--lr``, ``--entropy-coef``, ...); with
+``--config`` the file's PPO config and full condition are used and flags given explicitly override
+PPO fields.
 Run directory: ``config.yaml``, ``checkpoint.pt``, ``train_log.csv``, ``policy.pt``,
 ``learning_curve.png``, ``goals.csv``; with several seeds one subfolder each and ``summary.csv``.
 """
@@ -19,7 +22,9 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import io
 import json
+import math
 import statistics
 import typing
 from pathlib import Path
@@ -30,12 +35,29 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import torch  # noqa: E402
 
+from asvrl.conditions import Condition  # noqa: E402
+from asvrl.config import atomic_write_text  # noqa: E402
 from asvrl.deploy import export_controller  # noqa: E402
 from asvrl.evaluation import paper_goals, run_stage1  # noqa: E402
-from asvrl.training import PPOConfig, train  # noqa: E402
+from asvrl.training import PPOConfig, load_run_config, train  # noqa: E402
 
 
-def parse() -> tuple[argparse.Namespace, PPOConfig]:
+def _bool(text: str) -> bool:
+    if text.lower() in ("1", "true", "yes", "on"):
+        return True
+    if text.lower() in ("0", "false", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
+
+
+def _positive_int(text: str) -> int:
+    v = int(text)
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text}")
+    return v
+
+
+def parse() -> tuple[argparse.Namespace, PPOConfig, Condition | None]:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     hints = typing.get_type_hints(PPOConfig)
     for f in dataclasses.fields(PPOConfig):
@@ -44,25 +66,41 @@ def parse() -> tuple[argparse.Namespace, PPOConfig]:
             continue
         typ = hints[f.name]
         if typ is bool:
-            ap.add_argument(flag, type=lambda s: s.lower() in ("1", "true", "yes"), default=f.default)
+            ap.add_argument(flag, type=_bool, default=None, metavar="{true,false}")
         elif typing.get_origin(typ) is tuple:
-            ap.add_argument(flag, type=int, nargs="+", default=list(f.default))
+            ap.add_argument(flag, type=int, nargs="+", default=None)
+        elif f.name == "schedule":
+            ap.add_argument(flag, choices=("adaptive", "fixed"), default=None)
         else:
-            ap.add_argument(flag, type=typ, default=f.default)
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0], help="one run per seed")
+            ap.add_argument(flag, type=typ, default=None)
+    ap.add_argument("--config", help="a run's config.yaml: reproduce that run (PPO config and condition)")
+    ap.add_argument("--seeds", type=_positive_int, nargs="+", default=None, help="one run per seed")
     ap.add_argument("--no-rate-limit", action="store_true", help="train without the actuator rate limiter")
     ap.add_argument("--dr", choices=("paper", "authors"), default="paper", help="domain-randomization variant")
     ap.add_argument("--out", default="runs/ppo")
     ap.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
     ap.add_argument("--tensorboard", action="store_true", help="also log to OUT/tb through torchrl")
     ap.add_argument("--no-progress", action="store_true")
-    ap.add_argument("--eval-every", type=int, default=10,
+    ap.add_argument("--eval-every", type=_positive_int, default=10,
                     help="check the 15 paper goals every K iterations (not counted as training time; 0: off)")  # fmt: skip
     args = ap.parse_args()
-    condition = "train" + ("-authors" if args.dr == "authors" else "") + ("-norate" if args.no_rate_limit else "")
-    kwargs = {f.name: getattr(args, f.name) for f in dataclasses.fields(PPOConfig) if hasattr(args, f.name)}
-    kwargs["hidden"] = tuple(kwargs["hidden"])
-    return args, PPOConfig(condition=condition, **kwargs)
+    given = {f.name: getattr(args, f.name) for f in dataclasses.fields(PPOConfig) if getattr(args, f.name, None) is not None}
+    if "hidden" in given:
+        given["hidden"] = tuple(given["hidden"])
+    if args.config:
+        base, cond = load_run_config(args.config)
+        if args.no_rate_limit or args.dr != "paper":
+            ap.error("--config fixes the condition; drop --no-rate-limit / --dr")
+    else:
+        condition = "train" + ("-authors" if args.dr == "authors" else "") + ("-norate" if args.no_rate_limit else "")
+        base, cond = PPOConfig(condition=condition), None
+    try:
+        cfg = dataclasses.replace(base, **given)
+    except ValueError as e:
+        ap.error(str(e))
+    if args.seeds is None:
+        args.seeds = [cfg.seed]
+    return args, cfg, cond
 
 
 def plot_curve(log: list[dict], path: Path, title: str) -> None:
@@ -93,15 +131,43 @@ def evaluate_goals(policy, out: Path) -> dict:
     return {"goals_reached": int((m["FD"] <= 0.15).sum()), "max_final_distance": float(m["FD"].max())}
 
 
-def run_one(cfg: PPOConfig, out: Path, args) -> dict:
+def _strict(value):
+    """JSON-safe: NaN and infinities become null (``summary.json`` is strict JSON)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _read_progress(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    rows = []
+    for r in csv.DictReader(path.open()):
+        try:
+            rows.append({"iteration": int(r["iteration"]), "wall_s": float(r["wall_s"]),
+                         "goals_reached": int(r["goals_reached"]), "max_final_distance": float(r["max_final_distance"])})  # fmt: skip
+        except (KeyError, TypeError, ValueError):
+            continue
+    return rows
+
+
+def _write_progress(path: Path, rows: list[dict]) -> None:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=["iteration", "wall_s", "goals_reached", "max_final_distance"])
+    w.writeheader()
+    w.writerows(rows)
+    atomic_write_text(path, buf.getvalue())
+
+
+def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     logger = None
     if args.tensorboard:
         from torchrl.record.loggers import get_logger
 
         logger = get_logger("tensorboard", logger_name=str(out), experiment_name="tb")
-
-    progress_rows: list[dict] = []
+    # goal checks of an interrupted run survive --resume (rows past the checkpoint are redone)
+    progress_rows = _read_progress(out / "goal_progress.csv") if args.resume else []
 
     def callback(it, row, actor):
         if logger is not None:
@@ -109,17 +175,15 @@ def run_one(cfg: PPOConfig, out: Path, args) -> dict:
                 logger.log_scalar(k, v, step=it)
         if args.eval_every and (it % args.eval_every == 0 or it == cfg.iterations):
             m = run_stage1(export_controller(actor, out / "policy_eval.pt"), "01-Ideal", paper_goals()).metrics
+            progress_rows[:] = [r for r in progress_rows if r["iteration"] < it]
             progress_rows.append({"iteration": it, "wall_s": round(row["wall_s"], 2),
                                   "goals_reached": int((m["FD"] <= 0.15).sum()), "max_final_distance": float(m["FD"].max())})  # fmt: skip
+            _write_progress(out / "goal_progress.csv", progress_rows)
 
-    res = train(cfg, run_dir=out, resume=args.resume, progress=not args.no_progress, callback=callback)
+    res = train(cfg, run_dir=out, resume=args.resume, progress=not args.no_progress, callback=callback,
+                condition=condition)  # fmt: skip
     first_all = next((r for r in progress_rows if r["goals_reached"] == 15), None)
-    if progress_rows:
-        with open(out / "goal_progress.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(progress_rows[0]))
-            w.writeheader()
-            w.writerows(progress_rows)
-        (out / "policy_eval.pt").unlink(missing_ok=True)
+    (out / "policy_eval.pt").unlink(missing_ok=True)
     policy = export_controller(res.actor, out / "policy.pt")
     plot_curve(res.log, out / "learning_curve.png", f"PPO {cfg.condition}, seed {cfg.seed}")
     goals = evaluate_goals(policy, out)
@@ -131,27 +195,34 @@ def run_one(cfg: PPOConfig, out: Path, args) -> dict:
         "all_goals_first_iteration": first_all["iteration"] if first_all else None,
         "all_goals_first_wall_s": first_all["wall_s"] if first_all else None,
     }  # fmt: skip
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    print(json.dumps(summary))
+    summary = {k: _strict(v) for k, v in summary.items()}
+    text = json.dumps(summary, indent=2, allow_nan=False)
+    atomic_write_text(out / "summary.json", text)
+    print(json.dumps(summary, allow_nan=False))
     return summary
 
 
 def main() -> None:
-    args, cfg = parse()
+    args, cfg, cond = parse()
     out = Path(args.out)
     if len(args.seeds) == 1:
-        run_one(dataclasses.replace(cfg, seed=args.seeds[0]), out, args)
+        run_one(dataclasses.replace(cfg, seed=args.seeds[0]), out, args, cond)
         return
-    rows = [run_one(dataclasses.replace(cfg, seed=s), out / f"seed{s}", args) for s in args.seeds]
+    rows = [run_one(dataclasses.replace(cfg, seed=s), out / f"seed{s}", args, cond) for s in args.seeds]
     with open(out / "summary.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
         for stat, fn in (("mean", statistics.mean), ("std", statistics.stdev)):
-            w.writerow({k: (stat if k == "seed" else round(fn([r[k] for r in rows]), 4)) for k in rows[0]})
+            w.writerow({k: (stat if k == "seed" else _stat(fn, [r[k] for r in rows])) for k in rows[0]})
     for k in ("final_return", "final_success", "goals_reached", "wall_s"):
-        vals = [r[k] for r in rows]
-        print(f"{k}: {statistics.mean(vals):.3f} +- {statistics.stdev(vals):.3f}")
+        print(f"{k}: {_stat(statistics.mean, [r[k] for r in rows])} +- {_stat(statistics.stdev, [r[k] for r in rows])}")
+
+
+def _stat(fn, values: list):
+    """``fn`` over the values that exist (a seed that never reached all goals has None there)."""
+    vals = [v for v in values if v is not None]
+    return round(fn(vals), 4) if len(vals) >= 2 else (vals[0] if vals else None)
 
 
 if __name__ == "__main__":
