@@ -23,15 +23,13 @@ from asvrl.evaluation import paper_goals
 from asvrl.evaluation.ablation import (
     PAPER_TABLE_PATH,
     load_paper_table,
-    plot_metric_bars,
-    plot_trajectories,
-    plot_worst_commands,
     run_ablation,
     summarize,
     write_metrics_csv,
     write_report,
     write_summary_csv,
 )
+from asvrl.evaluation.plots import plot_metric_bars, plot_trajectories, plot_worst_commands
 
 NOTES = [
     "## How the numbers are made",

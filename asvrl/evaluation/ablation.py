@@ -17,7 +17,7 @@ from asvrl.evaluation.stage1 import run_stage1
 from asvrl.evaluation.stage2 import run_stage2
 
 __all__ = ["METRIC_COLUMNS", "PAPER_TABLE_PATH", "run_ablation", "summarize", "write_metrics_csv", "write_summary_csv",
-           "load_paper_table", "write_report", "plot_trajectories", "plot_metric_bars", "plot_worst_commands"]  # fmt: skip
+           "load_paper_table", "write_report"]  # fmt: skip
 
 #: The paper's results table, shipped with the package.
 PAPER_TABLE_PATH = Path(__file__).resolve().parent / "data" / "paper_table_metrics.csv"
@@ -156,90 +156,3 @@ def write_report(summary: list[dict], path: Path, paper: dict | None = None, not
             lines.append(f"- {stage}: success below 1.0 in: {', '.join(fails) if fails else 'none'}")
     lines += ["", *notes]
     Path(path).write_text("\n".join(lines) + "\n")
-
-
-def plot_trajectories(rows: list[dict], path: Path, stage: int) -> None:
-    """Paths up to the first crossing, one panel per condition (like the paper's path figure)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    conds = list(dict.fromkeys(r["condition"] for r in rows if r["stage"] == stage))
-    cols = 5
-    nrow = math.ceil(len(conds) / cols)
-    fig, axes = plt.subplots(nrow, cols, figsize=(3.2 * cols, 3.0 * nrow), squeeze=False)
-    for ax, c in zip(axes.flat, conds):
-        for r in rows:
-            if r["stage"] != stage or r["condition"] != c:
-                continue
-            tr = r["_traj"]
-            n = int(tr["metrics"]["steps"][0])
-            p = tr["pose"][0, :n].numpy()
-            start = p[0]
-            cs, sn = math.cos(-start[2]), math.sin(-start[2])
-            rel = (p[:, :2] - start[:2]) @ np.array([[cs, sn], [-sn, cs]])
-            g = (tr["goal"][0].numpy() - start[:2]) @ np.array([[cs, sn], [-sn, cs]])
-            ax.plot(rel[:, 0], rel[:, 1], lw=1, color="tab:red" if r["SR"] < 1 else "tab:blue")
-            ax.plot(*g, "kx", ms=4)
-        ax.set_title(c, fontsize=9)
-        ax.set_aspect("equal")
-        ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[len(conds):]:
-        ax.axis("off")
-    fig.suptitle(f"Stage {stage}: first approaches (red: miss)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def plot_metric_bars(summary: list[dict], path: Path, paper: dict | None = None) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    ms = ("NT", "NE", "ER", "FD", "PD", "SR")
-    names = [r["experiment"] for r in summary]
-    x = np.arange(len(names))
-    fig, axes = plt.subplots(len(ms), 1, figsize=(12, 2.1 * len(ms)), sharex=True)
-    for ax, m in zip(axes, ms):
-        key = "NE_20Hz" if m == "NE" else m
-        ax.bar(x - 0.3, [r[f"s1_{key}"] for r in summary], 0.2, label="ours stage 1")
-        ax.bar(x - 0.1, [r[f"s2_{key}"] for r in summary], 0.2, label="ours stage 2")
-        if paper:
-            ax.bar(x + 0.1, [paper.get(n, {}).get(f"sim_{m}", np.nan) for n in names], 0.2, label="paper sim")
-            ax.bar(x + 0.3, [paper.get(n, {}).get(f"field_{m}", np.nan) for n in names], 0.2, label="paper field")
-        ax.set_ylabel(m)
-    axes[0].legend(ncol=4, fontsize=8)
-    axes[-1].set_xticks(x, names, rotation=45, ha="right", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def plot_worst_commands(rows: list[dict], path: Path) -> dict:
-    """Thruster commands of the worst trial (largest excess rotation); returns that row."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    worst = max(rows, key=lambda r: r["ER"])
-    tr = worst["_traj"]
-    n = int(tr["metrics"]["steps"][0])
-    t = np.arange(n) * tr["dt"]
-    fig, ax = plt.subplots(figsize=(8, 3))
-    ax.plot(t, tr["command"][0, :n, 0].numpy(), label="left (policy)")
-    ax.plot(t, tr["command"][0, :n, 1].numpy(), label="right (policy)")
-    ax.plot(t, tr["applied_command"][0, :n, 0].numpy(), ":", label="left (applied)")
-    ax.plot(t, tr["applied_command"][0, :n, 1].numpy(), "--", label="right (applied: LoE, rate limit / MCU)")
-    ax.set_xlabel("time since goal [s]")
-    ax.set_ylabel("command")
-    ax.set_title(f"Worst trial: stage {worst['stage']} {worst['condition']} {worst['goal_range']:g} m "
-                 f"{worst['goal_bearing_deg']:+g} deg (ER {worst['ER']:.2f} rad)")  # fmt: skip
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return worst

@@ -67,10 +67,19 @@ class CameraModel:
         self.dist = tuple(float(x) for x in self.dist) + (0.0,) * max(0, 5 - len(self.dist))
         if len(self.dist) != 5:
             raise ValueError(f"dist must have at most 5 plumb-bob coefficients, got {len(self.dist)}")
-        if self.fx <= 0 or self.fy <= 0 or self.width <= 0 or self.height <= 0:
-            raise ValueError("focal lengths and image size must be positive")
         if len(self.rvec) != 3 or len(self.tvec) != 3:
             raise ValueError("rvec and tvec must have 3 entries")
+        for name in ("fx", "fy", "cx", "cy", "dist", "rvec", "tvec"):
+            vals = getattr(self, name)
+            if not np.all(np.isfinite(np.asarray(vals, dtype=np.float64))):
+                raise ValueError(f"camera {name} must be finite, got {vals}")
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not float(v).is_integer():
+                raise ValueError(f"camera {name} must be a whole number of pixels, got {v!r}")
+            setattr(self, name, int(v))
+        if self.fx <= 0 or self.fy <= 0 or self.width <= 0 or self.height <= 0:
+            raise ValueError("focal lengths and image size must be positive")
         self.rvec = tuple(float(x) for x in self.rvec)
         self.tvec = tuple(float(x) for x in self.tvec)
 
@@ -175,8 +184,9 @@ class CameraModel:
     def backproject(self, pixels: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Pixels ``[..., 2]`` -> robot-frame water-plane points ``[..., 2]`` (z = 0).
 
-        Returns ``(xy, valid)``; ``valid`` is False where the pixel's ray does not meet the water
-        in front of the camera (above the horizon); those ``xy`` are meaningless, not NaN.
+        Returns ``(xy, valid)``; ``valid`` is False, and ``xy`` NaN, where the pixel lies outside
+        the image ``[0, width) x [0, height)`` or its ray does not meet the water in front of the
+        camera (above the horizon).
         """
         px = pixels.to(torch.float64)
         m = self._tensors(px.device)
@@ -185,10 +195,13 @@ class CameraModel:
         ray_c = torch.cat((xu, torch.ones_like(xu[..., :1])), -1)
         ray_r = ray_c @ m["R"]  # R^T ray_c, row-vector form
         dz = ray_r[..., 2]
-        valid = dz < -1e-12
+        valid = (dz < -1e-12) & self._inside(px[..., 0], px[..., 1])
         lam = -m["C"][2] / torch.where(valid, dz, -torch.ones_like(dz))
         xy = m["C"][:2] + lam.unsqueeze(-1) * ray_r[..., :2]
-        return xy, valid
+        return torch.where(valid.unsqueeze(-1), xy, torch.full_like(xy, float("nan"))), valid
+
+    def _inside(self, u, v):
+        return (u >= 0) & (u < self.width) & (v >= 0) & (v < self.height)
 
     # NumPy views
     def project_np(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -205,9 +218,10 @@ class CameraModel:
         xu = cv2.undistortPoints(px.reshape(-1, 1, 2), self.K, np.asarray(self.dist), criteria=crit).reshape(-1, 2)
         ray = np.column_stack((xu, np.ones(len(xu)))) @ self.R  # R^T ray, row form
         c = self.center
-        valid = ray[:, 2] < -1e-12
+        flat = px.reshape(-1, 2)
+        valid = (ray[:, 2] < -1e-12) & self._inside(flat[:, 0], flat[:, 1])
         lam = -c[2] / np.where(valid, ray[:, 2], -1.0)
-        xy = c[:2] + lam[:, None] * ray[:, :2]
+        xy = np.where(valid[:, None], c[:2] + lam[:, None] * ray[:, :2], np.nan)
         return xy.reshape(*shape, 2), valid.reshape(shape)
 
     # ----------------------------------------------------------------- YAML
@@ -223,9 +237,17 @@ class CameraModel:
         try:
             k = np.asarray(info["camera_matrix"]["data"], dtype=np.float64).reshape(3, 3)
             d = [float(x) for x in info["distortion_coefficients"]["data"]]
-            w, h = int(info["image_width"]), int(info["image_height"])
+            w, h = info["image_width"], info["image_height"]
         except (KeyError, TypeError, ValueError) as e:
             raise ValueError(f"{camera_info}: not a ROS camera_info YAML ({e})") from e
+        if not (np.all(np.isfinite(k)) and np.all(np.isfinite(d))):
+            raise ValueError(f"{camera_info}: camera_matrix and distortion_coefficients must be finite")
+        if not (k[2, 2] == 1.0 and k[2, 0] == 0.0 and k[2, 1] == 0.0 and k[1, 0] == 0.0 and k[0, 1] == 0.0):
+            raise ValueError(f"{camera_info}: camera_matrix must be normalised [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], "
+                             f"got {k.tolist()}")  # fmt: skip
+        for name, v in (("image_width", w), ("image_height", h)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not float(v).is_integer() or v <= 0:
+                raise ValueError(f"{camera_info}: {name} must be a positive whole number of pixels, got {v!r}")
         model = info.get("distortion_model", "plumb_bob")
         if model not in ("plumb_bob", "rational_polynomial") or len(d) > 5:
             raise ValueError(f"{camera_info}: only plumb_bob with <= 5 coefficients is supported, got {model}")
@@ -237,7 +259,10 @@ class CameraModel:
                 tvec = tuple(float(x) for x in np.asarray(ext["tvec"]).reshape(3))
             except (KeyError, TypeError, ValueError) as e:
                 raise ValueError(f"{extrinsics}: expected rvec: [3] and tvec: [3] ({e})") from e
-        return cls(k[0, 0], k[1, 1], k[0, 2], k[1, 2], tuple(d), rvec, tvec, w, h)
+        try:
+            return cls(k[0, 0], k[1, 1], k[0, 2], k[1, 2], tuple(d), rvec, tvec, int(w), int(h))
+        except ValueError as e:
+            raise ValueError(f"{camera_info}: {e}") from e
 
     def to_yaml(self, camera_info: str | Path, extrinsics: str | Path | None = None) -> None:
         """Writes the ROS ``camera_info`` YAML (and the extrinsics YAML when a path is given)."""

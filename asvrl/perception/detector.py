@@ -43,15 +43,45 @@ class OnnxDetector:
             raise ValueError(f"preprocess must be 'resize' or 'letterbox', got {preprocess!r}")
         if not (0 <= conf <= 1 and 0 <= iou <= 1):
             raise ValueError("conf and iou must be in [0, 1]")
-        self.net = cv2.dnn.readNetFromONNX(str(path))
+        try:
+            self.net = cv2.dnn.readNetFromONNX(str(path))
+        except cv2.error as e:
+            raise ValueError(f"cannot parse the ONNX model {path}: {str(e).strip().splitlines()[-1]}") from e
+        self.path = Path(path)
         self.size = (input_size, input_size) if isinstance(input_size, int) else tuple(input_size)
-        self.conf, self.iou, self.layout, self.mode, self.swap_rb = conf, iou, layout, preprocess, swap_rb
+        self.conf, self.iou, self.mode, self.swap_rb = conf, iou, preprocess, swap_rb
         self.pad_value = pad_value
+        self.layout, self.output_shape = self._check_layout(layout)
 
+    def _check_layout(self, layout: str) -> tuple[str, tuple[int, ...]]:
+        """Runs the model once on a blank input and checks its output against the YOLO layouts:
+        yolov5 ``(1, N, 5 + nc)``, yolov8 ``(1, 4 + nc, N)``; returns the layout and the shape."""
+        w, h = self.size
+        try:
+            self.net.setInput(np.zeros((1, 3, h, w), np.float32))
+            out = np.asarray(self.net.forward())
+        except cv2.error as e:
+            raise ValueError(f"ONNX model {self.path} does not run on a (1, 3, {h}, {w}) input: "
+                             f"{str(e).strip().splitlines()[-1]}") from e  # fmt: skip
+        shape = out.shape
+        if out.ndim not in (2, 3) or (out.ndim == 3 and shape[0] != 1):
+            raise ValueError(f"ONNX model {self.path}: output {shape} is not a YOLO layout (1, N, 5 + nc) or (1, 4 + nc, N)")
+        rows, cols = shape[-2:]
+        if layout == "auto":
+            layout = "yolov8" if rows < cols else "yolov5"
+        if (layout == "yolov5" and cols < 5) or (layout == "yolov8" and rows < 5):
+            raise ValueError(f"ONNX model {self.path}: output {shape} does not fit the {layout} layout "
+                             f"({'(1, N, 5 + nc)' if layout == 'yolov5' else '(1, 4 + nc, N)'})")  # fmt: skip
+        return layout, shape
     # ------------------------------------------------------------------ stages
     def preprocess(self, image: np.ndarray) -> tuple[np.ndarray, tuple[float, float, float, float]]:
         """Image -> (blob [1, 3, h, w] float32 in [0, 1], (sx, sy, pad_x, pad_y)) with
         input = (image + 0.5) * s - 0.5 + pad per axis."""
+        image = np.asarray(image)
+        if image.size == 0 or image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] != 3):
+            raise ValueError(f"image must be a non-empty [H, W] or [H, W, 3] array, got shape {image.shape}")
+        if image.dtype not in (np.uint8, np.uint16):
+            raise ValueError(f"image must be uint8 or uint16, got {image.dtype}")
         if image.ndim == 2:
             image = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
         h0, w0 = image.shape[:2]
@@ -76,11 +106,12 @@ class OnnxDetector:
     def postprocess(self, out: np.ndarray, geo, stamp: float = 0.0) -> list[Detection]:
         """Raw network output -> NMS'd detections in image pixels."""
         out = np.asarray(out)
+        narrow = out.ndim not in (2, 3) or (out.shape[-1] if self.layout == "yolov5" else out.shape[-2]) < 5
+        if narrow:
+            raise ValueError(f"{getattr(self, 'path', 'detector')}: output {out.shape} does not fit the {self.layout} layout")
         if out.ndim == 3:
             out = out[0]
         layout = self.layout
-        if layout == "auto":
-            layout = "yolov8" if out.shape[0] < out.shape[1] else "yolov5"
         rows = out.T if layout == "yolov8" else out
         if layout == "yolov5":
             cls = rows[:, 5:] if rows.shape[1] > 5 else np.ones((len(rows), 1), rows.dtype)

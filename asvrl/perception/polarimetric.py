@@ -44,6 +44,8 @@ _BAYER = getattr(cv2, "COLOR_BayerRGGB2BGR", cv2.COLOR_BayerBG2BGR)
 
 def _check_raw(raw: np.ndarray) -> np.ndarray:
     raw = np.asarray(raw)
+    if raw.size == 0:
+        raise ValueError(f"raw mosaic is empty (shape {raw.shape})")
     if raw.ndim != 2 or raw.shape[0] % 4 or raw.shape[1] % 4:
         raise ValueError(f"raw mosaic must be 2-D with sides divisible by 4, got {raw.shape}")
     if raw.dtype not in (np.uint8, np.uint16):

@@ -12,15 +12,13 @@ from asvrl.evaluation.ablation import (
     METRIC_COLUMNS,
     PAPER_TABLE_PATH,
     load_paper_table,
-    plot_metric_bars,
-    plot_trajectories,
-    plot_worst_commands,
     run_ablation,
     summarize,
     write_metrics_csv,
     write_report,
     write_summary_csv,
 )
+from asvrl.evaluation.plots import plot_metric_bars, plot_trajectories, plot_worst_commands
 
 
 class LineOfSight(torch.nn.Module):

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from asvrl.perception import CameraModel
-from asvrl.perception.calibration import calibrate_extrinsics, calibrate_intrinsics, render_checkerboard
+from asvrl.perception.calibration import calibrate_extrinsics, calibrate_intrinsics
+from asvrl.testing import render_checkerboard
 
 
 def test_intrinsics_from_rendered_checkerboards(tmp_path):

@@ -57,7 +57,7 @@ def test_round_trip_over_the_image(cam):
     assert valid.mean() > 0.8 and not valid.all()  # top rows look above the horizon
     back, vis = cam.project_np(np.column_stack((xy[valid], np.zeros(valid.sum()))))
     assert np.abs(back - pix[valid]).max() < 1e-6
-    assert np.all(np.isfinite(xy))
+    assert np.all(np.isfinite(xy[valid])) and np.all(np.isnan(xy[~valid]))  # above the horizon: NaN, valid=False
     # water -> pixel -> water
     pts = np.column_stack((np.linspace(1, 12, 50), np.linspace(-2, 2, 50)))
     px, vis = cam.project_np(pts)
@@ -97,3 +97,43 @@ def test_pure_pitch_moves_far_points_more(cam):
         errs.append(np.linalg.norm(xy[0] - [d, 0]))
     assert 0 < errs[0] < errs[1]
     assert 1.0 < errs[1] < 4.5  # the reference: 1.7-4.1 m at 6 m for 2 degrees
+
+
+def test_pixels_above_the_horizon_or_outside_the_image_are_nan_and_invalid(cam):
+    pix = np.array([[cam.cx, 5.0], [-3.0, cam.height - 10.0], [cam.width + 0.5, cam.height - 10.0],
+                    [cam.cx, cam.height + 2.0], [cam.cx, cam.height - 10.0]])  # fmt: skip
+    for xy, valid in (cam.backproject_np(pix), [t.numpy() for t in cam.backproject(torch.from_numpy(pix))]):
+        assert valid.tolist() == [False, False, False, False, True]
+        assert np.isnan(xy[:4]).all() and np.isfinite(xy[4]).all()
+
+
+def _write_info(path, k=None, d=None, w=1224, h=1024):
+    import yaml
+
+    k = k if k is not None else [800.0, 0.0, 612.0, 0.0, 800.0, 512.0, 0.0, 0.0, 1.0]
+    path.write_text(yaml.safe_dump({"image_width": w, "image_height": h, "camera_matrix": {"data": k},
+                                    "distortion_coefficients": {"data": d if d is not None else [0.0] * 5}}))  # fmt: skip
+    return path
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(k=[800.0, 0.0, 612.0, 0.0, 800.0, 512.0, 0.0, 0.0, 2.0]), "must be normalised"),
+        (dict(k=[800.0, 0.0, 612.0, 0.0, float("nan"), 512.0, 0.0, 0.0, 1.0]), "must be finite"),
+        (dict(d=[0.1, float("inf"), 0.0, 0.0, 0.0]), "must be finite"),
+        (dict(w=1224.5), "image_width must be a positive whole number"),
+        (dict(h=0), "image_height must be a positive whole number"),
+    ],
+)
+def test_bad_camera_yaml_is_a_clear_error(tmp_path, kwargs, match):
+    path = _write_info(tmp_path / "info.yaml", **kwargs)
+    with pytest.raises(ValueError, match=match):
+        CameraModel.from_yaml(path)
+
+
+def test_camera_fields_are_checked():
+    with pytest.raises(ValueError, match="rvec must be finite"):
+        CameraModel(rvec=(0.0, float("nan"), 0.0))
+    with pytest.raises(ValueError, match="width must be a whole number"):
+        CameraModel(width=100.5)

@@ -9,7 +9,7 @@ import pytest
 pytest.importorskip("onnx")
 
 from asvrl.perception import OnnxDetector  # noqa: E402
-from asvrl.perception.blobnet import export_blob_detector  # noqa: E402
+from asvrl.testing.blobnet import export_blob_detector  # noqa: E402
 
 
 def scene(centres, h=1024, w=1224, sigma=2.5):
@@ -67,3 +67,30 @@ def test_empty_image_and_bad_path(models):
     assert det(np.zeros((1024, 1224, 3), np.uint8)) == []
     with pytest.raises(FileNotFoundError):
         OnnxDetector("/nonexistent.onnx")
+
+
+def test_model_output_layout_is_validated_and_parse_errors_name_the_file(tmp_path):
+    import torch
+
+    class Wrong(torch.nn.Module):  # (1, 3, 2): too narrow for yolov5 (5 + nc) and yolov8 (4 + nc) rows
+        def forward(self, x):
+            return x.mean((2, 3)).view(1, 3, 1).expand(1, 3, 2).contiguous()
+
+    path = tmp_path / "wrong.onnx"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.onnx.export(Wrong(), torch.zeros(1, 3, 64, 64), str(path), dynamo=False)
+    with pytest.raises(ValueError, match=r"wrong\.onnx: output \(1, 3, 2\) does not fit the yolov5 layout"):
+        OnnxDetector(path, input_size=64)
+    bad = tmp_path / "garbage.onnx"
+    bad.write_bytes(b"this is not a protobuf")
+    with pytest.raises(ValueError, match=r"cannot parse the ONNX model .*garbage\.onnx"):
+        OnnxDetector(bad)
+
+
+def test_bad_images_are_value_errors(models):
+    det = OnnxDetector(models["yolov5"], input_size=640)
+    with pytest.raises(ValueError, match="non-empty"):
+        det(np.zeros((0, 10, 3), np.uint8))
+    with pytest.raises(ValueError, match="uint8 or uint16"):
+        det(np.zeros((32, 32, 3), np.float64))

@@ -110,3 +110,14 @@ def test_negative_imin_is_clipped_not_wrapped():
     raw[1::2, 1::2] = 250  # I0 bright, everything else dark
     out = pol.glare_suppressed(raw, "exact")
     assert out.max() < 10  # a wrap-around would give values near 255
+
+
+def test_empty_or_unsupported_mosaics_are_value_errors():
+    import pytest
+
+    from asvrl.perception import glare_suppressed
+
+    with pytest.raises(ValueError, match="empty"):
+        glare_suppressed(np.zeros((0, 8), np.uint8))
+    with pytest.raises(ValueError, match="uint8 or uint16"):
+        glare_suppressed(np.zeros((8, 8), np.float32))
