@@ -310,7 +310,7 @@ class ASVEnv(EnvBase):
     def _reset_params(self, given: TensorDictBase, mask: torch.Tensor) -> dict[str, torch.Tensor]:
         """Each parameter of the rows being reset: ``(absolute or nominal) * factor + offset``
         from the ``("params" | "param_factor" | "param_offset", k)`` reset entries; validated."""
-        params = {}
+        params, changed = {}, set()
         for k, shape in PARAM_KEYS.items():
             val = given.get(("params", k), None)
             val = self._nominal[k] if val is None else self._check_entry(("params", k), val, shape, mask)
@@ -320,15 +320,17 @@ class ASVEnv(EnvBase):
             offset = given.get(("param_offset", k), None)
             if offset is not None:
                 val = val + self._check_entry(("param_offset", k), offset, shape, mask)
+            if val is not self._nominal[k]:
+                changed.add(k)
             params[k] = val
-        for k, bound, strict in self._BOUNDS:
-            v = params[k].reshape(self.num_envs, -1)
-            bad = ((v <= bound) if strict else (v < bound)).any(-1) & mask
-            if bool(bad.any()):
-                raise ValueError(
-                    f"parameter {k!r} must be {'>' if strict else '>='} {bound} (got {v[bad][0].tolist()} "
-                    f"for env {int(bad.nonzero()[0])})"
-                )
+        bounds = [(k, b, strict) for k, b, strict in self._BOUNDS if k in changed]  # nominal: checked at init
+        bad = {k: ((params[k].reshape(self.num_envs, -1) <= b) if strict else (params[k].reshape(self.num_envs, -1) < b)
+                   ).any(-1) & mask for k, b, strict in bounds}  # fmt: skip
+        if bad and bool(torch.stack(list(bad.values())).any()):  # one host sync for all the bounds
+            k, b, strict = next((k, b, st) for k, b, st in bounds if bool(bad[k].any()))
+            i = int(bad[k].nonzero()[0])
+            raise ValueError(f"parameter {k!r} must be {'>' if strict else '>='} {b} "
+                             f"(got {params[k][i].tolist()} for env {i})")  # fmt: skip
         return params
 
     def _measurements(self) -> TensorDict:
