@@ -90,3 +90,29 @@ def test_non_finite_commands_are_no_commands_and_a_capsize_ends_the_run():
                        payload_events=[(1.0, {"mass": 200.0})]))  # fmt: skip
     assert out["failure"] == "submerged" and out["t"][-1] < 20.0
     assert torch.isfinite(torch.as_tensor(out["eta"])).all()
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(tick_hz=0.0), "tick_hz must be positive"),
+    (dict(tick_hz=float("nan")), "tick_hz must be positive"),
+    (dict(slew_per_s=-1.0), "slew_per_s must be > 0"),
+    (dict(slew_per_s=float("nan")), "slew_per_s must be > 0"),
+    (dict(timeout_s=0.0), "timeout_s must be positive"),
+])
+def test_mcu_config_is_range_checked(kwargs, match):
+    from asvrl.envs.twin import MCUConfig
+
+    with pytest.raises(ValueError, match=match):
+        MCUConfig(**kwargs)
+
+
+def test_twin_config_checks_gains_and_wrench():
+    with pytest.raises(ValueError, match="thrust_gain"):
+        TwinConfig(thrust_gain=(1.0, -0.1))
+    with pytest.raises(ValueError, match="external_wrench must be finite"):
+        TwinConfig(external_wrench=(0.0, float("nan"), 0.0))
+    twin = KingfisherTwin(TwinConfig())
+    with pytest.raises(ValueError, match="izz must be positive"):
+        twin.set_payload(izz=0.0)
+    with pytest.raises(ValueError, match="quadratic_damping needs 6 finite entries"):
+        twin.set_payload(quadratic_damping=[1.0, -2.0, None, None, None, None])
