@@ -97,12 +97,14 @@ def summarize(rows: list[dict]) -> list[dict]:
     return out
 
 
-def write_metrics_csv(rows: list[dict], path: Path) -> None:
+def write_metrics_csv(rows: list[dict], path: Path, extra: Sequence[str] = ()) -> None:
+    """``metrics.csv``: the design's columns (:data:`METRIC_COLUMNS`), then ``extra`` ones."""
+    cols = [*METRIC_COLUMNS, *extra]
     with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=METRIC_COLUMNS, extrasaction="ignore")
+        w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
         for r in rows:
-            w.writerow({k: (f"{v:.5f}" if isinstance(v, float) else v) for k, v in r.items() if k in METRIC_COLUMNS})
+            w.writerow({k: (f"{v:.5f}" if isinstance(v, float) else v) for k, v in r.items() if k in cols})
 
 
 def write_summary_csv(summary: list[dict], path: Path) -> None:

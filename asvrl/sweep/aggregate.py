@@ -1,0 +1,107 @@
+"""Aggregation of a sweep's trials: per condition, stage and metric the mean, std and 95 % interval
+over seeds, the seed spread of the sim-to-real gap, and a report beside the paper's table."""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections import defaultdict
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+__all__ = ["SUMMARY_METRICS", "load_trial_rows", "aggregate", "write_summary", "write_sweep_report"]
+
+#: the metrics aggregated (NE at the paper's 20 Hz rate)
+SUMMARY_METRICS = ("NT", "NE_20Hz", "ER", "FD", "PD", "SR")
+
+
+def load_trial_rows(out: str | Path) -> list[dict]:
+    """Every row of every complete trial's ``metrics.csv`` under ``out/trials``."""
+    rows = []
+    for path in sorted(Path(out).glob("trials/*/metrics.csv")):
+        if not (path.parent / "trial.json").exists():
+            continue
+        for r in csv.DictReader(path.open()):
+            rows.append({k: (v if k in ("condition", "variant") else float(v)) for k, v in r.items()})
+    return rows
+
+
+def _cell(values: Sequence[float]) -> dict[str, float]:
+    v = np.asarray(values, dtype=float)
+    n = len(v)
+    std = float(v.std(ddof=1)) if n > 1 else math.nan
+    half = float(stats.t.ppf(0.975, n - 1) * std / math.sqrt(n)) if n > 1 else math.nan
+    return {"n_seeds": n, "mean": float(v.mean()), "std": std, "ci95": half}
+
+
+def aggregate(rows: list[dict], metrics: Sequence[str] = SUMMARY_METRICS) -> list[dict]:
+    """One record per (condition, stage, metric): ``stage`` is 1, 2 or ``"gap"`` (per seed the mean
+    over matched goals of |stage 1 - stage 2|, as :func:`asvrl.evaluation.ablation.summarize`)."""
+    per_seed: dict[tuple, list[float]] = defaultdict(list)  # (cond, stage, metric, seed) -> goal values
+    by_goal: dict[tuple, float] = {}
+    for r in rows:
+        for m in metrics:
+            per_seed[(r["condition"], int(r["stage"]), m, int(r["seed"]))].append(r[m])
+            by_goal[(r["condition"], int(r["stage"]), m, int(r["seed"]), r["goal_range"], r["goal_bearing_deg"])] = r[m]
+    conditions = list(dict.fromkeys(r["condition"] for r in rows))
+    seeds = sorted({int(r["seed"]) for r in rows})
+    out = []
+    for c in conditions:
+        for stage in (1, 2, "gap"):
+            for m in metrics:
+                if stage == "gap":
+                    vals = []
+                    for s in seeds:
+                        pairs = [(v, by_goal.get((c, 2, m, s, g, b))) for (cc, st, mm, ss, g, b), v in by_goal.items()
+                                 if (cc, st, mm, ss) == (c, 1, m, s)]  # fmt: skip
+                        if pairs and all(p[1] is not None for p in pairs):
+                            vals.append(float(np.mean([abs(a - b) for a, b in pairs])))
+                else:
+                    vals = [float(np.mean(per_seed[(c, stage, m, s)])) for s in seeds if (c, stage, m, s) in per_seed]
+                if vals:
+                    out.append({"condition": c, "stage": stage, "metric": m, **_cell(vals)})
+    return out
+
+
+def write_summary(cells: list[dict], path: str | Path) -> None:
+    """``summary.csv``: condition, stage, metric, n_seeds, mean, std, ci95 (half-width)."""
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["condition", "stage", "metric", "n_seeds", "mean", "std", "ci95"])
+        w.writeheader()
+        for c in cells:
+            w.writerow({k: (f"{v:.5f}" if isinstance(v, float) else v) for k, v in c.items()})
+
+
+def _pm(cell: dict | None) -> str:
+    if cell is None:
+        return "–"
+    return f"{cell['mean']:.2f} ± {cell['std']:.2f}" if not math.isnan(cell["std"]) else f"{cell['mean']:.2f}"
+
+
+def write_sweep_report(cells: list[dict], path: str | Path, paper: dict | None = None, notes: Sequence[str] = ()) -> None:
+    """Markdown: per condition the stage-1, stage-2 and gap mean ± std over seeds, beside the paper."""
+    idx = {(c["condition"], c["stage"], c["metric"]): c for c in cells}
+    conds = list(dict.fromkeys(c["condition"] for c in cells))
+    n = max((c["n_seeds"] for c in cells), default=0)
+    ms = ("NT", "NE_20Hz", "ER", "FD", "SR")
+    lines = [f"# Sweep: mean ± std over {n} seeds", "",
+             "| condition | stage | " + " | ".join("NE₂₀" if m == "NE_20Hz" else m for m in ms) + " | paper (sim / field / gap) NE, ER, SR |",
+             "|---|---|" + "---|" * (len(ms) + 1)]  # fmt: skip
+    present = {c["stage"] for c in cells}
+    for c in conds:
+        p = paper.get(c) if paper else None
+        for stage, label in ((1, "s1"), (2, "s2"), ("gap", "G")):
+            if stage not in present:
+                continue
+            ref = ""
+            if p is not None:
+                key = {1: "sim", 2: "field", "gap": "gap"}[stage]
+                ref = f"{p[f'{key}_NE']:.1f} / {p[f'{key}_ER']:.2f} / {p[f'{key}_SR']:.2f}"
+            first = stage == min(present, key=lambda s: {1: 0, 2: 1, "gap": 2}[s])
+            lines.append(f"| {c if first else ''} | {label} | " + " | ".join(_pm(idx.get((c, stage, m))) for m in ms)
+                         + f" | {ref} |")  # fmt: skip
+    lines += ["", *notes]
+    Path(path).write_text("\n".join(lines) + "\n")

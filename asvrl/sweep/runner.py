@@ -1,0 +1,113 @@
+"""Running a sweep: on Ray when it is installed (a local cluster by default, or an existing one),
+else sequentially in this process; the same outputs either way."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import traceback
+from pathlib import Path
+
+from tqdm.auto import tqdm
+
+from asvrl.evaluation.ablation import PAPER_TABLE_PATH, load_paper_table
+from asvrl.sweep.aggregate import aggregate, load_trial_rows, write_summary, write_sweep_report
+from asvrl.sweep.grid import SweepConfig, Trial
+from asvrl.sweep.trial import KILL_ONCE_ENV, run_trial, trial_done
+
+__all__ = ["run_sweep", "ray_available"]
+
+
+def ray_available() -> bool:
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _sequential(trials: list[Trial], out: Path, retries: int, bar) -> tuple[list[dict], dict[str, str]]:
+    done, failed = [], {}
+    for t in trials:
+        bar.set_postfix(running=1, failed=len(failed), trial=t.id)
+        for attempt in range(retries + 1):
+            try:
+                done.append(run_trial(t, out))
+                break
+            except Exception:  # noqa: BLE001 - reported below, never dropped
+                if attempt == retries:
+                    failed[t.id] = traceback.format_exc(limit=5)
+        bar.update()
+    return done, failed
+
+
+def _on_ray(trials: list[Trial], out: Path, cfg: SweepConfig, address: str | None, bar) -> tuple[list[dict], dict[str, str]]:
+    import ray
+
+    if not ray.is_initialized():
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    opts = dict(num_cpus=cfg.threads, num_gpus=cfg.gpu_fraction, max_retries=cfg.max_retries, retry_exceptions=True)
+    if os.environ.get(KILL_ONCE_ENV):  # fault injection reaches the workers of an already running cluster
+        opts["runtime_env"] = {"env_vars": {KILL_ONCE_ENV: os.environ[KILL_ONCE_ENV]}}
+    task = ray.remote(run_trial).options(**opts)
+    pending = {task.remote(t, str(out.resolve())): t for t in trials}
+    done, failed = [], {}
+    while pending:
+        ready, _ = ray.wait(list(pending), num_returns=1, timeout=5.0)
+        for ref in ready:
+            t = pending.pop(ref)
+            try:
+                done.append(ray.get(ref))
+            except Exception as e:  # noqa: BLE001 - after max_retries: reported, never dropped
+                failed[t.id] = f"{type(e).__name__}: {e}"[:2000]
+            bar.update()
+        bar.set_postfix(running=min(len(pending), _slots(cfg)), failed=len(failed))
+    return done, failed
+
+
+def _slots(cfg: SweepConfig) -> int:
+    import ray
+
+    return max(1, int(ray.cluster_resources().get("CPU", 1) // cfg.threads))
+
+
+def run_sweep(cfg: SweepConfig, out: str | Path, backend: str = "auto", address: str | None = None,
+              progress: bool = True) -> dict:  # fmt: skip
+    """Runs every trial of ``cfg`` not yet complete under ``out/trials/``, then aggregates all.
+
+    Args:
+        backend: ``"ray"``, ``"sequential"`` or ``"auto"`` (Ray when installed).
+        address: a Ray cluster to join (``"auto"``, ``"ray://host:10001"``); ``None`` starts a local one.
+
+    Writes ``sweep.yaml``, ``summary.csv``, ``report.md`` and ``failed.json`` (trials that failed after
+    ``max_retries`` retries, with their error). Returns ``{"done", "skipped", "failed", "wall_s"}``.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cfg.to_yaml(out / "sweep.yaml")
+    trials = cfg.trials()
+    todo = [t for t in trials if not trial_done(out, t)]
+    if backend == "auto":
+        backend = "ray" if ray_available() else "sequential"
+    if backend not in ("ray", "sequential"):
+        raise ValueError(f"backend must be 'ray', 'sequential' or 'auto', got {backend!r}")
+    t0 = time.perf_counter()
+    bar = tqdm(total=len(todo), desc=f"sweep ({backend})", unit="trial", disable=not progress)
+    if backend == "ray":
+        done, failed = _on_ray(todo, out, cfg, address, bar)
+    else:
+        done, failed = _sequential(todo, out, cfg.max_retries, bar)
+    bar.close()
+    (out / "failed.json").write_text(json.dumps(failed, indent=2))
+    rows = load_trial_rows(out)
+    if rows:
+        cells = aggregate(rows)
+        write_summary(cells, out / "summary.csv")
+        notes = [f"{len(trials)} trials ({len(trials) - len(todo)} skipped as complete, {len(done)} run, "
+                 f"{len(failed)} failed), {time.perf_counter() - t0:.0f} s on backend {backend}."]  # fmt: skip
+        if failed:
+            notes.append("Failed trials (not in the table): " + ", ".join(sorted(failed)))
+        write_sweep_report(cells, out / "report.md", load_paper_table(PAPER_TABLE_PATH), notes)
+    return {"done": [d["id"] for d in done], "skipped": [t.id for t in trials if t not in todo],
+            "failed": failed, "wall_s": time.perf_counter() - t0}

@@ -1,0 +1,89 @@
+"""One sweep trial: train -> export -> evaluate, its artefacts written atomically."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import signal
+import socket
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+
+from asvrl.sweep.grid import Trial
+
+__all__ = ["run_trial", "trial_done", "KILL_ONCE_ENV"]
+
+#: fault injection for testing recovery: when this environment variable names a file that does not
+#: exist yet, the trial creates it and SIGKILLs its own process after training (once per file)
+KILL_ONCE_ENV = "ASVRL_SWEEP_KILL_ONCE"
+
+
+def trial_done(out: Path, trial: Trial) -> bool:
+    """A trial is complete when its folder holds ``trial.json`` (written last, moved in whole)."""
+    return (Path(out) / "trials" / trial.id / "trial.json").exists()
+
+
+def _maybe_die() -> None:
+    marker = os.environ.get(KILL_ONCE_ENV)
+    if marker and not Path(marker).exists():
+        Path(marker).write_text(str(os.getpid()))
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+def run_trial(trial: Trial, out: str | Path) -> dict:
+    """Runs ``trial`` and moves its folder into ``out/trials/<id>/`` in one rename.
+
+    The folder holds ``config.yaml``, ``train_log.csv``, ``checkpoint.pt`` and ``policy.pt`` of the
+    training run, ``metrics.csv`` (the evaluation rows, with ``variant`` and ``seed``) and
+    ``trial.json`` (the trial, wall times, host and process). Returns ``trial.json``'s content.
+    """
+    from asvrl.deploy import export_controller
+    from asvrl.evaluation.ablation import run_ablation, write_metrics_csv
+    from asvrl.training import PPOConfig, train
+
+    out = Path(out)
+    final = out / "trials" / trial.id
+    (out / "trials").mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(dir=out / "trials", prefix=f".{trial.id}."))
+    t0 = time.perf_counter()
+    cfg = PPOConfig(condition=trial.train_condition, seed=trial.seed, **dict(trial.ppo))
+    res = train(cfg, run_dir=work, progress=False)
+    t_train = time.perf_counter() - t0
+    _maybe_die()
+    policy = export_controller(res.actor, work / "policy.pt")
+    torch.set_num_threads(1)  # single-boat evaluation: one thread is fastest
+    rows = run_ablation({_policy_kind(trial): policy}, list(trial.conditions), _goals(trial), stages=trial.stages,
+                        seed=trial.eval_seed, progress=False)  # fmt: skip
+    for r in rows:
+        r["variant"], r["seed"] = trial.variant, trial.seed
+    write_metrics_csv(rows, work / "metrics.csv", extra=("variant", "seed"))
+    info = {**trial.to_dict(), "train_s": round(t_train, 2), "eval_s": round(time.perf_counter() - t0 - t_train, 2),
+            "host": socket.gethostname(), "pid": os.getpid(), "final_return": _finite_or_none(res.log[-1]["mean_return"])}  # fmt: skip
+    (work / "trial.json").write_text(json.dumps(info, indent=2, allow_nan=False))
+    if final.exists():  # a partial folder of an earlier, interrupted attempt
+        shutil.rmtree(final)
+    os.replace(work, final)
+    return info
+
+
+def _policy_kind(trial: Trial) -> str:
+    from asvrl.conditions import get_condition
+
+    return get_condition(trial.train_condition).policy
+
+
+def _goals(trial: Trial):
+    from asvrl.evaluation import GoalSet, paper_goals
+
+    if trial.goals is None:
+        return paper_goals()
+    return GoalSet(tuple(g[0] for g in trial.goals), tuple(g[1] for g in trial.goals))
+
+
+def _finite_or_none(x: float) -> float | None:
+    return x if math.isfinite(x) else None

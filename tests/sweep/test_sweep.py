@@ -1,0 +1,94 @@
+"""A real local Ray cluster (two workers) runs a tiny grid; retries, resume and aggregation."""
+
+import csv
+import json
+import os
+
+import numpy as np
+import pytest
+
+from asvrl.sweep import KILL_ONCE_ENV, SweepConfig, TrainVariant, run_sweep
+
+ray = pytest.importorskip("ray")
+
+
+def tiny(**kw) -> SweepConfig:
+    base = dict(seeds=[0, 1], variants=[TrainVariant("rate_limited", "train-authors")],
+                ppo={"num_envs": 64, "iterations": 2, "steps_per_env": 8, "minibatches": 2, "epochs": 1, "compile": False},
+                conditions=["01-Ideal", "05-ThrLoE10"], stages=[1, 2], goals=[[2.0, 0.0], [3.0, 40.0]], threads=1,
+                max_retries=2)  # fmt: skip
+    base.update(kw)
+    return SweepConfig(**base)
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+def _summary(path):
+    return {(r["condition"], r["stage"], r["metric"]): r for r in csv.DictReader(open(path))}
+
+
+def test_ray_sweep_retries_a_killed_trial_aggregates_and_resumes(tmp_path, cluster, monkeypatch):
+    marker = tmp_path / "killed-once"
+    monkeypatch.setenv(KILL_ONCE_ENV, str(marker))  # the first trial to finish training SIGKILLs its worker
+    out = tmp_path / "sweep"
+    res = run_sweep(tiny(), out, backend="ray", progress=False)
+    assert marker.exists() and not res["failed"], res["failed"]
+    assert sorted(res["done"]) == ["rate_limited-seed0", "rate_limited-seed1"]
+    infos = [json.loads((out / "trials" / i / "trial.json").read_text()) for i in res["done"]]
+    pids = {i["pid"] for i in infos}
+    assert len(pids) == 2 and os.getpid() not in pids and int(marker.read_text()) not in pids  # worker processes
+    # the summary against a hand computation from the trials' rows
+    rows = [r for i in res["done"] for r in csv.DictReader(open(out / "trials" / i / "metrics.csv"))]
+    summary = _summary(out / "summary.csv")
+    for cond, stage, metric in (("01-Ideal", "1", "NT"), ("05-ThrLoE10", "2", "ER"), ("01-Ideal", "2", "NE_20Hz")):
+        per_seed = [np.mean([float(r[metric]) for r in rows if r["condition"] == cond and r["stage"] == stage
+                             and r["seed"] == s]) for s in ("0", "1")]  # fmt: skip
+        cell = summary[(cond, stage, metric)]
+        assert float(cell["mean"]) == pytest.approx(np.mean(per_seed), abs=1e-4)
+        assert float(cell["std"]) == pytest.approx(np.std(per_seed, ddof=1), abs=1e-4)
+        assert float(cell["ci95"]) == pytest.approx(12.7062 * np.std(per_seed, ddof=1) / np.sqrt(2), abs=1e-3)
+    gap = [np.mean([abs(float(a["FD"]) - float(b["FD"])) for a in rows for b in rows
+                    if a["seed"] == b["seed"] == s and a["condition"] == b["condition"] == "01-Ideal"
+                    and a["stage"] == "1" and b["stage"] == "2" and a["goal_range"] == b["goal_range"]])
+           for s in ("0", "1")]  # fmt: skip
+    assert float(summary[("01-Ideal", "gap", "FD")]["mean"]) == pytest.approx(np.mean(gap), abs=1e-4)
+    assert "mean ± std over 2 seeds" in (out / "report.md").read_text()
+    # a re-run skips the completed trials
+    stamps = {i: (out / "trials" / i / "trial.json").stat().st_mtime_ns for i in res["done"]}
+    again = run_sweep(tiny(), out, backend="ray", progress=False)
+    assert again["done"] == [] and sorted(again["skipped"]) == sorted(res["done"])
+    assert stamps == {i: (out / "trials" / i / "trial.json").stat().st_mtime_ns for i in res["done"]}
+
+
+def test_sequential_backend_gives_the_same_outputs(tmp_path, cluster):
+    a = run_sweep(tiny(seeds=[3]), tmp_path / "ray", backend="ray", progress=False)
+    b = run_sweep(tiny(seeds=[3]), tmp_path / "seq", backend="sequential", progress=False)
+    assert a["done"] == b["done"] == ["rate_limited-seed3"]
+    read = lambda d: (tmp_path / d / "trials" / "rate_limited-seed3" / "metrics.csv").read_text()  # noqa: E731
+    assert read("ray") == read("seq")
+
+
+def test_a_trial_that_keeps_failing_is_reported_not_dropped(tmp_path, cluster):
+    cfg = tiny(seeds=[0], ppo={"num_envs": 64, "iterations": 2, "steps_per_env": 8, "minibatches": 3}, max_retries=1)
+    res = run_sweep(cfg, tmp_path, backend="sequential", progress=False)  # 64 x 8 is not divisible by 3
+    assert list(res["failed"]) == ["rate_limited-seed0"] and "divisible" in res["failed"]["rate_limited-seed0"]
+    assert json.loads((tmp_path / "failed.json").read_text()) == res["failed"]
+
+
+def test_config_validation_and_yaml_round_trip(tmp_path):
+    cfg = tiny()
+    cfg.to_yaml(tmp_path / "s.yaml")
+    assert SweepConfig.from_yaml(tmp_path / "s.yaml") == cfg
+    with pytest.raises(ValueError, match="need a 'no_rate_limit'"):
+        tiny(conditions=["03-NoRateLim"])
+    with pytest.raises(KeyError, match="unknown condition"):
+        tiny(conditions=["99-Nope"])
+    with pytest.raises(ValueError, match="seeds must be distinct"):
+        tiny(seeds=[1, 1])
+    assert [t.id for t in SweepConfig(seeds=[0, 1]).trials()] == [
+        "rate_limited-seed0", "rate_limited-seed1", "no_rate_limit-seed0", "no_rate_limit-seed1"]  # fmt: skip
