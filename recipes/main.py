@@ -42,14 +42,17 @@ def main() -> None:
     run(str(HERE / "ablation.py"), "--policy", str(out / "rate_limited" / "policy.pt"),
         "--policy-norate", str(out / "no_rate_limit" / "policy.pt"), "--out", str(out / "ablation"), "--no-progress")  # fmt: skip
 
+    def num(x, fmt: str) -> str:
+        return "–" if x is None else format(x, fmt)
+
     lines = ["# asvrl main run", ""]
     for name in ("rate_limited", "no_rate_limit"):
         s = json.loads((out / name / "summary.json").read_text())
         lines += [f"## Policy `{name}`", "",
                   f"- {s['env_steps']:,} env steps in {s['wall_s']:.0f} s ({s['env_steps_per_s']:,} steps/s), "
-                  f"final return {s['final_return']:.2f}, episode success {s['final_success']:.3f}",
+                  f"final return {num(s['final_return'], '.2f')}, episode success {num(s['final_success'], '.3f')}",
                   f"- 15 paper goals in stage 1 (01-Ideal): {s['goals_reached']}/15 within 0.15 m, "
-                  f"largest final distance {s['max_final_distance']:.3f} m",
+                  f"largest final distance {num(s['max_final_distance'], '.3f')} m",
                   f"- ![curve]({name}/learning_curve.png)", ""]  # fmt: skip
     lines += ["## Ablation", "", (out / "ablation" / "report.md").read_text()]
     (out / "REPORT.md").write_text("\n".join(lines))

@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
+from asvrl.conditions import CONDITIONS
+
 __all__ = ["SUMMARY_METRICS", "load_trial_rows", "aggregate", "write_summary", "write_sweep_report"]
 
 #: the metrics aggregated (NE at the paper's 20 Hz rate)
@@ -38,38 +40,37 @@ def _cell(values: Sequence[float]) -> dict[str, float]:
 
 
 def aggregate(rows: list[dict], metrics: Sequence[str] = SUMMARY_METRICS) -> list[dict]:
-    """One record per (condition, stage, metric): ``stage`` is 1, 2 or ``"gap"`` (per seed the mean
-    over matched goals of |stage 1 - stage 2|, as :func:`asvrl.evaluation.ablation.summarize`)."""
-    per_seed: dict[tuple, list[float]] = defaultdict(list)  # (cond, stage, metric, seed) -> goal values
-    by_goal: dict[tuple, float] = {}
+    """One record per (variant, condition, stage, metric): ``stage`` is 1, 2 or ``"gap"`` (per seed
+    the mean over matched goals of |stage 1 - stage 2|, as :func:`asvrl.evaluation.ablation.summarize`)."""
+    per_seed: dict[tuple, list[float]] = defaultdict(list)  # (variant, cond, stage, metric, seed) -> goal values
+    pairs: dict[tuple, dict] = defaultdict(dict)  # (variant, cond, metric, seed) -> goal -> {stage: value}
     for r in rows:
+        v, c, st, s, g = r.get("variant", ""), r["condition"], int(r["stage"]), int(r["seed"]), (r["goal_range"], r["goal_bearing_deg"])
         for m in metrics:
-            per_seed[(r["condition"], int(r["stage"]), m, int(r["seed"]))].append(r[m])
-            by_goal[(r["condition"], int(r["stage"]), m, int(r["seed"]), r["goal_range"], r["goal_bearing_deg"])] = r[m]
-    conditions = list(dict.fromkeys(r["condition"] for r in rows))
+            per_seed[(v, c, st, m, s)].append(r[m])
+            pairs[(v, c, m, s)].setdefault(g, {})[st] = r[m]
+    order = {c: i for i, c in enumerate(CONDITIONS)}  # the paper's order, then registration order
+    cells = sorted(dict.fromkeys((r.get("variant", ""), r["condition"]) for r in rows),
+                   key=lambda vc: (order.get(vc[1], len(order)), vc[0]))  # fmt: skip
     seeds = sorted({int(r["seed"]) for r in rows})
     out = []
-    for c in conditions:
+    for v, c in cells:
         for stage in (1, 2, "gap"):
             for m in metrics:
                 if stage == "gap":
-                    vals = []
-                    for s in seeds:
-                        pairs = [(v, by_goal.get((c, 2, m, s, g, b))) for (cc, st, mm, ss, g, b), v in by_goal.items()
-                                 if (cc, st, mm, ss) == (c, 1, m, s)]  # fmt: skip
-                        if pairs and all(p[1] is not None for p in pairs):
-                            vals.append(float(np.mean([abs(a - b) for a, b in pairs])))
+                    vals = [float(np.mean([abs(x[1] - x[2]) for x in pairs[(v, c, m, s)].values()])) for s in seeds
+                            if pairs.get((v, c, m, s)) and all(1 in x and 2 in x for x in pairs[(v, c, m, s)].values())]  # fmt: skip
                 else:
-                    vals = [float(np.mean(per_seed[(c, stage, m, s)])) for s in seeds if (c, stage, m, s) in per_seed]
+                    vals = [float(np.mean(per_seed[(v, c, stage, m, s)])) for s in seeds if (v, c, stage, m, s) in per_seed]
                 if vals:
-                    out.append({"condition": c, "stage": stage, "metric": m, **_cell(vals)})
+                    out.append({"variant": v, "condition": c, "stage": stage, "metric": m, **_cell(vals)})
     return out
 
 
 def write_summary(cells: list[dict], path: str | Path) -> None:
-    """``summary.csv``: condition, stage, metric, n_seeds, mean, std, ci95 (half-width)."""
+    """``summary.csv``: variant, condition, stage, metric, n_seeds, mean, std, ci95 (half-width)."""
     with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=["condition", "stage", "metric", "n_seeds", "mean", "std", "ci95"])
+        w = csv.DictWriter(f, fieldnames=["variant", "condition", "stage", "metric", "n_seeds", "mean", "std", "ci95"])
         w.writeheader()
         for c in cells:
             w.writerow({k: (f"{v:.5f}" if isinstance(v, float) else v) for k, v in c.items()})
@@ -83,15 +84,16 @@ def _pm(cell: dict | None) -> str:
 
 def write_sweep_report(cells: list[dict], path: str | Path, paper: dict | None = None, notes: Sequence[str] = ()) -> None:
     """Markdown: per condition the stage-1, stage-2 and gap mean ± std over seeds, beside the paper."""
-    idx = {(c["condition"], c["stage"], c["metric"]): c for c in cells}
-    conds = list(dict.fromkeys(c["condition"] for c in cells))
+    idx = {(c["variant"], c["condition"], c["stage"], c["metric"]): c for c in cells}
+    conds = list(dict.fromkeys((c["variant"], c["condition"]) for c in cells))
+    shared = {c for _, c in conds if sum(1 for _, cc in conds if cc == c) > 1}  # conditions several variants ran
     n = max((c["n_seeds"] for c in cells), default=0)
     ms = ("NT", "NE_20Hz", "ER", "FD", "SR")
     lines = [f"# Sweep: mean ± std over {n} seeds", "",
-             "| condition | stage | " + " | ".join("NE₂₀" if m == "NE_20Hz" else m for m in ms) + " | paper (sim / field / gap) NE, ER, SR |",
+             "| condition (policy) | stage | " + " | ".join("NE₂₀" if m == "NE_20Hz" else m for m in ms) + " | paper (sim / field / gap) NE, ER, SR |",
              "|---|---|" + "---|" * (len(ms) + 1)]  # fmt: skip
     present = {c["stage"] for c in cells}
-    for c in conds:
+    for v, c in conds:
         p = paper.get(c) if paper else None
         for stage, label in ((1, "s1"), (2, "s2"), ("gap", "G")):
             if stage not in present:
@@ -101,7 +103,11 @@ def write_sweep_report(cells: list[dict], path: str | Path, paper: dict | None =
                 key = {1: "sim", 2: "field", "gap": "gap"}[stage]
                 ref = f"{p[f'{key}_NE']:.1f} / {p[f'{key}_ER']:.2f} / {p[f'{key}_SR']:.2f}"
             first = stage == min(present, key=lambda s: {1: 0, 2: 1, "gap": 2}[s])
-            lines.append(f"| {c if first else ''} | {label} | " + " | ".join(_pm(idx.get((c, stage, m))) for m in ms)
+            name = f"{c} ({v})" if c in shared else c
+            lines.append(f"| {name if first else ''} | {label} | " + " | ".join(_pm(idx.get((v, c, stage, m))) for m in ms)
                          + f" | {ref} |")  # fmt: skip
-    lines += ["", *notes]
+    lines += ["", "s1: stage 1 (`ASVEnv`), s2: stage 2 (the twin with simulated perception); G: per seed the mean over",
+              "matched goals of |s1 - s2|, then mean ± std over seeds (the paper's gap is |sim - field| of its",
+              "condition means, so it is smaller by construction where trials scatter). NE₂₀: the 20 Hz equivalent",
+              "of the policy's command sum (the paper's rate).", "", *notes]  # fmt: skip
     Path(path).write_text("\n".join(lines) + "\n")

@@ -29,7 +29,7 @@ def cluster():
 
 
 def _summary(path):
-    return {(r["condition"], r["stage"], r["metric"]): r for r in csv.DictReader(open(path))}
+    return {(r["condition"], r["stage"], r["metric"]): r for r in csv.DictReader(open(path)) if r["variant"] == "rate_limited"}
 
 
 def test_ray_sweep_retries_a_killed_trial_aggregates_and_resumes(tmp_path, cluster, monkeypatch):
