@@ -39,7 +39,7 @@ class TwinSetup:
     perception: PerceptionSpec = field(default_factory=PerceptionSpec)
 
 
-def _six(planar: list, nominal) -> list:
+def _six(planar: list) -> list:
     """A planar (u, v, r) override (``None`` entries: nominal) as the twin's 6-vector."""
     out: list = [None] * 6
     for i, val in zip(_PLANAR, planar):
@@ -58,7 +58,7 @@ def _payload(dyn: dict[str, Any], cfg: TwinConfig) -> tuple[TwinConfig, dict[str
         elif key == "cog":
             payload["cog_xy"] = tuple(v.cog[i] if x is None else float(x) for i, x in enumerate(val))
         elif key in ("linear_damping", "quadratic_damping"):
-            payload[key] = _six(val, getattr(v, key))
+            payload[key] = _six(val)
         elif key == "thrust_gain":
             cfg = replace(cfg, thrust_gain=tuple(cfg.thrust_gain[i] if x is None else float(x) for i, x in enumerate(val)))
         elif key == "external_wrench":
