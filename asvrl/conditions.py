@@ -45,6 +45,7 @@ __all__ = [
     "load_conditions",
     "save_conditions",
     "check_finite",
+    "check_dynamics",
 ]
 
 RATE_LIMITED = "rate_limited"
@@ -155,7 +156,9 @@ class PerceptionSpec:
             raise ValueError(f"radius_px must be >= 0 and frame_rate > 0, got {self.radius_px}, {self.frame_rate}")
 
 
-def _check_dynamics(dyn: dict[str, Any]) -> None:
+def check_dynamics(dyn: dict[str, Any]) -> None:
+    """Validates dynamics overrides by :data:`PARAM_KEYS` name: known keys, shapes (``None``
+    entries allowed in vectors), finite values, mass/inertia > 0, damping and gains >= 0."""
     for key, val in dyn.items():
         if key not in PARAM_KEYS:
             raise KeyError(f"unknown dynamics override {key!r}; known: {list(PARAM_KEYS)}")
@@ -214,7 +217,7 @@ class Condition:
             raise ValueError(f"{self.name}: rate_limit must be > 0 (or None), got {self.rate_limit}")
         if self.delay_s < 0:
             raise ValueError(f"{self.name}: delay_s must be >= 0, got {self.delay_s}")
-        _check_dynamics(self.dynamics)
+        check_dynamics(self.dynamics)
 
     def to_dict(self) -> dict[str, Any]:
         return to_dict(self)

@@ -169,11 +169,11 @@ class DynamicsPerturbation(Transform):
     """
 
     def __init__(self, **overrides):
-        from asvrl.conditions import _check_dynamics
+        from asvrl.conditions import check_dynamics
 
         super().__init__(in_keys=[], out_keys=[])
         self.overrides = dynamics_overrides(**overrides)
-        _check_dynamics(self.overrides)
+        check_dynamics(self.overrides)
 
     def _reset_env_preprocess(self, tensordict):
         td = _reset_input(self, tensordict)
