@@ -15,7 +15,7 @@ import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.envs.transforms import Transform
 
-from asvrl.conditions import DomainRandomizationConfig
+from asvrl.conditions import DomainRandomizationConfig, check_dynamics
 from asvrl.envs.params import PARAM_KEYS
 from asvrl.transforms._common import make_generator
 
@@ -169,8 +169,6 @@ class DynamicsPerturbation(Transform):
     """
 
     def __init__(self, **overrides):
-        from asvrl.conditions import check_dynamics
-
         super().__init__(in_keys=[], out_keys=[])
         self.overrides = dynamics_overrides(**overrides)
         check_dynamics(self.overrides)
