@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import time
 import traceback
 from pathlib import Path
@@ -80,6 +81,7 @@ def run_sweep(cfg: SweepConfig, out: str | Path, backend: str = "auto", address:
         backend: ``"ray"``, ``"sequential"`` or ``"auto"`` (Ray when installed).
         address: a Ray cluster to join (``"auto"``, ``"ray://host:10001"``); ``None`` starts a local one.
 
+    Folders left by attempts that died (``trials/.<id>.*``) are removed once every task has ended.
     Writes ``sweep.yaml``, ``summary.csv``, ``report.md`` and ``failed.json`` (trials that failed after
     ``max_retries`` retries, with their error). Returns ``{"done", "skipped", "failed", "wall_s"}``.
     """
@@ -99,6 +101,9 @@ def run_sweep(cfg: SweepConfig, out: str | Path, backend: str = "auto", address:
     else:
         done, failed = _sequential(todo, out, cfg.max_retries, bar)
     bar.close()
+    for stale in (out / "trials").glob(".*"):  # folders of attempts that died (every task has ended now)
+        if stale.is_dir():
+            shutil.rmtree(stale, ignore_errors=True)
     (out / "failed.json").write_text(json.dumps(failed, indent=2))
     rows = load_trial_rows(out)
     if rows:

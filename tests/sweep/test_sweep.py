@@ -38,6 +38,7 @@ def test_ray_sweep_retries_a_killed_trial_aggregates_and_resumes(tmp_path, clust
     out = tmp_path / "sweep"
     res = run_sweep(tiny(), out, backend="ray", progress=False)
     assert marker.exists() and not res["failed"], res["failed"]
+    assert not list((out / "trials").glob(".*"))  # the killed attempt's partial folder is cleaned up
     assert sorted(res["done"]) == ["rate_limited-seed0", "rate_limited-seed1"]
     infos = [json.loads((out / "trials" / i / "trial.json").read_text()) for i in res["done"]]
     pids = {i["pid"] for i in infos}
