@@ -10,6 +10,7 @@ Units are SI. Frames: body x forward, y left, z up; yaw counter-clockwise.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 __all__ = [
@@ -94,6 +95,13 @@ class VesselParams:
             raise ValueError("damping vectors must have 6 entries [u, v, w, p, q, r]")
         if len(self.cog) != 3:
             raise ValueError("cog must be (x_g, y_g, z_g)")
+        values = (self.mass, self.izz, self.ixx, self.iyy, *self.cog, *self.linear_damping, *self.quadratic_damping)
+        if not all(math.isfinite(float(x)) for x in values):
+            raise ValueError("VesselParams values must be finite")
+        if min(self.linear_damping) < 0 or min(self.quadratic_damping) < 0:
+            raise ValueError("damping coefficients must be >= 0")
+        if self.ixx <= 0 or self.iyy <= 0:
+            raise ValueError(f"ixx and iyy must be positive, got {self.ixx}, {self.iyy}")
 
     @property
     def planar_linear_damping(self) -> tuple[float, float, float]:

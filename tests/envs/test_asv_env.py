@@ -193,3 +193,15 @@ def test_unphysical_parameters_raise(key, value, match):
     env.set_reset_state(**{key: torch.tensor(value)})
     with pytest.raises(ValueError, match=match):
         env.reset()
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(linear_damping=(0.0, -1.0, 99.99, 13.0, 13.0, 5.83)), "damping coefficients must be >= 0"),
+    (dict(mass=float("nan")), "finite"),
+    (dict(ixx=0.0), "ixx and iyy must be positive"),
+])
+def test_vessel_params_are_checked_so_nominal_parameters_need_no_reset_check(kwargs, match):
+    from asvrl.envs import VesselParams
+
+    with pytest.raises(ValueError, match=match):
+        VesselParams(**kwargs)
