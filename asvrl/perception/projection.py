@@ -10,19 +10,18 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch
 
 from asvrl.geometry import body_to_world, level_to_hull, world_to_body
-from asvrl.perception.camera import CameraModel
+from asvrl.perception.camera import CameraModel, pitched
 
-__all__ = ["pixel_noise", "miss_probability", "perceive_targets", "NOISE_MODES"]
+__all__ = ["pixel_noise", "miss_probability", "perceive_targets", "NOISE_MODES", "water_covariance"]
 
 NOISE_MODES = ("authors", "uniform")
 
 
-def pixel_noise(
-    shape: tuple[int, ...], radius: float, mode: str, generator: torch.Generator, device
-) -> torch.Tensor:
+def pixel_noise(shape: tuple[int, ...], radius: float, mode: str, generator: torch.Generator, device) -> torch.Tensor:
     """Image-plane offsets ``[*shape, 2]`` [px] of at most ``radius``.
 
     ``"authors"``: radius U(0, R), angle U(0, 2 pi), each offset truncated to whole pixels (toward
@@ -106,3 +105,40 @@ def perceive_targets(
     wx, wy = body_to_world(xy[..., 0], xy[..., 1], ep[..., 2])
     world = torch.stack((ep[..., 0] + wx, ep[..., 1] + wy), -1)
     return world.to(targets.dtype), valid, px
+
+
+def water_covariance(camera: CameraModel, pixels, sigma_px: float = 3.0, sigma_pitch_deg: float = 0.0,
+                     floor: float = 0.0, step_px: float = 0.5) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Covariance [n, 2, 2] of the body-frame water points back-projected from ``pixels`` [n, 2].
+
+    First-order propagation through the back-projection: an isotropic pixel error ``sigma_px``
+    (J_px J_px^T sigma_px^2, J_px by central differences of ``step_px``) plus an unmodelled hull
+    pitch ``sigma_pitch_deg`` (J_theta J_theta^T sigma_theta^2, a pure pitch of the rig), plus
+    ``floor^2 I``. Along the optical axis the error grows roughly with the squared distance (the
+    reference notes: +-10 px is 0.10 m at 2 m, 0.88 m at 6 m). Returns ``(cov, valid)``; rows whose
+    pixel or a neighbour does not meet the water are NaN and not valid.
+    """
+    px = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
+    if not (math.isfinite(sigma_px) and sigma_px >= 0 and math.isfinite(sigma_pitch_deg) and sigma_pitch_deg >= 0):
+        raise ValueError(f"sigma_px and sigma_pitch_deg must be finite and >= 0, got {sigma_px}, {sigma_pitch_deg}")
+    n = len(px)
+    offs = np.array([[step_px, 0.0], [-step_px, 0.0], [0.0, step_px], [0.0, -step_px]])
+    pts = (px[:, None, :] + offs[None]).reshape(-1, 2)
+    xy, ok = camera.backproject_np(pts)
+    xy, ok = xy.reshape(n, 4, 2), ok.reshape(n, 4).all(1)
+    j = np.stack(((xy[:, 0] - xy[:, 1]) / (2 * step_px), (xy[:, 2] - xy[:, 3]) / (2 * step_px)), -1)  # [n, 2, 2]
+    cov = sigma_px**2 * j @ np.swapaxes(j, 1, 2)
+    if sigma_pitch_deg > 0:
+        h = math.radians(0.1)
+        key = ("water_covariance_pitched", h)
+        if key not in camera._cache:
+            camera._cache[key] = (pitched(camera, h), pitched(camera, -h))
+        cam_up, cam_dn = camera._cache[key]
+        up, ok_u = cam_up.backproject_np(px)
+        dn, ok_d = cam_dn.backproject_np(px)
+        jt = (up - dn) / (2 * h)
+        cov = cov + math.radians(sigma_pitch_deg) ** 2 * jt[:, :, None] * jt[:, None, :]
+        ok = ok & ok_u & ok_d
+    cov = cov + floor**2 * np.eye(2)
+    cov[~ok] = np.nan
+    return cov, ok

@@ -1,0 +1,342 @@
+"""Search-and-capture missions on the twin: coverage tour, perception, arbitration, capture.
+
+:func:`run_mission` closes the paper's loop on the stage-2 twin (6-DOF hull, MCU at its tick,
+weather, RTK/IMU sensors) at the policy's 10 Hz: the perception turns the programmed targets into
+detections, the arbiter turns detections and the tour into one point goal, and the controller
+(any callable observation [8] -> command [2]: a TorchScript ``policy.pt`` through
+:func:`asvrl.envs.twin.torchscript_controller`, or a hand-written controller) steers to it.
+Targets drift with the twin's surface current plus a leeway, and are captured when they enter
+the net opening between the hulls (:data:`NET_OPENING`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from asvrl.conditions import get_condition
+from asvrl.envs.twin import KingfisherTwin, TwinConfig, WeatherConfig, observation_from, twin_setup
+from asvrl.geometry import world_to_body
+from asvrl.integration.net import NET_OPENING, in_net
+from asvrl.integration.waypoints import lawnmower
+from asvrl.perception import CameraModel, SimulatedPerception
+
+__all__ = ["NET_OPENING", "in_net", "Mission", "MissionResult", "run_mission", "small_area", "large_area",
+           "FAILURE_MODES"]  # fmt: skip
+
+FAILURE_MODES = ("goal_switches", "lost_at_fov_edge", "left_eligible_region", "never_captured")
+
+
+@dataclass
+class Mission:
+    """What a search-and-capture run does.
+
+    Attributes:
+        name: a label (``runs.csv``'s experiment).
+        area: (x_min, y_min, x_max, y_max) of the search area [m] (targets drifting out of it count
+            as "left the area"; the paper's manual captures).
+        waypoints: the coverage tour ``[K, 2]`` (see :func:`asvrl.integration.lawnmower`).
+        targets: target positions ``[M, 2]`` in deployment order.
+        max_active: at most this many targets float at once; each capture deploys the next one
+            (the paper's E3 redeployment). ``None``: all at once.
+        leeway: world drift (x, y) [m/s] of the targets on top of the surface current (wind
+            acting on a bottle's dry part).
+        weather: the twin's weather (``None``: calm water, as the paper's simulation runs).
+        condition: the condition whose actuation, sensing and perception the twin gets.
+        start_pose: (x, y, psi) of the boat.
+        time_limit_s: the mission stops here.
+        capture_radius: ``None`` (default): a target is captured when it enters :data:`NET_OPENING`.
+            A number [m]: the authors' Gazebo rule instead (their simulated waste is removed when
+            the boat's centre comes within ``distance_threshold`` = 0.10 m of it).
+        stop_when_all_captured: end at the last capture (an oracle the boat does not have; the
+            default ends the mission when the tour is over and nothing eligible is left, as the
+            field runs did).
+    """
+
+    name: str
+    area: tuple[float, float, float, float]
+    waypoints: np.ndarray
+    targets: np.ndarray
+    max_active: int | None = None
+    leeway: tuple[float, float] = (0.0, 0.0)
+    weather: WeatherConfig | None = None
+    condition: str = "01-Ideal"
+    start_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    time_limit_s: float = 3600.0
+    capture_radius: float | None = None
+    stop_when_all_captured: bool = False
+
+    def __post_init__(self) -> None:
+        self.waypoints = np.asarray(self.waypoints, dtype=float).reshape(-1, 2)
+        self.targets = np.asarray(self.targets, dtype=float).reshape(-1, 2)
+        for key in ("waypoints", "targets"):
+            if not np.all(np.isfinite(getattr(self, key))):
+                raise ValueError(f"Mission {self.name!r}: {key} must be finite")
+        if len(self.waypoints) == 0:
+            raise ValueError(f"Mission {self.name!r}: needs at least one waypoint")
+        if self.max_active is not None and self.max_active < 1:
+            raise ValueError(f"Mission {self.name!r}: max_active must be >= 1 or None, got {self.max_active}")
+        if not (math.isfinite(self.time_limit_s) and self.time_limit_s > 0):
+            raise ValueError(f"Mission {self.name!r}: time_limit_s must be positive, got {self.time_limit_s}")
+        if self.capture_radius is not None and not (math.isfinite(self.capture_radius) and self.capture_radius > 0):
+            raise ValueError(
+                f"Mission {self.name!r}: capture_radius must be positive or None, got {self.capture_radius}"
+            )
+        x0, y0, x1, y1 = self.area
+        if not (x1 > x0 and y1 > y0):
+            raise ValueError(f"Mission {self.name!r}: area must be (x_min, y_min, x_max, y_max), got {self.area}")
+
+
+def small_area(spacing: float = 5.0) -> tuple[tuple[float, float, float, float], np.ndarray]:
+    """The paper's Small area, 5 x 10 m (length along x), and its lawnmower tour."""
+    return (0.0, 0.0, 10.0, 5.0), lawnmower(5.0, 10.0, spacing)
+
+
+def large_area(spacing: float = 5.0) -> tuple[tuple[float, float, float, float], np.ndarray]:
+    """The paper's Large area, 15 x 30 m (length along x), and its lawnmower tour."""
+    return (0.0, 0.0, 30.0, 15.0), lawnmower(15.0, 30.0, spacing)
+
+
+@dataclass
+class MissionResult:
+    """A mission's outcome.
+
+    Attributes:
+        mission, arbiter, perception: labels. targets_total: targets deployed.
+        captured: targets captured autonomously; capture_times [s] per target (NaN: never).
+        time_s: mission time: from the start to the end of the tour (or to the last capture with
+            ``stop_when_all_captured``) [s].
+        distance_m: distance travelled (true positions) [m].
+        t, pose [T, 3], goal [T, 2], source [T]: the trajectory at the control rate.
+        target_paths: per target, its positions [n, 2] while it floated (drift).
+        events: the event log, dicts with ``t`` and ``kind`` (``"detection"``, ``"goal"``,
+            ``"capture"``, ``"deploy"``, ``"waypoint"``, ``"switch"``, ``"left_area"``).
+        failures: counts of :data:`FAILURE_MODES`.
+        detections: per detection (t, target, true range [m], error [m]) [n, 4] (target -1: none).
+        frames: per frame and target in the camera's view (t, target, range, detected) [n, 4].
+        end: why it stopped (``"all_captured"``, ``"tour_done"``, ``"time_limit"``, or a hull failure).
+        wall_s: wall-clock time of the run [s].
+    """
+
+    mission: str
+    arbiter: str
+    perception: str
+    targets_total: int
+    captured: int
+    capture_times: np.ndarray
+    time_s: float
+    distance_m: float
+    t: np.ndarray
+    pose: np.ndarray
+    goal: np.ndarray
+    source: np.ndarray
+    target_paths: list
+    events: list
+    failures: dict
+    detections: np.ndarray
+    frames: np.ndarray
+    end: str
+    wall_s: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def never_captured(self) -> int:
+        return self.targets_total - self.captured
+
+    def row(self) -> dict:
+        """One ``runs.csv`` row, the paper's integration-table columns plus the arbiter."""
+        return {"group": self.mission, "type": "twin", "perception": self.perception, "arbiter": self.arbiter,
+                "bottles": self.targets_total, "captured_autonomous": self.captured,
+                "captured_manual": self.never_captured, "time_autonomous_s": round(self.time_s, 1),
+                "total_distance_m": round(self.distance_m, 1), **{k: self.failures[k] for k in FAILURE_MODES},
+                "end": self.end}  # fmt: skip
+
+
+class _Targets:
+    """The floating targets: deployment, drift, capture."""
+
+    def __init__(self, mission: Mission):
+        self.pos = mission.targets.copy()
+        m = len(self.pos)
+        self.deployed = np.zeros(m, bool)
+        self.captured = np.zeros(m, bool)
+        self.capture_t = np.full(m, np.nan)
+        self.left = np.zeros(m, bool)
+        self.paths: list[list] = [[] for _ in range(m)]
+        self.next = 0
+        self.max_active = mission.max_active or m
+
+    @property
+    def active(self) -> np.ndarray:
+        return np.flatnonzero(self.deployed & ~self.captured)
+
+    def deploy(self, t: float, events: list) -> None:
+        while self.next < len(self.pos) and len(self.active) < self.max_active:
+            self.deployed[self.next] = True
+            events.append({"t": t, "kind": "deploy", "target": self.next})
+            self.next += 1
+
+    def drift(self, velocity: np.ndarray, dt: float) -> None:
+        a = self.active
+        self.pos[a] += velocity * dt
+
+    @property
+    def done(self) -> bool:
+        return self.next >= len(self.pos) and not len(self.active)
+
+
+def _in_view(camera: CameraModel, pose, xy: np.ndarray, max_range: float) -> np.ndarray:
+    """Which world points the camera sees from ``pose`` (level hull; the evaluator's test)."""
+    if not len(xy):
+        return np.zeros(0, bool)
+    bx, by = world_to_body(xy[:, 0] - pose[0], xy[:, 1] - pose[1], float(pose[2]))
+    pts = np.stack([np.asarray(bx), np.asarray(by)], 1)
+    _, vis = camera.project_np(pts)
+    return vis & (np.hypot(pts[:, 0], pts[:, 1]) <= max_range)
+
+
+def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission, arbiter, perception="simulated",
+                seed: int = 0, progress: bool = False, twin_config: TwinConfig | None = None) -> MissionResult:  # fmt: skip
+    """Runs ``mission`` on the twin with ``controller`` and ``arbiter``.
+
+    Args:
+        controller: observation [8] -> command [2] (NumPy), e.g. ``torchscript_controller(policy)``.
+        mission: the :class:`Mission`.
+        arbiter: a :class:`~asvrl.integration.NearestEligibleArbiter` or
+            :class:`~asvrl.integration.TrackingArbiter` (anything with ``reset(waypoints)`` and
+            ``update(t, pose, detections) -> GoalChoice``).
+        perception: ``"simulated"`` (the paper's SP through :class:`SimulatedPerception` with the
+            condition's noise), ``"rendered"`` (a :class:`~asvrl.integration.RenderedPerception`
+            with the default blob detector), or a perception object with ``reset(t)``,
+            ``update(t, true_eta, targets, measured) -> detections`` and ``camera``, ``max_range``.
+        seed: weather, sensors and perception noise.
+        progress: a tqdm bar over mission time.
+        twin_config: the twin's base configuration (default: Kingfisher defaults).
+    """
+    import time
+
+    from tqdm.auto import tqdm
+
+    t_wall = time.perf_counter()
+    cond = get_condition(mission.condition)
+    base = twin_config if twin_config is not None else TwinConfig()
+    weather = mission.weather if mission.weather is not None else WeatherConfig(enabled=False)
+    setup = twin_setup(cond, replace(base, weather=weather, seed=seed))
+    twin = KingfisherTwin(setup.config)
+    twin.reset(pose=mission.start_pose, seed=seed)
+    if setup.payload:
+        twin.set_payload(**setup.payload, resettle=True)
+    spec = setup.perception
+    if perception == "simulated":
+        perc = SimulatedPerception(radius_px=spec.radius_px, noise=spec.noise, frame_rate=spec.frame_rate,
+                                   miss_model=spec.miss_model, pitch_bias_deg=spec.pitch_bias_deg, seed=seed)  # fmt: skip
+        label = "SP"
+    elif perception == "rendered":
+        from asvrl.integration.rendered import RenderedPerception
+
+        perc, label = RenderedPerception(seed=seed), "RP-rendered"
+    else:
+        perc, label = perception, getattr(perception, "label", type(perception).__name__)
+    perc.reset(0.0)
+    arbiter.reset(mission.waypoints, mission.area)
+    tg = _Targets(mission)
+    events: list[dict] = []
+    tg.deploy(0.0, events)
+    dt = twin.cfg.control_dt
+    steps = int(round(mission.time_limit_s / dt))
+    leeway = np.asarray(mission.leeway, dtype=float)
+    x0, y0, x1, y1 = mission.area
+    rec_t, rec_pose, rec_goal, rec_src = [], [], [], []
+    det_log, frame_log = [], []
+    fails = dict.fromkeys(FAILURE_MODES, 0)
+    prev = np.zeros(2)
+    pursuit, k_prev, end = -1, 0, "time_limit"
+    dist, last_xy = 0.0, twin.state.eta[:2].copy()
+    bar = tqdm(total=round(mission.time_limit_s), unit="s", desc=mission.name, disable=not progress, leave=False)
+    for step in range(steps + 1):
+        t = twin.state.t
+        e = twin.state.eta
+        true_pose = np.array([e[0], e[1], e[5]])
+        # capture: targets inside the net opening
+        act = tg.active
+        if len(act):
+            if mission.capture_radius is None:
+                caught = act[in_net(true_pose, tg.pos[act])]
+            else:
+                caught = act[np.hypot(*(tg.pos[act] - true_pose[:2]).T) <= mission.capture_radius]
+            for i in caught:
+                tg.captured[i], tg.capture_t[i] = True, t
+                events.append({"t": t, "kind": "capture", "target": int(i)})
+            tg.deploy(t, events)
+            act = tg.active
+        for i in act:
+            tg.paths[i].append(tg.pos[i].copy())
+            px, py = tg.pos[i]
+            if not tg.left[i] and not (x0 - 1.0 <= px <= x1 + 1.0 and y0 - 1.0 <= py <= y1 + 1.0):
+                tg.left[i] = True
+                events.append({"t": t, "kind": "left_area", "target": int(i)})
+        if tg.done and mission.stop_when_all_captured:
+            end = "all_captured"
+            break
+        m = twin.measured()
+        # every target by its index; those not floating (not deployed, captured) are NaN: never seen
+        visible = np.where((tg.deployed & ~tg.captured)[:, None], tg.pos, np.nan)
+        dets = perc.update(t, e, visible, m["pose"])
+        for d in dets:
+            j = d.target
+            rng = math.hypot(*(tg.pos[j] - true_pose[:2])) if j >= 0 else math.nan
+            err = math.hypot(d.world[0] - tg.pos[j][0], d.world[1] - tg.pos[j][1]) if j >= 0 else math.nan
+            det_log.append((d.stamp, j, rng, err))
+        frame_log.extend(getattr(perc, "frame_log", lambda: [])())
+        choice = arbiter.update(t, m["pose"], dets)
+        # bookkeeping of pursuits for the failure modes (ground truth; the arbiter never sees it)
+        new = choice.target if choice.source in ("detection", "track") else -1
+        if choice.waypoint_index != k_prev:
+            events.append({"t": t, "kind": "waypoint", "index": int(choice.waypoint_index)})
+            k_prev = choice.waypoint_index
+        if new != pursuit:
+            events.append({"t": t, "kind": "goal", "source": choice.source, "target": int(new),
+                           "goal": None if choice.goal is None else tuple(map(float, choice.goal))})  # fmt: skip
+            if pursuit >= 0 and not tg.captured[pursuit] and tg.deployed[pursuit]:
+                seen = bool(_in_view(perc.camera, true_pose, tg.pos[pursuit : pursuit + 1], perc.max_range)[0])
+                kind = ("goal_switches" if new >= 0 else "left_eligible_region") if seen else "lost_at_fov_edge"
+                fails[kind] += 1
+                events.append({"t": t, "kind": "switch", "mode": kind, "target": int(pursuit), "to": int(new)})
+            pursuit = new
+        if choice.goal is None:
+            end = "tour_done"
+            break
+        rec_t.append(t)
+        rec_pose.append(true_pose)
+        rec_goal.append(choice.goal)
+        rec_src.append(choice.source)
+        if step == steps:
+            break
+        if twin.failure is not None:
+            end = twin.failure
+            break
+        cmd = np.clip(np.asarray(controller(observation_from(m["pose"], m["velocity"], choice.goal, prev)),
+                              dtype=float).reshape(2), -1.0, 1.0)  # fmt: skip
+        twin.step(cmd)
+        prev = cmd
+        cur = twin.current if twin.cfg.weather.enabled else np.zeros(2)
+        tg.drift(cur + leeway, dt)
+        xy = twin.state.eta[:2]
+        dist += float(math.hypot(*(xy - last_xy)))
+        last_xy = xy.copy()
+        if step % 10 == 0:
+            bar.update(int(twin.state.t) - bar.n)
+    bar.close()
+    captured = int(tg.captured.sum())
+    fails["never_captured"] = len(tg.pos) - captured
+    t_end = float(np.nanmax(tg.capture_t)) if end == "all_captured" and captured else float(twin.state.t)
+    return MissionResult(
+        mission.name, getattr(arbiter, "name", type(arbiter).__name__), label, len(tg.pos), captured, tg.capture_t,
+        t_end, dist, np.asarray(rec_t), np.asarray(rec_pose).reshape(-1, 3), np.asarray(rec_goal).reshape(-1, 2),
+        np.asarray(rec_src), [np.asarray(p).reshape(-1, 2) for p in tg.paths], events, fails,
+        np.asarray(det_log, dtype=float).reshape(-1, 4), np.asarray(frame_log, dtype=float).reshape(-1, 4), end,
+        time.perf_counter() - t_wall,
+    )  # fmt: skip
