@@ -83,14 +83,17 @@ class NearestEligibleArbiter:
     def params(self) -> dict[str, float]:
         return {"tau_max": self.tau_max, "r_z": self.r_z, "r_w": self.r_w, "r_d": self.r_d, "loop": self.loop}
 
-    def reset(self, waypoints, area=None) -> None:
-        """Starts a tour (``area`` is accepted for a common interface; mu does not use it)."""
+    def reset(self, waypoints, area=None, laps: int = 1) -> None:
+        """Starts a tour of ``laps`` rounds of ``waypoints`` (``area`` is accepted for a common
+        interface; mu does not use it)."""
         w = np.asarray(waypoints, dtype=float).reshape(-1, 2)
         if not np.all(np.isfinite(w)):
             raise ValueError("arbiter: waypoints must be finite")
+        if int(laps) < 1:
+            raise ValueError(f"arbiter: laps must be >= 1, got {laps}")
         self.waypoints = w
         self.k = 0
-        self.laps = 0
+        self.lap, self.n_laps = 0, int(laps)
         self._z = np.zeros((0, 2))  # active detections, world (x, y)
         self._stamp = np.zeros(0)
         self._target = np.zeros(0, dtype=int)
@@ -132,8 +135,8 @@ class NearestEligibleArbiter:
         self._keep(~near)  # removed on collection
         if not self.tour_done and math.hypot(*(self.waypoints[self.k] - p)) <= self.r_w:
             self.k += 1  # w_k visited
-            if self.tour_done and self.loop and len(self.waypoints):
-                self.k, self.laps = 0, self.laps + 1
+            if self.tour_done and (self.loop or self.lap + 1 < self.n_laps):
+                self.k, self.lap = 0, self.lap + 1
         if not len(self.waypoints):
             return GoalChoice(None, "done", self.k)
         # after the last waypoint the eligibility region stays around it until nothing is left there

@@ -48,10 +48,16 @@ def e1_mission(seed: int = 0, n_targets: int = 100) -> Mission:
     return Mission("E1", area, wps, tg, start_pose=START_POSE, time_limit_s=3600.0, stop_when_all_captured=True)
 
 
-def e2_mission(area: str = "small") -> Mission:
-    """E2-Sim-to-Real: five programmed targets, calm water, simulated perception."""
+def e2_mission(area: str = "small", laps: int = 2) -> Mission:
+    """E2-Sim-to-Real: five programmed targets, calm water, simulated perception.
+
+    Two laps of the tour by default: the authors' waypoint publisher wraps around to the first
+    waypoint, and the paper's E2 distances are twice what one lap takes here in both areas
+    (Small 73 m against 39 m for one lap, Large 323 m against 171 m), so their runs went round
+    twice. ``laps=1`` gives the single tour."""
     box, wps = _area(area)
-    return Mission(f"E2-{area}", box, wps, E2_TARGETS[area], start_pose=START_POSE, time_limit_s=1800.0)
+    name = f"E2-{area}" if laps == 2 else f"E2-{area}-{laps}lap"
+    return Mission(name, box, wps, E2_TARGETS[area], laps=laps, start_pose=START_POSE, time_limit_s=1800.0)
 
 
 def e3_mission(area: str = "small", seed: int = 0, n_targets: int | None = None,

@@ -27,7 +27,12 @@ from asvrl.perception import CameraModel, SimulatedPerception
 __all__ = ["NET_OPENING", "in_net", "Mission", "MissionResult", "run_mission", "small_area", "large_area",
            "FAILURE_MODES"]  # fmt: skip
 
-FAILURE_MODES = ("goal_switches", "lost_at_fov_edge", "left_eligible_region", "never_captured")
+#: failure modes counted per mission: a pursuit that ended without a capture while the target was
+#: in view and another target was chosen (goal switch), while it was out of view (lost at the
+#: field-of-view edge), or in view but no longer chosen (it left the eligible region); targets
+#: recovered by hand after drifting out of the area; targets never captured autonomously (the
+#: paper's manual captures: those recovered plus those left at the end).
+FAILURE_MODES = ("goal_switches", "lost_at_fov_edge", "left_eligible_region", "left_area", "never_captured")
 
 
 @dataclass
@@ -36,9 +41,9 @@ class Mission:
 
     Attributes:
         name: a label (``runs.csv``'s experiment).
-        area: (x_min, y_min, x_max, y_max) of the search area [m] (targets drifting out of it count
-            as "left the area"; the paper's manual captures).
+        area: (x_min, y_min, x_max, y_max) of the search area [m].
         waypoints: the coverage tour ``[K, 2]`` (see :func:`asvrl.integration.lawnmower`).
+        laps: rounds of the tour before it is over.
         targets: target positions ``[M, 2]`` in deployment order.
         max_active: at most this many targets float at once; each capture deploys the next one
             (the paper's E3 redeployment). ``None``: all at once.
@@ -51,6 +56,10 @@ class Mission:
         capture_radius: ``None`` (default): a target is captured when it enters :data:`NET_OPENING`.
             A number [m]: the authors' Gazebo rule instead (their simulated waste is removed when
             the boat's centre comes within ``distance_threshold`` = 0.10 m of it).
+        recovery_margin: a target that drifts farther than this outside the area is recovered by
+            hand (the paper's RC takeover for bottles that left the operational region): it leaves
+            the water, counts as a manual capture, and the next target is deployed [m]. ``None``:
+            never.
         stop_when_all_captured: end at the last capture (an oracle the boat does not have; the
             default ends the mission when the tour is over and nothing eligible is left, as the
             field runs did).
@@ -60,6 +69,7 @@ class Mission:
     area: tuple[float, float, float, float]
     waypoints: np.ndarray
     targets: np.ndarray
+    laps: int = 1
     max_active: int | None = None
     leeway: tuple[float, float] = (0.0, 0.0)
     weather: WeatherConfig | None = None
@@ -67,6 +77,7 @@ class Mission:
     start_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
     time_limit_s: float = 3600.0
     capture_radius: float | None = None
+    recovery_margin: float | None = 3.0
     stop_when_all_captured: bool = False
 
     def __post_init__(self) -> None:
@@ -75,6 +86,8 @@ class Mission:
         for key in ("waypoints", "targets"):
             if not np.all(np.isfinite(getattr(self, key))):
                 raise ValueError(f"Mission {self.name!r}: {key} must be finite")
+        if int(self.laps) < 1:
+            raise ValueError(f"Mission {self.name!r}: laps must be >= 1, got {self.laps}")
         if len(self.waypoints) == 0:
             raise ValueError(f"Mission {self.name!r}: needs at least one waypoint")
         if self.max_active is not None and self.max_active < 1:
@@ -113,11 +126,12 @@ class MissionResult:
         t, pose [T, 3], goal [T, 2], source [T]: the trajectory at the control rate.
         target_paths: per target, its positions [n, 2] while it floated (drift).
         events: the event log, dicts with ``t`` and ``kind`` (``"detection"``, ``"goal"``,
-            ``"capture"``, ``"deploy"``, ``"waypoint"``, ``"switch"``, ``"left_area"``).
+            ``"capture"``, ``"deploy"``, ``"waypoint"``, ``"switch"``, ``"recovered"``).
         failures: counts of :data:`FAILURE_MODES`.
         detections: per detection (t, target, true range [m], error [m]) [n, 4] (target -1: none).
         frames: per frame and target in the camera's view (t, target, range, detected) [n, 4].
-        end: why it stopped (``"all_captured"``, ``"tour_done"``, ``"time_limit"``, or a hull failure).
+        end: why it stopped (``"no_targets_left"``: every target captured or recovered, with
+            ``stop_when_all_captured``; ``"tour_done"``, ``"time_limit"``, or a hull failure).
         wall_s: wall-clock time of the run [s].
     """
 
@@ -164,14 +178,14 @@ class _Targets:
         self.deployed = np.zeros(m, bool)
         self.captured = np.zeros(m, bool)
         self.capture_t = np.full(m, np.nan)
-        self.left = np.zeros(m, bool)
+        self.recovered = np.zeros(m, bool)
         self.paths: list[list] = [[] for _ in range(m)]
         self.next = 0
         self.max_active = mission.max_active or m
 
     @property
     def active(self) -> np.ndarray:
-        return np.flatnonzero(self.deployed & ~self.captured)
+        return np.flatnonzero(self.deployed & ~self.captured & ~self.recovered)
 
     def deploy(self, t: float, events: list) -> None:
         while self.next < len(self.pos) and len(self.active) < self.max_active:
@@ -241,7 +255,7 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
     else:
         perc, label = perception, getattr(perception, "label", type(perception).__name__)
     perc.reset(0.0)
-    arbiter.reset(mission.waypoints, mission.area)
+    arbiter.reset(mission.waypoints, mission.area, laps=mission.laps)
     tg = _Targets(mission)
     events: list[dict] = []
     tg.deploy(0.0, events)
@@ -272,18 +286,26 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
                 events.append({"t": t, "kind": "capture", "target": int(i)})
             tg.deploy(t, events)
             act = tg.active
+        rm = mission.recovery_margin
         for i in act:
             tg.paths[i].append(tg.pos[i].copy())
             px, py = tg.pos[i]
-            if not tg.left[i] and not (x0 - 1.0 <= px <= x1 + 1.0 and y0 - 1.0 <= py <= y1 + 1.0):
-                tg.left[i] = True
-                events.append({"t": t, "kind": "left_area", "target": int(i)})
+            if rm is not None and not (x0 - rm <= px <= x1 + rm and y0 - rm <= py <= y1 + rm):
+                tg.recovered[i] = True
+                events.append({"t": t, "kind": "recovered", "target": int(i)})
+        if tg.recovered[act].any():
+            tg.deploy(t, events)
+            act = tg.active
         if tg.done and mission.stop_when_all_captured:
-            end = "all_captured"
+            end = "no_targets_left"
             break
         m = twin.measured()
+        if hasattr(perc, "observe"):
+            perc.observe(t, m)
         # every target by its index; those not floating (not deployed, captured) are NaN: never seen
-        visible = np.where((tg.deployed & ~tg.captured)[:, None], tg.pos, np.nan)
+        floating = np.zeros(len(tg.pos), bool)
+        floating[act] = True
+        visible = np.where(floating[:, None], tg.pos, np.nan)
         dets = perc.update(t, e, visible, m["pose"])
         for d in dets:
             j = d.target
@@ -300,7 +322,7 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
         if new != pursuit:
             events.append({"t": t, "kind": "goal", "source": choice.source, "target": int(new),
                            "goal": None if choice.goal is None else tuple(map(float, choice.goal))})  # fmt: skip
-            if pursuit >= 0 and not tg.captured[pursuit] and tg.deployed[pursuit]:
+            if pursuit >= 0 and not tg.captured[pursuit] and not tg.recovered[pursuit]:
                 seen = bool(_in_view(perc.camera, true_pose, tg.pos[pursuit : pursuit + 1], perc.max_range)[0])
                 kind = ("goal_switches" if new >= 0 else "left_eligible_region") if seen else "lost_at_fov_edge"
                 fails[kind] += 1
@@ -332,7 +354,8 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
     bar.close()
     captured = int(tg.captured.sum())
     fails["never_captured"] = len(tg.pos) - captured
-    t_end = float(np.nanmax(tg.capture_t)) if end == "all_captured" and captured else float(twin.state.t)
+    fails["left_area"] = int(tg.recovered.sum())
+    t_end = float(twin.state.t)
     return MissionResult(
         mission.name, getattr(arbiter, "name", type(arbiter).__name__), label, len(tg.pos), captured, tg.capture_t,
         t_end, dist, np.asarray(rec_t), np.asarray(rec_pose).reshape(-1, 3), np.asarray(rec_goal).reshape(-1, 2),

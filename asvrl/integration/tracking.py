@@ -333,11 +333,16 @@ class TrackingArbiter:
                 "speed": self.speed, "margin": self.margin, "cover_range": self.cover_range, "loop": self.loop, "sigma_px": t.sigma_px, "sigma_pitch_deg": t.sigma_pitch_deg,
                 "accel_std": t.accel_std, "gate": t.gate, "confirm_hits": t.confirm_hits, "max_misses": t.max_misses}  # fmt: skip
 
-    def reset(self, waypoints, area=None) -> None:
+    def reset(self, waypoints, area=None, laps: int = 1) -> None:
+        """Starts a tour of ``laps`` rounds of ``waypoints``; ``area`` (x_min, y_min, x_max,
+        y_max) bounds the pursuits (plus ``margin``; ``None``: anywhere)."""
         w = np.asarray(waypoints, dtype=float).reshape(-1, 2)
         if not np.all(np.isfinite(w)):
             raise ValueError("arbiter: waypoints must be finite")
+        if int(laps) < 1:
+            raise ValueError(f"arbiter: laps must be >= 1, got {laps}")
         self.waypoints, self.k, self.area = w, 0, area
+        self.lap, self.n_laps = 0, int(laps)
         self.covered = np.zeros(len(w), bool)
         self.tracker.reset()
         self._pursuit = -1
@@ -390,8 +395,8 @@ class TrackingArbiter:
             self.covered[rest[vis & (rng <= self.cover_range)]] = True
         while not self.tour_done and self.covered[self.k]:
             self.k += 1
-            if self.tour_done and self.loop:
-                self.k, self.covered[:] = 0, False
+            if self.tour_done and (self.loop or self.lap + 1 < self.n_laps):
+                self.k, self.lap, self.covered[:] = 0, self.lap + 1, False
         best, best_cost = None, math.inf
         for tr in self.tracker.confirmed:
             q = tr.position(t)

@@ -61,7 +61,9 @@ class PoseHistory:
             span = (ts[0], ts[-1]) if ts else None
             raise LookupError(f"no pose at t = {t}; history spans {span}")
         i = bisect.bisect_left(ts, t)
-        if i < len(ts) and abs(ts[i] - t) < 1e-12 or i == 0:
+        if i == len(ts):  # within the 1e-9 tolerance after the last sample
+            return self._v[-1].copy()
+        if abs(ts[i] - t) < 1e-12 or i == 0:
             return self._v[min(i, len(ts) - 1)].copy()
         t0, t1, a, b = ts[i - 1], ts[i], self._v[i - 1], self._v[i]
         w = (t - t0) / (t1 - t0)

@@ -1,0 +1,114 @@
+"""Search and capture on the twin: the paper's integration experiments, both arbiters side by side.
+
+    python recipes/search_and_capture.py --policy runs/main/rate_limited/policy.pt \
+        --experiment E2 --arbiter paper tracking --out runs/search_and_capture
+
+Experiments: ``E1`` (100 random targets in Large, calm), ``E2`` (5 programmed targets in Small and
+in Large, simulated perception), ``E3`` (rendered camera frames through extraction, the ONNX
+detector and projection; up to 5 drifting bottles at a time, redeployed after capture), ``drift``
+(several bottles in view at once, drifting across the lanes). Writes ``runs.csv`` (the paper's
+integration-table columns plus the arbiter, seed and failure modes), ``summary.csv``,
+``report.md`` (mean ± std over seeds beside the paper's figures), ``config.yaml``, one trajectory
+PNG per experiment and area (seed 0, the arbiters side by side), ``events/*.json`` (each run's
+event log) and, for rendered perception, ``perception.csv`` / ``perception.png`` (detection rate
+and projection error against range).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from asvrl.config import save_yaml
+from asvrl.envs.twin import torchscript_controller
+from asvrl.integration import NearestEligibleArbiter, TrackingArbiter, run_mission
+from asvrl.integration.experiments import EXPERIMENTS, experiment_missions
+from asvrl.integration.plots import plot_missions
+from asvrl.integration.report import perception_stats, plot_perception, runs_table, summarize_runs, write_runs_csv
+
+ARBITERS = ("paper", "tracking")
+
+
+def make_arbiter(name: str, loop: bool):
+    if name == "paper":
+        return NearestEligibleArbiter(loop=loop)
+    if name == "tracking":
+        return TrackingArbiter(loop=loop)
+    raise ValueError(f"arbiter must be one of {ARBITERS}, got {name!r}")
+
+
+def main(argv: list[str] | None = None) -> Path:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", required=True, help="a TorchScript policy.pt (observation [8] -> command [2])")
+    ap.add_argument("--experiment", nargs="+", choices=EXPERIMENTS, default=["E2"])
+    ap.add_argument("--arbiter", nargs="+", choices=ARBITERS, default=list(ARBITERS))
+    ap.add_argument("--area", choices=("small", "large"), default=None, help="one area (default: both)")
+    ap.add_argument("--seeds", type=int, default=1, help="seeds 0 .. N-1 (weather, sensors, perception, E1/E3 layouts)")
+    ap.add_argument("--perception", choices=("simulated", "rendered"), default=None,
+                    help="default: rendered for E3, simulated otherwise")  # fmt: skip
+    ap.add_argument("--out", default="runs/search_and_capture")
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args(argv)
+    policy_path = Path(args.policy)
+    if not policy_path.is_file():
+        raise SystemExit(f"policy not found: {policy_path} (train one first: recipes/train_ppo.py or make demo)")
+    torch.set_num_threads(1)
+    ctrl = torchscript_controller(torch.jit.load(str(policy_path)))
+    out = Path(args.out)
+    (out / "events").mkdir(parents=True, exist_ok=True)
+    jobs = []
+    for exp in args.experiment:
+        for seed in range(args.seeds):
+            for mission in experiment_missions(exp, args.area, seed):
+                perc = args.perception or ("rendered" if exp == "E3" else "simulated")
+                for arb in args.arbiter:
+                    jobs.append((exp, seed, mission, perc, arb))
+    save_yaml({"policy": str(policy_path), "experiments": args.experiment, "arbiters": args.arbiter,
+               "area": args.area, "seeds": args.seeds, "perception": args.perception,
+               "arbiter_params": {a: make_arbiter(a, False).params() for a in args.arbiter},
+               "missions": sorted({j[2].name for j in jobs})}, out / "config.yaml")  # fmt: skip
+    rows, results, figures = [], {}, []
+    t0 = time.perf_counter()
+    bar = tqdm(jobs, desc="missions", unit="run", disable=args.no_progress)
+    for exp, seed, mission, perc, arb in bar:
+        bar.set_postfix_str(f"{mission.name} {arb} seed {seed}")
+        res = run_mission(ctrl, mission, make_arbiter(arb, mission.stop_when_all_captured), perception=perc, seed=seed)
+        rows.append({**res.row(), "seed": seed, "wall_s": round(res.wall_s, 1)})
+        results.setdefault((mission.name, seed), []).append((res, mission))
+        (out / "events" / f"{mission.name}_{arb}_s{seed}.json").write_text(json.dumps(res.events, default=float))
+        if args.no_progress:
+            print(f"{mission.name} {arb} seed {seed}: {res.captured}/{res.targets_total} in {res.time_s:.0f} s, "
+                  f"{res.distance_m:.0f} m ({res.wall_s:.1f} s wall)", flush=True)  # fmt: skip
+    write_runs_csv(rows, out / "runs.csv")
+    summary = summarize_runs(rows)
+    write_runs_csv(summary, out / "summary.csv")
+    for (name, seed), pairs in results.items():
+        if seed == 0:
+            figures.append(plot_missions(pairs, out / f"trajectories_{name}.png"))
+    lines = ["# Search and capture", "", f"Policy `{policy_path}`; {args.seeds} seed(s); {len(rows)} runs in "
+             f"{time.perf_counter() - t0:.0f} s of wall time.", "", runs_table(summary), ""]  # fmt: skip
+    rendered = [r for pairs in results.values() for r, _ in pairs if r.perception.startswith("RP")]
+    if rendered:
+        stats = perception_stats(rendered)
+        write_runs_csv(stats, out / "perception.csv")
+        plot_perception(stats, out / "perception.png")
+        lines += ["## Perception in the loop (rendered frames)", "", "| range [m] | images with the target in view "
+                  "| detection rate | detections | median error [m] | 90th percentile [m] |", "|---|---|---|---|---|---|"]  # fmt: skip
+        lines += [f"| {s['range_m']} | {s['frames']} | {s['detection_rate']:.2f} | {s['detections']} | "
+                  f"{s['error_median_m']:.2f} | {s['error_p90_m']:.2f} |" for s in stats]  # fmt: skip
+        lines += ["", "![perception](perception.png)", ""]
+    lines += [f"![{f.stem}]({f.name})" for f in figures]
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+    print(f"report: {out / 'report.md'}")
+    return out
+
+
+if __name__ == "__main__":
+    main()
