@@ -1,0 +1,93 @@
+"""Capture geometry, target drift and recovery, and short missions end to end on the twin."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from asvrl.envs.twin import torchscript_controller
+from asvrl.integration import (
+    NET_OPENING,
+    Mission,
+    NearestEligibleArbiter,
+    TrackingArbiter,
+    in_net,
+    run_mission,
+    small_area,
+)
+from asvrl.testing.controllers import HeadingController
+
+CTRL = torchscript_controller(torch.jit.script(HeadingController()))
+
+
+def test_net_opening_is_between_the_hulls():
+    # Kingfisher: 0.98-1.0 m beam, 0.127 m pontoons -> a 0.75 m gap; bows at +0.65 m
+    assert NET_OPENING == {"x_min": -0.10, "x_max": 0.65, "half_width": 0.30}
+    pts = [(0.3, 0.0), (0.64, 0.29), (0.7, 0.0), (0.3, 0.31), (-0.11, 0.0), (-0.09, -0.29)]
+    np.testing.assert_array_equal(in_net((0.0, 0.0, 0.0), pts), [True, True, False, False, False, True])
+    # the same body-frame points for a boat at (2, 3) heading 90 deg: body (x, y) -> world (2 - y, 3 + x)
+    world = [(2 - y, 3 + x) for x, y in pts]
+    np.testing.assert_array_equal(in_net((2.0, 3.0, math.pi / 2), world), in_net((0.0, 0.0, 0.0), pts))
+
+
+class Still:
+    """A controller that never thrusts."""
+
+    def __call__(self, obs):
+        return np.zeros(2)
+
+
+def test_targets_drift_with_the_leeway_in_calm_water():
+    area, wps = small_area()
+    m = Mission("drift-test", area, [(50.0, 50.0)], [(3.0, 2.0), (6.0, 3.0)], leeway=(0.02, -0.01),
+                time_limit_s=20.0)  # fmt: skip
+    r = run_mission(Still(), m, NearestEligibleArbiter())
+    assert r.end == "time_limit"
+    for i, p0 in enumerate([(3.0, 2.0), (6.0, 3.0)]):
+        path = r.target_paths[i]
+        # the position is recorded at every step before drifting: after n steps it moved n * dt * leeway
+        n = len(path) - 1
+        np.testing.assert_allclose(path[-1], np.array(p0) + n * 0.1 * np.array([0.02, -0.01]), atol=1e-12)
+    assert r.distance_m == pytest.approx(0.0, abs=1e-9)
+
+
+def test_targets_leaving_the_area_are_recovered_by_hand_and_the_next_is_deployed():
+    area, wps = small_area()
+    m = Mission("recovery", area, wps, [(5.0, 14.0), (2.0, 0.0)], max_active=1, time_limit_s=60.0,
+                stop_when_all_captured=True)  # fmt: skip
+    r = run_mission(CTRL, m, NearestEligibleArbiter())
+    kinds = [(e["kind"], e.get("target")) for e in r.events if e["kind"] in ("deploy", "recovered", "capture")]
+    assert kinds[:3] == [("deploy", 0), ("recovered", 0), ("deploy", 1)]
+    assert r.failures["left_area"] == 1 and r.captured == 1 and r.never_captured == 1
+    assert r.end == "no_targets_left"
+
+
+@pytest.mark.parametrize("arbiter", [NearestEligibleArbiter(), TrackingArbiter()], ids=["paper", "tracking"])
+def test_a_short_mission_captures_targets_on_the_lane(arbiter):
+    area, _ = small_area()
+    wps = [(0.0, 0.0), (12.0, 0.0)]
+    m = Mission("lane", area, wps, [(4.0, 0.2), (6.5, -0.2)], start_pose=(-2.0, 0.0, 0.0), time_limit_s=120.0)
+    r = run_mission(CTRL, m, arbiter, seed=3)
+    assert r.end == "tour_done" and r.captured == 2, r.events
+    caps = [e for e in r.events if e["kind"] == "capture"]
+    assert [e["target"] for e in caps] == [0, 1]
+    # each capture happened with the target inside the net opening of the true pose then
+    for e in caps:
+        i = np.searchsorted(r.t, e["t"])
+        assert in_net(r.pose[i], r.target_paths[e["target"]][-1:])[0]
+    # the boat went at least from its start to the last target
+    assert r.distance_m >= 8.4 and r.time_s > 0
+    row = r.row()
+    assert row["captured_autonomous"] == 2 and row["arbiter"] == arbiter.name and row["bottles"] == 2
+    assert len(r.detections) and np.nanmax(r.detections[:, 3]) < 1.0  # SP noise-free: errors from the hull's pitch
+
+
+def test_mission_validation():
+    area, wps = small_area()
+    for kw, msg in (({"waypoints": np.zeros((0, 2))}, "at least one waypoint"),
+                    ({"targets": [(np.nan, 0.0)]}, "finite"), ({"max_active": 0}, "max_active"),
+                    ({"area": (0, 0, -1, 5)}, "area"), ({"laps": 0}, "laps"), ({"capture_radius": 0.0}, "capture_radius")):  # fmt: skip
+        args = {"name": "x", "area": area, "waypoints": wps, "targets": [(1.0, 1.0)], **kw}
+        with pytest.raises(ValueError, match=msg):
+            Mission(**args)

@@ -1,0 +1,147 @@
+"""TargetTracker and TrackingArbiter on scripted targets; the geometric measurement noise."""
+
+import math
+
+import numpy as np
+import pytest
+
+from asvrl.integration import TargetTracker, TrackingArbiter
+from asvrl.integration.tracking import authors_detection_probability
+from asvrl.perception import CameraModel, Detection
+from asvrl.perception.projection import water_covariance
+
+CAM = CameraModel()
+
+
+def seen(tg_world, pose, t, rng=None, sigma_px=0.0, target=-1):
+    """A detection of a world point as the camera gives it: project, perturb the pixel, back-project."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    dx, dy = tg_world[0] - pose[0], tg_world[1] - pose[1]
+    body = np.array([[c * dx + s * dy, -s * dx + c * dy]])
+    px, vis = CAM.project_np(body)
+    assert vis[0]
+    if sigma_px:
+        px = px + rng.normal(0, sigma_px, px.shape)
+    xy, ok = CAM.backproject_np(px)
+    wx = pose[0] + c * xy[0, 0] - s * xy[0, 1]
+    wy = pose[1] + s * xy[0, 0] + c * xy[0, 1]
+    return Detection(pixel=tuple(px[0]), stamp=t, world=(wx, wy), target=target)
+
+
+def test_water_covariance_matches_monte_carlo_and_grows_with_range():
+    rng = np.random.default_rng(0)
+    for d in (3.0, 6.0):
+        px, _ = CAM.project_np(np.array([[d, 0.5]]))
+        cov, ok = water_covariance(CAM, px, sigma_px=2.0)
+        samples, okk = CAM.backproject_np(px + rng.normal(0, 2.0, (20000, 2)))
+        emp = np.cov(samples[okk].T)
+        np.testing.assert_allclose(cov[0], emp, rtol=0.08, atol=1e-5)
+    # along the axis the std grows ~ d^2 (first order: dX/dv ~ d^2 / (f h) for a camera at height h)
+    sd = [np.sqrt(water_covariance(CAM, CAM.project_np(np.array([[d, 0.0]]))[0], 10.0)[0][0, 0, 0]) for d in (2, 4, 8)]
+    assert 3.0 < sd[1] / sd[0] < 5.0 and 3.0 < sd[2] / sd[1] < 5.0
+    cov, ok = water_covariance(CAM, np.array([[600.0, 10.0]]), 1.0)  # above the horizon
+    assert not ok[0] and np.isnan(cov[0]).all()
+
+
+def test_two_drifting_targets_are_tracked_with_their_velocities():
+    rng = np.random.default_rng(1)
+    trk = TargetTracker(sigma_px=3.0, sigma_pitch_deg=0.0)
+    v = np.array([[0.05, 0.02], [-0.03, 0.04]])
+    p0 = np.array([[5.0, 1.0], [6.0, -1.0]])
+    pose = (0.0, 0.0, 0.0)
+    for k in range(120):  # 60 s at 2 Hz, the boat still
+        t = 0.5 * k
+        dets = [seen(p0[i] + v[i] * t, pose, t, rng, 3.0, target=i) for i in range(2)]
+        trk.update(dets, pose)
+        trk.age(t, pose)
+    assert len(trk.tracks) == 2 and all(tr.confirmed for tr in trk.tracks)
+    for tr in trk.tracks:
+        i = tr.target
+        np.testing.assert_allclose(tr.position(59.5), p0[i] + v[i] * 59.5, atol=0.15)
+        np.testing.assert_allclose(tr.velocity, v[i], atol=0.02)
+
+
+def test_tentative_confirmed_and_ageing_only_in_view():
+    trk = TargetTracker(confirm_hits=2, max_misses=3.0, tentative_misses=1.5)
+    pose = (0.0, 0.0, 0.0)
+    trk.update([seen((4.0, 0.0), pose, 0.0)], pose)
+    trk.age(0.0, pose)
+    assert len(trk.tracks) == 1 and not trk.tracks[0].confirmed
+    trk.update([seen((4.0, 0.0), pose, 0.5)], pose)
+    assert trk.tracks[0].confirmed
+    # turn away: the track is behind the camera and must not age, however long
+    away = (0.0, 0.0, math.pi)
+    for k in range(2, 200):
+        trk.age(0.5 * k, away)
+    assert len(trk.tracks) == 1 and trk.tracks[0].misses == 0.0
+    # look at it again without seeing it: each image misses with p_D(4 m) of the authors' model
+    p = float(authors_detection_probability(np.array([4.0]))[0])
+    assert p == pytest.approx(1 - (1 / (1 + math.exp(-(0.4 * 4 - 3)))) ** 0.99)
+    t, k = 99.5, 0  # the last ageing call was at 99.5 s
+    while trk.tracks:
+        k += 1
+        trk.age(t + 0.5 * k, pose)
+    assert k == math.ceil(3.0 / p)  # deleted at the first image where the expected misses reach 3
+    assert trk.deleted[-1][2] == "unseen in view"
+
+
+def test_a_single_false_detection_never_confirms():
+    trk = TargetTracker()
+    pose = (0.0, 0.0, 0.0)
+    trk.update([seen((3.0, 0.5), pose, 0.0)], pose)
+    for k in range(1, 6):
+        trk.age(0.5 * k, pose)
+    assert trk.tracks == [] and trk.deleted[0][2] == "unseen in view"
+
+
+def test_collection_deletes_tracks_in_the_net():
+    trk = TargetTracker()
+    pose = (0.0, 0.0, 0.0)
+    for t in (0.0, 0.5):
+        trk.update([seen((3.0, 0.0), pose, t)], pose)
+    assert trk.collect(0.5, (2.6, 0.0, 0.0), radius=0.3)  # 0.4 m ahead of the centre: in the net
+    assert trk.tracks == []
+
+
+def test_tracking_arbiter_remembers_a_target_out_of_view_and_resumes_the_tour_after():
+    arb = TrackingArbiter(cover_range=None)
+    arb.reset([(20.0, 0.0), (20.0, 10.0)], area=(0.0, -5.0, 30.0, 15.0))
+    pose = (0.0, 0.0, 0.0)
+    for t in (0.0, 0.5):
+        g = arb.update(t, pose, [seen((4.0, 1.0), pose, t, target=3)])
+    assert g.source == "track" and g.target == 3
+    # turned away for 30 s (not in view, no detections): the goal stays the remembered target
+    for k in range(60):
+        g = arb.update(1.0 + 0.5 * k, (0.0, 0.0, math.pi))
+    assert g.source == "track" and np.hypot(*(g.goal - (4.0, 1.0))) < 0.3
+    g = arb.update(40.0, (3.9, 1.0, 0.0))  # over it: collected, back to the tour
+    assert g.source == "waypoint" and tuple(g.goal) == (20.0, 0.0)
+
+
+def test_tracking_arbiter_hysteresis_and_area():
+    arb = TrackingArbiter(cover_range=None, hysteresis=0.7)
+    arb.reset([(20.0, 0.0)], area=(0.0, -5.0, 30.0, 5.0))
+    pose = (0.0, 0.0, 0.0)
+    dets = lambda t: [seen((5.0, 0.3), pose, t, target=1), seen((5.3, -0.3), pose, t, target=2)]  # noqa: E731
+    for t in (0.0, 0.5):
+        g = arb.update(t, pose, dets(t))
+    first = g.target
+    # move so that the other one becomes slightly cheaper (< 1/0.7 of the current cost): no switch
+    g = arb.update(1.0, (0.3, -0.1, 0.0), dets(1.0))
+    assert g.target == first
+    far = TrackingArbiter(cover_range=None, margin=1.0)
+    far.reset([(20.0, 0.0)], area=(0.0, -5.0, 30.0, 0.5))
+    for t in (0.0, 0.5):
+        g = far.update(t, pose, [seen((6.0, 2.0), pose, t)])  # 1.5 m outside the area, margin 1 m
+    assert g.source == "waypoint"
+
+
+def test_bad_tracker_parameters_raise():
+    with pytest.raises(ValueError, match="sigma_px"):
+        TargetTracker(sigma_px=0.0)
+    with pytest.raises(ValueError, match="confirm_hits"):
+        TargetTracker(confirm_hits=0)
+    with pytest.raises(ValueError, match="finite world"):
+        TargetTracker().update([Detection(pixel=(1.0, 1.0), stamp=0.0, world=(np.nan, 0.0))], (0, 0, 0))
+    with pytest.raises(ValueError, match="hysteresis"):
+        TrackingArbiter(hysteresis=0.0)
