@@ -4,7 +4,9 @@
    120 iterations by default, ``--full`` for the paper's 200), each exported as TorchScript and
    checked on the 15 paper goals in stage 1;
 2. runs the 14-condition ablation in stage 1 and stage 2 with both policies;
-3. writes ``runs/main/REPORT.md`` with the training figures and the ablation table.
+3. runs the paper's E2 search-and-capture mission in the Small area on the twin (the rate-limited
+   policy, the paper's arbiter and the tracking arbiter);
+4. writes ``runs/main/REPORT.md`` with the training figures, the ablation table and the mission.
 
     python recipes/main.py [--out runs/main] [--full] [--iterations N] [--dr authors|paper] [--seed 0]
 """
@@ -41,6 +43,8 @@ def main() -> None:
     run(str(HERE / "train_ppo.py"), "--out", str(out / "no_rate_limit"), "--no-rate-limit", *common)
     run(str(HERE / "ablation.py"), "--policy", str(out / "rate_limited" / "policy.pt"),
         "--policy-norate", str(out / "no_rate_limit" / "policy.pt"), "--out", str(out / "ablation"), "--no-progress")  # fmt: skip
+    run(str(HERE / "search_and_capture.py"), "--policy", str(out / "rate_limited" / "policy.pt"), "--experiment", "E2",
+        "--area", "small", "--out", str(out / "search_and_capture"), "--no-progress")  # fmt: skip
 
     def num(x, fmt: str) -> str:
         return "–" if x is None else format(x, fmt)
@@ -55,6 +59,8 @@ def main() -> None:
                   f"largest final distance {num(s['max_final_distance'], '.3f')} m",
                   f"- ![curve]({name}/learning_curve.png)", ""]  # fmt: skip
     lines += ["## Ablation", "", (out / "ablation" / "report.md").read_text()]
+    sac = (out / "search_and_capture" / "report.md").read_text().replace("](", "](search_and_capture/")
+    lines += ["", "## Search and capture (E2, Small area, twin)", "", sac.split("\n", 2)[2]]
     (out / "REPORT.md").write_text("\n".join(lines))
     print(f"report: {out / 'REPORT.md'}")
 

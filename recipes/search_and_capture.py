@@ -19,10 +19,8 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import asdict
 from pathlib import Path
 
-import numpy as np
 import torch
 from tqdm.auto import tqdm
 
@@ -46,7 +44,8 @@ def make_arbiter(name: str, loop: bool):
 
 def main(argv: list[str] | None = None) -> Path:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--policy", required=True, help="a TorchScript policy.pt (observation [8] -> command [2])")
+    ap.add_argument("--policy", required=True, nargs="+",
+                    help="TorchScript policy.pt file(s) (observation [8] -> command [2]); several: one per training seed")  # fmt: skip
     ap.add_argument("--experiment", nargs="+", choices=EXPERIMENTS, default=["E2"])
     ap.add_argument("--arbiter", nargs="+", choices=ARBITERS, default=list(ARBITERS))
     ap.add_argument("--area", choices=("small", "large"), default=None, help="one area (default: both)")
@@ -56,11 +55,12 @@ def main(argv: list[str] | None = None) -> Path:
     ap.add_argument("--out", default="runs/search_and_capture")
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
-    policy_path = Path(args.policy)
-    if not policy_path.is_file():
-        raise SystemExit(f"policy not found: {policy_path} (train one first: recipes/train_ppo.py or make demo)")
+    paths = [Path(p) for p in args.policy]
+    for p in paths:
+        if not p.is_file():
+            ap.error(f"policy not found: {p} (train one first: recipes/train_ppo.py, or make demo)")
     torch.set_num_threads(1)
-    ctrl = torchscript_controller(torch.jit.load(str(policy_path)))
+    ctrls = [torchscript_controller(torch.jit.load(str(p))) for p in paths]
     out = Path(args.out)
     (out / "events").mkdir(parents=True, exist_ok=True)
     jobs = []
@@ -68,32 +68,36 @@ def main(argv: list[str] | None = None) -> Path:
         for seed in range(args.seeds):
             for mission in experiment_missions(exp, args.area, seed):
                 perc = args.perception or ("rendered" if exp == "E3" else "simulated")
-                for arb in args.arbiter:
-                    jobs.append((exp, seed, mission, perc, arb))
-    save_yaml({"policy": str(policy_path), "experiments": args.experiment, "arbiters": args.arbiter,
+                for pi in range(len(paths)):
+                    for arb in args.arbiter:
+                        jobs.append((exp, seed, mission, perc, arb, pi))
+    save_yaml({"policy": [str(p) for p in paths], "experiments": args.experiment, "arbiters": args.arbiter,
                "area": args.area, "seeds": args.seeds, "perception": args.perception,
                "arbiter_params": {a: make_arbiter(a, False).params() for a in args.arbiter},
                "missions": sorted({j[2].name for j in jobs})}, out / "config.yaml")  # fmt: skip
     rows, results, figures = [], {}, []
     t0 = time.perf_counter()
     bar = tqdm(jobs, desc="missions", unit="run", disable=args.no_progress)
-    for exp, seed, mission, perc, arb in bar:
-        bar.set_postfix_str(f"{mission.name} {arb} seed {seed}")
-        res = run_mission(ctrl, mission, make_arbiter(arb, mission.stop_when_all_captured), perception=perc, seed=seed)
-        rows.append({**res.row(), "seed": seed, "wall_s": round(res.wall_s, 1)})
-        results.setdefault((mission.name, seed), []).append((res, mission))
-        (out / "events" / f"{mission.name}_{arb}_s{seed}.json").write_text(json.dumps(res.events, default=float))
+    for _exp, seed, mission, perc, arb, pi in bar:
+        bar.set_postfix_str(f"{mission.name} {arb} policy {pi} seed {seed}")
+        arbiter = make_arbiter(arb, mission.stop_when_all_captured)
+        res = run_mission(ctrls[pi], mission, arbiter, perception=perc, seed=seed)
+        rows.append({**res.row(), "policy": str(paths[pi]), "seed": seed, "wall_s": round(res.wall_s, 1)})
+        results.setdefault((mission.name, seed, pi), []).append((res, mission))
+        (out / "events" / f"{mission.name}_{arb}_p{pi}_s{seed}.json").write_text(json.dumps(res.events, default=float))
         if args.no_progress:
-            print(f"{mission.name} {arb} seed {seed}: {res.captured}/{res.targets_total} in {res.time_s:.0f} s, "
-                  f"{res.distance_m:.0f} m ({res.wall_s:.1f} s wall)", flush=True)  # fmt: skip
+            print(f"{mission.name} {arb} policy {pi} seed {seed}: {res.captured}/{res.targets_total} in "
+                  f"{res.time_s:.0f} s, {res.distance_m:.0f} m ({res.wall_s:.1f} s wall)", flush=True)  # fmt: skip
     write_runs_csv(rows, out / "runs.csv")
     summary = summarize_runs(rows)
     write_runs_csv(summary, out / "summary.csv")
-    for (name, seed), pairs in results.items():
-        if seed == 0:
+    for (name, seed, pi), pairs in results.items():
+        if seed == 0 and pi == 0:
             figures.append(plot_missions(pairs, out / f"trajectories_{name}.png"))
-    lines = ["# Search and capture", "", f"Policy `{policy_path}`; {args.seeds} seed(s); {len(rows)} runs in "
-             f"{time.perf_counter() - t0:.0f} s of wall time.", "", runs_table(summary), ""]  # fmt: skip
+    pol = ", ".join(f"`{p}`" for p in paths)
+    lines = ["# Search and capture", "", f"Policies {pol}; mission seeds 0..{args.seeds - 1}; {len(rows)} runs in "
+             f"{time.perf_counter() - t0:.0f} s of wall time. Means ± std over every policy and mission seed "
+             "(runs). Figures: the first policy, seed 0.", "", runs_table(summary), ""]  # fmt: skip
     rendered = [r for pairs in results.values() for r, _ in pairs if r.perception.startswith("RP")]
     if rendered:
         stats = perception_stats(rendered)
