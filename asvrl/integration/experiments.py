@@ -4,8 +4,9 @@ Target layouts: E2 Large uses the five programmed positions of the authors' Larg
 (``kingfisher_experiments/config/grid_large.yaml``); E2 Small the three of their Small grid plus two
 more (the paper ran five; the released file lists three). E1 samples 100 targets uniformly in the
 Large area. The paper's simulation ran without disturbances (calm water); E3 and the drift
-scenario run in the twin's weather, with the targets drifting with its surface current plus a
-leeway.
+scenario run in the twin's weather, the targets drifting with its surface current, a steady
+leeway and its gusting wind (``windage`` [m/s per N] of the twin's 0.06 N wind-force std: 0.25 in
+E3, ~0.015 m/s of gusts, and 0.5 in the drift scenario).
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ def e2_mission(area: str = "small", laps: int = 2) -> Mission:
 
 
 def e3_mission(area: str = "small", seed: int = 0, n_targets: int | None = None,
-               leeway: tuple[float, float] = (0.02, 0.03)) -> Mission:  # fmt: skip
+               leeway: tuple[float, float] = (0.01, 0.01)) -> Mission:  # fmt: skip
     """E3-Real-Perception in simulation: up to 5 bottles afloat at once, each capture deploys the
     next (``n_targets`` in all: 10 Small, 15 Large by default, 40 over both areas and two seeds
     in the recipe as the paper's 40 bottles), drifting in the twin's weather; the tour repeats
@@ -71,7 +72,7 @@ def e3_mission(area: str = "small", seed: int = 0, n_targets: int | None = None,
     rng = np.random.default_rng(1000 + seed)
     x0, y0, x1, y1 = box
     tg = np.column_stack([rng.uniform(x0 + 0.5, x1 - 0.5, n), rng.uniform(y0 + 0.5, y1 - 0.5, n)])
-    return Mission(f"E3-{area}", box, wps, tg, max_active=5, leeway=leeway, weather=WeatherConfig(),
+    return Mission(f"E3-{area}", box, wps, tg, max_active=5, leeway=leeway, windage=0.25, weather=WeatherConfig(),
                    start_pose=START_POSE, time_limit_s=900.0 if area == "small" else 1800.0,
                    stop_when_all_captured=True)  # fmt: skip
 
@@ -85,7 +86,7 @@ def drift_mission(seed: int = 0, leeway: tuple[float, float] = (0.0, 0.08)) -> M
     rng = np.random.default_rng(2000 + seed)
     centre = np.array([4.0, 1.0])
     tg = centre + rng.uniform(-1.5, 1.5, (6, 2)) * np.array([1.5, 1.0])
-    return Mission("drift", box, wps, tg, leeway=leeway, weather=WeatherConfig(), start_pose=START_POSE,
+    return Mission("drift", box, wps, tg, leeway=leeway, windage=0.5, weather=WeatherConfig(), start_pose=START_POSE,
                    time_limit_s=600.0)  # fmt: skip
 
 

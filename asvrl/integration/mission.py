@@ -47,8 +47,10 @@ class Mission:
         targets: target positions ``[M, 2]`` in deployment order.
         max_active: at most this many targets float at once; each capture deploys the next one
             (the paper's E3 redeployment). ``None``: all at once.
-        leeway: world drift (x, y) [m/s] of the targets on top of the surface current (wind
-            acting on a bottle's dry part).
+        leeway: a constant world drift (x, y) [m/s] of the targets on top of the surface current
+            (a steady wind on a bottle's dry part).
+        windage: the targets' drift per newton of the twin's (gusting) wind force on the hull
+            [m/s per N], so the bottles and the boat feel the same gusts (0: none).
         weather: the twin's weather (``None``: calm water, as the paper's simulation runs).
         condition: the condition whose actuation, sensing and perception the twin gets.
         start_pose: (x, y, psi) of the boat.
@@ -72,6 +74,7 @@ class Mission:
     laps: int = 1
     max_active: int | None = None
     leeway: tuple[float, float] = (0.0, 0.0)
+    windage: float = 0.0
     weather: WeatherConfig | None = None
     condition: str = "01-Ideal"
     start_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -92,6 +95,8 @@ class Mission:
             raise ValueError(f"Mission {self.name!r}: needs at least one waypoint")
         if self.max_active is not None and self.max_active < 1:
             raise ValueError(f"Mission {self.name!r}: max_active must be >= 1 or None, got {self.max_active}")
+        if not (math.isfinite(self.windage) and self.windage >= 0):
+            raise ValueError(f"Mission {self.name!r}: windage must be finite and >= 0, got {self.windage}")
         if not (math.isfinite(self.time_limit_s) and self.time_limit_s > 0):
             raise ValueError(f"Mission {self.name!r}: time_limit_s must be positive, got {self.time_limit_s}")
         if self.capture_radius is not None and not (math.isfinite(self.capture_radius) and self.capture_radius > 0):
@@ -344,8 +349,10 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
                               dtype=float).reshape(2), -1.0, 1.0)  # fmt: skip
         twin.step(cmd)
         prev = cmd
-        cur = twin.current if twin.cfg.weather.enabled else np.zeros(2)
-        tg.drift(cur + leeway, dt)
+        if twin.cfg.weather.enabled:  # the twin's surface current and wind force (world x, y)
+            tg.drift(twin.current + leeway + mission.windage * twin.wind[:2], dt)
+        else:
+            tg.drift(leeway, dt)
         xy = twin.state.eta[:2]
         dist += float(math.hypot(*(xy - last_xy)))
         last_xy = xy.copy()

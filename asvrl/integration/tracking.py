@@ -99,9 +99,9 @@ class TargetTracker:
     """
 
     def __init__(self, camera: CameraModel | None = None, sigma_px: float = 4.0, sigma_pitch_deg: float = 1.0,
-                 floor: float = 0.05, accel_std: float = 0.01, velocity_std: float = 0.3, gate: float = GATE_CHI2_99,
+                 floor: float = 0.05, accel_std: float = 0.01, velocity_std: float = 0.1, gate: float = GATE_CHI2_99,
                  confirm_hits: int = 2, max_misses: float = 3.0, tentative_misses: float = 1.5,
-                 max_position_std: float = 4.0, max_range: float = 15.0, frame_rate: float = 2.0,
+                 max_position_std: float = 5.0, max_range: float = 15.0, frame_rate: float = 2.0,
                  detection_probability: Callable[[np.ndarray], np.ndarray] | None = None):  # fmt: skip
         for key, val in (("sigma_px", sigma_px), ("accel_std", accel_std), ("velocity_std", velocity_std),
                          ("gate", gate), ("max_misses", max_misses), ("tentative_misses", tentative_misses),

@@ -91,3 +91,18 @@ def test_mission_validation():
         args = {"name": "x", "area": area, "waypoints": wps, "targets": [(1.0, 1.0)], **kw}
         with pytest.raises(ValueError, match=msg):
             Mission(**args)
+
+
+def test_targets_drift_with_the_twins_surface_current():
+    from asvrl.envs.twin import WeatherConfig
+
+    area, _ = small_area()
+    calm_wind = WeatherConfig(current_mean=(0.05, -0.03), current_std=0.0, wind_force_std=0.0, wind_moment_std=0.0)
+    m = Mission("current", area, [(50.0, 50.0)], [(3.0, 2.0)], leeway=(0.01, 0.0), windage=0.5, weather=calm_wind,
+                time_limit_s=10.0)  # fmt: skip
+    r = run_mission(Still(), m, NearestEligibleArbiter())
+    n = len(r.target_paths[0]) - 1
+    np.testing.assert_allclose(r.target_paths[0][-1], np.array([3.0, 2.0]) + n * 0.1 * np.array([0.06, -0.03]),
+                               atol=1e-12)  # fmt: skip
+    with pytest.raises(ValueError, match="windage"):
+        Mission("x", area, [(0.0, 0.0)], [(1.0, 1.0)], windage=-1.0)
