@@ -1,0 +1,298 @@
+"""The deployment bundle: controller, perception and arbitration as TorchScript, plus a manifest.
+
+:func:`export_bundle` writes one directory per deployment; every ``.pt`` file loads with plain
+``torch.jit.load`` in a process that never imports asvrl:
+
+* ``controller.pt``: ``forward(pose [B, 3], velocity [B, 3], goal [B, 2], prev_command [B, 2])
+  -> command [B, 2]``: the 8-D observation builder (goal bearing and distance in the body frame),
+  the deployed policy (distance clip, mean network, clamp to [-1, 1]); a row with any non-finite
+  input gives the zero command.
+* ``perception.pt``: ``glare_suppressed(raw [2H, 2W] uint8/float) -> [H, W, 3]`` (I_min on the four
+  polarizer mosaics, then a bilinear RGGB demosaic: the library's ``"fast"`` mode, torch ops, runs
+  on a GPU) and ``forward(pixels [N, 2], roll, pitch) -> (xy [N, 2] body-frame water points,
+  valid [N])`` (Newton undistortion, the calibration, roll/pitch compensation baked in).
+* ``arbiter.pt``: the paper's goal selection mu over fixed-size padded tensors (see
+  :class:`ArbiterModule`), its memory as explicit state tensors in and out.
+* ``manifest.yaml``: asvrl and torch versions, the training config, the calibration, the arbiter
+  parameters and the waypoints, and the SHA-256 of every file; :func:`load_bundle` checks them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+import yaml
+from torch import Tensor, nn
+
+from asvrl.config import atomic_write_text
+from asvrl.perception.camera import CameraModel
+
+__all__ = ["ControllerModule", "PerceptionModule", "ArbiterModule", "export_bundle", "load_bundle", "BundleError",
+           "SOURCE_WAYPOINT", "SOURCE_DETECTION", "SOURCE_DONE", "BUNDLE_FILES"]  # fmt: skip
+
+SOURCE_WAYPOINT, SOURCE_DETECTION, SOURCE_DONE = 0, 1, 2
+BUNDLE_FILES = ("controller.pt", "perception.pt", "arbiter.pt")
+
+
+class BundleError(RuntimeError):
+    """A bundle directory that is incomplete, altered or from an incompatible version."""
+
+
+class ControllerModule(nn.Module):
+    """Measured pose, velocity, world goal and previous command -> clamped thruster command."""
+
+    def __init__(self, policy: nn.Module):
+        super().__init__()
+        self.policy = policy
+
+    def forward(self, pose: Tensor, velocity: Tensor, goal: Tensor, prev_command: Tensor) -> Tensor:
+        pose, velocity, goal, prev = pose.float(), velocity.float(), goal.float(), prev_command.float()
+        dx, dy = goal[..., 0] - pose[..., 0], goal[..., 1] - pose[..., 1]
+        c, s = torch.cos(pose[..., 2]), torch.sin(pose[..., 2])
+        bx, by = c * dx + s * dy, -s * dx + c * dy
+        d = torch.hypot(bx, by)
+        beta = torch.atan2(by, bx)
+        obs = torch.stack((prev[..., 0], prev[..., 1], velocity[..., 0], velocity[..., 1], velocity[..., 2],
+                           torch.cos(beta), torch.sin(beta), d), -1)  # fmt: skip
+        ok = torch.isfinite(obs).all(-1, keepdim=True)
+        out = self.policy(torch.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)).clamp(-1.0, 1.0)
+        return torch.where(ok, out, torch.zeros_like(out))
+
+
+class PerceptionModule(nn.Module):
+    """Glare suppression of a raw mosaic, and pixels -> body-frame water points with attitude."""
+
+    def __init__(self, camera: CameraModel):
+        super().__init__()
+        f64 = torch.float64
+        self.register_buffer("K", torch.tensor([camera.fx, camera.fy, camera.cx, camera.cy], dtype=f64))
+        self.register_buffer("dist", torch.tensor(camera.dist, dtype=f64))
+        self.register_buffer("R", torch.tensor(camera.R, dtype=f64))
+        self.register_buffer("C", torch.tensor(camera.center, dtype=f64))
+        self.width, self.height, self.iters = int(camera.width), int(camera.height), int(camera.newton_iterations)
+        # bilinear RGGB demosaic kernels (the standard ones: OpenCV's interior)
+        k_g = torch.tensor([[0.0, 0.25, 0.0], [0.25, 1.0, 0.25], [0.0, 0.25, 0.0]])
+        k_rb = torch.tensor([[0.25, 0.5, 0.25], [0.5, 1.0, 0.5], [0.25, 0.5, 0.25]])
+        self.register_buffer("k_g", k_g.view(1, 1, 3, 3))
+        self.register_buffer("k_rb", k_rb.view(1, 1, 3, 3))
+
+    @torch.jit.export
+    def glare_suppressed(self, raw: Tensor) -> Tensor:
+        """I_min [H, W, 3] (BGR, float in the raw's grey levels, clipped to >= 0) of a raw mosaic."""
+        x = raw.float()
+        i90, i45, i135, i0 = x[0::2, 0::2], x[0::2, 1::2], x[1::2, 0::2], x[1::2, 1::2]
+        s0 = 0.5 * (i0 + i45 + i90 + i135)
+        lin = torch.hypot(i0 - i90, i45 - i135)
+        m = (0.5 * (s0 - lin)).clamp(min=0.0)  # I_min mosaic (RGGB), half resolution
+        h, w = m.shape[0], m.shape[1]
+        yy = torch.arange(h, device=m.device).view(h, 1) % 2
+        xx = torch.arange(w, device=m.device).view(1, w) % 2
+        r_mask = ((yy == 0) & (xx == 0)).to(m.dtype)
+        b_mask = ((yy == 1) & (xx == 1)).to(m.dtype)
+        g_mask = 1.0 - r_mask - b_mask
+        mm = m.view(1, 1, h, w)
+        g = F.conv2d(F.pad(mm * g_mask, (1, 1, 1, 1), mode="reflect"), self.k_g)
+        r = F.conv2d(F.pad(mm * r_mask, (1, 1, 1, 1), mode="reflect"), self.k_rb)
+        b = F.conv2d(F.pad(mm * b_mask, (1, 1, 1, 1), mode="reflect"), self.k_rb)
+        return torch.stack((b[0, 0], g[0, 0], r[0, 0]), -1)
+
+    def forward(self, pixels: Tensor, roll: float, pitch: float) -> tuple[Tensor, Tensor]:
+        """Pixels [N, 2] of an image taken at hull roll/pitch [rad] -> level-frame water points."""
+        px = pixels.to(torch.float64)
+        fx, fy, cx, cy = self.K[0], self.K[1], self.K[2], self.K[3]
+        k1, k2, p1, p2, k3 = self.dist[0], self.dist[1], self.dist[2], self.dist[3], self.dist[4]
+        tx, ty = (px[:, 0] - cx) / fx, (px[:, 1] - cy) / fy
+        x, y = tx.clone(), ty.clone()
+        for _ in range(self.iters):
+            r2 = x * x + y * y
+            radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+            drad = k1 + r2 * (2 * k2 + 3 * k3 * r2)
+            ex = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x) - tx
+            ey = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y - ty
+            jxx = radial + 2 * x * x * drad + 2 * p1 * y + 6 * p2 * x
+            jxy = 2 * x * y * drad + 2 * p1 * x + 2 * p2 * y
+            jyy = radial + 2 * y * y * drad + 6 * p1 * y + 2 * p2 * x
+            det = jxx * jyy - jxy * jxy
+            x = x - (jyy * ex - jxy * ey) / det
+            y = y - (-jxy * ex + jxx * ey) / det
+        ray_c = torch.stack((x, y, torch.ones_like(x)), -1)
+        cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+        # hull -> level: R_a = Ry(pitch) Rx(roll); the camera seen from the level frame: R R_a^T
+        r_a = torch.tensor([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]], dtype=torch.float64,
+                           device=px.device)  # fmt: skip
+        ray = ray_c @ self.R @ r_a.T  # (R_a R^T ray_c)^T
+        c = r_a @ self.C
+        inside = (px[:, 0] >= 0) & (px[:, 0] < self.width) & (px[:, 1] >= 0) & (px[:, 1] < self.height)
+        valid = (ray[:, 2] < -1e-12) & inside & torch.isfinite(px).all(-1)
+        lam = -c[2] / torch.where(valid, ray[:, 2], -torch.ones_like(ray[:, 2]))
+        xy = c[:2] + lam.unsqueeze(-1) * ray[:, :2]
+        return torch.where(valid.unsqueeze(-1), xy, torch.full_like(xy, float("nan"))), valid
+
+
+class ArbiterModule(nn.Module):
+    """The paper's mu (as :class:`asvrl.integration.NearestEligibleArbiter`) on padded tensors.
+
+    ``forward(t, pose [3], det_xy [N, 2], det_stamp [N], det_valid [N], mem_xy [M, 2],
+    mem_stamp [M], mem_valid [M], tour [2] = (k, lap)) -> (goal [2], source, mem_xy, mem_stamp,
+    mem_valid, tour)``; ``source`` is 0 (waypoint), 1 (detection) or 2 (done: goal NaN).
+    :meth:`initial_state` gives the empty memory. The memory holds at most ``capacity``
+    detections (the newest are kept when it overflows).
+    """
+
+    def __init__(self, waypoints, tau_max: float = 5.0, r_z: float = 0.3, r_w: float = 1.5, r_d: float = 5.0,
+                 laps: int = 1, loop: bool = False, capacity: int = 64):  # fmt: skip
+        super().__init__()
+        w = torch.as_tensor(np.asarray(waypoints, dtype=np.float64)).reshape(-1, 2)
+        if w.shape[0] == 0 or not bool(torch.isfinite(w).all()):
+            raise ValueError("ArbiterModule: needs finite waypoints")
+        self.register_buffer("waypoints", w)
+        self.tau_max, self.r_z, self.r_w, self.r_d = float(tau_max), float(r_z), float(r_w), float(r_d)
+        self.laps, self.loop, self.capacity = int(laps), bool(loop), int(capacity)
+
+    @torch.jit.export
+    def initial_state(self) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        m = self.capacity
+        return (torch.zeros(m, 2, dtype=torch.float64), torch.zeros(m, dtype=torch.float64),
+                torch.zeros(m, dtype=torch.bool), torch.zeros(2, dtype=torch.long))  # fmt: skip
+
+    def forward(self, t: float, pose: Tensor, det_xy: Tensor, det_stamp: Tensor, det_valid: Tensor, mem_xy: Tensor,
+                mem_stamp: Tensor, mem_valid: Tensor, tour: Tensor):  # fmt: skip
+        p = pose.to(torch.float64)[:2]
+        xy = torch.cat((mem_xy, det_xy.to(torch.float64)), 0)
+        st = torch.cat((mem_stamp, det_stamp.to(torch.float64)), 0)
+        ok = torch.cat((mem_valid, det_valid & torch.isfinite(det_xy).all(-1) & torch.isfinite(det_stamp)), 0)
+        ok = ok & (t - st <= self.tau_max + 1e-9)
+        ok = ok & ~(torch.hypot(xy[:, 0] - p[0], xy[:, 1] - p[1]) <= self.r_z)
+        k, lap = int(tour[0]), int(tour[1])
+        n_wp = self.waypoints.shape[0]
+        if k < n_wp and float(torch.hypot(self.waypoints[k, 0] - p[0], self.waypoints[k, 1] - p[1])) <= self.r_w:
+            k += 1
+            if k >= n_wp and (self.loop or lap + 1 < self.laps):
+                k, lap = 0, lap + 1
+        w = self.waypoints[min(k, n_wp - 1)]
+        elig = ok & (torch.hypot(xy[:, 0] - w[0], xy[:, 1] - w[1]) <= self.r_d)
+        # compact the memory: the valid entries, the newest last (at most ``capacity``)
+        key = torch.where(ok, st, torch.full_like(st, -1.0e300))
+        order = torch.argsort(key, stable=True)[-self.capacity :]
+        new_xy, new_st, new_ok = xy[order], st[order], ok[order]
+        if bool(elig.any()):
+            dist = torch.where(elig, torch.hypot(xy[:, 0] - p[0], xy[:, 1] - p[1]), torch.full_like(st, float("inf")))
+            i = int(torch.argmin(dist))
+            goal, source = xy[i].clone(), 1  # SOURCE_DETECTION
+        elif k >= n_wp:
+            goal, source = torch.full((2,), float("nan"), dtype=torch.float64), 2  # SOURCE_DONE
+        else:
+            goal, source = w.clone(), 0  # SOURCE_WAYPOINT
+        return goal, source, new_xy, new_st, new_ok, torch.tensor([k, lap], dtype=torch.long)
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _policy_module(policy) -> nn.Module:
+    """A policy.pt path, a loaded ScriptModule, a checkpoint.pt or an actor -> a scriptable module."""
+    from asvrl.deploy.export import DeployedPolicy, mean_network_from_spec
+
+    if isinstance(policy, torch.jit.ScriptModule):
+        return policy
+    if isinstance(policy, (str, Path)):
+        path = Path(policy)
+        if not path.is_file():
+            raise FileNotFoundError(f"policy not found: {path}")
+        try:
+            return torch.jit.load(str(path))
+        except RuntimeError:
+            from asvrl.checkpoint import load_checkpoint
+
+            ck = load_checkpoint(path)
+            if "actor_spec" not in ck:
+                raise ValueError(f"{path} is neither a TorchScript policy nor a training checkpoint") from None
+            return DeployedPolicy(mean_network_from_spec(ck["actor_spec"], ck["actor"])).eval()
+    if hasattr(policy, "mean_network"):
+        return DeployedPolicy(policy.mean_network().cpu().float()).eval()
+    if isinstance(policy, nn.Module):
+        return policy
+    raise TypeError(f"cannot bundle a {type(policy).__name__} as the policy")
+
+
+def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None, arbiter=None, waypoints=None,
+                  laps: int = 1, training_config: dict[str, Any] | None = None, capacity: int = 64) -> Path:  # fmt: skip
+    """Writes ``controller.pt``, ``perception.pt``, ``arbiter.pt`` and ``manifest.yaml``.
+
+    Args:
+        policy: a ``policy.pt`` / ``checkpoint.pt`` path, a loaded TorchScript policy or an actor.
+        out_dir: the bundle directory (created).
+        camera: the calibrated camera (default: the authors' calibration).
+        arbiter: a :class:`~asvrl.integration.NearestEligibleArbiter` whose parameters are baked in
+            (default: the paper's defaults).
+        waypoints: the coverage tour ``[K, 2]`` (required: the arbiter needs it).
+        laps: rounds of the tour. training_config: recorded in the manifest (e.g. the run's
+            ``config.yaml`` as a dict). capacity: the arbiter's detection memory size.
+    """
+    import asvrl
+    from asvrl.integration import NearestEligibleArbiter
+
+    if waypoints is None:
+        raise ValueError("export_bundle: give the coverage waypoints (e.g. asvrl.integration.lawnmower(...))")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    cam = camera if camera is not None else CameraModel()
+    arb = arbiter if arbiter is not None else NearestEligibleArbiter()
+    params = arb.params()
+    modules = {
+        "controller.pt": ControllerModule(_policy_module(policy)).eval(),
+        "perception.pt": PerceptionModule(cam).eval(),
+        "arbiter.pt": ArbiterModule(waypoints, params["tau_max"], params["r_z"], params["r_w"], params["r_d"], laps,
+                                    params["loop"], capacity).eval(),  # fmt: skip
+    }
+    for name, mod in modules.items():
+        torch.jit.script(mod).save(str(out / name))
+    manifest = {
+        "format": 1,
+        "asvrl_version": asvrl.__version__ if hasattr(asvrl, "__version__") else "unknown",
+        "torch_version": str(torch.__version__),
+        "training_config": training_config or {},
+        "calibration": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "dist": list(cam.dist),
+                        "rvec": list(cam.rvec), "tvec": list(cam.tvec), "width": cam.width, "height": cam.height},
+        "arbiter": {**params, "laps": int(laps), "capacity": int(capacity),
+                    "waypoints": np.asarray(waypoints, dtype=float).reshape(-1, 2).tolist()},
+        "files": {name: _sha256(out / name) for name in modules},
+    }  # fmt: skip
+    atomic_write_text(out / "manifest.yaml", yaml.safe_dump(manifest, sort_keys=False))
+    return out
+
+
+def load_bundle(bundle_dir: str | Path, map_location: str = "cpu") -> tuple[dict[str, torch.jit.ScriptModule], dict]:
+    """Loads and verifies a bundle: ``({"controller": .., "perception": .., "arbiter": ..}, manifest)``.
+
+    Raises :class:`BundleError` for a missing file, a checksum mismatch or an unknown format;
+    the manifest is read with ``yaml.safe_load``."""
+    d = Path(bundle_dir)
+    mpath = d / "manifest.yaml"
+    if not mpath.is_file():
+        raise BundleError(f"{d}: no manifest.yaml (not a bundle directory)")
+    manifest = yaml.safe_load(mpath.read_text())
+    if not isinstance(manifest, dict) or manifest.get("format") != 1:
+        raise BundleError(f"{mpath}: unknown bundle format {manifest.get('format') if isinstance(manifest, dict) else None!r}")
+    mods = {}
+    for name in BUNDLE_FILES:
+        p = d / name
+        if not p.is_file():
+            raise BundleError(f"{d}: {name} is missing")
+        want = manifest.get("files", {}).get(name)
+        got = _sha256(p)
+        if want != got:
+            raise BundleError(f"{p}: SHA-256 {got[:12]}... does not match the manifest ({str(want)[:12]}...)")
+        mods[name[:-3]] = torch.jit.load(str(p), map_location=map_location)
+    return mods, manifest
