@@ -14,7 +14,7 @@
 * ``arbiter.pt``: the paper's goal selection mu over fixed-size padded tensors (see
   :class:`ArbiterModule`), its memory as explicit state tensors in and out.
 * ``manifest.yaml``: asvrl and torch versions, the training config, the calibration, the arbiter
-  parameters and the waypoints, and the SHA-256 of every file; :func:`load_bundle` checks them.
+  parameters, and the SHA-256 of every file; :func:`load_bundle` checks them.
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ import math
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 import torch.nn.functional as F
 import yaml
@@ -139,21 +138,19 @@ class ArbiterModule(nn.Module):
     """The paper's mu (as :class:`asvrl.integration.NearestEligibleArbiter`) on padded tensors.
 
     ``forward(t, pose [3], det_xy [N, 2], det_stamp [N], det_valid [N], mem_xy [M, 2],
-    mem_stamp [M], mem_valid [M], tour [2] = (k, lap)) -> (goal [2], source, mem_xy, mem_stamp,
-    mem_valid, tour)``; ``source`` is 0 (waypoint), 1 (detection) or 2 (done: goal NaN).
-    :meth:`initial_state` gives the empty memory. The memory holds at most ``capacity``
-    detections (the newest are kept when it overflows).
+    mem_stamp [M], mem_valid [M], tour [2] = (k, lap), waypoints [K, 2], laps) -> (goal [2],
+    source, mem_xy, mem_stamp, mem_valid, tour)``; ``source`` is 0 (waypoint), 1 (detection) or 2
+    (done: goal NaN). The waypoints are an input (the mission plan is data, not compiled in).
+    :meth:`initial_state` gives the empty memory, which holds at most ``capacity`` detections
+    (the newest are kept when it overflows). Invalid (padded) detection rows are ignored whatever
+    they hold.
     """
 
-    def __init__(self, waypoints, tau_max: float = 5.0, r_z: float = 0.3, r_w: float = 1.5, r_d: float = 5.0,
-                 laps: int = 1, loop: bool = False, capacity: int = 64):  # fmt: skip
+    def __init__(self, tau_max: float = 5.0, r_z: float = 0.3, r_w: float = 1.5, r_d: float = 5.0, loop: bool = False,
+                 capacity: int = 64):  # fmt: skip
         super().__init__()
-        w = torch.as_tensor(np.asarray(waypoints, dtype=np.float64)).reshape(-1, 2)
-        if w.shape[0] == 0 or not bool(torch.isfinite(w).all()):
-            raise ValueError("ArbiterModule: needs finite waypoints")
-        self.register_buffer("waypoints", w)
         self.tau_max, self.r_z, self.r_w, self.r_d = float(tau_max), float(r_z), float(r_w), float(r_d)
-        self.laps, self.loop, self.capacity = int(laps), bool(loop), int(capacity)
+        self.loop, self.capacity = bool(loop), int(capacity)
 
     @torch.jit.export
     def initial_state(self) -> tuple[Tensor, Tensor, Tensor, Tensor]:
@@ -162,25 +159,29 @@ class ArbiterModule(nn.Module):
                 torch.zeros(m, dtype=torch.bool), torch.zeros(2, dtype=torch.long))  # fmt: skip
 
     def forward(self, t: float, pose: Tensor, det_xy: Tensor, det_stamp: Tensor, det_valid: Tensor, mem_xy: Tensor,
-                mem_stamp: Tensor, mem_valid: Tensor, tour: Tensor):  # fmt: skip
+                mem_stamp: Tensor, mem_valid: Tensor, tour: Tensor, waypoints: Tensor, laps: int = 1):  # fmt: skip
         p = pose.to(torch.float64)[:2]
-        xy = torch.cat((mem_xy, det_xy.to(torch.float64)), 0)
-        st = torch.cat((mem_stamp, det_stamp.to(torch.float64)), 0)
-        ok = torch.cat((mem_valid, det_valid & torch.isfinite(det_xy).all(-1) & torch.isfinite(det_stamp)), 0)
+        wps = waypoints.to(torch.float64)
+        det_ok = det_valid & torch.isfinite(det_xy).all(-1) & torch.isfinite(det_stamp)
+        xy = torch.cat((mem_xy, torch.where(det_ok.unsqueeze(-1), det_xy.to(torch.float64), 0.0)), 0)
+        st = torch.cat((mem_stamp, torch.where(det_ok, det_stamp.to(torch.float64), 0.0)), 0)
+        ok = torch.cat((mem_valid, det_ok), 0)
         ok = ok & (t - st <= self.tau_max + 1e-9)
         ok = ok & ~(torch.hypot(xy[:, 0] - p[0], xy[:, 1] - p[1]) <= self.r_z)
         k, lap = int(tour[0]), int(tour[1])
-        n_wp = self.waypoints.shape[0]
-        if k < n_wp and float(torch.hypot(self.waypoints[k, 0] - p[0], self.waypoints[k, 1] - p[1])) <= self.r_w:
+        n_wp = wps.shape[0]
+        if k < n_wp and float(torch.hypot(wps[k, 0] - p[0], wps[k, 1] - p[1])) <= self.r_w:
             k += 1
-            if k >= n_wp and (self.loop or lap + 1 < self.laps):
+            if k >= n_wp and (self.loop or lap + 1 < laps):
                 k, lap = 0, lap + 1
-        w = self.waypoints[min(k, n_wp - 1)]
-        elig = ok & (torch.hypot(xy[:, 0] - w[0], xy[:, 1] - w[1]) <= self.r_d)
-        # compact the memory: the valid entries, the newest last (at most ``capacity``)
         key = torch.where(ok, st, torch.full_like(st, -1.0e300))
         order = torch.argsort(key, stable=True)[-self.capacity :]
         new_xy, new_st, new_ok = xy[order], st[order], ok[order]
+        tour_out = torch.tensor([k, lap], dtype=torch.long)
+        if n_wp == 0:
+            return torch.full((2,), float("nan"), dtype=torch.float64), 2, new_xy, new_st, new_ok, tour_out
+        w = wps[min(k, n_wp - 1)]
+        elig = ok & (torch.hypot(xy[:, 0] - w[0], xy[:, 1] - w[1]) <= self.r_d)
         if bool(elig.any()):
             dist = torch.where(elig, torch.hypot(xy[:, 0] - p[0], xy[:, 1] - p[1]), torch.full_like(st, float("inf")))
             i = int(torch.argmin(dist))
@@ -189,7 +190,7 @@ class ArbiterModule(nn.Module):
             goal, source = torch.full((2,), float("nan"), dtype=torch.float64), 2  # SOURCE_DONE
         else:
             goal, source = w.clone(), 0  # SOURCE_WAYPOINT
-        return goal, source, new_xy, new_st, new_ok, torch.tensor([k, lap], dtype=torch.long)
+        return goal, source, new_xy, new_st, new_ok, tour_out
 
 
 def _sha256(path: Path) -> str:
@@ -226,8 +227,8 @@ def _policy_module(policy) -> nn.Module:
     raise TypeError(f"cannot bundle a {type(policy).__name__} as the policy")
 
 
-def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None, arbiter=None, waypoints=None,
-                  laps: int = 1, training_config: dict[str, Any] | None = None, capacity: int = 64) -> Path:  # fmt: skip
+def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None, arbiter=None,
+                  training_config: dict[str, Any] | None = None, capacity: int = 64) -> Path:  # fmt: skip
     """Writes ``controller.pt``, ``perception.pt``, ``arbiter.pt`` and ``manifest.yaml``.
 
     Args:
@@ -236,15 +237,12 @@ def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None
         camera: the calibrated camera (default: the authors' calibration).
         arbiter: a :class:`~asvrl.integration.NearestEligibleArbiter` whose parameters are baked in
             (default: the paper's defaults).
-        waypoints: the coverage tour ``[K, 2]`` (required: the arbiter needs it).
-        laps: rounds of the tour. training_config: recorded in the manifest (e.g. the run's
-            ``config.yaml`` as a dict). capacity: the arbiter's detection memory size.
+        training_config: recorded in the manifest (e.g. the run's ``config.yaml`` as a dict).
+        capacity: the arbiter's detection memory size.
     """
     import asvrl
     from asvrl.integration import NearestEligibleArbiter
 
-    if waypoints is None:
-        raise ValueError("export_bundle: give the coverage waypoints (e.g. asvrl.integration.lawnmower(...))")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cam = camera if camera is not None else CameraModel()
@@ -253,8 +251,8 @@ def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None
     modules = {
         "controller.pt": ControllerModule(_policy_module(policy)).eval(),
         "perception.pt": PerceptionModule(cam).eval(),
-        "arbiter.pt": ArbiterModule(waypoints, params["tau_max"], params["r_z"], params["r_w"], params["r_d"], laps,
-                                    params["loop"], capacity).eval(),  # fmt: skip
+        "arbiter.pt": ArbiterModule(params["tau_max"], params["r_z"], params["r_w"], params["r_d"], params["loop"],
+                                    capacity).eval(),  # fmt: skip
     }
     for name, mod in modules.items():
         torch.jit.script(mod).save(str(out / name))
@@ -265,8 +263,7 @@ def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None
         "training_config": training_config or {},
         "calibration": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "dist": list(cam.dist),
                         "rvec": list(cam.rvec), "tvec": list(cam.tvec), "width": cam.width, "height": cam.height},
-        "arbiter": {**params, "laps": int(laps), "capacity": int(capacity),
-                    "waypoints": np.asarray(waypoints, dtype=float).reshape(-1, 2).tolist()},
+        "arbiter": {**params, "capacity": int(capacity)},
         "files": {name: _sha256(out / name) for name in modules},
     }  # fmt: skip
     atomic_write_text(out / "manifest.yaml", yaml.safe_dump(manifest, sort_keys=False))

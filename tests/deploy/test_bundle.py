@@ -23,8 +23,7 @@ WPS = lawnmower(5.0, 10.0)
 def bundle(tmp_path_factory):
     torch.manual_seed(0)
     policy = DeployedPolicy(mlp([8, 32, 32, 2], "ELU")).eval()
-    d = export_bundle(torch.jit.script(policy), tmp_path_factory.mktemp("b") / "bundle", waypoints=WPS,
-                      training_config={"seed": 0})  # fmt: skip
+    d = export_bundle(torch.jit.script(policy), tmp_path_factory.mktemp("b") / "bundle", training_config={"seed": 0})
     mods, manifest = load_bundle(d)
     return d, mods, manifest, policy
 
@@ -106,7 +105,7 @@ def test_arbiter_matches_nearest_eligible_on_random_sequences(bundle):
             pad_st = np.concatenate([np.full(n, t - 0.1), [np.nan, 0.0, 1e9]])
             pad_ok = np.concatenate([np.ones(n, bool), np.zeros(3, bool)])
             goal, src, *mem, tour = arb_t(t, torch.tensor([*pos, 0.0]), torch.tensor(pad_xy), torch.tensor(pad_st),
-                                          torch.tensor(pad_ok), *mem, tour)  # fmt: skip
+                                          torch.tensor(pad_ok), *mem, tour, torch.tensor(WPS), 1)  # fmt: skip
             want_src = {"waypoint": 0, "detection": 1, "done": 2}[g.source]
             assert src == want_src, (trial, step)
             if g.goal is None:
@@ -120,7 +119,7 @@ def test_arbiter_matches_nearest_eligible_on_random_sequences(bundle):
 def test_manifest_records_and_checks_everything(bundle, tmp_path):
     d, _, manifest, _ = bundle
     assert manifest["torch_version"] == str(torch.__version__) and manifest["training_config"] == {"seed": 0}
-    assert manifest["arbiter"]["r_w"] == 1.5 and len(manifest["arbiter"]["waypoints"]) == 6
+    assert manifest["arbiter"]["r_w"] == 1.5 and manifest["arbiter"]["capacity"] == 64
     assert manifest["calibration"]["fx"] == pytest.approx(870.83)
     import shutil
 
@@ -146,7 +145,7 @@ def test_every_file_loads_in_a_process_without_asvrl(bundle):
         "u = c(torch.zeros(1, 3), torch.zeros(1, 3), torch.tensor([[4.0, 1.0]]), torch.zeros(1, 2))\n"
         "xy, ok = p(torch.tensor([[600.0, 500.0]]), 0.0, 0.0)\n"
         "img = p.glare_suppressed(torch.zeros(64, 64, dtype=torch.uint8))\n"
-        "s = a.initial_state(); g = a(0.0, torch.zeros(3), torch.zeros(0, 2), torch.zeros(0), torch.zeros(0, dtype=torch.bool), *s)\n"
+        "s = a.initial_state(); g = a(0.0, torch.zeros(3), torch.zeros(0, 2), torch.zeros(0), torch.zeros(0, dtype=torch.bool), *s, torch.tensor([[5.0, 0.0]]), 1)\n"
         "assert not [m for m in sys.modules if m.startswith('asvrl')]\n"
         "print(float(u.abs().max()), bool(ok[0]), tuple(img.shape), int(g[1]))\n"
     )  # fmt: skip

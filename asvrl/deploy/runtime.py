@@ -1,0 +1,295 @@
+"""The onboard runtime: timestamped poses and detections in, thruster commands out, safely.
+
+:class:`OnboardController` runs the bundle (:func:`asvrl.deploy.export_bundle`): it keeps a pose
+history so that each detection is placed in the world with the pose *at its image time* (latency
+compensation: roll and pitch at that time go into the back-projection too), runs the arbiter and
+the controller at each :meth:`~OnboardController.tick`, and applies the onboard safety rules:
+
+* a pose older than ``pose_timeout`` (1 s), or newer than the clock by as much (a frozen or skewed
+  clock), gives zero thrust;
+* non-finite or malformed input is rejected with a logged reason (``rejections``), as are
+  out-of-order poses and detections for which no pose at the image time is known;
+* commands are always finite and within [-1, 1];
+* a goal not reached within ``goal_timeout`` is dropped: a detection goal is forgotten and its
+  spot ignored for that long, a waypoint is skipped;
+* the tour position is saved to ``state_path`` (atomically) so that a restarted runtime resumes
+  the mission where it was.
+
+It knows no transport and no clock of its own: the clock is injected (``clock()`` -> seconds on
+the same time base as the message stamps). :class:`Heartbeat` re-sends the latest command on a
+thread so that the stream is never silent for longer than its period, whatever the tick does (the
+Kingfisher's MCU stops the thrusters after 0.1 s without a command); a command older than
+``stale_s`` is replaced by zero.
+"""
+
+from __future__ import annotations
+
+import bisect
+import json
+import logging
+import math
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from asvrl.deploy.bundle import SOURCE_DETECTION, SOURCE_DONE, load_bundle
+
+__all__ = ["OnboardController", "Heartbeat"]
+
+LOG = logging.getLogger("asvrl.runtime")
+
+
+class OnboardController:
+    """The boat's control loop around a bundle.
+
+    Args:
+        bundle: a bundle directory, or ``(modules, manifest)`` from :func:`load_bundle`.
+        waypoints: the coverage tour ``[K, 2]`` (world). laps: rounds of it.
+        clock: ``() -> float`` seconds, on the stamps' time base (default ``time.monotonic``).
+        pose_timeout: the latest pose must be at most this old (and not this far ahead) [s].
+        goal_timeout: a goal pursued this long without being reached is dropped [s].
+        max_detections: detections per arbitration cycle (the arbiter's padded input size).
+        history_s: pose history kept for latency compensation [s].
+        state_path: where the tour position is saved and resumed from (``None``: not saved).
+    """
+
+    def __init__(self, bundle, waypoints, laps: int = 1, clock: Callable[[], float] = time.monotonic,
+                 pose_timeout: float = 1.0, goal_timeout: float = 60.0, max_detections: int = 16,
+                 history_s: float = 5.0, state_path: str | Path | None = None):  # fmt: skip
+        mods, manifest = load_bundle(bundle) if isinstance(bundle, (str, Path)) else bundle
+        self.controller, self.perception, self.arbiter = mods["controller"], mods["perception"], mods["arbiter"]
+        self.manifest = manifest
+        w = np.asarray(waypoints, dtype=np.float64).reshape(-1, 2)
+        if not np.all(np.isfinite(w)):
+            raise ValueError("OnboardController: waypoints must be finite")
+        self.waypoints, self.laps = torch.tensor(w), int(laps)
+        self.clock, self.pose_timeout, self.goal_timeout = clock, float(pose_timeout), float(goal_timeout)
+        self.max_detections, self.history_s = int(max_detections), float(history_s)
+        self.state_path = Path(state_path) if state_path is not None else None
+        self._t: list[float] = []
+        self._pose: list[np.ndarray] = []  # (x, y, psi, u, v, r, roll, pitch)
+        mem = self.arbiter.initial_state()
+        self._mem, self._tour = tuple(mem[:3]), mem[3]
+        self._pending: list[tuple[float, np.ndarray]] = []  # world detections (stamp, xy)
+        self._banned: list[tuple[np.ndarray, float]] = []  # (xy, until): goals dropped on timeout
+        self.prev = np.zeros(2)
+        self.command = np.zeros(2)
+        self.goal, self.source = None, None
+        self._goal_since: float | None = None
+        self._goal_key = None
+        self.rejections: list[tuple[float, str]] = []
+        self.mission_done = False
+        self.ticks = 0
+        if self.state_path is not None and self.state_path.is_file():
+            s = json.loads(self.state_path.read_text())
+            self._tour = torch.tensor([int(s["k"]), int(s["lap"])], dtype=torch.long)
+            LOG.info("resumed the tour at waypoint %d, lap %d", s["k"], s["lap"])
+
+    # ------------------------------------------------------------------ inputs
+    def _reject(self, why: str) -> bool:
+        now = self._now()
+        self.rejections.append((now, why))
+        LOG.warning("rejected: %s", why)
+        return False
+
+    def _now(self) -> float:
+        try:
+            return float(self.clock())
+        except Exception:  # a broken clock is a fault like any other
+            return math.nan
+
+    def on_pose(self, stamp: float, pose, velocity, attitude=(0.0, 0.0)) -> bool:
+        """A localization sample: pose (x, y, psi), body velocity (u, v, r), (roll, pitch)."""
+        try:
+            v = np.concatenate([np.asarray(pose, float).reshape(3), np.asarray(velocity, float).reshape(3),
+                                np.asarray(attitude, float).reshape(2)])  # fmt: skip
+            stamp = float(stamp)
+        except (TypeError, ValueError) as e:
+            return self._reject(f"malformed pose: {e}")
+        if not (math.isfinite(stamp) and np.all(np.isfinite(v))):
+            return self._reject(f"non-finite pose at stamp {stamp}")
+        if self._t and stamp <= self._t[-1]:
+            return self._reject(f"pose stamp {stamp:.3f} not after the last ({self._t[-1]:.3f})")
+        self._t.append(stamp)
+        self._pose.append(v)
+        while self._t and self._t[-1] - self._t[0] > self.history_s:
+            self._t.pop(0)
+            self._pose.pop(0)
+        return True
+
+    def pose_at(self, t: float) -> np.ndarray | None:
+        """The pose history interpolated at ``t`` (angles the short way), ``None`` outside it."""
+        ts = self._t
+        if not ts or t < ts[0] - 1e-9 or t > ts[-1] + 1e-9:
+            return None
+        i = bisect.bisect_left(ts, t)
+        if i >= len(ts):
+            return self._pose[-1].copy()
+        if i == 0 or abs(ts[i] - t) < 1e-12:
+            return self._pose[i].copy()
+        w = (t - ts[i - 1]) / (ts[i] - ts[i - 1])
+        a, b = self._pose[i - 1], self._pose[i]
+        d = b - a
+        for j in (2, 6, 7):
+            d[j] = math.atan2(math.sin(d[j]), math.cos(d[j]))
+        return a + w * d
+
+    def on_detections(self, stamp: float, pixels) -> bool:
+        """Pixel detections [N, 2] of the image taken at ``stamp`` (may arrive late or out of order)."""
+        try:
+            px = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
+            stamp = float(stamp)
+        except (TypeError, ValueError) as e:
+            return self._reject(f"malformed detections: {e}")
+        if not (math.isfinite(stamp) and np.all(np.isfinite(px))):
+            return self._reject(f"non-finite detections at stamp {stamp}")
+        if not len(px):
+            return True
+        p = self.pose_at(stamp)
+        if p is None:
+            span = (self._t[0], self._t[-1]) if self._t else None
+            return self._reject(f"no pose at the image time {stamp:.3f} (history {span})")
+        xy, ok = self.perception(torch.from_numpy(px), float(p[6]), float(p[7]))
+        xy, ok = xy.numpy(), ok.numpy()
+        c, s = math.cos(p[2]), math.sin(p[2])
+        for (bx, by), valid in zip(xy, ok):
+            if valid:
+                self._pending.append((stamp, np.array([p[0] + c * bx - s * by, p[1] + s * bx + c * by])))
+        return True
+
+    # ------------------------------------------------------------------ the loop
+    def _zero(self, why: str | None = None) -> np.ndarray:
+        if why is not None and (not self.rejections or self.rejections[-1][1] != why):
+            self.rejections.append((self._now(), why))
+            LOG.warning("zero thrust: %s", why)
+        self.command = np.zeros(2)
+        self.prev = np.zeros(2)
+        return self.command.copy()
+
+    def _save_state(self) -> None:
+        if self.state_path is None:
+            return
+        tmp = self.state_path.with_suffix(".tmp")
+        tmp.write_text(json.dumps({"k": int(self._tour[0]), "lap": int(self._tour[1])}))
+        tmp.replace(self.state_path)
+
+    def _arbitrate(self, now: float, pose: np.ndarray) -> tuple[torch.Tensor, int]:
+        self._banned = [(b, until) for b, until in self._banned if until > now]
+        dets = [(st, xy) for st, xy in self._pending if not any(np.hypot(*(xy - b)) < 1.0 for b, _ in self._banned)]
+        self._pending = []
+        if len(dets) > self.max_detections:
+            LOG.warning("%d detections in one cycle: the newest %d kept", len(dets), self.max_detections)
+            dets = sorted(dets, key=lambda d: d[0])[-self.max_detections :]
+        n = self.max_detections
+        det_xy, det_st, det_ok = torch.zeros(n, 2, dtype=torch.float64), torch.zeros(n, dtype=torch.float64), torch.zeros(n, dtype=torch.bool)
+        for i, (st, xy) in enumerate(dets):
+            det_xy[i], det_st[i], det_ok[i] = torch.from_numpy(xy), st, True
+        before = self._tour.clone()
+        goal, source, m_xy, m_st, m_ok, self._tour = self.arbiter(now, torch.from_numpy(pose[:3].copy()), det_xy, det_st,
+                                                                  det_ok, *self._mem, self._tour, self.waypoints,
+                                                                  self.laps)  # fmt: skip
+        self._mem = (m_xy, m_st, m_ok)
+        if not torch.equal(before, self._tour):
+            self._save_state()
+        return goal, int(source)
+
+    def _check_goal_timeout(self, now: float, goal: torch.Tensor, source: int) -> bool:
+        """True when the goal timed out (and was dropped)."""
+        key = (source, int(self._tour[0]) if source != SOURCE_DETECTION else None)
+        same = (self._goal_key == key and self.goal is not None and goal is not None
+                and (source != SOURCE_DETECTION or float(torch.hypot(*(goal - torch.from_numpy(self.goal)))) < 1.0))  # fmt: skip
+        if not same:
+            self._goal_key, self._goal_since = key, now
+            return False
+        if now - self._goal_since <= self.goal_timeout:
+            return False
+        if source == SOURCE_DETECTION:
+            g = goal.numpy()
+            self._banned.append((g.copy(), now + self.goal_timeout))
+            m_xy, m_st, m_ok = self._mem
+            near = torch.hypot(m_xy[:, 0] - g[0], m_xy[:, 1] - g[1]) < 1.0
+            self._mem = (m_xy, m_st, m_ok & ~near)
+            LOG.warning("detection goal (%.1f, %.1f) not reached in %.0f s: dropped", g[0], g[1], self.goal_timeout)
+        else:
+            self._tour = self._tour.clone()
+            self._tour[0] += 1
+            self._save_state()
+            LOG.warning("waypoint not reached in %.0f s: skipped", self.goal_timeout)
+        self._goal_key = None
+        return True
+
+    def tick(self) -> np.ndarray:
+        """One control cycle (call it at 10 Hz): the command to send, always finite in [-1, 1]."""
+        self.ticks += 1
+        now = self._now()
+        if not math.isfinite(now):
+            return self._zero("the clock gives no finite time")
+        if not self._t:
+            return self._zero("no pose yet")
+        age = now - self._t[-1]
+        if age > self.pose_timeout:
+            return self._zero(f"pose {age:.2f} s old")
+        if age < -self.pose_timeout:
+            return self._zero(f"pose {-age:.2f} s ahead of the clock (frozen or skewed clock)")
+        pose = self._pose[-1]
+        goal, source = self._arbitrate(now, pose)
+        if source != SOURCE_DONE and self._check_goal_timeout(now, goal, source):
+            goal, source = self._arbitrate(now, pose)
+        self.source = source
+        if source == SOURCE_DONE:
+            self.mission_done, self.goal = True, None
+            return self._zero()
+        self.goal = goal.numpy().copy()
+        with torch.no_grad():
+            cmd = self.controller(torch.from_numpy(pose[None, 0:3].copy()), torch.from_numpy(pose[None, 3:6].copy()),
+                                  goal.view(1, 2), torch.from_numpy(self.prev.reshape(1, 2).copy()))  # fmt: skip
+        cmd = cmd.view(2).double().numpy()
+        if not np.all(np.isfinite(cmd)):
+            return self._zero("the controller gave a non-finite command")
+        self.command = np.clip(cmd, -1.0, 1.0)
+        self.prev = self.command.copy()
+        return self.command.copy()
+
+
+class Heartbeat:
+    """Sends the latest command every ``period`` seconds on a thread (proof of life).
+
+    ``send(command, seq)`` is the transport. :meth:`set` updates the command; if it has not been
+    updated for ``stale_s`` (the control loop stalled), zero is sent instead.
+    """
+
+    def __init__(self, send: Callable[[np.ndarray, int], None], period: float = 0.05, stale_s: float = 0.25,
+                 clock: Callable[[], float] = time.monotonic):  # fmt: skip
+        self.send, self.period, self.stale_s, self.clock = send, float(period), float(stale_s), clock
+        self._cmd, self._t = np.zeros(2), -math.inf
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self.seq = 0
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def set(self, command) -> None:
+        with self._lock:
+            self._cmd = np.clip(np.asarray(command, float).reshape(2), -1.0, 1.0)
+            self._t = time.monotonic()
+
+    def _run(self) -> None:
+        nxt = time.monotonic()
+        while not self._stop.is_set():
+            with self._lock:
+                cmd = self._cmd if time.monotonic() - self._t <= self.stale_s else np.zeros(2)
+            self.seq += 1
+            self.send(cmd, self.seq)
+            nxt += self.period
+            self._stop.wait(max(0.0, nxt - time.monotonic()))
+
+    def start(self) -> Heartbeat:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=1.0)
