@@ -41,6 +41,7 @@ from asvrl.deploy.bundle import SOURCE_DETECTION, SOURCE_DONE, load_bundle
 __all__ = ["OnboardController", "Heartbeat"]
 
 LOG = logging.getLogger("asvrl.runtime")
+LOG.addHandler(logging.NullHandler())  # a library: the application decides where warnings go
 
 
 class OnboardController:

@@ -251,8 +251,9 @@ class KingfisherTwin:
 
     # ---------------------------------------------------------------- reset
     def reset(self, pose=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0), command=(0.0, 0.0), seed: int | None = None,
-              settle: bool = True) -> None:  # fmt: skip
-        """Starts at planar ``pose`` (x, y, psi) and ``velocity`` (u, v, r), MCU output ``command``.
+              settle: bool = True, t: float = 0.0) -> None:  # fmt: skip
+        """Starts at planar ``pose`` (x, y, psi) and ``velocity`` (u, v, r), MCU output ``command``,
+        at time ``t`` (a later ``t`` keeps a running clock: stamps stay increasing across resets).
 
         With ``settle`` the hull starts at its hydrostatic equilibrium (no transient bob).
         """
@@ -263,13 +264,16 @@ class KingfisherTwin:
         self.model = self._build_model(c.vessel.mass, c.vessel.cog, None)
         x, y, psi = (float(a) for a in pose)
         u, v, r = (float(a) for a in velocity)
-        self.state = TwinState(np.array([x, y, 0.0, 0.0, 0.0, psi]), np.array([u, v, 0.0, 0.0, 0.0, r]), 0.0)
+        t = float(t)
+        if not math.isfinite(t):
+            raise ValueError(f"reset time must be finite, got {t}")
+        self.state = TwinState(np.array([x, y, 0.0, 0.0, 0.0, psi]), np.array([u, v, 0.0, 0.0, 0.0, r]), t)
         if settle and c.heave_roll_pitch:
             self.state.eta[2] = self._equilibrium_heave()
         self.mcu_output = np.asarray(command, dtype=float).copy()
         self.mcu_target = self.mcu_output.copy()
-        self._last_cmd_t = 0.0
-        self._next_tick = 0.0
+        self._last_cmd_t = t
+        self._next_tick = t
         self.current = np.array(c.weather.current_mean, dtype=float) if c.weather.enabled else np.zeros(2)
         self.wind = np.zeros(3)
         if c.weather.enabled:
@@ -282,7 +286,7 @@ class KingfisherTwin:
         self._thrust_wrench()
         self._meas = self._sense_now()
         self._meas_hist: deque = deque()
-        self._next_gnss = self._next_imu = 0.0
+        self._next_gnss = self._next_imu = t
         self._push_measurement()
 
     def _equilibrium_heave(self) -> float:

@@ -1,0 +1,430 @@
+"""Hardware-in-the-loop: the onboard runtime in one process, the twin with its MCU in another,
+talking over loopback UDP (:mod:`asvrl.deploy.messages`), in real time or at a fixed speed-up.
+
+:func:`run_hil` starts both processes and returns the mission's outcome and the fault log. Both
+sides share a mission clock, ``(time.monotonic() - t0) * speedup`` with a common ``t0``: the twin
+steps its physics in step with it and stamps its messages with it; the runtime's injected clock
+reads it (so a frozen-clock fault freezes only the runtime's view). The twin sends POSE at the
+policy's 10 Hz and DETECTIONS (the simulated camera's pixels, 2 Hz, stamped with the image time,
+delivered after the processing delay) to whatever address its commands come from; the runtime
+sends COMMAND from its heartbeat at 20 Hz, and STOP once its tour is over. The twin's MCU applies the latest command of each
+control period and times out, as on the boat, when none arrived for 0.1 s.
+
+Faults (:class:`HILFaults`): random and burst pose drops, extra delay and reordering of the
+detection messages, NaN poses, a frozen runtime clock, and the runtime process killed and
+restarted mid-mission (it resumes its tour from its state file).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing as mp
+import os
+import socket
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from asvrl.deploy import messages as msg
+
+__all__ = ["HILFaults", "run_hil", "twin_server", "runtime_client"]
+
+
+@dataclass
+class HILFaults:
+    """Faults to inject (mission-clock seconds).
+
+    Attributes:
+        pose_drop: probability of dropping each POSE message.
+        pose_burst: (start, duration): every POSE in that window is dropped.
+        detection_delay: extra delay of every DETECTIONS message [s].
+        detection_reorder: deliver DETECTIONS messages in swapped pairs.
+        nan_poses: times at which a POSE with NaN position is sent instead of the real one.
+        frozen_clock: (start, duration): the runtime's clock stops for that long.
+        kill_at, restart_after: kill the runtime process at ``kill_at`` and start a new one
+            ``restart_after`` seconds later.
+    """
+
+    pose_drop: float = 0.0
+    pose_burst: tuple[float, float] | None = None
+    detection_delay: float = 0.0
+    detection_reorder: bool = False
+    nan_poses: tuple[float, ...] = ()
+    frozen_clock: tuple[float, float] | None = None
+    kill_at: float | None = None
+    restart_after: float = 3.0
+
+
+def _clock(t0: float, speedup: float):
+    return lambda: (time.monotonic() - t0) * speedup
+
+
+def _sleep_until(t0: float, speedup: float, t_sim: float) -> None:
+    dt = t0 + t_sim / speedup - time.monotonic()
+    if dt > 0:
+        time.sleep(dt)
+
+
+class _TwinLink:
+    """The twin side of the wire: commands in (validated, gaps timed), poses and detections out
+    (with the injected faults), to the address the commands come from."""
+
+    def __init__(self, faults: HILFaults, seed: int, speedup: float):
+        self.f, self.rng, self.speedup = faults, np.random.default_rng(seed), speedup
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.setblocking(False)
+        self.port = self.sock.getsockname()[1]
+        self.peer = None
+        self.seq = 0
+        self.latest, self.fresh = np.zeros(2), False
+        self.n_cmd = self.out_of_range = self.malformed = 0
+        self.last_wall, self.gaps = None, []
+        self.pending: list[tuple[float, bytes]] = []
+        self.swap: bytes | None = None
+        self.done = False
+
+    def receive(self) -> None:
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(4096)
+            except BlockingIOError:
+                return
+            try:
+                kind, _, _, payload = msg.unpack(data)
+            except ValueError:
+                self.malformed += 1
+                continue
+            if kind == msg.STOP:  # the runtime's mission is over
+                self.done = True
+                continue
+            if kind != msg.COMMAND:
+                continue
+            self.peer = addr
+            now = time.monotonic()
+            if self.last_wall is not None:
+                self.gaps.append((now - self.last_wall) * self.speedup)
+            self.last_wall = now
+            self.n_cmd += 1
+            if not np.all(np.isfinite(payload)) or np.any(np.abs(payload) > 1.0):
+                self.out_of_range += 1
+                continue
+            self.latest, self.fresh = payload, True
+
+    def command(self):
+        """The command of this period for the MCU (``None``: none arrived, its timeout runs)."""
+        out = self.latest if self.fresh else None
+        self.fresh = False
+        return out
+
+    def send_pose(self, ts: float, mm: dict, dt: float) -> None:
+        f = self.f
+        if self.peer is None:
+            return
+        if self.rng.random() < f.pose_drop or (f.pose_burst is not None and f.pose_burst[0] <= ts < sum(f.pose_burst)):
+            return
+        p = mm["pose"].copy()
+        if any(abs(ts - tn) < dt / 2 for tn in f.nan_poses):
+            p[0] = math.nan
+        self.seq += 1
+        self.sock.sendto(msg.pack_pose(self.seq, mm["t"], p, mm["velocity"], mm["attitude"][:2]), self.peer)
+
+    def queue_detections(self, dets) -> None:
+        for d in dets:
+            self.seq += 1
+            self.pending.append((d.available + self.f.detection_delay, msg.pack_detections(self.seq, d.stamp, [d.pixel])))
+
+    def flush_detections(self, ts: float) -> None:
+        due = [p for p in self.pending if p[0] <= ts + 1e-9]
+        self.pending = [p for p in self.pending if p[0] > ts + 1e-9]
+        if self.peer is None:
+            return
+        for _, dgram in due:
+            if self.f.detection_reorder:
+                if self.swap is None:
+                    self.swap = dgram
+                    continue
+                self.sock.sendto(dgram, self.peer)
+                self.sock.sendto(self.swap, self.peer)
+                self.swap = None
+            else:
+                self.sock.sendto(dgram, self.peer)
+
+    def close(self) -> dict:
+        try:
+            if self.peer is not None:
+                self.sock.sendto(msg.pack_stop(), self.peer)
+        finally:
+            self.sock.close()
+        g = np.asarray(self.gaps) if self.gaps else np.zeros(1)
+        return {"commands": self.n_cmd, "out_of_range": self.out_of_range, "malformed": self.malformed,
+                "max_command_gap_s": float(g.max()), "command_gap_p99_s": float(np.quantile(g, 0.99))}  # fmt: skip
+
+
+def twin_server(ready_q, start_q, speedup: float, faults: dict, seed: int, result_path: str, mission: str = "E2-small",
+                laps: int = 2, time_limit_s: float = 400.0) -> None:  # fmt: skip
+    """The twin process: physics, MCU, sensors, simulated camera, targets; UDP in and out.
+
+    ``mission``: ``"E2-small"`` / ``"E2-large"`` (the programmed bottles, captured in the net
+    opening), or ``"goals"`` (the 15 paper goals one after the other from a standing start at
+    0.5 m/s, each a bottle to pass over: success when the boat's first crossing of the line through
+    the goal orthogonal to the approach lies within 0.15 m of it). Puts ``("twin", port)`` on
+    ``ready_q`` once bound, then waits for the mission epoch ``t0`` on ``start_q``."""
+    from asvrl.envs.twin import KingfisherTwin, TwinConfig, WeatherConfig
+    from asvrl.evaluation import paper_goals
+    from asvrl.integration.experiments import e2_mission
+    from asvrl.integration.net import in_net
+    from asvrl.perception import SimulatedPerception
+
+    f = HILFaults(**faults)
+    link = _TwinLink(f, seed, speedup)
+    twin = KingfisherTwin(TwinConfig(weather=WeatherConfig(enabled=False), seed=seed))
+    perc = SimulatedPerception(seed=seed)
+    goals = mission == "goals"
+    if goals:
+        g = paper_goals()
+        trials = [(float(r), math.radians(float(b))) for r, b in zip(g.ranges, g.bearings_deg)]
+        targets = np.array([[r * math.cos(b), r * math.sin(b)] for r, b in trials])
+        start_pose, start_vel = (0.0, 0.0, 0.0), (0.5, 0.0, 0.0)
+    else:
+        m = e2_mission(mission.split("-")[1], laps=laps)
+        targets, start_pose, start_vel = m.targets.copy(), m.start_pose, (0.0, 0.0, 0.0)
+    twin.reset(pose=start_pose, velocity=start_vel, seed=seed)
+    perc.reset(0.0)
+    captured = np.full(len(targets), np.nan)
+    fd = np.full(len(targets), np.nan)
+    ready_q.put(("twin", link.port))
+    t0 = start_q.get()
+    dt = twin.cfg.control_dt
+    log = {"t": [], "x": [], "y": [], "speed": [], "thrust": [], "cmd": []}
+    dist, last_xy = 0.0, twin.state.eta[:2].copy()
+    trial, trial_t, hold = 0, 0.0, 0.0
+    prev_xy = None
+    for k in range(int(round(time_limit_s / dt))):
+        _sleep_until(t0, speedup, k * dt)
+        link.receive()
+        e = twin.state.eta
+        ts = twin.state.t
+        pose = np.array([e[0], e[1], e[5]])
+        dist += float(np.hypot(*(e[:2] - last_xy)))
+        last_xy = e[:2].copy()
+        if goals:
+            if hold > 0:  # between trials: held at the start, nothing in view (the runtime's memory expires)
+                hold -= dt
+                moving = hold <= 1e-9  # the trial starts at 0.5 m/s
+                twin.reset(pose=start_pose, velocity=start_vel if moving else (0.0, 0.0, 0.0), seed=seed + trial, t=ts)
+                floating = np.full((len(targets), 2), np.nan)
+                prev_xy, trial_t = None, 0.0
+            else:
+                floating = np.full((len(targets), 2), np.nan)
+                floating[trial] = targets[trial]
+                gvec = targets[trial] - np.asarray(start_pose[:2])
+                xy = e[:2].copy()
+                s_now = float(np.dot(xy - targets[trial], gvec))
+                if prev_xy is not None and s_now >= 0 > float(np.dot(prev_xy - targets[trial], gvec)) or trial_t > 60.0:
+                    if trial_t <= 60.0:  # interpolate the crossing point
+                        s_prev = float(np.dot(prev_xy - targets[trial], gvec))
+                        w = -s_prev / (s_now - s_prev)
+                        fd[trial] = float(np.hypot(*(prev_xy + w * (xy - prev_xy) - targets[trial])))
+                    trial += 1
+                    hold = 6.0
+                    if trial == len(targets):
+                        break
+                prev_xy = xy
+                trial_t += dt
+        else:
+            for i in np.flatnonzero(np.isnan(captured)):
+                if in_net(pose, targets[i : i + 1])[0]:
+                    captured[i] = ts
+            floating = np.where(np.isnan(captured)[:, None], targets, np.nan)
+            if not np.isnan(captured).any():
+                break
+        mm = twin.measured()
+        for key, val in (("t", ts), ("x", e[0]), ("y", e[1]), ("speed", float(np.hypot(*twin.state.nu[:2]))),
+                         ("thrust", float(np.abs(twin.mcu_output).max())), ("cmd", link.latest.tolist())):  # fmt: skip
+            log[key].append(val)
+        link.send_pose(ts, mm, dt)
+        if link.peer is not None:
+            link.queue_detections(perc.update(ts, e, floating, mm["pose"]))
+        link.flush_detections(ts)
+        if link.done:
+            break
+        twin.step(link.command())  # None: no command this period, the MCU's timeout runs
+    res = {"mission": mission, "time_s": float(twin.state.t), "distance_m": dist, "log": log, **link.close()}
+    if goals:
+        res.update({"final_distance": fd.tolist(), "captured": int(np.sum(fd <= 0.15)), "targets": len(targets)})
+    else:
+        res.update({"captured": int((~np.isnan(captured)).sum()), "targets": len(targets),
+                    "capture_times": captured.tolist()})  # fmt: skip
+    Path(result_path).write_text(json.dumps(res))
+
+
+def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: float, faults: dict, waypoints: list,
+                   laps: int, state_path: str, log_path: str) -> None:  # fmt: skip
+    """The runtime process: UDP in, :class:`OnboardController` + :class:`Heartbeat`, UDP out.
+
+    Puts ``("runtime", pid)`` on ``ready_q`` once the bundle is loaded, then waits for ``t0``."""
+    import torch
+
+    from asvrl.deploy.runtime import Heartbeat, OnboardController
+
+    torch.set_num_threads(1)
+    f = HILFaults(**faults)
+    from asvrl.deploy.bundle import load_bundle
+
+    bundle = load_bundle(bundle_dir)
+    ready_q.put(("runtime", os.getpid()))
+    t0 = start_q.get()
+    base = _clock(t0, speedup)
+
+    def clock() -> float:
+        t = base()
+        if f.frozen_clock is not None and f.frozen_clock[0] <= t < sum(f.frozen_clock):
+            return f.frozen_clock[0]
+        return t
+
+    rt = OnboardController(bundle, waypoints, laps=laps, clock=clock, state_path=state_path)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(0.002)
+    peer = ("127.0.0.1", twin_port)
+    hb = Heartbeat(lambda c, s: sock.sendto(msg.pack_command(s, clock(), c), peer), period=0.05 / speedup,
+                   stale_s=0.25 / speedup).start()  # fmt: skip
+    period = 0.1
+    k = int(max(0.0, base()) / period) + 1
+    stop, told_done = False, False
+    n_rx, last_flush = 0, time.monotonic()
+    try:
+        while not stop:
+            _sleep_until(t0, speedup, (k + 0.5) * period)  # mid-period: the pose of this period is in
+            k += 1
+            while True:
+                try:
+                    data = sock.recv(65536)
+                except (TimeoutError, BlockingIOError):
+                    break
+                try:
+                    kind, _, stamp, payload = msg.unpack(data)
+                except ValueError as e:
+                    rt.rejections.append((clock(), f"malformed datagram: {e}"))
+                    continue
+                n_rx += 1
+                if kind == msg.POSE:
+                    rt.on_pose(stamp, *payload)
+                elif kind == msg.DETECTIONS:
+                    rt.on_detections(stamp, payload)
+                elif kind == msg.STOP:
+                    stop = True
+            hb.set(rt.tick())
+            if rt.mission_done and not told_done:  # the tour is over: tell the twin
+                sock.sendto(msg.pack_stop(0, clock()), peer)
+                told_done = True
+            if time.monotonic() - last_flush > 0.5:  # the log survives a kill
+                Path(log_path).write_text(json.dumps({"rejections": rt.rejections, "received": n_rx, "pid": os.getpid()}))
+                last_flush = time.monotonic()
+    finally:
+        hb.stop()
+        sock.close()
+        Path(log_path).write_text(json.dumps({"rejections": rt.rejections, "received": n_rx, "pid": os.getpid()}))
+
+
+@dataclass
+class HILResult:
+    """Outcome of one HIL run (see :func:`run_hil`): captures (goals: successes), mission time and
+    distance, the commands the twin received (how many outside [-1, 1], the largest and 99th
+    percentile gap between them in mission seconds), the runtime's rejections, the twin's log."""
+
+    mission: str
+    faults: dict
+    captured: int
+    targets: int
+    time_s: float
+    distance_m: float
+    commands: int
+    out_of_range: int
+    max_command_gap_s: float
+    command_gap_p99_s: float
+    rejections: list = field(default_factory=list)
+    log: dict = field(default_factory=dict)
+    final_distance: list = field(default_factory=list)
+    wall_s: float = 0.0
+
+
+def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | None = None, speedup: float = 4.0,
+            seed: int = 0, mission: str = "E2-small", laps: int = 2, time_limit_s: float = 400.0) -> HILResult:  # fmt: skip
+    """Runs ``mission`` (``"E2-small"``, ``"E2-large"`` or ``"goals"``, see :func:`twin_server`) with
+    the runtime and the twin in two processes over loopback UDP; ``out_dir`` receives the
+    runtime's state and logs."""
+    from asvrl.integration.experiments import e2_mission
+
+    f = faults or HILFaults()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    state, result = out / "runtime_state.json", out / "twin_result.json"
+    for p in (state, result):
+        p.unlink(missing_ok=True)
+    # the goal protocol: one waypoint 6 m ahead of the start, within r_d = 5 m of every paper goal
+    wps = [[6.0, 0.0]] if mission == "goals" else e2_mission(mission.split("-")[1]).waypoints.tolist()
+    ctx = mp.get_context("spawn")
+    ready = ctx.Queue()
+    t_wall = time.monotonic()
+    twin_start = ctx.Queue()
+    twin = ctx.Process(target=twin_server, args=(ready, twin_start, speedup, asdict(f), seed, str(result), mission,
+                                                 laps, time_limit_s))  # fmt: skip
+    twin.start()
+    kind, port = ready.get(timeout=120)
+    if kind != "twin":
+        raise RuntimeError(f"unexpected start-up message {kind!r}")
+    t0_box: list[float] = []
+
+    def start_runtime(i: int):
+        start = ctx.Queue()
+        p = ctx.Process(target=runtime_client, args=(str(bundle_dir), port, ready, start, speedup, asdict(f), wps, laps,
+                                                     str(state), str(out / f"runtime_log_{i}.json")))  # fmt: skip
+        p.start()
+        if ready.get(timeout=120)[0] != "runtime":
+            raise RuntimeError("the runtime process did not start")
+        if not t0_box:  # the first start: the mission begins now, for both processes
+            t0_box.append(time.monotonic() + 0.5)
+            twin_start.put(t0_box[0])
+        start.put(t0_box[0])
+        return p
+
+    rt = start_runtime(0)
+    t0 = t0_box[0]
+    killed = f.kill_at is None
+    restarted = f.kill_at is None
+    while twin.is_alive():
+        t_sim = (time.monotonic() - t0) * speedup
+        if not killed and t_sim >= f.kill_at:
+            rt.kill()
+            rt.join()
+            killed = True
+        if killed and not restarted and t_sim >= f.kill_at + f.restart_after:
+            rt = start_runtime(1)
+            restarted = True
+        time.sleep(0.01)
+    twin.join()
+    rt.join(timeout=10)
+    if rt.is_alive():
+        rt.kill()
+    if not result.is_file():
+        raise RuntimeError("the twin process ended without a result (see its stderr)")
+    r = json.loads(result.read_text())
+    rej = []
+    for lp in sorted(out.glob("runtime_log_*.json")):
+        rej += json.loads(lp.read_text())["rejections"]
+    return HILResult(mission, asdict(f), r["captured"], r["targets"], r["time_s"], r["distance_m"], r["commands"],
+                     r["out_of_range"], r["max_command_gap_s"], r["command_gap_p99_s"], rej, r["log"],
+                     r.get("final_distance", []), time.monotonic() - t_wall)  # fmt: skip
+
+
+def max_thrust(result: HILResult, t_from: float, t_to: float) -> float:
+    """The largest |MCU output| the twin ran on in [t_from, t_to] (mission seconds)."""
+    t = np.asarray(result.log.get("t", []))
+    th = np.asarray(result.log.get("thrust", []))
+    sel = (t >= t_from) & (t <= t_to)
+    return float(th[sel].max()) if sel.any() else math.nan

@@ -1,0 +1,105 @@
+"""Hardware-in-the-loop: the onboard runtime and the twin in two processes over loopback UDP.
+
+    python recipes/hil.py --policy runs/main/rate_limited/policy.pt --out runs/hil [--speedup 4]
+
+Exports the deployment bundle from ``--policy``, then runs the 15-goal protocol and the Small E2
+mission nominally, and the E2 mission once per fault: random pose drops (30 %), a 3 s burst of
+dropped poses, detections delayed by 0.5 s, detections reordered, NaN poses, a frozen runtime
+clock (3 s), and the runtime process killed and restarted 3 s later. Writes ``hil.csv`` and
+``report.md`` (success, time, distance, commands outside [-1, 1], the largest command gap, the
+runtime's rejections, and the boat's thrust inside each fault's window: the expected outcome) and
+the in-process references (the same policy on the same missions without the wire).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from pathlib import Path
+
+import torch
+
+from asvrl.deploy import export_bundle
+from asvrl.deploy.hil import HILFaults, max_thrust, run_hil
+
+#: (name, faults, window where zero thrust is expected or None, what should happen)
+SCENARIOS = [
+    ("nominal", HILFaults(), None, "all captured"),
+    ("pose drops 30 %", HILFaults(pose_drop=0.3), None, "all captured; poses at most ~0.3 s apart"),
+    ("pose burst 3 s at 30 s", HILFaults(pose_burst=(30.0, 3.0)), (32.2, 33.0),
+     "zero thrust after 1 s without a pose, then resumes"),
+    ("detections +0.5 s", HILFaults(detection_delay=0.5), None, "placed with the pose at the image time; all captured"),
+    ("detections reordered", HILFaults(detection_reorder=True), None, "all captured"),
+    ("NaN poses at 20, 20.1, 45 s", HILFaults(nan_poses=(20.0, 20.1, 45.0)), None, "rejected with a reason; all captured"),
+    ("frozen clock 3 s at 40 s", HILFaults(frozen_clock=(40.0, 3.0)), (42.2, 43.0),
+     "zero thrust once the poses run > 1 s ahead of the clock, then resumes"),
+    ("runtime killed at 50 s, restarted 3 s later", HILFaults(kill_at=50.0, restart_after=3.0), (51.2, 53.0),
+     "the MCU's timeout stops the thrusters; the mission resumes from the saved tour"),
+]  # fmt: skip
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", required=True, help="policy.pt or checkpoint.pt")
+    ap.add_argument("--out", default="runs/hil")
+    ap.add_argument("--speedup", type=float, default=4.0, help="mission seconds per wall second (1: real time)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--scenarios", nargs="+", default=None, help="names (default: all) or 'goals'")
+    args = ap.parse_args()
+    if not Path(args.policy).is_file():
+        ap.error(f"policy not found: {args.policy}")
+    if not args.speedup > 0:
+        ap.error("--speedup must be > 0")
+    out = Path(args.out)
+    bundle = export_bundle(args.policy, out / "bundle")
+    rows = []
+    from asvrl.envs.twin import TwinConfig, WeatherConfig, torchscript_controller
+    from asvrl.evaluation import run_stage2
+    from asvrl.integration import NearestEligibleArbiter, run_mission
+    from asvrl.integration.experiments import e2_mission
+
+    policy = torch.jit.load(args.policy) if args.policy.endswith("policy.pt") else None
+    if policy is not None:  # the in-process references
+        ref = run_stage2(policy, "01-Ideal", base_config=TwinConfig(weather=WeatherConfig(enabled=False)), seed=args.seed)
+        rows.append({"scenario": "in-process: 15 goals (stage 2, calm)", "mission": "goals",
+                     "success": f"{int(ref.metrics['SR'].sum())}/15"})  # fmt: skip
+        rm = run_mission(torchscript_controller(policy), e2_mission("small"), NearestEligibleArbiter(), seed=args.seed)
+        rows.append({"scenario": "in-process: E2 Small", "mission": "E2-small", "success": f"{rm.captured}/5",
+                     "time_s": round(rm.time_s, 1), "distance_m": round(rm.distance_m, 1)})  # fmt: skip
+    todo = [("goals (nominal)", HILFaults(), None, "same success as in process", "goals")]
+    todo += [(n, f, w, e, "E2-small") for n, f, w, e in SCENARIOS]
+    if args.scenarios:
+        todo = [s for s in todo if s[0] in args.scenarios or (s[4] == "goals" and "goals" in args.scenarios)]
+    for name, faults, window, expect, mission in todo:
+        r = run_hil(bundle, out / "runs" / name.replace(" ", "_"), faults, speedup=args.speedup, seed=args.seed,
+                    mission=mission)  # fmt: skip
+        reasons = sorted({why.split(":")[0].split(" at ")[0].split(" 0")[0][:40] for _, why in r.rejections})
+        row = {"scenario": name, "mission": mission, "success": f"{r.captured}/{r.targets}", "time_s": round(r.time_s, 1),
+               "distance_m": round(r.distance_m, 1), "commands": r.commands, "outside_[-1,1]": r.out_of_range,
+               "max_gap_s": round(r.max_command_gap_s, 3), "gap_p99_s": round(r.command_gap_p99_s, 3),
+               "rejections": len(r.rejections), "reasons": "; ".join(reasons), "expected": expect,
+               "wall_s": round(r.wall_s, 1)}  # fmt: skip
+        if window is not None:
+            row["max_thrust_in_window"] = round(max_thrust(r, *window), 3)
+            row["window_s"] = f"{window[0]}-{window[1]}"
+        if mission == "goals":
+            row["final_distances"] = " ".join(f"{x:.3f}" if x == x else "miss" for x in r.final_distance)
+        rows.append(row)
+        print(row, flush=True)
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    with (out / "hil.csv").open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    cols = ["scenario", "success", "time_s", "distance_m", "outside_[-1,1]", "max_gap_s", "gap_p99_s", "rejections",
+            "max_thrust_in_window", "expected"]  # fmt: skip
+    lines = ["# Hardware in the loop", "", f"Speed-up {args.speedup} x; policy `{args.policy}`.", "",
+             "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]  # fmt: skip
+    lines += ["| " + " | ".join(str(r.get(c, "")) for c in cols) + " |" for r in rows]
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+    print(f"report: {out / 'report.md'}")
+
+
+
+if __name__ == "__main__":
+    main()

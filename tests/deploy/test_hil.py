@@ -1,0 +1,48 @@
+"""Hardware in the loop: two real processes over loopback UDP, with faults injected."""
+
+import numpy as np
+import pytest
+import torch
+
+from asvrl.deploy import export_bundle
+from asvrl.deploy import messages as msg
+from asvrl.deploy.hil import HILFaults, max_thrust, run_hil
+from asvrl.testing.controllers import HeadingController
+
+
+def test_messages_round_trip_and_malformed_datagrams_are_named():
+    k, s, t, (p, v, a) = msg.unpack(msg.pack_pose(7, 1.5, (1, 2, 3), (4, 5, 6), (7, 8)))
+    assert (k, s, t) == (msg.POSE, 7, 1.5) and list(p) == [1, 2, 3] and list(v) == [4, 5, 6] and list(a) == [7, 8]
+    k, _, t, px = msg.unpack(msg.pack_detections(1, 2.0, [[10.0, 20.0], [30.0, 40.0]]))
+    assert k == msg.DETECTIONS and t == 2.0 and px.tolist() == [[10, 20], [30, 40]]
+    assert msg.unpack(msg.pack_detections(1, 2.0, np.zeros((0, 2))))[3].shape == (0, 2)
+    k, _, _, c = msg.unpack(msg.pack_command(3, 0.1, (0.5, -0.5)))
+    assert k == msg.COMMAND and c.tolist() == [0.5, -0.5]
+    assert msg.unpack(msg.pack_stop())[0] == msg.STOP
+    with pytest.raises(ValueError, match="shorter than"):
+        msg.unpack(b"\x01\x00")
+    with pytest.raises(ValueError, match="POSE datagram must be"):
+        msg.unpack(msg.pack_pose(1, 0.0, (0, 0, 0), (0, 0, 0), (0, 0))[:-8])
+    with pytest.raises(ValueError, match="for 2 detections"):
+        msg.unpack(msg.pack_detections(1, 0.0, [[1, 2], [3, 4]])[:-1])
+    with pytest.raises(ValueError, match="unknown message type 9"):
+        msg.unpack(b"\x09" + msg.pack_stop()[1:])
+
+
+def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(tmp_path):
+    bundle = export_bundle(torch.jit.script(HeadingController()), tmp_path / "bundle")
+    faults = HILFaults(nan_poses=(10.0,), pose_burst=(20.0, 3.0), kill_at=35.0, restart_after=3.0)
+    r = run_hil(bundle, tmp_path / "run", faults, speedup=5.0, mission="E2-small", laps=2)
+    # the mission goes on through the faults (a bottle passed during the outage may be missed: the
+    # restarted runtime resumes the tour but, like the paper's mu, has no memory of old detections)
+    assert r.targets == 5 and r.captured >= 4
+    assert r.out_of_range == 0 and r.commands > 500
+    reasons = [why for _, why in r.rejections]
+    assert any("non-finite pose" in w for w in reasons)
+    assert any(w.startswith("pose 1.0") or w.startswith("pose 1.1") for w in reasons)  # stale -> zero thrust
+    # the boat stopped: zero commands once the pose is 1 s old, and the MCU's timeout with the runtime
+    # dead (0.1 s), each followed by the MCU's slew to zero (1 /s from at most full thrust)
+    assert max_thrust(r, 22.2, 23.0) == 0.0
+    assert max_thrust(r, 36.2, 38.0) == 0.0
+    assert max_thrust(r, 40.0, 60.0) > 0.1  # and it went on after the restart
+    assert (tmp_path / "run" / "runtime_log_1.json").is_file()
