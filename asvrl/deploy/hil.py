@@ -22,6 +22,8 @@ import math
 import multiprocessing as mp
 import os
 import socket
+import struct
+import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -30,7 +32,9 @@ import numpy as np
 
 from asvrl.deploy import messages as msg
 
-__all__ = ["HILFaults", "run_hil", "twin_server", "runtime_client"]
+__all__ = ["HILFaults", "run_hil", "twin_server", "runtime_client", "max_thrust"]
+
+_SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
 
 
 @dataclass
@@ -77,6 +81,11 @@ class _TwinLink:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.setblocking(False)
+        # kernel receive timestamps (Linux SO_TIMESTAMPNS = SCM_TIMESTAMPNS = 35): the command gaps
+        # are measured on arrival, not when the socket is drained once per control period
+        self._ts = sys.platform.startswith("linux")
+        if self._ts:
+            self.sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
         self.port = self.sock.getsockname()[1]
         self.peer = None
         self.seq = 0
@@ -90,9 +99,14 @@ class _TwinLink:
     def receive(self) -> None:
         while True:
             try:
-                data, addr = self.sock.recvfrom(4096)
+                data, anc, _, addr = self.sock.recvmsg(4096, 64)
             except BlockingIOError:
                 return
+            arrival = time.time()
+            for level, kind_, cdata in anc:
+                if self._ts and level == socket.SOL_SOCKET and kind_ == _SO_TIMESTAMPNS and len(cdata) >= 16:
+                    sec, nsec = struct.unpack("qq", cdata[:16])
+                    arrival = sec + 1e-9 * nsec
             try:
                 kind, _, _, payload = msg.unpack(data)
             except ValueError:
@@ -104,7 +118,7 @@ class _TwinLink:
             if kind != msg.COMMAND:
                 continue
             self.peer = addr
-            now = time.monotonic()
+            now = arrival
             if self.last_wall is not None:
                 self.gaps.append((now - self.last_wall) * self.speedup)
             self.last_wall = now
@@ -250,7 +264,7 @@ def twin_server(ready_q, start_q, speedup: float, faults: dict, seed: int, resul
         if link.peer is not None:
             link.queue_detections(perc.update(ts, e, floating, mm["pose"]))
         link.flush_detections(ts)
-        if link.done:
+        if link.done and not goals:  # (the goal protocol's tour is one waypoint: its end means nothing)
             break
         twin.step(link.command())  # None: no command this period, the MCU's timeout runs
     res = {"mission": mission, "time_s": float(twin.state.t), "distance_m": dist, "log": log, **link.close()}
@@ -296,6 +310,7 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
     period = 0.1
     k = int(max(0.0, base()) / period) + 1
     stop, told_done = False, False
+    ages: list[float] = []
     n_rx, last_flush = 0, time.monotonic()
     try:
         while not stop:
@@ -319,16 +334,24 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
                 elif kind == msg.STOP:
                     stop = True
             hb.set(rt.tick())
+            if rt._t:
+                ages.append(clock() - rt._t[-1])
             if rt.mission_done and not told_done:  # the tour is over: tell the twin
                 sock.sendto(msg.pack_stop(0, clock()), peer)
                 told_done = True
             if time.monotonic() - last_flush > 0.5:  # the log survives a kill
-                Path(log_path).write_text(json.dumps({"rejections": rt.rejections, "received": n_rx, "pid": os.getpid()}))
+                _write_log(log_path, rt, n_rx, ages)
                 last_flush = time.monotonic()
     finally:
         hb.stop()
         sock.close()
-        Path(log_path).write_text(json.dumps({"rejections": rt.rejections, "received": n_rx, "pid": os.getpid()}))
+        _write_log(log_path, rt, n_rx, ages)
+
+
+def _write_log(path: str, rt, n_rx: int, ages: list[float]) -> None:
+    a = np.asarray(ages) if ages else np.full(1, np.nan)
+    Path(path).write_text(json.dumps({"rejections": rt.rejections, "received": n_rx, "pid": os.getpid(),
+                                      "pose_age_at_tick_s": {"median": float(np.median(a)), "p99": float(np.quantile(a, 0.99))}}))  # fmt: skip
 
 
 @dataclass
