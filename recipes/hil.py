@@ -8,13 +8,16 @@ dropped poses, detections delayed by 0.5 s, detections reordered, NaN poses, a f
 clock (3 s), and the runtime process killed and restarted 3 s later. Writes ``hil.csv`` and
 ``report.md`` (success, time, distance, commands outside [-1, 1], the largest command gap, the
 runtime's rejections, and the boat's thrust inside each fault's window: the expected outcome) and
-the in-process references (the same policy on the same missions without the wire).
+the in-process references (the same policy on the same missions without the wire). The nominal
+E2 mission also runs in real time (speed-up 1), where the command gaps are judged against the
+MCU's 0.1 s timeout (at a speed-up, the wall-clock jitter of the processes is multiplied by it).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import re
 from pathlib import Path
 
 import torch
@@ -66,15 +69,16 @@ def main() -> None:
         rm = run_mission(torchscript_controller(policy), e2_mission("small"), NearestEligibleArbiter(), seed=args.seed)
         rows.append({"scenario": "in-process: E2 Small", "mission": "E2-small", "success": f"{rm.captured}/5",
                      "time_s": round(rm.time_s, 1), "distance_m": round(rm.distance_m, 1)})  # fmt: skip
-    todo = [("goals (nominal)", HILFaults(), None, "same success as in process", "goals")]
-    todo += [(n, f, w, e, "E2-small") for n, f, w, e in SCENARIOS]
+    todo = [("goals (nominal)", HILFaults(), None, "same success as in process", "goals", args.speedup),
+            ("nominal, real time", HILFaults(), None, "all captured; command gaps < 0.1 s", "E2-small", 1.0)]
+    todo += [(n, f, w, e, "E2-small", args.speedup) for n, f, w, e in SCENARIOS]
     if args.scenarios:
         todo = [s for s in todo if s[0] in args.scenarios or (s[4] == "goals" and "goals" in args.scenarios)]
-    for name, faults, window, expect, mission in todo:
-        r = run_hil(bundle, out / "runs" / name.replace(" ", "_"), faults, speedup=args.speedup, seed=args.seed,
-                    mission=mission)  # fmt: skip
-        reasons = sorted({why.split(":")[0].split(" at ")[0].split(" 0")[0][:40] for _, why in r.rejections})
-        row = {"scenario": name, "mission": mission, "success": f"{r.captured}/{r.targets}", "time_s": round(r.time_s, 1),
+    for name, faults, window, expect, mission, speed in todo:
+        r = run_hil(bundle, out / "runs" / name.replace(" ", "_").replace(",", ""), faults, speedup=speed,
+                    seed=args.seed, mission=mission)  # fmt: skip
+        reasons = sorted({re.sub(r"-?\d+(\.\d+)?", "#", why.split(" (")[0]) for _, why in r.rejections})
+        row = {"scenario": name, "mission": mission, "speedup": speed, "success": f"{r.captured}/{r.targets}", "time_s": round(r.time_s, 1),
                "distance_m": round(r.distance_m, 1), "commands": r.commands, "outside_[-1,1]": r.out_of_range,
                "max_gap_s": round(r.max_command_gap_s, 3), "gap_p99_s": round(r.command_gap_p99_s, 3),
                "rejections": len(r.rejections), "reasons": "; ".join(reasons), "expected": expect,

@@ -8,7 +8,8 @@ the controller at each :meth:`~OnboardController.tick`, and applies the onboard 
 * a pose older than ``pose_timeout`` (1 s), or newer than the clock by as much (a frozen or skewed
   clock), gives zero thrust;
 * non-finite or malformed input is rejected with a logged reason (``rejections``), as are
-  out-of-order poses and detections for which no pose at the image time is known;
+  out-of-order poses and detections for which no pose at the image time is known (a detection
+  newer than the last pose waits, up to ``pose_timeout``, for the pose that follows it);
 * commands are always finite and within [-1, 1];
 * a goal not reached within ``goal_timeout`` is dropped: a detection goal is forgotten and its
   spot ignored for that long, a waypoint is skipped;
@@ -76,6 +77,7 @@ class OnboardController:
         mem = self.arbiter.initial_state()
         self._mem, self._tour = tuple(mem[:3]), mem[3]
         self._pending: list[tuple[float, np.ndarray]] = []  # world detections (stamp, xy)
+        self._waiting: list[tuple[float, np.ndarray]] = []  # pixel detections newer than the last pose
         self._banned: list[tuple[np.ndarray, float]] = []  # (xy, until): goals dropped on timeout
         self.prev = np.zeros(2)
         self.command = np.zeros(2)
@@ -120,6 +122,12 @@ class OnboardController:
         while self._t and self._t[-1] - self._t[0] > self.history_s:
             self._t.pop(0)
             self._pose.pop(0)
+        waiting, self._waiting = self._waiting, []
+        for st, px in waiting:  # detections newer than the last pose: placed now that one follows
+            if st <= stamp:
+                self._place(st, px)
+            else:
+                self._waiting.append((st, px))
         return True
 
     def pose_at(self, t: float) -> np.ndarray | None:
@@ -150,6 +158,12 @@ class OnboardController:
             return self._reject(f"non-finite detections at stamp {stamp}")
         if not len(px):
             return True
+        if self._t and self._t[-1] < stamp <= self._t[-1] + self.pose_timeout:
+            self._waiting.append((stamp, px))  # the pose of the image time has not arrived yet
+            return True
+        return self._place(stamp, px)
+
+    def _place(self, stamp: float, px: np.ndarray) -> bool:
         p = self.pose_at(stamp)
         if p is None:
             span = (self._t[0], self._t[-1]) if self._t else None
@@ -229,6 +243,9 @@ class OnboardController:
         now = self._now()
         if not math.isfinite(now):
             return self._zero("the clock gives no finite time")
+        for st, _ in [w for w in self._waiting if now - w[0] > self.pose_timeout]:
+            self._reject(f"no pose after the image time {st:.3f} within {self.pose_timeout} s")
+        self._waiting = [w for w in self._waiting if now - w[0] <= self.pose_timeout]
         if not self._t:
             return self._zero("no pose yet")
         age = now - self._t[-1]

@@ -56,6 +56,7 @@ def test_bad_input_is_rejected_with_a_reason_and_commands_stay_in_range(bundle):
     assert not rt.on_detections(0.0, [[np.inf, 3.0]]) and "non-finite detections" in rt.rejections[-1][1]
     assert not rt.on_detections(0.0, [[1.0, 2.0, 3.0]]) and "malformed detections" in rt.rejections[-1][1]
     assert not rt.on_detections(7.0, [[600.0, 500.0]]) and "no pose at the image time" in rt.rejections[-1][1]
+    assert not rt.on_detections(-1.0, [[600.0, 500.0]]) and "no pose at the image time" in rt.rejections[-1][1]
     rng = np.random.default_rng(0)
     for k in range(1, 200):
         clk.t = 0.1 * k
@@ -138,3 +139,21 @@ def test_heartbeat_keeps_the_stream_alive_and_zeroes_a_stale_command():
     assert np.allclose(sent[mid - 1][1], (0.5, 1.0))  # clamped
     assert np.all(sent[-1][1] == 0)  # no update for > stale_s: zero
     assert [s for _, _, s in sent] == list(range(1, len(sent) + 1))
+
+
+def test_a_detection_newer_than_the_last_pose_waits_for_the_next_one(bundle):
+    clk = Clock(0.0)
+    rt = OnboardController(bundle, waypoints=[(3.0, 0.0)], clock=clk)
+    rt.on_pose(0.0, (0.0, 0.0, 0.0), (0.4, 0, 0))
+    assert rt.on_detections(0.05, [[614.0, 300.0]]) and rt._waiting  # its pose (0.05) is not in yet
+    rt.on_pose(0.1, (0.04, 0.0, 0.0), (0.4, 0, 0))
+    assert not rt._waiting and len(rt._pending) == 1
+    # placed with the pose interpolated at 0.05 s: x = 0.02
+    lone = OnboardController(bundle, waypoints=[(3.0, 0.0)], clock=clk)
+    lone.on_pose(0.05, (0.02, 0.0, 0.0), (0.4, 0, 0))
+    lone.on_detections(0.05, [[614.0, 300.0]])
+    np.testing.assert_allclose(rt._pending[0][1], lone._pending[0][1], atol=1e-12)
+    rt.on_detections(0.5, [[614.0, 300.0]])  # waits; no pose follows within the 1 s timeout
+    clk.t = 1.6
+    rt.tick()
+    assert any("no pose after the image time 0.500" in w for _, w in rt.rejections) and not rt._waiting
