@@ -75,31 +75,29 @@ class PerceptionModule(nn.Module):
         self.register_buffer("R", torch.tensor(camera.R, dtype=f64))
         self.register_buffer("C", torch.tensor(camera.center, dtype=f64))
         self.width, self.height, self.iters = int(camera.width), int(camera.height), int(camera.newton_iterations)
-        # bilinear RGGB demosaic kernels (the standard ones: OpenCV's interior)
-        k_g = torch.tensor([[0.0, 0.25, 0.0], [0.25, 1.0, 0.25], [0.0, 0.25, 0.0]])
-        k_rb = torch.tensor([[0.25, 0.5, 0.25], [0.5, 1.0, 0.5], [0.25, 0.5, 0.25]])
-        self.register_buffer("k_g", k_g.view(1, 1, 3, 3))
-        self.register_buffer("k_rb", k_rb.view(1, 1, 3, 3))
 
     @torch.jit.export
     def glare_suppressed(self, raw: Tensor) -> Tensor:
         """I_min [H, W, 3] (BGR, float in the raw's grey levels, clipped to >= 0) of a raw mosaic."""
-        x = raw.float()
-        i90, i45, i135, i0 = x[0::2, 0::2], x[0::2, 1::2], x[1::2, 0::2], x[1::2, 1::2]
-        s0 = 0.5 * (i0 + i45 + i90 + i135)
-        lin = torch.hypot(i0 - i90, i45 - i135)
-        m = (0.5 * (s0 - lin)).clamp(min=0.0)  # I_min mosaic (RGGB), half resolution
+        i90, i45 = raw[0::2, 0::2].float(), raw[0::2, 1::2].float()
+        i135, i0 = raw[1::2, 0::2].float(), raw[1::2, 1::2].float()
+        m = (0.25 * (i0 + i45 + i90 + i135) - 0.5 * torch.hypot(i0 - i90, i45 - i135)).clamp(min=0.0)  # RGGB
         h, w = m.shape[0], m.shape[1]
         yy = torch.arange(h, device=m.device).view(h, 1) % 2
         xx = torch.arange(w, device=m.device).view(1, w) % 2
-        r_mask = ((yy == 0) & (xx == 0)).to(m.dtype)
-        b_mask = ((yy == 1) & (xx == 1)).to(m.dtype)
-        g_mask = 1.0 - r_mask - b_mask
-        mm = m.view(1, 1, h, w)
-        g = F.conv2d(F.pad(mm * g_mask, (1, 1, 1, 1), mode="reflect"), self.k_g)
-        r = F.conv2d(F.pad(mm * r_mask, (1, 1, 1, 1), mode="reflect"), self.k_rb)
-        b = F.conv2d(F.pad(mm * b_mask, (1, 1, 1, 1), mode="reflect"), self.k_rb)
-        return torch.stack((b[0, 0], g[0, 0], r[0, 0]), -1)
+        r_site = (yy == 0) & (xx == 0)
+        b_site = (yy == 1) & (xx == 1)
+        g_site = ~(r_site | b_site)
+        p = F.pad(m.view(1, 1, h, w), (1, 1, 1, 1), mode="reflect")[0, 0]
+        up, down, left, right = p[:-2, 1:-1], p[2:, 1:-1], p[1:-1, :-2], p[1:-1, 2:]
+        cross = 0.25 * (up + down + left + right)
+        diag = 0.25 * (p[:-2, :-2] + p[:-2, 2:] + p[2:, :-2] + p[2:, 2:])
+        horiz, vert = 0.5 * (left + right), 0.5 * (up + down)
+        g = torch.where(g_site, m, cross)
+        # at a G site of an R row the R neighbours are left/right, of a B row up/down
+        r = torch.where(r_site, m, torch.where(b_site, diag, torch.where(yy == 0, horiz, vert)))
+        b = torch.where(b_site, m, torch.where(r_site, diag, torch.where(yy == 1, horiz, vert)))
+        return torch.stack((b, g, r), -1)
 
     def forward(self, pixels: Tensor, roll: float, pitch: float) -> tuple[Tensor, Tensor]:
         """Pixels [N, 2] of an image taken at hull roll/pitch [rad] -> level-frame water points."""
