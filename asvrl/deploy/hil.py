@@ -7,7 +7,7 @@ steps its physics in step with it and stamps its messages with it; the runtime's
 reads it (so a frozen-clock fault freezes only the runtime's view). The twin sends POSE at the
 policy's 10 Hz and DETECTIONS (the simulated camera's pixels, 2 Hz, stamped with the image time,
 delivered after the processing delay) to whatever address its commands come from; the runtime
-sends COMMAND from its heartbeat at 20 Hz, and STOP once its tour is over. The twin's MCU applies the latest command of each
+sends COMMAND from its heartbeat at 40 Hz, and STOP once its tour is over. The twin's MCU applies the latest command of each
 control period and times out, as on the boat, when none arrived for 0.1 s.
 
 Faults (:class:`HILFaults`): random and burst pose drops, extra delay and reordering of the
@@ -305,7 +305,7 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
     sock.bind(("127.0.0.1", 0))
     sock.settimeout(0.002)
     peer = ("127.0.0.1", twin_port)
-    hb = Heartbeat(lambda c, s: sock.sendto(msg.pack_command(s, clock(), c), peer), period=0.05 / speedup,
+    hb = Heartbeat(lambda c, s: sock.sendto(msg.pack_command(s, clock(), c), peer), period=0.025 / speedup,
                    stale_s=0.25 / speedup).start()  # fmt: skip
     period = 0.1
     k = int(max(0.0, base()) / period) + 1

@@ -19,8 +19,8 @@ the controller at each :meth:`~OnboardController.tick`, and applies the onboard 
 It knows no transport and no clock of its own: the clock is injected (``clock()`` -> seconds on
 the same time base as the message stamps). :class:`Heartbeat` re-sends the latest command on a
 thread so that the stream is never silent for longer than its period, whatever the tick does (the
-Kingfisher's MCU stops the thrusters after 0.1 s without a command); a command older than
-``stale_s`` is replaced by zero.
+Kingfisher's MCU stops the thrusters after 0.1 s without a command; at 40 Hz a late thread still
+leaves margin); a command older than ``stale_s`` is replaced by zero.
 """
 
 from __future__ import annotations
@@ -87,10 +87,25 @@ class OnboardController:
         self.rejections: list[tuple[float, str]] = []
         self.mission_done = False
         self.ticks = 0
+        self.warmup()
         if self.state_path is not None and self.state_path.is_file():
             s = json.loads(self.state_path.read_text())
             self._tour = torch.tensor([int(s["k"]), int(s["lap"])], dtype=torch.long)
             LOG.info("resumed the tour at waypoint %d, lap %d", s["k"], s["lap"])
+
+    def warmup(self, calls: int = 3) -> None:
+        """Runs each module on dummy inputs so that TorchScript's profiling and optimisation
+        passes (the first calls, up to ~100 ms) happen before the mission, not inside a tick."""
+        z3, z2 = torch.zeros(1, 3), torch.zeros(1, 2)
+        mem = self.arbiter.initial_state()
+        n = self.max_detections
+        for _ in range(calls):
+            with torch.no_grad():
+                self.controller(z3, z3, z2 + 1.0, z2)
+                self.perception(torch.tensor([[600.0, 500.0]], dtype=torch.float64), 0.0, 0.0)
+                self.arbiter(0.0, torch.zeros(3, dtype=torch.float64), torch.zeros(n, 2, dtype=torch.float64),
+                             torch.zeros(n, dtype=torch.float64), torch.zeros(n, dtype=torch.bool), *mem[:3], mem[3],
+                             self.waypoints, self.laps)  # fmt: skip
 
     # ------------------------------------------------------------------ inputs
     def _reject(self, why: str) -> bool:
@@ -280,7 +295,7 @@ class Heartbeat:
     updated for ``stale_s`` (the control loop stalled), zero is sent instead.
     """
 
-    def __init__(self, send: Callable[[np.ndarray, int], None], period: float = 0.05, stale_s: float = 0.25,
+    def __init__(self, send: Callable[[np.ndarray, int], None], period: float = 0.025, stale_s: float = 0.25,
                  clock: Callable[[], float] = time.monotonic):  # fmt: skip
         self.send, self.period, self.stale_s, self.clock = send, float(period), float(stale_s), clock
         self._cmd, self._t = np.zeros(2), -math.inf
