@@ -81,6 +81,7 @@ def main() -> None:
         row = {"scenario": name, "mission": mission, "speedup": speed, "success": f"{r.captured}/{r.targets}", "time_s": round(r.time_s, 1),
                "distance_m": round(r.distance_m, 1), "commands": r.commands, "outside_[-1,1]": r.out_of_range,
                "max_gap_s": round(r.max_command_gap_s, 3), "gap_p99_s": round(r.command_gap_p99_s, 3),
+               "gaps_over_0.1s": r.gaps_over_mcu_timeout,
                "rejections": len(r.rejections), "reasons": "; ".join(reasons), "expected": expect,
                "wall_s": round(r.wall_s, 1)}  # fmt: skip
         if window is not None:
@@ -95,7 +96,8 @@ def main() -> None:
         w = csv.DictWriter(f, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
-    cols = ["scenario", "success", "time_s", "distance_m", "outside_[-1,1]", "max_gap_s", "gap_p99_s", "rejections",
+    cols = ["scenario", "speedup", "success", "time_s", "distance_m", "outside_[-1,1]", "max_gap_s", "gap_p99_s",
+            "gaps_over_0.1s", "rejections",
             "max_thrust_in_window", "expected"]  # fmt: skip
     lines = ["# Hardware in the loop", "", f"Speed-up {args.speedup} x; policy `{args.policy}`.", "",
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]  # fmt: skip

@@ -6,7 +6,8 @@
 2. runs the 14-condition ablation in stage 1 and stage 2 with both policies;
 3. runs the paper's E2 search-and-capture mission in the Small area on the twin (the rate-limited
    policy, the paper's arbiter and the tracking arbiter);
-4. writes ``runs/main/REPORT.md`` with the training figures, the ablation table and the mission.
+4. exports the deployment bundle of the rate-limited policy (``runs/main/bundle``);
+5. writes ``runs/main/REPORT.md`` with the training figures, the ablation table and the mission.
 
     python recipes/main.py [--out runs/main] [--full] [--iterations N] [--dr authors|paper] [--seed 0]
 """
@@ -43,6 +44,11 @@ def main() -> None:
     run(str(HERE / "train_ppo.py"), "--out", str(out / "no_rate_limit"), "--no-rate-limit", *common)
     run(str(HERE / "ablation.py"), "--policy", str(out / "rate_limited" / "policy.pt"),
         "--policy-norate", str(out / "no_rate_limit" / "policy.pt"), "--out", str(out / "ablation"), "--no-progress")  # fmt: skip
+    from asvrl.deploy import export_bundle, load_bundle
+
+    bundle = export_bundle(out / "rate_limited" / "policy.pt", out / "bundle")  # the boat's files
+    manifest = load_bundle(bundle)[1]
+    print(f"bundle: {bundle} ({', '.join(manifest['files'])})", flush=True)
     run(str(HERE / "search_and_capture.py"), "--policy", str(out / "rate_limited" / "policy.pt"), "--experiment", "E2",
         "--area", "small", "--out", str(out / "search_and_capture"), "--no-progress")  # fmt: skip
 
@@ -58,6 +64,8 @@ def main() -> None:
                   f"- 15 paper goals in stage 1 (01-Ideal): {s['goals_reached']}/15 within 0.15 m, "
                   f"largest final distance {num(s['max_final_distance'], '.3f')} m",
                   f"- ![curve]({name}/learning_curve.png)", ""]  # fmt: skip
+    lines += ["## Deployment bundle", "", f"`{out / 'bundle'}`: " + ", ".join(f"`{k}` (SHA-256 {v[:12]}…)"
+              for k, v in manifest["files"].items()) + " and `manifest.yaml`; run it with `recipes/hil.py`.", ""]  # fmt: skip
     lines += ["## Ablation", "", (out / "ablation" / "report.md").read_text()]
     sac = (out / "search_and_capture" / "report.md").read_text().replace("](", "](search_and_capture/")
     lines += ["", "## Search and capture (E2, Small area, twin)", "", sac.split("\n", 2)[2]]

@@ -17,6 +17,7 @@ restarted mid-mission (it resumes its tour from its state file).
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import multiprocessing as mp
@@ -175,7 +176,8 @@ class _TwinLink:
             self.sock.close()
         g = np.asarray(self.gaps) if self.gaps else np.zeros(1)
         return {"commands": self.n_cmd, "out_of_range": self.out_of_range, "malformed": self.malformed,
-                "max_command_gap_s": float(g.max()), "command_gap_p99_s": float(np.quantile(g, 0.99))}  # fmt: skip
+                "max_command_gap_s": float(g.max()), "command_gap_p99_s": float(np.quantile(g, 0.99)),
+                "gaps_over_mcu_timeout": int(np.sum(g > 0.1))}  # fmt: skip
 
 
 def twin_server(ready_q, start_q, speedup: float, faults: dict, seed: int, result_path: str, mission: str = "E2-small",
@@ -290,6 +292,9 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
     from asvrl.deploy.bundle import load_bundle
 
     bundle = load_bundle(bundle_dir)
+    # keep the start-up heap (torch, numpy, the bundle) out of the garbage collector's full passes
+    gc.collect()
+    gc.freeze()
     ready_q.put(("runtime", os.getpid()))
     t0 = start_q.get()
     base = _clock(t0, speedup)
@@ -305,7 +310,13 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
     sock.bind(("127.0.0.1", 0))
     sock.settimeout(0.002)
     peer = ("127.0.0.1", twin_port)
-    hb = Heartbeat(lambda c, s: sock.sendto(msg.pack_command(s, clock(), c), peer), period=0.025 / speedup,
+    sent: list[float] = []
+
+    def send(c, s):
+        sent.append(time.monotonic())
+        sock.sendto(msg.pack_command(s, clock(), c), peer)
+
+    hb = Heartbeat(send, period=0.025 / speedup,
                    stale_s=0.25 / speedup).start()  # fmt: skip
     period = 0.1
     k = int(max(0.0, base()) / period) + 1
@@ -340,18 +351,20 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
                 sock.sendto(msg.pack_stop(0, clock()), peer)
                 told_done = True
             if time.monotonic() - last_flush > 0.5:  # the log survives a kill
-                _write_log(log_path, rt, n_rx, ages)
+                _write_log(log_path, rt, n_rx, ages, sent)
                 last_flush = time.monotonic()
     finally:
         hb.stop()
         sock.close()
-        _write_log(log_path, rt, n_rx, ages)
+        _write_log(log_path, rt, n_rx, ages, sent)
 
 
-def _write_log(path: str, rt, n_rx: int, ages: list[float]) -> None:
+def _write_log(path: str, rt, n_rx: int, ages: list[float], sent: list[float]) -> None:
     a = np.asarray(ages) if ages else np.full(1, np.nan)
+    g = np.diff(sent) if len(sent) > 2 else np.full(1, np.nan)
     Path(path).write_text(json.dumps({"rejections": rt.rejections, "received": n_rx, "pid": os.getpid(),
-                                      "pose_age_at_tick_s": {"median": float(np.median(a)), "p99": float(np.quantile(a, 0.99))}}))  # fmt: skip
+                                      "pose_age_at_tick_s": {"median": float(np.median(a)), "p99": float(np.quantile(a, 0.99))},
+                                      "send_gap_wall_s": {"max": float(g.max()), "p99": float(np.quantile(g, 0.99))}}))  # fmt: skip
 
 
 @dataclass
@@ -370,6 +383,7 @@ class HILResult:
     out_of_range: int
     max_command_gap_s: float
     command_gap_p99_s: float
+    gaps_over_mcu_timeout: int
     rejections: list = field(default_factory=list)
     log: dict = field(default_factory=dict)
     final_distance: list = field(default_factory=list)
@@ -441,7 +455,7 @@ def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | Non
     for lp in sorted(out.glob("runtime_log_*.json")):
         rej += json.loads(lp.read_text())["rejections"]
     return HILResult(mission, asdict(f), r["captured"], r["targets"], r["time_s"], r["distance_m"], r["commands"],
-                     r["out_of_range"], r["max_command_gap_s"], r["command_gap_p99_s"], rej, r["log"],
+                     r["out_of_range"], r["max_command_gap_s"], r["command_gap_p99_s"], r["gaps_over_mcu_timeout"], rej, r["log"],
                      r.get("final_distance", []), time.monotonic() - t_wall)  # fmt: skip
 
 
