@@ -206,6 +206,88 @@ class _Targets:
     def done(self) -> bool:
         return self.next >= len(self.pos) and not len(self.active)
 
+    def capture_and_recover(self, t: float, true_pose: np.ndarray, mission: Mission, events: list) -> None:
+        """Captures the targets in the net (or within ``capture_radius``), records every floating
+        target's position, recovers those beyond ``recovery_margin``, deploys the next ones."""
+        act = self.active
+        if len(act):
+            if mission.capture_radius is None:
+                caught = act[in_net(true_pose, self.pos[act])]
+            else:
+                caught = act[np.hypot(*(self.pos[act] - true_pose[:2]).T) <= mission.capture_radius]
+            for i in caught:
+                self.captured[i], self.capture_t[i] = True, t
+                events.append({"t": t, "kind": "capture", "target": int(i)})
+            self.deploy(t, events)
+            act = self.active
+        x0, y0, x1, y1 = mission.area
+        rm = mission.recovery_margin
+        for i in act:
+            self.paths[i].append(self.pos[i].copy())
+            px, py = self.pos[i]
+            if rm is not None and not (x0 - rm <= px <= x1 + rm and y0 - rm <= py <= y1 + rm):
+                self.recovered[i] = True
+                events.append({"t": t, "kind": "recovered", "target": int(i)})
+        if self.recovered[act].any():
+            self.deploy(t, events)
+
+    def visible(self) -> np.ndarray:
+        """Every target by its index; those not floating (not deployed, captured, recovered) NaN."""
+        floating = np.zeros(len(self.pos), bool)
+        floating[self.active] = True
+        return np.where(floating[:, None], self.pos, np.nan)
+
+
+class _Pursuits:
+    """The evaluator's bookkeeping of what the arbiter pursues (ground truth the arbiter never
+    sees): goal and waypoint events, and the failure modes of abandoned pursuits."""
+
+    def __init__(self):
+        self.pursuit, self.k = -1, 0
+        self.fails = dict.fromkeys(FAILURE_MODES, 0)
+
+    def update(self, t: float, choice, tg: _Targets, perc, true_pose: np.ndarray, events: list) -> None:
+        new = choice.target if choice.source in ("detection", "track") else -1
+        if choice.waypoint_index != self.k:
+            events.append({"t": t, "kind": "waypoint", "index": int(choice.waypoint_index)})
+            self.k = choice.waypoint_index
+        if new == self.pursuit:
+            return
+        events.append({"t": t, "kind": "goal", "source": choice.source, "target": int(new),
+                       "goal": None if choice.goal is None else tuple(map(float, choice.goal))})  # fmt: skip
+        old = self.pursuit
+        if old >= 0 and not tg.captured[old] and not tg.recovered[old]:
+            seen = bool(_in_view(perc.camera, true_pose, tg.pos[old : old + 1], perc.max_range)[0])
+            kind = ("goal_switches" if new >= 0 else "left_eligible_region") if seen else "lost_at_fov_edge"
+            self.fails[kind] += 1
+            events.append({"t": t, "kind": "switch", "mode": kind, "target": int(old), "to": int(new)})
+        self.pursuit = new
+
+
+def _make_perception(perception, spec, seed: int):
+    """The perception object and its label for :func:`run_mission`'s ``perception`` argument."""
+    if perception == "simulated":
+        perc = SimulatedPerception(radius_px=spec.radius_px, noise=spec.noise, frame_rate=spec.frame_rate,
+                                   miss_model=spec.miss_model, pitch_bias_deg=spec.pitch_bias_deg, seed=seed)  # fmt: skip
+        return perc, "SP"
+    if perception == "rendered":
+        from asvrl.integration.rendered import RenderedPerception
+
+        return RenderedPerception(seed=seed), "RP-rendered"
+    return perception, getattr(perception, "label", type(perception).__name__)
+
+
+def _make_twin(mission: Mission, seed: int, twin_config: TwinConfig | None):
+    """The twin of the mission's condition and weather, at its start pose; and the perception spec."""
+    base = twin_config if twin_config is not None else TwinConfig()
+    weather = mission.weather if mission.weather is not None else WeatherConfig(enabled=False)
+    setup = twin_setup(get_condition(mission.condition), replace(base, weather=weather, seed=seed))
+    twin = KingfisherTwin(setup.config)
+    twin.reset(pose=mission.start_pose, seed=seed)
+    if setup.payload:
+        twin.set_payload(**setup.payload, resettle=True)
+    return twin, setup.perception
+
 
 def _in_view(camera: CameraModel, pose, xy: np.ndarray, max_range: float) -> np.ndarray:
     """Which world points the camera sees from ``pose`` (level hull; the evaluator's test)."""
@@ -240,78 +322,35 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
     from tqdm.auto import tqdm
 
     t_wall = time.perf_counter()
-    cond = get_condition(mission.condition)
-    base = twin_config if twin_config is not None else TwinConfig()
-    weather = mission.weather if mission.weather is not None else WeatherConfig(enabled=False)
-    setup = twin_setup(cond, replace(base, weather=weather, seed=seed))
-    twin = KingfisherTwin(setup.config)
-    twin.reset(pose=mission.start_pose, seed=seed)
-    if setup.payload:
-        twin.set_payload(**setup.payload, resettle=True)
-    spec = setup.perception
-    if perception == "simulated":
-        perc = SimulatedPerception(radius_px=spec.radius_px, noise=spec.noise, frame_rate=spec.frame_rate,
-                                   miss_model=spec.miss_model, pitch_bias_deg=spec.pitch_bias_deg, seed=seed)  # fmt: skip
-        label = "SP"
-    elif perception == "rendered":
-        from asvrl.integration.rendered import RenderedPerception
-
-        perc, label = RenderedPerception(seed=seed), "RP-rendered"
-    else:
-        perc, label = perception, getattr(perception, "label", type(perception).__name__)
+    twin, spec = _make_twin(mission, seed, twin_config)
+    perc, label = _make_perception(perception, spec, seed)
     perc.reset(0.0)
     arbiter.reset(mission.waypoints, mission.area, laps=mission.laps)
     tg = _Targets(mission)
     events: list[dict] = []
     tg.deploy(0.0, events)
+    book = _Pursuits()
     dt = twin.cfg.control_dt
     steps = int(round(mission.time_limit_s / dt))
     leeway = np.asarray(mission.leeway, dtype=float)
-    x0, y0, x1, y1 = mission.area
     rec_t, rec_pose, rec_goal, rec_src = [], [], [], []
     det_log, frame_log = [], []
-    fails = dict.fromkeys(FAILURE_MODES, 0)
     prev = np.zeros(2)
-    pursuit, k_prev, end = -1, 0, "time_limit"
+    end = "time_limit"
     dist, last_xy = 0.0, twin.state.eta[:2].copy()
     bar = tqdm(total=round(mission.time_limit_s), unit="s", desc=mission.name, disable=not progress, leave=False)
     for step in range(steps + 1):
         t = twin.state.t
         e = twin.state.eta
         true_pose = np.array([e[0], e[1], e[5]])
-        # capture: targets inside the net opening
-        act = tg.active
-        if len(act):
-            if mission.capture_radius is None:
-                caught = act[in_net(true_pose, tg.pos[act])]
-            else:
-                caught = act[np.hypot(*(tg.pos[act] - true_pose[:2]).T) <= mission.capture_radius]
-            for i in caught:
-                tg.captured[i], tg.capture_t[i] = True, t
-                events.append({"t": t, "kind": "capture", "target": int(i)})
-            tg.deploy(t, events)
-            act = tg.active
-        rm = mission.recovery_margin
-        for i in act:
-            tg.paths[i].append(tg.pos[i].copy())
-            px, py = tg.pos[i]
-            if rm is not None and not (x0 - rm <= px <= x1 + rm and y0 - rm <= py <= y1 + rm):
-                tg.recovered[i] = True
-                events.append({"t": t, "kind": "recovered", "target": int(i)})
-        if tg.recovered[act].any():
-            tg.deploy(t, events)
-            act = tg.active
+        tg.capture_and_recover(t, true_pose, mission, events)
         if tg.done and mission.stop_when_all_captured:
             end = "no_targets_left"
             break
         m = twin.measured()
         if hasattr(perc, "observe"):
             perc.observe(t, m)
-        # every target by its index; those not floating (not deployed, captured) are NaN: never seen
-        floating = np.zeros(len(tg.pos), bool)
-        floating[act] = True
-        visible = np.where(floating[:, None], tg.pos, np.nan)
-        dets = perc.update(t, e, visible, m["pose"])
+        dets = perc.update(t, e, tg.visible(), m["pose"])
         for d in dets:
             j = d.target
             rng = math.hypot(*(tg.pos[j] - true_pose[:2])) if j >= 0 else math.nan
@@ -319,20 +358,7 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
             det_log.append((d.stamp, j, rng, err))
         frame_log.extend(getattr(perc, "frame_log", lambda: [])())
         choice = arbiter.update(t, m["pose"], dets)
-        # bookkeeping of pursuits for the failure modes (ground truth; the arbiter never sees it)
-        new = choice.target if choice.source in ("detection", "track") else -1
-        if choice.waypoint_index != k_prev:
-            events.append({"t": t, "kind": "waypoint", "index": int(choice.waypoint_index)})
-            k_prev = choice.waypoint_index
-        if new != pursuit:
-            events.append({"t": t, "kind": "goal", "source": choice.source, "target": int(new),
-                           "goal": None if choice.goal is None else tuple(map(float, choice.goal))})  # fmt: skip
-            if pursuit >= 0 and not tg.captured[pursuit] and not tg.recovered[pursuit]:
-                seen = bool(_in_view(perc.camera, true_pose, tg.pos[pursuit : pursuit + 1], perc.max_range)[0])
-                kind = ("goal_switches" if new >= 0 else "left_eligible_region") if seen else "lost_at_fov_edge"
-                fails[kind] += 1
-                events.append({"t": t, "kind": "switch", "mode": kind, "target": int(pursuit), "to": int(new)})
-            pursuit = new
+        book.update(t, choice, tg, perc, true_pose, events)
         if choice.goal is None:
             end = "tour_done"
             break
@@ -360,6 +386,7 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
             bar.update(int(twin.state.t) - bar.n)
     bar.close()
     captured = int(tg.captured.sum())
+    fails = book.fails
     fails["never_captured"] = len(tg.pos) - captured
     fails["left_area"] = int(tg.recovered.sum())
     t_end = float(twin.state.t)
