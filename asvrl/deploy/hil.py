@@ -345,8 +345,8 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
                 elif kind == msg.STOP:
                     stop = True
             hb.set(rt.tick())
-            if rt._t:
-                ages.append(clock() - rt._t[-1])
+            if rt.last_pose_stamp is not None:
+                ages.append(clock() - rt.last_pose_stamp)
             if rt.mission_done and not told_done:  # the tour is over: tell the twin
                 sock.sendto(msg.pack_stop(0, clock()), peer)
                 told_done = True

@@ -25,7 +25,6 @@ leaves margin); a command older than ``stale_s`` is replaced by zero.
 
 from __future__ import annotations
 
-import bisect
 import json
 import logging
 import math
@@ -38,6 +37,7 @@ import numpy as np
 import torch
 
 from asvrl.deploy.bundle import SOURCE_DETECTION, SOURCE_DONE, load_bundle
+from asvrl.perception.pipeline import PoseHistory
 
 __all__ = ["OnboardController", "Heartbeat"]
 
@@ -72,8 +72,8 @@ class OnboardController:
         self.clock, self.pose_timeout, self.goal_timeout = clock, float(pose_timeout), float(goal_timeout)
         self.max_detections, self.history_s = int(max_detections), float(history_s)
         self.state_path = Path(state_path) if state_path is not None else None
-        self._t: list[float] = []
-        self._pose: list[np.ndarray] = []  # (x, y, psi, u, v, r, roll, pitch)
+        self.poses = PoseHistory(horizon_s=history_s)  # (x, y, psi, roll, pitch) for latency compensation
+        self._velocity = np.zeros(3)  # the latest body velocity (u, v, r)
         mem = self.arbiter.initial_state()
         self._mem, self._tour = tuple(mem[:3]), mem[3]
         self._pending: list[tuple[float, np.ndarray]] = []  # world detections (stamp, xy)
@@ -130,13 +130,11 @@ class OnboardController:
             return self._reject(f"malformed pose: {e}")
         if not (math.isfinite(stamp) and np.all(np.isfinite(v))):
             return self._reject(f"non-finite pose at stamp {stamp}")
-        if self._t and stamp <= self._t[-1]:
-            return self._reject(f"pose stamp {stamp:.3f} not after the last ({self._t[-1]:.3f})")
-        self._t.append(stamp)
-        self._pose.append(v)
-        while self._t and self._t[-1] - self._t[0] > self.history_s:
-            self._t.pop(0)
-            self._pose.pop(0)
+        last = self.last_pose_stamp
+        if last is not None and stamp <= last:
+            return self._reject(f"pose stamp {stamp:.3f} not after the last ({last:.3f})")
+        self.poses.add(stamp, v[0:3], v[6:8])
+        self._velocity = v[3:6]
         waiting, self._waiting = self._waiting, []
         for st, px in waiting:  # detections newer than the last pose: placed now that one follows
             if st <= stamp:
@@ -145,22 +143,13 @@ class OnboardController:
                 self._waiting.append((st, px))
         return True
 
-    def pose_at(self, t: float) -> np.ndarray | None:
-        """The pose history interpolated at ``t`` (angles the short way), ``None`` outside it."""
-        ts = self._t
-        if not ts or t < ts[0] - 1e-9 or t > ts[-1] + 1e-9:
+    @property
+    def last_pose_stamp(self) -> float | None:
+        """The stamp of the latest accepted pose (``None`` before the first)."""
+        try:
+            return self.poses.latest()[0]
+        except LookupError:
             return None
-        i = bisect.bisect_left(ts, t)
-        if i >= len(ts):
-            return self._pose[-1].copy()
-        if i == 0 or abs(ts[i] - t) < 1e-12:
-            return self._pose[i].copy()
-        w = (t - ts[i - 1]) / (ts[i] - ts[i - 1])
-        a, b = self._pose[i - 1], self._pose[i]
-        d = b - a
-        for j in (2, 6, 7):
-            d[j] = math.atan2(math.sin(d[j]), math.cos(d[j]))
-        return a + w * d
 
     def on_detections(self, stamp: float, pixels) -> bool:
         """Pixel detections [N, 2] of the image taken at ``stamp`` (may arrive late or out of order)."""
@@ -173,17 +162,18 @@ class OnboardController:
             return self._reject(f"non-finite detections at stamp {stamp}")
         if not len(px):
             return True
-        if self._t and self._t[-1] < stamp <= self._t[-1] + self.pose_timeout:
+        last = self.last_pose_stamp
+        if last is not None and last < stamp <= last + self.pose_timeout:
             self._waiting.append((stamp, px))  # the pose of the image time has not arrived yet
             return True
         return self._place(stamp, px)
 
     def _place(self, stamp: float, px: np.ndarray) -> bool:
-        p = self.pose_at(stamp)
-        if p is None:
-            span = (self._t[0], self._t[-1]) if self._t else None
-            return self._reject(f"no pose at the image time {stamp:.3f} (history {span})")
-        xy, ok = self.perception(torch.from_numpy(px), float(p[6]), float(p[7]))
+        try:
+            p = self.poses.at(stamp)  # (x, y, psi, roll, pitch) at the image time
+        except LookupError as e:
+            return self._reject(f"no pose at the image time {stamp:.3f} ({e})")
+        xy, ok = self.perception(torch.from_numpy(px), float(p[3]), float(p[4]))
         xy, ok = xy.numpy(), ok.numpy()
         c, s = math.cos(p[2]), math.sin(p[2])
         for (bx, by), valid in zip(xy, ok):
@@ -261,14 +251,15 @@ class OnboardController:
         for st, _ in [w for w in self._waiting if now - w[0] > self.pose_timeout]:
             self._reject(f"no pose after the image time {st:.3f} within {self.pose_timeout} s")
         self._waiting = [w for w in self._waiting if now - w[0] <= self.pose_timeout]
-        if not self._t:
+        last = self.last_pose_stamp
+        if last is None:
             return self._zero("no pose yet")
-        age = now - self._t[-1]
+        age = now - last
         if age > self.pose_timeout:
             return self._zero(f"pose {age:.2f} s old")
         if age < -self.pose_timeout:
             return self._zero(f"pose {-age:.2f} s ahead of the clock (frozen or skewed clock)")
-        pose = self._pose[-1]
+        pose = np.concatenate([self.poses.latest()[1][:3], self._velocity])  # (x, y, psi, u, v, r)
         goal, source = self._arbitrate(now, pose)
         if source != SOURCE_DONE and self._check_goal_timeout(now, goal, source):
             goal, source = self._arbitrate(now, pose)
