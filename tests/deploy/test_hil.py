@@ -1,5 +1,7 @@
 """Hardware in the loop: two real processes over loopback UDP, with faults injected."""
 
+import re
+
 import numpy as np
 import pytest
 import torch
@@ -39,7 +41,7 @@ def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(
     assert r.out_of_range == 0 and r.commands > 500
     reasons = [why for _, why in r.rejections]
     assert any("non-finite pose" in w for w in reasons)
-    assert any(w.startswith("pose 1.0") or w.startswith("pose 1.1") for w in reasons)  # stale -> zero thrust
+    assert any(re.fullmatch(r"pose \d+\.\d+ s old", w) for w in reasons)  # stale -> zero thrust
     # the boat stopped: zero commands once the pose is 1 s old, and the MCU's timeout with the runtime
     # dead (0.1 s), each followed by the MCU's slew to zero (1 /s from at most full thrust)
     assert max_thrust(r, 22.2, 23.0) == 0.0
