@@ -35,9 +35,11 @@ __all__ = [
     "DomainRandomizationConfig",
     "LossOfEffectiveness",
     "PerceptionSpec",
+    "FlowSpec",
     "Condition",
     "CONDITIONS",
     "PAPER_CONDITIONS",
+    "FLOW_CONDITIONS",
     "RATE_LIMITED",
     "NO_RATE_LIMIT",
     "register_condition",
@@ -156,6 +158,84 @@ class PerceptionSpec:
             raise ValueError(f"radius_px must be >= 0 and frame_rate > 0, got {self.radius_px}, {self.frame_rate}")
 
 
+def _pair(name: str, value, low: float = -math.inf) -> None:
+    if not (isinstance(value, (list, tuple)) and len(value) == 2):
+        raise ValueError(f"{name} must be a (low, high) pair, got {value!r}")
+    check_finite(name, *value)
+    if not low <= value[0] <= value[1]:
+        raise ValueError(f"{name} must satisfy {low} <= low <= high, got {value!r}")
+
+
+@dataclass
+class FlowSpec:
+    """Water current and wind of a condition, world frame.
+
+    Directions are where the flow goes *toward*, in degrees counter-clockwise from world +x (the
+    heading every evaluation trial starts with: 0 flows with the boat, 90 to its port side, 180
+    against it). Each speed and direction is a (low, high) range drawn per episode (training); an
+    evaluation condition gives equal ends. Stage 1 builds :class:`~asvrl.transforms.WaterCurrent`
+    and :class:`~asvrl.transforms.Wind` from it; stage 2 sets the twin's mean current and wind
+    (fixed values only) on top of its own weather model.
+
+    Attributes:
+        current_speed [m/s], current_direction_deg: the mean current.
+        current_std [m/s], current_tau [s]: its OU deviation (stage 1; 0: steady).
+        goal_drift: probability that an episode's goal drifts with the current (stage 1 training).
+        wind_speed [m/s], wind_direction_deg, wind_std [m/s], wind_tau [s]: the wind, likewise.
+    """
+
+    current_speed: tuple[float, float] = (0.0, 0.0)
+    current_direction_deg: tuple[float, float] = (0.0, 0.0)
+    current_std: float = 0.0
+    current_tau: float = 60.0
+    goal_drift: float = 0.0
+    wind_speed: tuple[float, float] = (0.0, 0.0)
+    wind_direction_deg: tuple[float, float] = (0.0, 0.0)
+    wind_std: float = 0.0
+    wind_tau: float = 10.0
+
+    def __post_init__(self) -> None:
+        _pair("FlowSpec.current_speed", self.current_speed, 0.0)
+        _pair("FlowSpec.wind_speed", self.wind_speed, 0.0)
+        _pair("FlowSpec.current_direction_deg", self.current_direction_deg)
+        _pair("FlowSpec.wind_direction_deg", self.wind_direction_deg)
+        check_finite("FlowSpec", self.current_std, self.current_tau, self.goal_drift, self.wind_std, self.wind_tau)
+        if self.current_std < 0 or self.wind_std < 0 or self.current_tau <= 0 or self.wind_tau <= 0:
+            raise ValueError("FlowSpec: std must be >= 0 and tau > 0")
+        if not 0.0 <= self.goal_drift <= 1.0:
+            raise ValueError(f"FlowSpec.goal_drift is a probability, got {self.goal_drift}")
+
+    @classmethod
+    def steady(cls, current: float = 0.0, current_toward_deg: float = 0.0, wind: float = 0.0,
+               wind_toward_deg: float = 0.0) -> FlowSpec:  # fmt: skip
+        """A fixed current and wind (an evaluation condition)."""
+        return cls((current, current), (current_toward_deg, current_toward_deg), wind_speed=(wind, wind),
+                   wind_direction_deg=(wind_toward_deg, wind_toward_deg))  # fmt: skip
+
+    @property
+    def has_current(self) -> bool:
+        return self.current_speed[1] > 0 or self.current_std > 0
+
+    @property
+    def has_wind(self) -> bool:
+        return self.wind_speed[1] > 0 or self.wind_std > 0
+
+    @staticmethod
+    def _vector(speed, direction_deg) -> tuple[float, float]:
+        if speed[0] != speed[1] or direction_deg[0] != direction_deg[1]:
+            raise ValueError(f"a fixed flow is needed here, got speed {speed} and direction {direction_deg} ranges")
+        a = math.radians(direction_deg[0])
+        return (speed[0] * math.cos(a), speed[0] * math.sin(a))
+
+    def current_vector(self) -> tuple[float, float]:
+        """The fixed mean current (x, y) [m/s] (``ValueError`` for a range)."""
+        return self._vector(self.current_speed, self.current_direction_deg)
+
+    def wind_vector(self) -> tuple[float, float]:
+        """The fixed mean wind (x, y) [m/s] (``ValueError`` for a range)."""
+        return self._vector(self.wind_speed, self.wind_direction_deg)
+
+
 def check_dynamics(dyn: dict[str, Any]) -> None:
     """Validates dynamics overrides by :data:`PARAM_KEYS` name: known keys, shapes (``None``
     entries allowed in vectors), finite values, mass/inertia > 0, damping and gains >= 0."""
@@ -191,6 +271,7 @@ class Condition:
         dynamics: absolute vessel-parameter overrides by :data:`PARAM_KEYS` name; a vector's
             ``None`` entries keep the nominal value (``{"cog": [None, -0.1]}``).
         randomization: domain randomization (training conditions).
+        flow: water current and wind (``None``: still water, no wind).
         task: task parameters (``None``: defaults).
     """
 
@@ -204,6 +285,7 @@ class Condition:
     perception: PerceptionSpec | None = None
     dynamics: dict[str, Any] = field(default_factory=dict)
     randomization: DomainRandomizationConfig | None = None
+    flow: FlowSpec | None = None
     task: TaskParams | None = None
 
     def __post_init__(self) -> None:
@@ -309,6 +391,27 @@ for _c in (
 #: The 14 paper conditions, in order.
 PAPER_CONDITIONS: tuple[str, ...] = tuple(CONDITIONS)
 
+# ------------------------------------------------------------------ beyond the paper: current and wind
+#: the documented wind of the flow conditions: 5 m/s, a gentle breeze (Beaufort 3)
+EVAL_WIND = 5.0
+for _c in (
+    Condition("15-Cur20Cross", "environment", "steady 0.2 m/s current toward the boat's port side (90 deg)",
+              flow=FlowSpec.steady(0.2, 90.0)),
+    Condition("16-Cur30Cross", "environment", "steady 0.3 m/s current toward 90 deg", flow=FlowSpec.steady(0.3, 90.0)),
+    Condition("17-Cur30Head", "environment", "steady 0.3 m/s current against the start heading (180 deg)",
+              flow=FlowSpec.steady(0.3, 180.0)),
+    Condition("18-Cur30Follow", "environment", "steady 0.3 m/s current along the start heading (0 deg)",
+              flow=FlowSpec.steady(0.3, 0.0)),
+    Condition("19-Wind5Cross", "environment", "steady 5 m/s wind toward 90 deg",
+              flow=FlowSpec.steady(wind=EVAL_WIND, wind_toward_deg=90.0)),
+    Condition("20-CurWind", "environment", "0.3 m/s current toward 135 deg and 5 m/s wind toward 45 deg",
+              flow=FlowSpec.steady(0.3, 135.0, EVAL_WIND, 45.0)),
+):  # fmt: skip
+    register_condition(_c)
+
+#: The current-and-wind conditions after the paper's 14.
+FLOW_CONDITIONS: tuple[str, ...] = tuple(k for k in CONDITIONS if k not in PAPER_CONDITIONS)
+
 # ------------------------------------------------------------------ training conditions
 _AUTHORS_TASK = TaskParams()
 _AUTHORS_TASK = replace(_AUTHORS_TASK, rewards=replace(_AUTHORS_TASK.rewards, speed_min=-0.05))
@@ -325,3 +428,14 @@ for _name, _rl, _dr, _task, _desc in (
         Condition(_name, "train", _desc, RATE_LIMITED if _rl else NO_RATE_LIMIT, rate_limit=1.0 if _rl else None,
                   randomization=_dr, task=_task)  # fmt: skip
     )
+
+#: The training flow of ``train-current``: currents to 0.35 m/s and winds to 6 m/s from any
+#: direction, slow OU variation of both, and half the goals drifting with the water.
+TRAIN_FLOW = FlowSpec(current_speed=(0.0, 0.35), current_direction_deg=(-180.0, 180.0), current_std=0.02,
+                      current_tau=60.0, goal_drift=0.5, wind_speed=(0.0, 6.0), wind_direction_deg=(-180.0, 180.0),
+                      wind_std=0.5, wind_tau=10.0)  # fmt: skip
+register_condition(
+    Condition("train-current", "train", "authors' code DR, rate limiter, random current (0-0.35 m/s) and wind "
+              "(0-6 m/s) from any direction, half the goals drifting", RATE_LIMITED, rate_limit=1.0,
+              randomization=DomainRandomizationConfig.authors_code(), flow=TRAIN_FLOW, task=_AUTHORS_TASK)  # fmt: skip
+)

@@ -7,6 +7,8 @@ evaluate the 15 paper goals in stage 1, write ``learning_curve.png`` and a summa
     python recipes/train_ppo.py --iterations 60          # shorter
     python recipes/train_ppo.py --no-rate-limit          # the 03/04 policy
     python recipes/train_ppo.py --dr authors --seeds 0 1 2 3 4
+    python recipes/train_ppo.py --current                # robust to current and wind (train-current)
+    python recipes/train_ppo.py --condition my-training  # any registered training condition
     python recipes/train_ppo.py --out runs/ppo --resume  # continue exactly
     python recipes/train_ppo.py --config runs/ppo/config.yaml --out runs/again   # reproduce a run
 
@@ -35,7 +37,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import torch  # noqa: E402
 
-from asvrl.conditions import Condition  # noqa: E402
+from asvrl.conditions import CONDITIONS, Condition  # noqa: E402
 from asvrl.config import atomic_write_text  # noqa: E402
 from asvrl.deploy import export_controller  # noqa: E402
 from asvrl.evaluation import paper_goals, run_stage1  # noqa: E402
@@ -76,7 +78,10 @@ def parse() -> tuple[argparse.Namespace, PPOConfig, Condition | None]:
     ap.add_argument("--config", help="a run's config.yaml: reproduce that run (PPO config and condition)")
     ap.add_argument("--seeds", type=_positive_int, nargs="+", default=None, help="one run per seed")
     ap.add_argument("--no-rate-limit", action="store_true", help="train without the actuator rate limiter")
-    ap.add_argument("--dr", choices=("paper", "authors"), default="paper", help="domain-randomization variant")
+    ap.add_argument("--dr", choices=("paper", "authors"), default=None, help="domain-randomization variant (default paper)")
+    ap.add_argument("--current", action="store_true",
+                    help="train in random water current and wind (the train-current condition: authors' DR + flow)")
+    ap.add_argument("--condition", default=None, help="a registered training condition by name")
     ap.add_argument("--out", default="runs/ppo")
     ap.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
     ap.add_argument("--tensorboard", action="store_true", help="also log to OUT/tb through torchrl")
@@ -89,10 +94,17 @@ def parse() -> tuple[argparse.Namespace, PPOConfig, Condition | None]:
         given["hidden"] = tuple(given["hidden"])
     if args.config:
         base, cond = load_run_config(args.config)
-        if args.no_rate_limit or args.dr != "paper":
-            ap.error("--config fixes the condition; drop --no-rate-limit / --dr")
+        if args.no_rate_limit or args.dr or args.current or args.condition:
+            ap.error("--config fixes the condition; drop --no-rate-limit / --dr / --current / --condition")
     else:
-        condition = "train" + ("-authors" if args.dr == "authors" else "") + ("-norate" if args.no_rate_limit else "")
+        if (args.current or args.condition) and (args.no_rate_limit or args.dr):
+            ap.error("--current / --condition name the whole training condition; drop --no-rate-limit / --dr")
+        if args.current and args.condition:
+            ap.error("give --current or --condition, not both")
+        condition = args.condition or ("train-current" if args.current else
+                                       "train" + ("-authors" if args.dr == "authors" else "") + ("-norate" if args.no_rate_limit else ""))  # fmt: skip
+        if condition not in CONDITIONS:
+            ap.error(f"unknown condition {condition!r}; known: {sorted(CONDITIONS)}")
         base, cond = PPOConfig(condition=condition), None
     try:
         cfg = dataclasses.replace(base, **given)

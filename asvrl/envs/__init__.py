@@ -16,6 +16,7 @@ from asvrl.envs.params import (
     RewardWeights,
     TaskParams,
     ThrusterParams,
+    WindageParams,
     VesselParams,
 )
 
@@ -37,6 +38,7 @@ __all__ = [
     "RewardWeights",
     "TaskParams",
     "ThrusterParams",
+    "WindageParams",
     "VesselParams",
 ]
 

@@ -42,6 +42,17 @@ class ASVEnv(EnvBase):
     ``truncated``      [N, 1]    time limit
     =================  ========  ===================================================
 
+    Optional step inputs (read from the tensordict passed to ``step``, held over the period;
+    :class:`~asvrl.transforms.WaterCurrent` and :class:`~asvrl.transforms.Wind` provide them):
+
+    =================  ========  ===================================================
+    ``current``        [N, 2]    world water velocity (x, y) [m/s] (damping on nu_r)
+    ``wind``           [N, 2]    world air velocity [m/s] (``vessel.windage`` loads)
+    ``goal_velocity``  [N, 2]    world velocity of the goal [m/s] (a drifting bottle)
+    =================  ========  ===================================================
+
+    The measurements stay over ground (``velocity`` is nu, what the RTK measures).
+
     Start states and per-env physics are chosen at reset through optional entries of the reset
     tensordict (only rows being reset are read): ``("init", k)`` for k in ``pose``, ``velocity``,
     ``goal``, ``prev_action`` and, for k in :data:`PARAM_KEYS`, ``("params", k)`` (absolute),
@@ -88,6 +99,7 @@ class ASVEnv(EnvBase):
         f32 = dict(dtype=torch.float32, device=dev)
         self._table = torch.tensor(self.vessel.thrusters.table, **f32)
         self._thruster_xy = torch.tensor(self.vessel.thrusters.positions, **f32)
+        self._windage = fd.windage_coefficients(self.vessel.windage)
         self._nominal = self._nominal_params()
         self._params = self._nominal.clone()
         self._coef = self._coefficients()
@@ -345,18 +357,34 @@ class ASVEnv(EnvBase):
             device=self.device,
         )
 
+    #: optional step inputs: world water velocity, air velocity and goal velocity, each [N, 2]
+    _FLOW_KEYS = ("current", "wind", "goal_velocity")
+
+    def _raise_not_finite(self, action: torch.Tensor, given: dict) -> None:
+        for name, v in (("action", action), *given.items()):
+            bad = ~torch.isfinite(v).reshape(self.num_envs, -1).all(-1)
+            if bool(bad.any()):
+                raise ValueError(f"{name} is not finite for env(s) {bad.nonzero().flatten()[:8].tolist()}")
+
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         task, p = self.task, self._params
         action = tensordict["action"]
-        if not bool(torch.isfinite(action).all()):  # one host sync: a NaN would poison the state for good
-            bad = (~torch.isfinite(action)).any(-1).nonzero().flatten()[:8].tolist()
-            raise ValueError(f"action is not finite for env(s) {bad}")
+        flow = {k: tensordict.get(k, None) for k in self._FLOW_KEYS}
+        given = {k: v for k, v in flow.items() if v is not None}
+        ok = torch.isfinite(action).all()
+        for v in given.values():
+            ok = ok & torch.isfinite(v).all()
+        if not bool(ok):  # one host sync: a NaN would poison the state for good
+            self._raise_not_finite(action, given)
         action = action.clamp(-1.0, 1.0)
         thrust = fd.thrust_from_command(action, self._table) * p["thrust_gain"]
         tau = fd.thruster_wrench(thrust, self._thruster_xy) + p["external_wrench"]
-        eta, nu = fd.integrate(self._eta, self._nu, tau, self._coef, task.physics_dt, task.decimation)
+        eta, nu = fd.integrate(self._eta, self._nu, tau, self._coef, task.physics_dt, task.decimation,
+                               current=flow["current"], wind=flow["wind"], windage=self._windage)  # fmt: skip
         self._eta, self._nu, self._prev_action = eta, nu, action
         self._steps = self._steps + 1
+        if flow["goal_velocity"] is not None:
+            self._goal = torch.add(self._goal, flow["goal_velocity"], alpha=task.control_dt)
 
         d, beta = goal_in_body(eta, self._goal)
         w: RewardWeights = task.rewards

@@ -12,6 +12,15 @@ relative to the body origin CO, and diagonal linear + quadratic damping
 D(nu) nu = (D_l + D_q |nu|) nu. There is no added mass or fluid Coriolis here, as in the
 authors' training environment; the stage-2 twin adds them.
 
+Water current and wind (Fossen 2021, Sec. 10.3 and 10.1). A world-frame current v_c enters through
+the velocity relative to the water, nu_r = nu - (R(psi)^T v_c, 0), in the damping only:
+
+    M_RB nu_dot + C_RB(nu) nu + D(nu_r) nu_r = tau + tau_wind(nu, psi, v_wind)
+
+(with no added mass the rigid-body terms keep nu, the velocity over ground; eta_dot = R(psi) nu), so
+with the thrusters off the boat ends up drifting at exactly the current. The wind loads are those
+of :class:`~asvrl.envs.params.WindageParams` on the relative wind (u, v) - R(psi)^T v_wind.
+
 Every function takes tensors with any leading batch shape ``[...]`` and is free of host syncs.
 """
 
@@ -22,7 +31,7 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-from asvrl.envs.params import VesselParams
+from asvrl.envs.params import VesselParams, WindageParams
 from asvrl.geometry import body_to_world
 
 __all__ = [
@@ -34,6 +43,10 @@ __all__ = [
     "coriolis_rb",
     "coriolis_rb_times_nu",
     "damping_times_nu",
+    "relative_velocity",
+    "WindageCoefficients",
+    "windage_coefficients",
+    "wind_loads",
     "rotation_yaw",
     "eta_dot",
     "nu_dot",
@@ -169,6 +182,44 @@ def damping_times_nu(d_lin: torch.Tensor, d_quad: torch.Tensor, nu: torch.Tensor
     return (d_lin + d_quad * nu.abs()) * nu
 
 
+def relative_velocity(nu: torch.Tensor, psi: torch.Tensor, current: torch.Tensor) -> torch.Tensor:
+    """nu_r = nu - (R(psi)^T v_c, 0): the body velocity relative to the water, ``[..., 3]``.
+
+    ``current`` is the world-frame water velocity (x, y) [m/s], ``[..., 2]`` (irrotational: r_r = r).
+    """
+    c, s = torch.cos(psi), torch.sin(psi)
+    cx, cy = current.unbind(-1)
+    u, v, r = nu.unbind(-1)
+    return torch.stack((u - (c * cx + s * cy), v - (c * cy - s * cx), r), dim=-1)
+
+
+class WindageCoefficients(NamedTuple):
+    """k_x, k_y, k_n and x_cp of :class:`~asvrl.envs.params.WindageParams` (floats)."""
+
+    kx: float
+    ky: float
+    kn: float
+    x_cp: float
+
+
+def windage_coefficients(w: WindageParams) -> WindageCoefficients:
+    return WindageCoefficients(w.surge_coefficient, w.sway_coefficient, w.yaw_coefficient, w.x_cp)
+
+
+def wind_loads(nu: torch.Tensor, psi: torch.Tensor, wind: torch.Tensor, k: WindageCoefficients) -> torch.Tensor:
+    """Body-frame wind wrench (X, Y, N) ``[..., 3]`` of a world-frame wind velocity ``[..., 2]``.
+
+    The relative wind (u_rw, v_rw) = (u, v) - R(psi)^T v_wind, V_rw its speed; then
+    X = -k_x V_rw u_rw, Y = -k_y V_rw v_rw, N = x_cp Y - k_n u_rw v_rw (see ``WindageParams``:
+    the coefficient form q C(gamma_rw) A with cos / sin / sin 2 gamma_rw written without the angle).
+    """
+    rel = relative_velocity(nu, psi, wind)
+    uw, vw = rel[..., 0], rel[..., 1]
+    speed = torch.sqrt(uw * uw + vw * vw)
+    y = -k.ky * speed * vw
+    return torch.stack((-k.kx * speed * uw, y, k.x_cp * y - k.kn * uw * vw), dim=-1)
+
+
 def rotation_yaw(psi: torch.Tensor) -> torch.Tensor:
     """R(psi), body to world, ``[..., 3, 3]`` (Fossen eq. 2.60)."""
     c, s = torch.cos(psi), torch.sin(psi)
@@ -196,12 +247,15 @@ def nu_dot(
     y_g: torch.Tensor,
     d_lin: torch.Tensor,
     d_quad: torch.Tensor,
+    nu_r: torch.Tensor | None = None,
 ) -> torch.Tensor:
-    """nu_dot = M_RB^-1 (tau - C_RB(nu) nu - D(nu) nu), ``[..., 3]``.
+    """nu_dot = M_RB^-1 (tau - C_RB(nu) nu - D(nu_r) nu_r), ``[..., 3]``.
 
-    ``m_inv`` is M_RB^-1 ``[..., 3, 3]``, computed once when the parameters change.
+    ``m_inv`` is M_RB^-1 ``[..., 3, 3]``, computed once when the parameters change; ``nu_r`` the
+    velocity relative to the water (default ``nu``: still water).
     """
-    rhs = tau - coriolis_rb_times_nu(mass, x_g, y_g, nu) - damping_times_nu(d_lin, d_quad, nu)
+    nu_r = nu if nu_r is None else nu_r
+    rhs = tau - coriolis_rb_times_nu(mass, x_g, y_g, nu) - damping_times_nu(d_lin, d_quad, nu_r)
     return (m_inv @ rhs.unsqueeze(-1)).squeeze(-1)
 
 
@@ -216,15 +270,27 @@ def semi_implicit_euler_step(
     y_g: torch.Tensor,
     d_lin: torch.Tensor,
     d_quad: torch.Tensor,
+    current: torch.Tensor | None = None,
+    wind: torch.Tensor | None = None,
+    windage: WindageCoefficients | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """One semi-implicit (symplectic) Euler step: nu first, then eta with the new nu.
+
+    ``current`` and ``wind`` are world-frame water and air velocities ``[..., 2]`` (``None``: none);
+    a wind needs ``windage``.
 
     This is the integrator of rigid-body engines such as PhysX (which ran the authors' training
     environment). It is first order, stable for this strongly damped vessel at dt = 0.02 s
     (the fastest mode, sway, has a time constant m / D_l,v = 0.35 s), and exact at equilibrium,
     so steady speeds match the closed form.
     """
-    nu_next = nu + dt * nu_dot(nu, tau, m_inv, mass, x_g, y_g, d_lin, d_quad)
+    psi = eta[..., 2]
+    nu_r = None if current is None else relative_velocity(nu, psi, current)
+    if wind is not None:
+        if windage is None:
+            raise ValueError("a wind needs windage coefficients")
+        tau = tau + wind_loads(nu, psi, wind, windage)
+    nu_next = nu + dt * nu_dot(nu, tau, m_inv, mass, x_g, y_g, d_lin, d_quad, nu_r)
     eta_next = eta + dt * eta_dot(eta, nu_next)
     return eta_next, nu_next
 
@@ -273,6 +339,9 @@ def integrate(
     dt: float,
     steps: int,
     wrap_yaw: bool = True,
+    current: torch.Tensor | None = None,
+    wind: torch.Tensor | None = None,
+    windage: WindageCoefficients | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """``steps`` semi-implicit Euler steps of the planar model under a constant wrench ``tau``.
 
@@ -284,23 +353,44 @@ def integrate(
         f = tau - C_RB(nu) nu - (D_l + D_q |nu|) nu
         nu <- nu + dt M_RB^-1 f,   eta <- eta + dt R(psi) nu
 
-    With ``wrap_yaw`` the returned psi is wrapped to (-pi, pi].
+    With ``wrap_yaw`` the returned psi is wrapped to (-pi, pi]. ``current`` / ``wind``: world-frame
+    water and air velocities ``[N, 2]`` held over the ``steps`` (``None``: still water / no wind);
+    the damping then acts on (u_r, v_r) = (u, v) - R^T v_c and the wind loads of
+    :func:`wind_loads` join tau at every substep.
     """
+    if wind is not None and windage is None:
+        raise ValueError("a wind needs windage coefficients")
     x, y, psi = eta.unbind(-1)
     u, v, r = nu.unbind(-1)
     tx, ty, tn = tau.unbind(-1)
     (m00, m01, m02, m11, m12, m22), mass = k.m_inv, k.mass
     (dlu, dlv, dlr), (dqu, dqv, dqr) = k.dl, k.dq
+    if current is not None:
+        cx, cy = current.unbind(-1)
+    if wind is not None:
+        wx, wy = wind.unbind(-1)
     for _ in range(steps):
+        c, s = torch.cos(psi), torch.sin(psi)
+        ur, vr, fx, fy, fn = u, v, tx, ty, tn
+        if current is not None:  # velocity relative to the water: nu - R^T v_c
+            ur = u - torch.addcmul(c * cx, s, cy)
+            vr = v - torch.addcmul(c * cy, s, cx, value=-1.0)
+        if wind is not None:  # relative-wind loads at this substep's heading and velocity
+            uw = u - torch.addcmul(c * wx, s, wy)
+            vw = v - torch.addcmul(c * wy, s, wx, value=-1.0)
+            speed = torch.sqrt(torch.addcmul(uw * uw, vw, vw))
+            fy_w = -windage.ky * speed * vw
+            fx = tx - windage.kx * speed * uw
+            fy = ty + fy_w
+            fn = tn + windage.x_cp * fy_w - windage.kn * uw * vw
         a = mass * torch.addcmul(v, k.x_g, r)
         b = mass * torch.addcmul(u, k.y_g, r, value=-1.0)
-        fu = torch.addcmul(tx, a, r) - torch.addcmul(dlu, dqu, u.abs()) * u
-        fv = torch.addcmul(ty, b, r, value=-1.0) - torch.addcmul(dlv, dqv, v.abs()) * v
-        fr = tn - torch.addcmul(a * u, b, v, value=-1.0) - torch.addcmul(dlr, dqr, r.abs()) * r
+        fu = torch.addcmul(fx, a, r) - torch.addcmul(dlu, dqu, ur.abs()) * ur
+        fv = torch.addcmul(fy, b, r, value=-1.0) - torch.addcmul(dlv, dqv, vr.abs()) * vr
+        fr = fn - torch.addcmul(a * u, b, v, value=-1.0) - torch.addcmul(dlr, dqr, r.abs()) * r
         u = torch.add(u, torch.addcmul(torch.addcmul(m00 * fu, m01, fv), m02, fr), alpha=dt)
         v = torch.add(v, torch.addcmul(torch.addcmul(m01 * fu, m11, fv), m12, fr), alpha=dt)
         r = torch.add(r, torch.addcmul(torch.addcmul(m02 * fu, m12, fv), m22, fr), alpha=dt)
-        c, s = torch.cos(psi), torch.sin(psi)
         x = torch.add(x, torch.addcmul(c * u, s, v, value=-1.0), alpha=dt)
         y = torch.add(y, torch.addcmul(s * u, c, v), alpha=dt)
         psi = torch.add(psi, r, alpha=dt)

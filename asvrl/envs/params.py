@@ -17,6 +17,7 @@ __all__ = [
     "BOLLARD_PULL_TABLE",
     "PARAM_KEYS",
     "ThrusterParams",
+    "WindageParams",
     "VesselParams",
     "HydrostaticParams",
     "TaskParams",
@@ -66,6 +67,70 @@ class ThrusterParams:
 
 
 @dataclass
+class WindageParams:
+    """Wind loads on the hull above the water (Fossen 2021, Sec. 10.1, coefficient form).
+
+    With the relative wind (u_rw, v_rw) = (u, v) - R(psi)^T v_wind in body axes, its speed V_rw and
+    angle of attack gamma_rw = -atan2(v_rw, u_rw), the loads are
+
+        X = q C_X A_F,  Y = q C_Y A_L,  N = x_cp Y + q C_N2 A_L L,   q = rho_a V_rw^2 / 2
+        C_X = -c_x cos gamma_rw,  C_Y = c_y sin gamma_rw,  C_N2 = c_n sin 2 gamma_rw,
+
+    i.e. X = -(rho_a c_x A_F / 2) V_rw u_rw and Y = -(rho_a c_y A_L / 2) V_rw v_rw (smooth at
+    V_rw = 0). The yaw moment is the lateral force acting at ``x_cp`` ahead of the body origin (the
+    centroid of the lateral area, Blendermann's s_L) plus an optional sin 2 gamma term. With
+    x_cp > 0 the one stable drifting heading is bow downwind (the wind from astern): the field's
+    7-minute drift log of the unactuated boat (surge -0.14 .. 0.29 m/s, sway -0.15 .. 0.06 m/s) is
+    dominated by forward surge, which is what a boat drifting bow first shows. x_cp < 0 turns the bow
+    into the wind instead.
+
+    Figures for the Kingfisher (1.35 m x 0.98 m, about 0.3 m of hull, deck box and camera mast above
+    the waterline): A_F = 0.98 m x 0.25 m, A_L = 1.35 m x 0.30 m; c_x, c_y inside Fossen's ranges for
+    small craft (0.5-0.9, 0.7-0.95). A 5 m/s beam wind on the boat at rest gives Y = 5.0 N, which
+    the sway damping balances at 0.05 m/s; from astern X = 2.25 N, a surge drift of 0.35 m/s. The
+    still-air drag of the moving boat (0.02 N at 0.6 m/s) is part of the identified hydrodynamic
+    damping, so the loads are applied only where a wind is simulated.
+
+    Attributes:
+        air_density: rho_a [kg/m^3].
+        frontal_area: A_F [m^2]; lateral_area: A_L [m^2]; length: L_oa [m].
+        cx, cy: surge and sway coefficients; cn: the sin 2 gamma yaw coefficient.
+        x_cp: centroid of the lateral area ahead of the body origin [m].
+    """
+
+    air_density: float = 1.225
+    frontal_area: float = 0.245
+    lateral_area: float = 0.405
+    length: float = 1.35
+    cx: float = 0.6
+    cy: float = 0.8
+    cn: float = 0.0
+    x_cp: float = 0.10
+
+    def __post_init__(self) -> None:
+        values = (self.air_density, self.frontal_area, self.lateral_area, self.length, self.cx, self.cy, self.cn, self.x_cp)
+        if not all(math.isfinite(float(x)) for x in values):
+            raise ValueError("WindageParams values must be finite")
+        if min(self.air_density, self.frontal_area, self.lateral_area, self.length, self.cx, self.cy) < 0:
+            raise ValueError("WindageParams densities, areas, length and cx, cy must be >= 0")
+
+    @property
+    def surge_coefficient(self) -> float:
+        """k_x = rho_a c_x A_F / 2: X = -k_x V_rw u_rw."""
+        return 0.5 * self.air_density * self.cx * self.frontal_area
+
+    @property
+    def sway_coefficient(self) -> float:
+        """k_y = rho_a c_y A_L / 2: Y = -k_y V_rw v_rw."""
+        return 0.5 * self.air_density * self.cy * self.lateral_area
+
+    @property
+    def yaw_coefficient(self) -> float:
+        """k_n = rho_a c_n A_L L: the sin 2 gamma moment is -k_n u_rw v_rw."""
+        return self.air_density * self.cn * self.lateral_area * self.length
+
+
+@dataclass
 class VesselParams:
     """Rigid body and hydrodynamics of the vessel (diagonal Fossen damping, body frame).
 
@@ -77,6 +142,7 @@ class VesselParams:
         linear_damping: D_l for [u, v, w, p, q, r] (system identification, final).
         quadratic_damping: D_q for [u, v, w, p, q, r]; drag is -(D_l + D_q |nu|) nu.
         thrusters: thruster geometry and bollard-pull table.
+        windage: wind loads on the hull (used only where a wind is simulated).
     """
 
     mass: float = 35.0
@@ -87,6 +153,7 @@ class VesselParams:
     linear_damping: tuple[float, ...] = (0.0, 99.99, 99.99, 13.0, 13.0, 5.83)
     quadratic_damping: tuple[float, ...] = (17.257603, 99.99, 10.0, 5.0, 5.0, 17.33600724)
     thrusters: ThrusterParams = field(default_factory=ThrusterParams)
+    windage: WindageParams = field(default_factory=WindageParams)
 
     def __post_init__(self) -> None:
         if self.mass <= 0 or self.izz <= 0:

@@ -5,9 +5,12 @@ Stack them nearest-the-env first, :class:`CaptureObservation` last::
     env = TransformedEnv(ASVEnv(num_envs=64), Compose(
         PerceptionNoise(radius_px=25), LocalizationDelay(0.1), ActuatorRateLimit(),
         ThrusterLoE(0.3), CaptureObservation()))
+
+:class:`WaterCurrent` and :class:`Wind` can go anywhere in the stack (they only keep the flow state
+that the base env reads).
 """
 
-from asvrl.conditions import DomainRandomizationConfig, LossOfEffectiveness, PerceptionSpec
+from asvrl.conditions import DomainRandomizationConfig, FlowSpec, LossOfEffectiveness, PerceptionSpec
 from asvrl.transforms.actuation import ActuatorRateLimit, ThrusterLoE
 from asvrl.transforms.conditions import (
     CONDITIONS,
@@ -20,6 +23,7 @@ from asvrl.transforms.conditions import (
     make_env,
     register_condition,
 )
+from asvrl.transforms.flow import WaterCurrent, Wind
 from asvrl.transforms.observation import CaptureObservation
 from asvrl.transforms.perception import PerceptionNoise
 from asvrl.transforms.randomization import DomainRandomization, DynamicsPerturbation
@@ -33,6 +37,9 @@ __all__ = [
     "DomainRandomization",
     "DomainRandomizationConfig",
     "DynamicsPerturbation",
+    "WaterCurrent",
+    "Wind",
+    "FlowSpec",
     "CaptureObservation",
     "CONDITIONS",
     "PAPER_CONDITIONS",

@@ -6,6 +6,8 @@ and are re-exported here; this module only turns one into transforms.
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torchrl.envs import Compose, TransformedEnv
 from torchrl.envs.transforms import Transform
@@ -22,6 +24,7 @@ from asvrl.conditions import (
 )
 from asvrl.envs import ASVEnv, TaskParams, VesselParams
 from asvrl.transforms.actuation import ActuatorRateLimit, ThrusterLoE
+from asvrl.transforms.flow import WaterCurrent, Wind
 from asvrl.transforms.observation import CaptureObservation
 from asvrl.transforms.perception import PerceptionNoise
 from asvrl.transforms.randomization import DomainRandomization, DynamicsPerturbation
@@ -45,11 +48,19 @@ def condition_transforms(condition: str | Condition, seed: int) -> list[Transfor
 
     Order: dynamics overrides, perception noise (on the true pose), domain randomization (its pose
     noise and, on the inverse path, its action noise after the limiter), localization delay, the
-    MCU rate limiter, loss of effectiveness (the command the MCU receives). Seeds: domain
-    randomization ``seed + 7``, perception ``seed + 11``.
+    MCU rate limiter, loss of effectiveness (the command the MCU receives); the water current and
+    wind first of all (they only hold the flow the base env reads). Seeds: domain randomization
+    ``seed + 7``, perception ``seed + 11``, current ``seed + 13``, wind ``seed + 17``.
     """
     c = get_condition(condition)
     ts: list[Transform] = []
+    f = c.flow
+    if f is not None and (f.has_current or f.goal_drift > 0):
+        ts.append(WaterCurrent(f.current_speed, tuple(math.radians(a) for a in f.current_direction_deg),
+                               std=f.current_std, tau=f.current_tau, goal_drift=f.goal_drift, seed=seed + 13))  # fmt: skip
+    if f is not None and f.has_wind:
+        ts.append(Wind(f.wind_speed, tuple(math.radians(a) for a in f.wind_direction_deg), std=f.wind_std,
+                       tau=f.wind_tau, seed=seed + 17))  # fmt: skip
     if c.dynamics:
         ts.append(DynamicsPerturbation(**c.dynamics))
     if c.perception is not None:
