@@ -97,3 +97,37 @@ def test_condition_data_imports_nothing_of_torch():
     code = "import sys, asvrl.conditions; print(sorted(m for m in sys.modules if m.split('.')[0] in ('torch', 'torchrl')))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_flow_conditions_follow_the_fourteen_with_their_flows():
+    from asvrl.conditions import FLOW_CONDITIONS, FlowSpec
+
+    assert FLOW_CONDITIONS == ("15-Cur20Cross", "16-Cur30Cross", "17-Cur30Head", "18-Cur30Follow", "19-Wind5Cross",
+                               "20-CurWind")  # fmt: skip
+    assert list(CONDITIONS)[14:20] == list(FLOW_CONDITIONS)
+    f = CONDITIONS["16-Cur30Cross"].flow
+    assert f.current_vector() == pytest.approx((0.0, 0.3), abs=1e-12) and not f.has_wind
+    assert CONDITIONS["17-Cur30Head"].flow.current_vector() == pytest.approx((-0.3, 0.0), abs=1e-12)
+    assert CONDITIONS["19-Wind5Cross"].flow.wind_vector() == pytest.approx((0.0, 5.0), abs=1e-12)
+    t = CONDITIONS["train-current"]
+    assert t.flow.current_speed == (0.0, 0.35) and t.flow.current_direction_deg == (-180.0, 180.0)
+    assert t.flow.wind_speed == (0.0, 6.0) and t.flow.goal_drift == 0.5 and t.rate_limit == 1.0
+    assert t.randomization == DomainRandomizationConfig.authors_code()
+    with pytest.raises(ValueError, match="fixed flow"):
+        t.flow.current_vector()
+    assert FlowSpec() == FlowSpec.steady() and not FlowSpec().has_current
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(current_speed=(-0.1, 0.2)), "current_speed"),
+    (dict(current_speed=(0.3, 0.2)), "current_speed"),
+    (dict(wind_speed=(0.0,)), "wind_speed must be a"),
+    (dict(wind_direction_deg=(0.0, float("inf"))), "finite"),
+    (dict(current_std=-0.1), "std"),
+    (dict(goal_drift=2.0), "goal_drift"),
+])  # fmt: skip
+def test_flow_spec_is_validated(kwargs, match):
+    from asvrl.conditions import FlowSpec
+
+    with pytest.raises(ValueError, match=match):
+        FlowSpec(**kwargs)

@@ -116,3 +116,21 @@ def test_twin_config_checks_gains_and_wrench():
         twin.set_payload(izz=0.0)
     with pytest.raises(ValueError, match="quadratic_damping needs 6 finite entries"):
         twin.set_payload(quadratic_damping=[1.0, -2.0, None, None, None, None])
+
+
+def test_flow_conditions_set_the_twins_mean_current_and_wind():
+    from dataclasses import replace
+
+    from asvrl.conditions import Condition, FlowSpec
+    from asvrl.envs.twin import WeatherConfig
+
+    w = twin_setup("20-CurWind").config.weather
+    s = math.sqrt(0.5)
+    assert w.current_mean == pytest.approx((-0.3 * s, 0.3 * s)) and w.wind_velocity == pytest.approx((5 * s, 5 * s))
+    assert w.current_std == WeatherConfig().current_std  # the twin's own variation stays on top
+    with pytest.raises(ValueError, match="fixed current and wind"):
+        twin_setup(replace(CONDITIONS["16-Cur30Cross"], flow=FlowSpec(current_speed=(0.0, 0.3))))
+    with pytest.raises(ValueError, match="do not drift"):
+        twin_setup(Condition("x", flow=replace(FlowSpec.steady(0.2, 0.0), goal_drift=0.5)))
+    with pytest.raises(ValueError, match="weather is disabled"):
+        twin_setup("16-Cur30Cross", TwinConfig(weather=WeatherConfig(enabled=False)))

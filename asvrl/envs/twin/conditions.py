@@ -3,10 +3,11 @@
 The same :class:`~asvrl.conditions.Condition` objects that :func:`asvrl.transforms.make_env` turns
 into the stage-1 transform stack become here the twin's own mechanisms: the MCU's slew limit, loss
 of effectiveness on the commands the MCU receives, the sensor model's localization delay, the
-simulated perception's pixel noise and pitch bias, and every dynamics override (mass, yaw inertia,
-CoG, linear and quadratic damping, thrust gains, the external wrench). What the twin cannot
-represent (domain randomization, a policy period that is not a multiple of its physics step)
-raises ``ValueError``.
+simulated perception's pixel noise and pitch bias, every dynamics override (mass, yaw inertia,
+CoG, linear and quadratic damping, thrust gains, the external wrench), and a fixed water current
+and wind (the weather's mean current and mean wind velocity, on top of its own OU weather). What the
+twin cannot represent (domain randomization, a flow range, drifting goals, a policy period that is
+not a multiple of its physics step) raises ``ValueError``.
 """
 
 from __future__ import annotations
@@ -88,4 +89,18 @@ def twin_setup(condition: str | Condition, base: TwinConfig | None = None) -> Tw
     if c.loe is not None:
         cfg = replace(cfg, loss_of_effectiveness=c.loe.factors)
     cfg, payload = _payload(c.dynamics, cfg)
+    if c.flow is not None and (c.flow.has_current or c.flow.has_wind or c.flow.goal_drift):
+        f = c.flow
+        if f.goal_drift:
+            raise ValueError(f"condition {c.name!r}: stage 2's goals do not drift (goal_drift {f.goal_drift})")
+        if not cfg.weather.enabled:
+            raise ValueError(f"condition {c.name!r} has a current or wind but the twin's weather is disabled")
+        try:
+            current, wind = f.current_vector(), f.wind_vector()
+        except ValueError as e:
+            raise ValueError(f"condition {c.name!r}: stage 2 takes a fixed current and wind: {e}") from None
+        # the condition's mean flow, on top of the twin's own OU weather (its variation and gusts)
+        mean = tuple(a + b for a, b in zip(cfg.weather.current_mean, current))
+        air = tuple(a + b for a, b in zip(cfg.weather.wind_velocity, wind))
+        cfg = replace(cfg, weather=replace(cfg.weather, current_mean=mean, wind_velocity=air))
     return TwinSetup(cfg, payload, c.perception if c.perception is not None else PerceptionSpec())

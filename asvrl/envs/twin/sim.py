@@ -57,14 +57,21 @@ class WeatherConfig:
     updated at the MCU tick (20 Hz), far faster than its correlation times. ``enabled=False`` is
     calm water.
 
+    A mean wind ``wind_velocity`` (the air's world velocity) adds the relative-wind loads of
+    ``vessel.windage`` (Fossen's coefficient form in the angle of attack, evaluated at every physics
+    step on the hull's velocity and heading); the OU force and moment above stay as the gusts and
+    the unmodelled rest.
+
     Attributes:
         current_mean: mean water velocity (x, y) [m/s] in the world frame.
         current_std, current_tau: stationary std [m/s] and correlation time [s] per component.
         wind_force_std, wind_force_tau: wind force on the hull (world x, y) [N], [s].
         wind_moment_std, wind_moment_tau: wind yaw moment [N m], [s].
+        wind_velocity: mean air velocity (x, y) [m/s] in the world frame (where it blows toward).
     """
 
     enabled: bool = True
+    wind_velocity: tuple[float, float] = (0.0, 0.0)
     current_mean: tuple[float, float] = (0.0, 0.0)
     current_std: float = 0.015
     current_tau: float = 120.0
@@ -327,8 +334,30 @@ class KingfisherTwin:
         if not self.cfg.weather.enabled:
             return t
         fx, fy, mz = (float(w) for w in self.wind)
-        bx, by = world_to_body(fx, fy, float(self.state.eta[5]))
+        psi = float(self.state.eta[5])
+        bx, by = world_to_body(fx, fy, psi)
+        wx, wy = self.cfg.weather.wind_velocity
+        if wx or wy:
+            lx, ly, ln = self.windage_loads(float(self.state.nu[0]), float(self.state.nu[1]), psi, wx, wy)
+            bx, by, mz = bx + lx, by + ly, mz + ln
         return (t[0] + bx, t[1] + by, t[2], t[3], t[4], t[5] + mz)
+
+    def windage_loads(self, u: float, v: float, psi: float, wind_x: float, wind_y: float) -> tuple[float, float, float]:
+        """Body (X, Y, N) of the air velocity (wind_x, wind_y) on the hull moving at (u, v), heading psi.
+
+        Fossen's form: relative wind u_rw = u - u_w, v_rw = v - v_w (the wind in body axes),
+        gamma = -atan2(v_rw, u_rw), q = rho_a V_rw^2 / 2; X = -q c_x cos(gamma) A_F,
+        Y = q c_y sin(gamma) A_L, N = x_cp Y + q c_n sin(2 gamma) A_L L.
+        """
+        w = self.cfg.vessel.windage
+        c, s = math.cos(psi), math.sin(psi)
+        u_rw = u - (c * wind_x + s * wind_y)
+        v_rw = v - (-s * wind_x + c * wind_y)
+        q = 0.5 * w.air_density * (u_rw * u_rw + v_rw * v_rw)
+        gamma = -math.atan2(v_rw, u_rw)
+        y = q * w.cy * math.sin(gamma) * w.lateral_area
+        return (-q * w.cx * math.cos(gamma) * w.frontal_area, y,
+                w.x_cp * y + q * w.cn * math.sin(2.0 * gamma) * w.lateral_area * w.length)  # fmt: skip
 
     # ---------------------------------------------------------------- dynamics
     def _deriv(self, eta: np.ndarray, nu: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
