@@ -434,8 +434,12 @@ for _name, _rl, _dr, _task, _desc in (
 TRAIN_FLOW = FlowSpec(current_speed=(0.0, 0.35), current_direction_deg=(-180.0, 180.0), current_std=0.02,
                       current_tau=60.0, goal_drift=0.5, wind_speed=(0.0, 6.0), wind_direction_deg=(-180.0, 180.0),
                       wind_std=0.5, wind_tau=10.0)  # fmt: skip
-register_condition(
-    Condition("train-current", "train", "authors' code DR, rate limiter, random current (0-0.35 m/s) and wind "
-              "(0-6 m/s) from any direction, half the goals drifting", RATE_LIMITED, rate_limit=1.0,
-              randomization=DomainRandomizationConfig.authors_code(), flow=TRAIN_FLOW, task=_AUTHORS_TASK)  # fmt: skip
-)
+for _name, _fa, _desc in (
+    ("train-current", True, "authors' code DR, rate limiter, random current (0-0.35 m/s) and wind (0-6 m/s) from any "
+     "direction, half the goals drifting; episodes end at the first approach"),
+    ("train-current-retry", False, "train-current without the first-approach end (a missed pass can be retried)"),
+):  # fmt: skip
+    register_condition(
+        Condition(_name, "train", _desc, RATE_LIMITED, rate_limit=1.0, randomization=DomainRandomizationConfig.authors_code(),
+                  flow=TRAIN_FLOW, task=replace(_AUTHORS_TASK, first_approach=_fa))  # fmt: skip
+    )

@@ -38,7 +38,8 @@ class ASVEnv(EnvBase):
     ``observation``    [N, 8]    ``[a_L, a_R, u, v, r, cos beta, sin beta, d]``
     ``reward_terms``   [N, 1]s   the seven unweighted terms, by name (for logging)
     ``reward``         [N, 1]    sum of the weighted terms
-    ``terminated``     [N, 1]    success (d < success_distance)
+    ``terminated``     [N, 1]    success (d < success_distance); with ``task.first_approach``
+                                 also the first crossing of the goal line (a miss)
     ``truncated``      [N, 1]    time limit
     =================  ========  ===================================================
 
@@ -110,6 +111,7 @@ class ASVEnv(EnvBase):
         self._d_prev = torch.zeros(n, **f32)
         self._cos_beta_prev = torch.zeros(n, **f32)
         self._steps = torch.zeros(n, dtype=torch.int64, device=dev)
+        self._start = torch.zeros(n, 2, **f32)  # episode start position (the first-approach line)
         self._pending: TensorDictBase | None = None
         self._make_specs()
         if seed is None:
@@ -193,7 +195,7 @@ class ASVEnv(EnvBase):
         """The (saturated) command the thrusters received at the last step, ``[N, 2]``."""
         return self._prev_action.clone()
 
-    _SNAPSHOT = ("_eta", "_nu", "_goal", "_prev_action", "_d_prev", "_cos_beta_prev", "_steps")
+    _SNAPSHOT = ("_eta", "_nu", "_goal", "_prev_action", "_d_prev", "_cos_beta_prev", "_steps", "_start")
 
     def state_dict_full(self) -> dict:
         """Everything needed to continue exactly: true state, parameters and generator state."""
@@ -205,6 +207,8 @@ class ASVEnv(EnvBase):
     def load_state_dict_full(self, state: dict) -> None:
         """Restores :meth:`state_dict_full` (shapes must match this env)."""
         for k in self._SNAPSHOT:
+            if k == "_start" and k not in state:  # a snapshot from before first_approach: episodes began at reset poses
+                state = {**state, k: self._start}
             if state[k].shape != getattr(self, k).shape:
                 raise ValueError(f"snapshot {k} has shape {tuple(state[k].shape)}, env has {tuple(getattr(self, k).shape)}")
             setattr(self, k, state[k].to(self.device).clone())
@@ -286,6 +290,7 @@ class ASVEnv(EnvBase):
         self._eta = torch.where(m, init["pose"], self._eta)
         self._nu = torch.where(m, init["velocity"], self._nu)
         self._goal = torch.where(m, init["goal"], self._goal)
+        self._start = torch.where(m, init["pose"][:, :2], self._start)
         self._prev_action = torch.where(m, init["prev_action"], self._prev_action)
         self._steps = torch.where(mask, torch.zeros_like(self._steps), self._steps)
         for k, val in params.items():
@@ -395,7 +400,11 @@ class ASVEnv(EnvBase):
         reward = sum(getattr(w, k) * t for k, t in terms.items())
         self._d_prev, self._cos_beta_prev = d, torch.cos(beta)
 
-        terminated = (d < task.success_distance).unsqueeze(-1)
+        terminated = d < task.success_distance
+        if task.first_approach:  # past the line through the goal orthogonal to start -> goal
+            crossed = ((eta[:, :2] - self._goal) * (self._goal - self._start)).sum(-1) >= 0
+            terminated = terminated | crossed
+        terminated = terminated.unsqueeze(-1)
         truncated = (self._steps >= task.max_steps).unsqueeze(-1) & ~terminated
         out = self._measurements()
         out["reward_terms"] = TensorDict(

@@ -247,6 +247,9 @@ class TaskParams:
         goal_bearing: (min, max) [rad] of the goal bearing relative to the start heading.
         success_distance: d_thr [m]; d below it terminates the episode with success.
         rewards: reward weights and parameters.
+        first_approach: also end the episode (terminated, no success) when the boat first crosses
+            the line through the goal orthogonal to the start-goal segment, the evaluation
+            protocol's first approach (off in the paper's training; a missed pass can then be retried).
     """
 
     physics_dt: float = 0.02
@@ -256,6 +259,7 @@ class TaskParams:
     goal_bearing: tuple[float, float] = (-3.141592653589793, 3.141592653589793)
     success_distance: float = 0.1
     rewards: RewardWeights = field(default_factory=RewardWeights)
+    first_approach: bool = False
 
     def __post_init__(self) -> None:
         if self.physics_dt <= 0 or self.decimation < 1:

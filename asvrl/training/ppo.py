@@ -207,7 +207,9 @@ class _Episodes:
                 self.term_sums[k] = self.term_sums[k] + nxt["reward_terms", k].mean()
         d = nxt["done"].squeeze(-1)
         if d.any():
-            self.finished.append((self.ret[d], self.len[d], nxt["terminated"].squeeze(-1)[d].float()))
+            # success: the success term fired (a first-approach miss also terminates, without it)
+            won = nxt["reward_terms", "success"].squeeze(-1) > 0 if "reward_terms" in nxt.keys() else nxt["terminated"].squeeze(-1)
+            self.finished.append((self.ret[d], self.len[d], won[d].float()))
             self.ret = torch.where(d, torch.zeros_like(self.ret), self.ret)
             self.len = torch.where(d, torch.zeros_like(self.len), self.len)
 

@@ -205,3 +205,39 @@ def test_vessel_params_are_checked_so_nominal_parameters_need_no_reset_check(kwa
 
     with pytest.raises(ValueError, match=match):
         VesselParams(**kwargs)
+
+
+def _straight_run(first_approach: bool, goal):
+    from asvrl.envs import TaskParams
+
+    env = ASVEnv(num_envs=1, seed=0, task=TaskParams(first_approach=first_approach))
+    env.set_reset_state(pose=torch.zeros(1, 3), velocity=torch.tensor([[0.5, 0.0, 0.0]]), goal=torch.tensor([goal]))
+    td = env.reset()
+    for t in range(200):
+        td["action"] = torch.full((1, 2), 0.6)
+        out = env.step(td)["next"]
+        if bool(out["done"]):
+            return t, out, env.state()["eta"]
+        td = out
+    return None, out, env.state()["eta"]
+
+
+def test_first_approach_ends_a_missed_pass_at_the_goal_line():
+    """Driving straight along +x past a goal at (3, 0.5): with ``first_approach`` the episode
+    terminates, without success, at the first sample past the line through the goal orthogonal to
+    the start-goal segment; the paper's task goes on."""
+    goal = (3.0, 0.5)
+    t, out, eta = _straight_run(True, goal)
+    assert t is not None and bool(out["terminated"]) and not bool(out["truncated"])
+    assert float(out["reward_terms", "success"]) == 0.0
+    g = torch.tensor(goal)
+    s = float(((eta[0, :2] - g) * g).sum())  # past the line: (p - g) . (g - start) >= 0, start at the origin
+    assert s >= 0
+    assert s < float(g.norm()) * 0.1  # the first sample past it: less than one step (< 0.1 m) beyond
+    t2, out2, _ = _straight_run(False, goal)
+    assert t2 is None  # the paper's task: no end on a miss (the time limit comes later)
+
+
+def test_first_approach_keeps_success_before_the_line():
+    t, out, _ = _straight_run(True, (3.0, 0.0))
+    assert t is not None and float(out["reward_terms", "success"]) == 1.0 and bool(out["terminated"])

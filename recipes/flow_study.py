@@ -1,0 +1,126 @@
+"""Capture in water current and wind: the paper policy against the current-trained one, both stages.
+
+    python recipes/flow_study.py \\
+        --group paper runs/sweep_results/trials/rate_limited-seed{0,1,2,3,4}/policy.pt \\
+        --group robust runs/current/seed{0,1,2,3,4}/policy.pt --out runs/flow_study
+
+Each ``--group LABEL POLICY...`` is one policy kind, one policy file per training seed. Every policy
+runs the 15 paper goals under 01-Ideal, the flow conditions 15-20 and a grid of steady currents
+(``--speeds`` x ``--directions``) in stage 1 and stage 2. Writes ``rows.csv`` (one row per policy,
+stage and condition), ``summary.csv`` (mean / std / min / max over seeds), ``report.md``,
+``flow_polar.png`` and ``config.yaml``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+from pathlib import Path
+
+import yaml
+
+from asvrl.conditions import FLOW_CONDITIONS
+from asvrl.evaluation.flow import FLOW_METRICS, aggregate, flow_grid, jobs_for, plot_flow_polar, run_flow_jobs
+
+TABLE_METRICS = FLOW_METRICS
+
+
+def parse() -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--group", nargs="+", action="append", required=True, metavar=("LABEL", "POLICY"),
+                    help="a label and its policy files (one per seed); give it once per policy kind")  # fmt: skip
+    ap.add_argument("--speeds", type=float, nargs="+", default=[0.1, 0.2, 0.3])
+    ap.add_argument("--directions", type=float, nargs="+", default=list(range(0, 360, 45)))
+    ap.add_argument("--stages", type=int, nargs="+", default=[1, 2], choices=(1, 2))
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default="runs/flow_study")
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args()
+    for g in args.group:
+        if len(g) < 2:
+            ap.error(f"--group {g[0]} needs at least one policy file")
+    return args
+
+
+def _pm(r: dict, m: str, digits: int = 2) -> str:
+    return f"{r[f'{m}_mean']:.{digits}f} ± {r[f'{m}_std']:.{digits}f}"
+
+
+def report(summary: list[dict], groups: list[str], stages: list[int], seeds: dict[str, int]) -> str:
+    by = {(r["group"], r["stage"], r["condition"]): r for r in summary}
+    lines = ["# Capture in water current and wind", ""]
+    lines += [f"Policies per group: {', '.join(f'{g} {seeds[g]} seeds' for g in groups)}; mean ± std over seeds of the",
+              "15-goal means. NE is the 20 Hz equivalent. Directions: where the water flows toward, relative",
+              "to the start heading (90 = to port).", ""]  # fmt: skip
+    # 1. the named conditions
+    lines += ["## 01-Ideal and the flow conditions", "", "| condition | stage | group | " + " | ".join(TABLE_METRICS) + " |",
+              "|" + "---|" * (len(TABLE_METRICS) + 3)]  # fmt: skip
+    for c in ("01-Ideal", *FLOW_CONDITIONS):
+        for s in stages:
+            for g in groups:
+                r = by.get((g, s, c))
+                if r is not None:
+                    lines.append(f"| {c} | {s} | {g} | " + " | ".join(_pm(r, m) for m in TABLE_METRICS) + " |")
+    # 2. 01-Ideal: the robust policies against the first group
+    if len(groups) > 1:
+        ref = groups[0]
+        lines += ["", f"## 01-Ideal: each group against {ref} (relative difference of the seed means)", "",
+                  "| stage | group | " + " | ".join(TABLE_METRICS) + " |", "|" + "---|" * (len(TABLE_METRICS) + 2)]  # fmt: skip
+        for s in stages:
+            base = by.get((ref, s, "01-Ideal"))
+            for g in groups[1:]:
+                r = by.get((g, s, "01-Ideal"))
+                if base is None or r is None:
+                    continue
+                cells = []
+                for m in TABLE_METRICS:
+                    b, v = base[f"{m}_mean"], r[f"{m}_mean"]
+                    cells.append(f"{(v - b) / abs(b) * 100:+.0f} %" if abs(b) > 1e-9 else f"{v - b:+.3f}")
+                lines.append(f"| {s} | {g} | " + " | ".join(cells) + " |")
+    # 3. the grid
+    grid = [r for r in summary if r["condition"].startswith("cur")]
+    if grid:
+        lines += ["", "## Steady-current grid", "",
+                  "| stage | group | speed [m/s] | mean SR over directions | worst direction: SR (seed mean) | mean FD [m] | worst FD (seed mean) |",
+                  "|---|---|---|---|---|---|---|"]  # fmt: skip
+        for s in stages:
+            for g in groups:
+                for sp in sorted({r["current_speed"] for r in grid}):
+                    rs = [r for r in grid if r["group"] == g and r["stage"] == s and r["current_speed"] == sp]
+                    if not rs:
+                        continue
+                    worst = min(rs, key=lambda r: r["SR_mean"])
+                    far = max(rs, key=lambda r: r["FD_mean"])
+                    lines.append(f"| {s} | {g} | {sp:.2f} | {sum(r['SR_mean'] for r in rs) / len(rs):.2f} | "
+                                 f"{worst['current_toward_deg']:.0f}°: {worst['SR_mean']:.2f} | "
+                                 f"{sum(r['FD_mean'] for r in rs) / len(rs):.3f} | {far['current_toward_deg']:.0f}°: "
+                                 f"{far['FD_mean']:.3f} |")  # fmt: skip
+    lines += ["", "![polar](flow_polar.png)", ""]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    args = parse()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    groups = {g[0]: g[1:] for g in args.group}
+    conditions = ["01-Ideal", *FLOW_CONDITIONS, *flow_grid(args.speeds, args.directions)]
+    (out / "config.yaml").write_text(yaml.safe_dump({"groups": groups, "speeds": args.speeds, "directions": args.directions,
+                                                     "stages": args.stages, "conditions": [c if isinstance(c, str) else c.name for c in conditions]},
+                                                    sort_keys=False))  # fmt: skip
+    rows = run_flow_jobs(jobs_for(groups, conditions, args.stages), workers=args.workers, progress=not args.no_progress)
+    summary = aggregate(rows)
+    for name, data in (("rows.csv", rows), ("summary.csv", summary)):
+        with open(out / name, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(data[0]))
+            w.writeheader()
+            w.writerows({k: (f"{v:.5f}" if isinstance(v, float) and math.isfinite(v) else v) for k, v in r.items()} for r in data)
+    plot_flow_polar(summary, out / "flow_polar.png", list(groups))
+    text = report(summary, list(groups), args.stages, {g: len(p) for g, p in groups.items()})
+    (out / "report.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
