@@ -20,7 +20,7 @@ from pathlib import Path
 
 import yaml
 
-from asvrl.conditions import FLOW_CONDITIONS
+from asvrl.conditions import CONDITIONS, FLOW_CONDITIONS
 from asvrl.evaluation.flow import FLOW_METRICS, aggregate, flow_grid, jobs_for, plot_flow_polar, run_flow_jobs
 
 TABLE_METRICS = FLOW_METRICS
@@ -30,7 +30,9 @@ def parse() -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--group", nargs="+", action="append", required=True, metavar=("LABEL", "POLICY"),
                     help="a label and its policy files (one per seed); give it once per policy kind")  # fmt: skip
-    ap.add_argument("--speeds", type=float, nargs="+", default=[0.1, 0.2, 0.3])
+    ap.add_argument("--named", nargs="*", default=["01-Ideal", *FLOW_CONDITIONS],
+                    help="registered conditions for the table (default 01-Ideal and the flow conditions 15-20)")
+    ap.add_argument("--speeds", type=float, nargs="*", default=[0.1, 0.2, 0.3], help="grid speeds [m/s] (none: no grid)")
     ap.add_argument("--directions", type=float, nargs="+", default=list(range(0, 360, 45)))
     ap.add_argument("--stages", type=int, nargs="+", default=[1, 2], choices=(1, 2))
     ap.add_argument("--workers", type=int, default=2)
@@ -40,6 +42,12 @@ def parse() -> argparse.Namespace:
     for g in args.group:
         if len(g) < 2:
             ap.error(f"--group {g[0]} needs at least one policy file")
+        for path in g[1:]:
+            if not Path(path).is_file():
+                ap.error(f"policy not found: {path}")
+    unknown = [c for c in args.named if c not in CONDITIONS]
+    if unknown:
+        ap.error(f"unknown condition(s) {unknown}")
     return args
 
 
@@ -47,7 +55,7 @@ def _pm(r: dict, m: str, digits: int = 2) -> str:
     return f"{r[f'{m}_mean']:.{digits}f} ± {r[f'{m}_std']:.{digits}f}"
 
 
-def report(summary: list[dict], groups: list[str], stages: list[int], seeds: dict[str, int]) -> str:
+def report(summary: list[dict], groups: list[str], stages: list[int], seeds: dict[str, int], named: list[str]) -> str:
     by = {(r["group"], r["stage"], r["condition"]): r for r in summary}
     lines = ["# Capture in water current and wind", ""]
     lines += [f"Policies per group: {', '.join(f'{g} {seeds[g]} seeds' for g in groups)}; mean ± std over seeds of the",
@@ -56,7 +64,7 @@ def report(summary: list[dict], groups: list[str], stages: list[int], seeds: dic
     # 1. the named conditions
     lines += ["## 01-Ideal and the flow conditions", "", "| condition | stage | group | " + " | ".join(TABLE_METRICS) + " |",
               "|" + "---|" * (len(TABLE_METRICS) + 3)]  # fmt: skip
-    for c in ("01-Ideal", *FLOW_CONDITIONS):
+    for c in named:
         for s in stages:
             for g in groups:
                 r = by.get((g, s, c))
@@ -105,7 +113,7 @@ def main() -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     groups = {g[0]: g[1:] for g in args.group}
-    conditions = ["01-Ideal", *FLOW_CONDITIONS, *flow_grid(args.speeds, args.directions)]
+    conditions = [*args.named, *flow_grid(args.speeds, args.directions)]
     (out / "config.yaml").write_text(yaml.safe_dump({"groups": groups, "speeds": args.speeds, "directions": args.directions,
                                                      "stages": args.stages, "conditions": [c if isinstance(c, str) else c.name for c in conditions]},
                                                     sort_keys=False))  # fmt: skip
@@ -116,8 +124,9 @@ def main() -> None:
             w = csv.DictWriter(f, fieldnames=list(data[0]))
             w.writeheader()
             w.writerows({k: (f"{v:.5f}" if isinstance(v, float) and math.isfinite(v) else v) for k, v in r.items()} for r in data)
-    plot_flow_polar(summary, out / "flow_polar.png", list(groups))
-    text = report(summary, list(groups), args.stages, {g: len(p) for g, p in groups.items()})
+    if args.speeds:
+        plot_flow_polar(summary, out / "flow_polar.png", list(groups))
+    text = report(summary, list(groups), args.stages, {g: len(p) for g, p in groups.items()}, args.named)
     (out / "report.md").write_text(text)
     print(text)
 

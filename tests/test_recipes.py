@@ -63,3 +63,25 @@ def test_search_and_capture_recipe_writes_the_tables_and_figures(tmp_path):
     assert "Gazebo: 5/5, 140 s, 73 m" in report  # the paper's figures beside ours
     assert (tmp_path / "sc" / "trajectories_E2-small.png").stat().st_size > 10_000
     assert (tmp_path / "sc" / "config.yaml").is_file() and len(list((tmp_path / "sc" / "events").glob("*.json"))) == 2
+
+
+def test_flow_study_recipe_runs_both_stages_and_writes_the_polar_plot(tmp_path):
+    import torch
+
+    from asvrl.testing.controllers import HeadingController
+
+    torch.jit.script(HeadingController()).save(str(tmp_path / "ctrl.pt"))
+    bad = _run("flow_study.py", "--group", "x", "missing.pt", cwd=tmp_path)
+    assert bad.returncode == 2 and "policy not found: missing.pt" in bad.stderr
+    out = _run("flow_study.py", "--group", "hand", "ctrl.pt", "ctrl.pt", "--named", "01-Ideal", "--speeds", "0.3",
+               "--directions", "0", "90", "--stages", "1", "2", "--workers", "2", "--out", "fs", "--no-progress", cwd=tmp_path)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    rows = list(csv.DictReader(open(tmp_path / "fs" / "rows.csv")))
+    assert len(rows) == 2 * 2 * 3  # two seeds x two stages x (01-Ideal + two grid cells)
+    assert {r["condition"] for r in rows} == {"01-Ideal", "cur0.30@000", "cur0.30@090"}
+    summary = list(csv.DictReader(open(tmp_path / "fs" / "summary.csv")))
+    assert all(r["seeds"] == "2" for r in summary) and len(summary) == 6
+    # the same controller twice: zero spread over "seeds", so std is 0 and min = max = mean
+    assert all(float(r["SR_std"]) == 0.0 and r["FD_min"] == r["FD_max"] for r in summary)
+    assert (tmp_path / "fs" / "flow_polar.png").stat().st_size > 20_000
+    assert "| 01-Ideal | 2 | hand |" in (tmp_path / "fs" / "report.md").read_text()
