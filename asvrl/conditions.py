@@ -429,17 +429,24 @@ for _name, _rl, _dr, _task, _desc in (
                   randomization=_dr, task=_task)  # fmt: skip
     )
 
-#: The training flow of ``train-current``: currents to 0.35 m/s and winds to 6 m/s from any
-#: direction, slow OU variation of both, and half the goals drifting with the water.
-TRAIN_FLOW = FlowSpec(current_speed=(0.0, 0.35), current_direction_deg=(-180.0, 180.0), current_std=0.02,
-                      current_tau=60.0, goal_drift=0.5, wind_speed=(0.0, 6.0), wind_direction_deg=(-180.0, 180.0),
+#: The training flow of ``train-current``: currents to 0.4 m/s and winds to 6 m/s from any
+#: direction, slow OU variation of both, and a quarter of the goals drifting with the water.
+TRAIN_FLOW = FlowSpec(current_speed=(0.0, 0.4), current_direction_deg=(-180.0, 180.0), current_std=0.02,
+                      current_tau=60.0, goal_drift=0.25, wind_speed=(0.0, 6.0), wind_direction_deg=(-180.0, 180.0),
                       wind_std=0.5, wind_tau=10.0)  # fmt: skip
-for _name, _fa, _desc in (
-    ("train-current", True, "authors' code DR, rate limiter, random current (0-0.35 m/s) and wind (0-6 m/s) from any "
-     "direction, half the goals drifting; episodes end at the first approach"),
-    ("train-current-retry", False, "train-current without the first-approach end (a missed pass can be retried)"),
+#: ``train-current``'s task: the authors' rewards with the bearing terms measured from the course
+#: over ground (a crabbing approach is what a current needs; the paper's bow bearing fights it), and
+#: episodes that end at the first approach, as the evaluation does.
+_CURRENT_TASK = replace(_AUTHORS_TASK, first_approach=True,
+                        rewards=replace(_AUTHORS_TASK.rewards, bearing_reference="course"))  # fmt: skip
+for _name, _task, _desc in (
+    ("train-current", _CURRENT_TASK, "authors' code DR, rate limiter, random current (0-0.4 m/s) and wind (0-6 m/s) "
+     "from any direction, a quarter of the goals drifting; bearing rewards from the course over ground; episodes end "
+     "at the first approach"),
+    ("train-current-bow", replace(_CURRENT_TASK, rewards=_AUTHORS_TASK.rewards),
+     "train-current with the paper's bearing rewards (from the bow)"),
 ):  # fmt: skip
     register_condition(
         Condition(_name, "train", _desc, RATE_LIMITED, rate_limit=1.0, randomization=DomainRandomizationConfig.authors_code(),
-                  flow=TRAIN_FLOW, task=replace(_AUTHORS_TASK, first_approach=_fa))  # fmt: skip
+                  flow=TRAIN_FLOW, task=_task)  # fmt: skip
     )

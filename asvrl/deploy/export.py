@@ -15,7 +15,7 @@ import torch
 from torch import nn
 
 from asvrl.checkpoint import load_checkpoint
-from asvrl.nn import mlp
+from asvrl.nn import policy_mlp
 
 __all__ = ["DeployedPolicy", "export_controller", "mean_network_from_spec"]
 
@@ -44,7 +44,7 @@ class DeployedPolicy(nn.Module):
 def mean_network_from_spec(spec: Mapping[str, Any], actor_state: Mapping[str, torch.Tensor]) -> nn.Sequential:
     """The mean network of a checkpoint: built from its ``actor_spec`` (sizes and activation), then
     loaded with the actor's ``net.*`` weights (strict: a mismatch is an error naming the keys)."""
-    net = mlp([spec["obs_dim"], *spec["hidden"], spec["act_dim"]], spec.get("activation", "ELU"))
+    net = policy_mlp(spec["obs_dim"], spec["hidden"], spec["act_dim"], spec.get("activation", "ELU"), spec.get("features", "none"))
     prefix = "net."
     weights = {k[len(prefix):]: v for k, v in actor_state.items() if k.startswith(prefix)}
     net.load_state_dict(weights, strict=True)
@@ -75,7 +75,9 @@ def export_controller(
     else:
         raise TypeError(f"cannot export a {type(actor).__name__}: give an actor with mean_network() or a checkpoint")
     net = net.cpu().float().eval()
-    module = DeployedPolicy(net, max_distance, obs_dim=net[0].in_features).eval()
+    first = next(m for m in net if isinstance(m, nn.Linear))
+    extra = getattr(net[0], "extra", 0)  # a feature layer in front adds inputs the observation does not hold
+    module = DeployedPolicy(net, max_distance, obs_dim=first.in_features - extra).eval()
     # freezing inlines the weights as constants and optimize_for_inference fuses what it can
     # (together ~4 us less per call on one thread)
     scripted = torch.jit.optimize_for_inference(torch.jit.freeze(torch.jit.script(module)))

@@ -16,8 +16,8 @@ from asvrl.envs.params import (
     RewardWeights,
     TaskParams,
     ThrusterParams,
-    WindageParams,
     VesselParams,
+    WindageParams,
 )
 
 _LAZY = {

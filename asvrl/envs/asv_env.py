@@ -10,7 +10,7 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from asvrl.envs import dynamics as fd
-from asvrl.envs.capture import REWARD_TERMS, capture_observation, goal_in_body, reward_terms
+from asvrl.envs.capture import REWARD_TERMS, capture_observation, goal_in_body, reward_bearing, reward_terms
 from asvrl.envs.params import PARAM_KEYS, RewardWeights, TaskParams, VesselParams
 
 __all__ = ["ASVEnv", "PARAM_KEYS"]
@@ -298,6 +298,7 @@ class ASVEnv(EnvBase):
             self._params.set_(k, torch.where(mask.view(-1, *[1] * (old.dim() - 1)), val, old))
         self._coef = self._coefficients()
         d, beta = goal_in_body(self._eta, self._goal)
+        beta = reward_bearing(beta, self._nu, task.rewards.bearing_reference)
         self._d_prev = torch.where(mask, d, self._d_prev)
         self._cos_beta_prev = torch.where(mask, torch.cos(beta), self._cos_beta_prev)
 
@@ -393,6 +394,7 @@ class ASVEnv(EnvBase):
 
         d, beta = goal_in_body(eta, self._goal)
         w: RewardWeights = task.rewards
+        beta = reward_bearing(beta, nu, w.bearing_reference)
         terms = reward_terms(
             w, action, nu[:, 0], self._d_prev, d, self._cos_beta_prev, beta,
             task.control_dt, task.success_distance,

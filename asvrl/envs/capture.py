@@ -105,6 +105,25 @@ REWARD_TERMS: tuple[str, ...] = (
 )
 
 
+def reward_bearing(beta: torch.Tensor, nu: torch.Tensor, reference: str, full_speed: float = 0.2) -> torch.Tensor:
+    """The bearing the two bearing terms reward, ``[N]``.
+
+    ``"heading"`` (the paper): beta, the goal's bearing from the bow. ``"course"``: the goal's
+    bearing from the velocity over ground, beta - s atan2(v, u), blended in with the forward
+    surge (s = clamp(u / full_speed, 0, 1)), so it is the paper's beta when the boat is slow or
+    backing and, in still water, nearly the same at speed (sway is small); in a current it rewards
+    crabbing toward the goal instead of pointing the bow at it.
+    """
+    if reference == "heading":
+        return beta
+    if reference != "course":
+        raise ValueError(f"bearing reference must be 'heading' or 'course', got {reference!r}")
+    u, v = nu[..., 0], nu[..., 1]
+    s = (u / full_speed).clamp(0.0, 1.0)
+    b = beta - s * torch.atan2(v, u.clamp_min(1e-6))
+    return torch.atan2(torch.sin(b), torch.cos(b))
+
+
 def reward_terms(
     w: RewardWeights,
     action: torch.Tensor,

@@ -219,6 +219,9 @@ class RewardWeights:
         energy_max: E_max.
         speed_kappa: kappa.
         speed_min, speed_max: the surge-speed window [m/s] (paper 0; authors' code -0.05).
+        bearing_reference: what the bearing terms measure the goal's bearing from: ``"heading"``
+            (the paper: the bow) or ``"course"`` (the velocity over ground, see
+            :func:`asvrl.envs.capture.reward_bearing`; for training in currents).
     """
 
     distance_progress: float = 1.0
@@ -233,6 +236,11 @@ class RewardWeights:
     speed_kappa: float = -10.0
     speed_min: float = 0.0
     speed_max: float = 0.6
+    bearing_reference: str = "heading"
+
+    def __post_init__(self) -> None:
+        if self.bearing_reference not in ("heading", "course"):
+            raise ValueError(f"bearing_reference must be 'heading' or 'course', got {self.bearing_reference!r}")
 
 
 @dataclass

@@ -58,12 +58,12 @@ class PPO:
                  lam: float = 0.95, lr: float = 5e-4, schedule: str = "adaptive", desired_kl: float = 0.01,
                  max_grad_norm: float = 1.0, hidden=(64, 64), init_std: float = 1.0, update_chunks: int = 1,
                  compile: bool = False, device: str | torch.device = "cpu", obs_dim: int = 8, act_dim: int = 2,
-                 actor: GaussianActor | None = None, critic: Critic | None = None):  # fmt: skip
+                 actor: GaussianActor | None = None, critic: Critic | None = None, features: str = "none"):  # fmt: skip
         self.num_envs, self.steps_per_env, self.epochs, self.minibatches = num_envs, steps_per_env, epochs, minibatches
         self.schedule, self.desired_kl, self.max_grad_norm = schedule, desired_kl, max_grad_norm
         self.update_chunks, self.device, self.lr = update_chunks, torch.device(device), lr
         self.actor, self.critic, self.policy_module, value_module, self._recorder = make_actor_critic(
-            obs_dim, act_dim, hidden, init_std, compile=compile, actor=actor, critic=critic
+            obs_dim, act_dim, hidden, init_std, compile=compile, actor=actor, critic=critic, features=features
         )
         self.actor.to(self.device)
         self.critic.to(self.device)
@@ -81,7 +81,7 @@ class PPO:
     def from_config(cls, cfg, obs_dim: int = 8, act_dim: int = 2) -> PPO:
         """From a :class:`~asvrl.training.PPOConfig`."""
         keys = ("steps_per_env", "epochs", "minibatches", "clip", "value_coef", "entropy_coef", "gamma", "lam", "lr",
-                "schedule", "desired_kl", "max_grad_norm", "hidden", "init_std", "update_chunks", "compile", "device")  # fmt: skip
+                "schedule", "desired_kl", "max_grad_norm", "hidden", "init_std", "update_chunks", "compile", "device", "features")  # fmt: skip
         return cls(cfg.num_envs, obs_dim=obs_dim, act_dim=act_dim, **{k: getattr(cfg, k) for k in keys})
 
     # ------------------------------------------------------------------ collection

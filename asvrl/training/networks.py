@@ -10,7 +10,7 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 from torchrl.modules import IndependentNormal, ProbabilisticActor, ValueOperator
 
-from asvrl.nn import mlp
+from asvrl.nn import mlp, policy_mlp
 
 __all__ = ["mlp", "GaussianActor", "Critic", "OutputRecorder", "make_actor_critic"]
 
@@ -27,13 +27,13 @@ class GaussianActor(nn.Module):
     distribution_class = IndependentNormal
 
     def __init__(self, obs_dim: int = 8, act_dim: int = 2, hidden=(64, 64), init_std: float = 1.0,
-                 activation: str = "ELU"):  # fmt: skip
+                 activation: str = "ELU", features: str = "none"):  # fmt: skip
         super().__init__()
         if not (math.isfinite(init_std) and init_std > 0):
             raise ValueError(f"init_std must be positive and finite, got {init_std}")
         self.spec = {"obs_dim": int(obs_dim), "act_dim": int(act_dim), "hidden": [int(h) for h in hidden],
-                     "activation": activation}  # fmt: skip
-        self.net = mlp([obs_dim, *hidden, act_dim], activation)
+                     "activation": activation, "features": features}  # fmt: skip
+        self.net = policy_mlp(obs_dim, hidden, act_dim, activation, features)
         self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
 
     def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -49,9 +49,9 @@ class GaussianActor(nn.Module):
 
 
 class Critic(nn.Module):
-    def __init__(self, obs_dim: int = 8, hidden=(64, 64), activation: str = "ELU"):
+    def __init__(self, obs_dim: int = 8, hidden=(64, 64), activation: str = "ELU", features: str = "none"):
         super().__init__()
-        self.net = mlp([obs_dim, *hidden, 1], activation)
+        self.net = policy_mlp(obs_dim, hidden, 1, activation, features)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return self.net(obs)
@@ -74,7 +74,7 @@ class OutputRecorder(nn.Module):
 
 def make_actor_critic(
     obs_dim: int = 8, act_dim: int = 2, hidden=(64, 64), init_std: float = 1.0, compile: bool = False,
-    actor: nn.Module | None = None, critic: nn.Module | None = None,
+    actor: nn.Module | None = None, critic: nn.Module | None = None, features: str = "none",
 ):
     """The plain modules and their torchrl wrappers (for ``ClipPPOLoss``).
 
@@ -82,13 +82,14 @@ def make_actor_critic(
     parameters): on a 2-core CPU the fused ELU/bias kernels cut a 49k-sample minibatch's forward
     and backward by about a third, for ~10 s of compilation.
 
-    ``actor`` / ``critic``: your own modules instead of the paper's.
+    ``actor`` / ``critic``: your own modules instead of the paper's. ``features``: an input
+    feature layer of :data:`asvrl.nn.FEATURES` in both networks (``"none"``: the paper's).
 
     Returns ``(actor, critic, policy_module, value_module, recorder)``; ``recorder.last`` holds the
     (loc, scale) of the policy module's last forward.
     """
-    actor = actor if actor is not None else GaussianActor(obs_dim, act_dim, hidden, init_std)
-    critic = critic if critic is not None else Critic(obs_dim, hidden)
+    actor = actor if actor is not None else GaussianActor(obs_dim, act_dim, hidden, init_std, features=features)
+    critic = critic if critic is not None else Critic(obs_dim, hidden, features=features)
     recorder = OutputRecorder(torch.compile(actor) if compile else actor)
     critic_view = torch.compile(critic) if compile else critic
     policy = ProbabilisticActor(

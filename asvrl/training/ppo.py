@@ -67,6 +67,9 @@ class PPOConfig:
         desired_kl: KL target of the adaptive schedule (> 0).
         max_grad_norm: gradient-norm clip (> 0).
         init_std: initial action std (> 0). hidden: hidden layer widths of both networks (each >= 1).
+        features: input feature layer of both networks (``"none"``: the paper's; ``"los"``: also the
+            velocity along and across the line of sight, :class:`asvrl.nn.LineOfSightFeatures`; the
+            policy still takes the 8-D observation).
         seed: seeds torch, the env and its transforms (>= 0).
         device: ``"cpu"`` or ``"cuda[:i]"``.
         checkpoint_every: iterations between checkpoints, and one at the end (>= 1).
@@ -94,6 +97,7 @@ class PPOConfig:
     max_grad_norm: float = 1.0
     init_std: float = 1.0
     hidden: tuple[int, ...] = (64, 64)
+    features: str = "none"
     seed: int = 0
     device: str = "cpu"
     checkpoint_every: int = 50
@@ -121,6 +125,10 @@ class PPOConfig:
             raise ValueError(f"PPOConfig.gamma must be in (0, 1], got {self.gamma}")
         if not 0.0 <= _finite("lam", self.lam) <= 1.0:
             raise ValueError(f"PPOConfig.lam must be in [0, 1], got {self.lam}")
+        from asvrl.nn import FEATURES
+
+        if self.features not in FEATURES:
+            raise ValueError(f"PPOConfig.features must be one of {list(FEATURES)}, got {self.features!r}")
         if self.schedule not in ("adaptive", "fixed"):
             raise ValueError(f"schedule must be 'adaptive' or 'fixed', got {self.schedule!r}")
         if not self.hidden or any(isinstance(h, bool) or not isinstance(h, int) or h < 1 for h in self.hidden):

@@ -41,3 +41,21 @@ def test_reward_terms_hand_computed():
     assert cap.speed_window(t(-0.05), -0.05, 0.6, -10.0).item() == 0.0
     assert cap.time_penalty(t(3.0, 1.0)).tolist() == [1.0, 1.0]
     assert cap.success_bonus(t(0.09, 0.1, 0.2), 0.1).tolist() == [1.0, 0.0, 0.0]
+
+
+def test_reward_bearing_heading_is_the_papers_and_course_is_from_the_velocity_over_ground():
+    import math
+
+    from asvrl.envs.capture import reward_bearing
+
+    beta = torch.tensor([0.5, 0.5, 0.5, 3.0])
+    nu = torch.tensor([[0.4, 0.4 * math.tan(0.3), 0.0],   # at speed: beta - atan2(v, u) = 0.5 - 0.3
+                       [0.1, 0.1 * math.tan(0.3), 0.0],   # half the blend speed: 0.5 - 0.5 * 0.3
+                       [-0.3, 0.2, 0.0],                  # backing: the paper's beta
+                       [0.5, -0.5, 0.0]])  # 3.0 + pi/4 wraps to 3.785 - 2 pi  # fmt: skip
+    assert torch.equal(reward_bearing(beta, nu, "heading"), beta)
+    out = reward_bearing(beta, nu, "course")
+    expected = torch.tensor([0.2, 0.35, 0.5, 3.0 + math.pi / 4 - 2 * math.pi])
+    torch.testing.assert_close(out, expected, atol=1e-6, rtol=0)
+    with pytest.raises(ValueError, match="bearing reference"):
+        reward_bearing(beta, nu, "bow")

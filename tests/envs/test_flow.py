@@ -69,7 +69,7 @@ def test_zero_current_is_still_water_exactly_and_zero_wind_adds_only_still_air_d
     tds = [e.reset() for e in envs]
     for _ in range(20):
         act = torch.rand(3, 2) * 2 - 1
-        for i, td in enumerate(tds):
+        for td in tds:
             td["action"] = act.clone()
         tds[1]["current"] = torch.zeros(3, 2)
         tds[2]["wind"] = torch.zeros(3, 2)
