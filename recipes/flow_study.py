@@ -8,7 +8,9 @@ Each ``--group LABEL POLICY...`` is one policy kind, one policy file per trainin
 runs the 15 paper goals under 01-Ideal, the flow conditions 15-20 and a grid of steady currents
 (``--speeds`` x ``--directions``) in stage 1 and stage 2. Writes ``rows.csv`` (one row per policy,
 stage and condition), ``summary.csv`` (mean / std / min / max over seeds), ``report.md``,
-``flow_polar.png`` and ``config.yaml``.
+``flow_polar.png`` and ``config.yaml``; where a seed did not learn the task (stage-1 01-Ideal
+SR < 0.9) also the same over the seeds that did (``summary_converged.csv``,
+``flow_polar_converged.png``). ``--from-rows`` rebuilds everything from a ``rows.csv``.
 """
 
 from __future__ import annotations
@@ -21,13 +23,14 @@ from pathlib import Path
 import yaml
 
 from asvrl.conditions import CONDITIONS, FLOW_CONDITIONS
-from asvrl.evaluation.flow import FLOW_METRICS, aggregate, flow_grid, jobs_for, plot_flow_polar, run_flow_jobs
+from asvrl.evaluation.flow import FLOW_METRICS, TWIN_VARIANTS, aggregate, flow_grid, jobs_for, plot_flow_polar, run_flow_jobs
 
 TABLE_METRICS = FLOW_METRICS
 
 
 def parse() -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--from-rows", default=None, help="rebuild the report and figure from a study's rows.csv (no runs)")
     ap.add_argument("--group", nargs="+", action="append", required=True, metavar=("LABEL", "POLICY"),
                     help="a label and its policy files (one per seed); give it once per policy kind")  # fmt: skip
     ap.add_argument("--named", nargs="*", default=["01-Ideal", *FLOW_CONDITIONS],
@@ -35,6 +38,8 @@ def parse() -> argparse.Namespace:
     ap.add_argument("--speeds", type=float, nargs="*", default=[0.1, 0.2, 0.3], help="grid speeds [m/s] (none: no grid)")
     ap.add_argument("--directions", type=float, nargs="+", default=list(range(0, 360, 45)))
     ap.add_argument("--stages", type=int, nargs="+", default=[1, 2], choices=(1, 2))
+    ap.add_argument("--twins", nargs="+", default=["full"], choices=TWIN_VARIANTS,
+                    help="stage-2 twin variants (no-added-mass: the twin without its added mass)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="runs/flow_study")
     ap.add_argument("--no-progress", action="store_true")
@@ -43,7 +48,7 @@ def parse() -> argparse.Namespace:
         if len(g) < 2:
             ap.error(f"--group {g[0]} needs at least one policy file")
         for path in g[1:]:
-            if not Path(path).is_file():
+            if not args.from_rows and not Path(path).is_file():
                 ap.error(f"policy not found: {path}")
     unknown = [c for c in args.named if c not in CONDITIONS]
     if unknown:
@@ -55,7 +60,32 @@ def _pm(r: dict, m: str, digits: int = 2) -> str:
     return f"{r[f'{m}_mean']:.{digits}f} ± {r[f'{m}_std']:.{digits}f}"
 
 
-def report(summary: list[dict], groups: list[str], stages: list[int], seeds: dict[str, int], named: list[str]) -> str:
+def per_seed(rows: list[dict], groups: list[str], stages: list[str]) -> list[str]:
+    """One line per (group, seed): 01-Ideal SR and the grid's mean / worst-direction SR per speed and stage."""
+    speeds = sorted({r["current_speed"] for r in rows if r["condition"].startswith("cur")})
+    cols = [(s, sp) for s in stages for sp in speeds]
+    lines = ["", "## Per seed (SR: 01-Ideal; grid mean / worst direction per speed)", "",
+             "| group | seed | 01-Ideal SR per stage | " + " | ".join(f"stage {s}, {sp:.2f} m/s" for s, sp in cols) + " |",
+             "|" + "---|" * (len(cols) + 3)]  # fmt: skip
+    for g in groups:
+        for seed in sorted({r["seed"] for r in rows if r["group"] == g}):
+            mine = [r for r in rows if r["group"] == g and r["seed"] == seed]
+            ideal = " / ".join(f"{r['SR']:.2f}" for s in stages for r in mine if r["condition"] == "01-Ideal" and r["stage"] == s)
+            cells = []
+            for s, sp in cols:
+                sr = [r["SR"] for r in mine if r["stage"] == s and r["condition"].startswith("cur") and r["current_speed"] == sp]
+                cells.append(f"{sum(sr) / len(sr):.2f} / {min(sr):.2f}" if sr else "–")
+            lines.append(f"| {g} | {seed} | {ideal} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def converged(rows: list[dict], threshold: float = 0.9) -> list[dict]:
+    """The rows of the seeds whose policy learned the task: stage-1 01-Ideal SR >= ``threshold``."""
+    ok = {(r["group"], r["seed"]) for r in rows if r["condition"] == "01-Ideal" and r["stage"] == "1" and r["SR"] >= threshold}
+    return [r for r in rows if (r["group"], r["seed"]) in ok]
+
+
+def report(summary: list[dict], groups: list[str], stages: list[str], seeds: dict[str, int], named: list[str]) -> str:
     by = {(r["group"], r["stage"], r["condition"]): r for r in summary}
     lines = ["# Capture in water current and wind", ""]
     lines += [f"Policies per group: {', '.join(f'{g} {seeds[g]} seeds' for g in groups)}; mean ± std over seeds of the",
@@ -108,6 +138,13 @@ def report(summary: list[dict], groups: list[str], stages: list[int], seeds: dic
     return "\n".join(lines)
 
 
+def _read_rows(path: str) -> list[dict]:
+    rows = []
+    for r in csv.DictReader(open(path)):
+        rows.append({k: (v if k in ("group", "stage", "condition") else int(v) if k == "seed" else float(v)) for k, v in r.items()})
+    return rows
+
+
 def main() -> None:
     args = parse()
     out = Path(args.out)
@@ -115,9 +152,10 @@ def main() -> None:
     groups = {g[0]: g[1:] for g in args.group}
     conditions = [*args.named, *flow_grid(args.speeds, args.directions)]
     (out / "config.yaml").write_text(yaml.safe_dump({"groups": groups, "speeds": args.speeds, "directions": args.directions,
-                                                     "stages": args.stages, "conditions": [c if isinstance(c, str) else c.name for c in conditions]},
+                                                     "stages": args.stages, "twins": args.twins, "conditions": [c if isinstance(c, str) else c.name for c in conditions]},
                                                     sort_keys=False))  # fmt: skip
-    rows = run_flow_jobs(jobs_for(groups, conditions, args.stages), workers=args.workers, progress=not args.no_progress)
+    jobs = jobs_for(groups, conditions, args.stages, args.twins)
+    rows = _read_rows(args.from_rows) if args.from_rows else run_flow_jobs(jobs, workers=args.workers, progress=not args.no_progress)
     summary = aggregate(rows)
     for name, data in (("rows.csv", rows), ("summary.csv", summary)):
         with open(out / name, "w", newline="") as f:
@@ -126,7 +164,22 @@ def main() -> None:
             w.writerows({k: (f"{v:.5f}" if isinstance(v, float) and math.isfinite(v) else v) for k, v in r.items()} for r in data)
     if args.speeds:
         plot_flow_polar(summary, out / "flow_polar.png", list(groups))
-    text = report(summary, list(groups), args.stages, {g: len(p) for g, p in groups.items()}, args.named)
+    labels = list(dict.fromkeys(j.stage_label for j in jobs))
+    text = report(summary, list(groups), labels, {g: len(p) for g, p in groups.items()}, args.named)
+    text += "\n".join(per_seed(rows, list(groups), labels)) + "\n"
+    good = converged(rows)
+    if 1 in args.stages and len(good) < len(rows):
+        kept = {g: len({r["seed"] for r in good if r["group"] == g}) for g in groups}
+        text += ("\n# The seeds that learned the task (stage-1 01-Ideal SR >= 0.9): "
+                 + ", ".join(f"{g} {n} of {len(groups[g])}" for g, n in kept.items()) + "\n\n")  # fmt: skip
+        summary_ok = aggregate(good)
+        if args.speeds:
+            plot_flow_polar(summary_ok, out / "flow_polar_converged.png", [g for g in groups if kept[g]])
+        with open(out / "summary_converged.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(summary_ok[0]))
+            w.writeheader()
+            w.writerows(summary_ok)
+        text += report(summary_ok, [g for g in groups if kept[g]], labels, kept, args.named).split("\n", 2)[2]
     (out / "report.md").write_text(text)
     print(text)
 

@@ -110,8 +110,10 @@ def test_flow_conditions_follow_the_fourteen_with_their_flows():
     assert CONDITIONS["17-Cur30Head"].flow.current_vector() == pytest.approx((-0.3, 0.0), abs=1e-12)
     assert CONDITIONS["19-Wind5Cross"].flow.wind_vector() == pytest.approx((0.0, 5.0), abs=1e-12)
     t = CONDITIONS["train-current"]
-    assert t.flow.current_speed == (0.0, 0.35) and t.flow.current_direction_deg == (-180.0, 180.0)
-    assert t.flow.wind_speed == (0.0, 6.0) and t.flow.goal_drift == 0.5 and t.rate_limit == 1.0
+    assert t.flow.current_speed == (0.0, 0.4) and t.flow.current_direction_deg == (-180.0, 180.0)
+    assert t.flow.wind_speed == (0.0, 6.0) and t.flow.goal_drift == 0.25 and t.rate_limit == 1.0
+    assert t.task.first_approach and t.task.rewards.bearing_reference == "course"
+    assert CONDITIONS["train-current-bow"].task.rewards.bearing_reference == "heading"
     assert t.randomization == DomainRandomizationConfig.authors_code()
     with pytest.raises(ValueError, match="fixed flow"):
         t.flow.current_vector()

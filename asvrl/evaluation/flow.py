@@ -23,7 +23,7 @@ from tqdm.auto import tqdm
 
 from asvrl.conditions import Condition, FlowSpec, get_condition
 
-__all__ = ["FLOW_METRICS", "FlowJob", "flow_grid", "jobs_for", "run_flow_jobs", "aggregate", "plot_flow_polar"]
+__all__ = ["FLOW_METRICS", "TWIN_VARIANTS", "FlowJob", "flow_grid", "jobs_for", "run_flow_jobs", "aggregate", "plot_flow_polar"]
 
 #: the per-condition means a job returns (NE is the 20 Hz equivalent, as in the ablation)
 FLOW_METRICS = ("NT", "NE_20Hz", "ER", "FD", "PD", "SR")
@@ -42,15 +42,26 @@ def flow_grid(speeds: Sequence[float] = (0.1, 0.2, 0.3), directions_deg: Sequenc
     return out
 
 
+#: the stage-2 twin variants a study can run: the default twin, and the twin without added mass
+#: (whose hydrodynamic derivatives the identified damping already holds; see RESULTS.md)
+TWIN_VARIANTS = ("full", "no-added-mass")
+
+
 @dataclass(frozen=True)
 class FlowJob:
-    """One (policy, stage, condition) evaluation on the 15 paper goals."""
+    """One (policy, stage, condition) evaluation on the 15 paper goals (``twin``: the stage-2 variant)."""
 
     group: str
     seed: int
     policy: str
     stage: int
     condition: Condition
+    twin: str = "full"
+
+    @property
+    def stage_label(self) -> str:
+        """``"1"``, ``"2"`` or ``"2, no-added-mass"``."""
+        return str(self.stage) if self.stage == 1 or self.twin == "full" else f"2, {self.twin}"
 
 
 @lru_cache(maxsize=16)
@@ -64,11 +75,16 @@ def _run(job: FlowJob) -> dict:
     from asvrl.evaluation.stage1 import run_stage1
     from asvrl.evaluation.stage2 import run_stage2
 
-    runner = run_stage1 if job.stage == 1 else run_stage2
-    m = runner(_load(job.policy), job.condition).metrics
+    if job.stage == 1:
+        m = run_stage1(_load(job.policy), job.condition).metrics
+    else:
+        from asvrl.envs.twin import TwinConfig
+
+        base = TwinConfig(added_mass=False) if job.twin == "no-added-mass" else None
+        m = run_stage2(_load(job.policy), job.condition, base_config=base).metrics
     c = job.condition
     f = c.flow or FlowSpec()
-    row = {"group": job.group, "seed": job.seed, "stage": job.stage, "condition": c.name,
+    row = {"group": job.group, "seed": job.seed, "stage": job.stage_label, "condition": c.name,
            "current_speed": f.current_speed[0], "current_toward_deg": f.current_direction_deg[0],
            "wind_speed": f.wind_speed[0], "wind_toward_deg": f.wind_direction_deg[0]}  # fmt: skip
     row.update({k: float(m[k].float().mean()) for k in FLOW_METRICS})
@@ -89,6 +105,8 @@ def run_flow_jobs(jobs: Sequence[FlowJob], workers: int = 1, progress: bool = Tr
     for j in jobs:
         if j.stage not in (1, 2):
             raise ValueError(f"stage must be 1 or 2, got {j.stage}")
+        if j.twin not in TWIN_VARIANTS:
+            raise ValueError(f"twin must be one of {TWIN_VARIANTS}, got {j.twin!r}")
         if not os.path.exists(j.policy):
             raise FileNotFoundError(f"policy {j.policy} of group {j.group!r} does not exist")
     bar = tqdm(total=len(jobs), desc="flow study", disable=not progress)
@@ -130,7 +148,7 @@ def aggregate(rows: Sequence[dict], keys: Sequence[str] = ("group", "stage", "co
 def plot_flow_polar(summary: Sequence[dict], path: str | Path, groups: Sequence[str] | None = None,
                     colors: Sequence[str] = ("tab:red", "tab:blue", "tab:green", "tab:purple")) -> None:  # fmt: skip
     """SR and mean FD against current direction (angle) for each speed (line style) and policy group
-    (colour), stage 1 and stage 2 side by side; the band is the min-max over seeds."""
+    (colour), one column per stage label; the band is the min-max over seeds."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -172,9 +190,11 @@ def plot_flow_polar(summary: Sequence[dict], path: str | Path, groups: Sequence[
     plt.close(fig)
 
 
-def jobs_for(groups: dict[str, Sequence[str]], conditions: Sequence[Condition | str], stages: Sequence[int] = (1, 2)
-             ) -> list[FlowJob]:  # fmt: skip
-    """Every (group, seed, stage, condition) job; ``groups`` maps a label to its policy files (one per seed)."""
+def jobs_for(groups: dict[str, Sequence[str]], conditions: Sequence[Condition | str], stages: Sequence[int] = (1, 2),
+             twins: Sequence[str] = ("full",)) -> list[FlowJob]:  # fmt: skip
+    """Every (group, seed, stage, condition) job; ``groups`` maps a label to its policy files (one per
+    seed); stage 2 runs once per twin variant of ``twins``."""
     conds = [get_condition(c) for c in conditions]
-    return [FlowJob(g, i, str(p), s, c) for g, paths in groups.items() for i, p in enumerate(paths)
-            for s in stages for c in conds]  # fmt: skip
+    variants = [(1, "full")] * (1 in stages) + [(2, t) for t in twins] * (2 in stages)
+    return [FlowJob(g, i, str(p), s, c, t) for g, paths in groups.items() for i, p in enumerate(paths)
+            for s, t in variants for c in conds]  # fmt: skip
