@@ -43,8 +43,10 @@ def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(
     assert any("non-finite pose" in w for w in reasons)
     assert any(re.fullmatch(r"pose \d+\.\d+ s old", w) for w in reasons)  # stale -> zero thrust
     # the boat stopped: zero commands once the pose is 1 s old, and the MCU's timeout with the runtime
-    # dead (0.1 s), each followed by the MCU's slew to zero (1 /s from at most full thrust)
-    assert max_thrust(r, 22.2, 23.0) == 0.0
-    assert max_thrust(r, 36.2, 38.0) == 0.0
+    # dead (0.1 s), each followed by the MCU's slew to zero (1 /s from at most full thrust); the
+    # windows start 0.3 mission-s (0.06 s of wall time at 5x) late: the kill and the burst are
+    # scheduled on the wall clock, which this VM's thread wake-ups delay by up to ~0.05 s
+    assert max_thrust(r, 22.5, 23.0) == 0.0
+    assert max_thrust(r, 36.5, 38.0) == 0.0
     assert max_thrust(r, 40.0, 60.0) > 0.1  # and it went on after the restart
     assert (tmp_path / "run" / "runtime_log_1.json").is_file()
