@@ -23,7 +23,15 @@ from pathlib import Path
 import yaml
 
 from asvrl.conditions import CONDITIONS, FLOW_CONDITIONS
-from asvrl.evaluation.flow import FLOW_METRICS, TWIN_VARIANTS, aggregate, flow_grid, jobs_for, plot_flow_polar, run_flow_jobs
+from asvrl.evaluation.flow import (
+    FLOW_METRICS,
+    TWIN_VARIANTS,
+    aggregate,
+    flow_grid,
+    jobs_for,
+    plot_flow_polar,
+    run_flow_jobs,
+)
 
 TABLE_METRICS = FLOW_METRICS
 

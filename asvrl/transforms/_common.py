@@ -77,6 +77,19 @@ def make_generator(seed: int | None, device) -> torch.Generator:
     return g
 
 
+class OwnGenerator:
+    """Mixin of the transforms that draw random numbers: their own ``torch.Generator``, seeded with
+    ``self._seed`` and created on first use on the data's device (again if the device changes)."""
+
+    _seed: int | None = None
+    _gen: torch.Generator | None = None
+
+    def _g(self, device) -> torch.Generator:
+        if self._gen is None or self._gen.device != torch.device(device):
+            self._gen = make_generator(self._seed, device)
+        return self._gen
+
+
 class StatefulTransform(Transform):
     """A transform whose per-env state lives in the tensordict under ``state_shapes`` keys.
 

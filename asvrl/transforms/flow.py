@@ -16,7 +16,7 @@ import math
 import torch
 from tensordict import TensorDictBase
 
-from asvrl.transforms._common import StatefulTransform, Timed, make_generator, reset_mask, rows
+from asvrl.transforms._common import OwnGenerator, StatefulTransform, Timed, reset_mask, rows
 
 __all__ = ["WaterCurrent", "Wind"]
 
@@ -33,7 +33,7 @@ def _range(name: str, lo_hi, low: float = -math.inf) -> tuple[float, float]:
     return lo, hi
 
 
-class _FlowProcess(Timed, StatefulTransform):
+class _FlowProcess(OwnGenerator, Timed, StatefulTransform):
     """A world-frame velocity per env: at reset a mean of speed U[speed] toward direction
     U[direction] (and the deviation drawn from its stationary law), then every policy step the
     exact OU update x <- m + a (x - m) + std sqrt(1 - a^2) xi, a = exp(-dt / tau)."""
@@ -50,12 +50,6 @@ class _FlowProcess(Timed, StatefulTransform):
         self.std, self.tau = float(std), float(tau)
         super().__init__(in_keys=[], out_keys=list(self.state_shapes))
         self._seed = seed
-        self._gen: torch.Generator | None = None
-
-    def _g(self, device) -> torch.Generator:
-        if self._gen is None or self._gen.device != torch.device(device):
-            self._gen = make_generator(self._seed, device)
-        return self._gen
 
     @property
     def state_shapes(self) -> dict[str, tuple[int, ...]]:

@@ -9,12 +9,12 @@ from tensordict import TensorDictBase
 
 from asvrl.perception.camera import CameraModel, pitched
 from asvrl.perception.projection import NOISE_MODES, perceive_targets
-from asvrl.transforms._common import StatefulTransform, Timed, make_generator, reset_mask, rows
+from asvrl.transforms._common import OwnGenerator, StatefulTransform, Timed, reset_mask, rows
 
 __all__ = ["PerceptionNoise"]
 
 
-class PerceptionNoise(Timed, StatefulTransform):
+class PerceptionNoise(OwnGenerator, Timed, StatefulTransform):
     """The goal as the paper's simulated perception gives it.
 
     At each camera frame (``frame_rate`` Hz, every ``1 / (frame_rate control_dt)`` policy steps)
@@ -85,10 +85,8 @@ class PerceptionNoise(Timed, StatefulTransform):
         return int(round(1.0 / (self.frame_rate * self.control_dt)))
 
     def _frame(self, pose: torch.Tensor, goal: torch.Tensor):
-        if self._gen is None or self._gen.device != pose.device:
-            self._gen = make_generator(self._seed, pose.device)
         est, valid, _ = perceive_targets(
-            self.camera, pose, goal, radius_px=self.radius_px, noise=self.noise, generator=self._gen,
+            self.camera, pose, goal, radius_px=self.radius_px, noise=self.noise, generator=self._g(pose.device),
             backprojection_camera=self.bp_camera, miss_model=self.miss_model,
         )  # fmt: skip
         return est, valid

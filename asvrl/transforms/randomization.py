@@ -17,7 +17,7 @@ from torchrl.envs.transforms import Transform
 
 from asvrl.conditions import DomainRandomizationConfig, check_dynamics
 from asvrl.envs.params import PARAM_KEYS
-from asvrl.transforms._common import make_generator
+from asvrl.transforms._common import OwnGenerator
 
 __all__ = ["DomainRandomizationConfig", "DomainRandomization", "DynamicsPerturbation"]
 
@@ -53,7 +53,7 @@ def _reset_input(transform: Transform, td: TensorDictBase | None) -> TensorDictB
     return td
 
 
-class DomainRandomization(Transform):
+class DomainRandomization(OwnGenerator, Transform):
     """The paper's domain randomization, every range a :class:`DomainRandomizationConfig` field.
 
     At every reset (for the envs being reset) it draws thrust-gain factors, the initial command,
@@ -73,12 +73,6 @@ class DomainRandomization(Transform):
         super().__init__(in_keys=["pose"], out_keys=["pose"], in_keys_inv=["action"], out_keys_inv=["action"])
         self.cfg = cfg if cfg is not None else DomainRandomizationConfig()
         self._seed = seed
-        self._gen: torch.Generator | None = None
-
-    def _g(self, device) -> torch.Generator:
-        if self._gen is None or self._gen.device != torch.device(device):
-            self._gen = make_generator(self._seed, device)
-        return self._gen
 
     def _reset_env_preprocess(self, tensordict):
         td = _reset_input(self, tensordict)
