@@ -93,9 +93,10 @@ def converged(rows: list[dict], threshold: float = 0.9) -> list[dict]:
     return [r for r in rows if (r["group"], r["seed"]) in ok]
 
 
-def report(summary: list[dict], groups: list[str], stages: list[str], seeds: dict[str, int], named: list[str]) -> str:
+def report(summary: list[dict], groups: list[str], stages: list[str], seeds: dict[str, int], named: list[str],
+           title: str = "# Capture in water current and wind", figure: str = "flow_polar.png") -> str:  # fmt: skip
     by = {(r["group"], r["stage"], r["condition"]): r for r in summary}
-    lines = ["# Capture in water current and wind", ""]
+    lines = [title, ""]
     lines += [f"Policies per group: {', '.join(f'{g} {seeds[g]} seeds' for g in groups)}; mean ± std over seeds of the",
               "15-goal means. NE is the 20 Hz equivalent. Directions: where the water flows toward, relative",
               "to the start heading (90 = to port).", ""]  # fmt: skip
@@ -142,15 +143,21 @@ def report(summary: list[dict], groups: list[str], stages: list[str], seeds: dic
                                  f"{worst['current_toward_deg']:.0f}°: {worst['SR_mean']:.2f} | "
                                  f"{sum(r['FD_mean'] for r in rs) / len(rs):.3f} | {far['current_toward_deg']:.0f}°: "
                                  f"{far['FD_mean']:.3f} |")  # fmt: skip
-    lines += ["", "![polar](flow_polar.png)", ""]
+    lines += ["", f"![polar]({figure})", ""]
     return "\n".join(lines)
 
 
 def _read_rows(path: str) -> list[dict]:
-    rows = []
-    for r in csv.DictReader(open(path)):
-        rows.append({k: (v if k in ("group", "stage", "condition") else int(v) if k == "seed" else float(v)) for k, v in r.items()})
-    return rows
+    text = {"group", "stage", "condition"}
+    with open(path, newline="") as f:
+        return [{k: v if k in text else int(v) if k == "seed" else float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+def _write_csv(path: Path, data: list[dict]) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(data[0]))
+        w.writeheader()
+        w.writerows({k: (f"{v:.5f}" if isinstance(v, float) and math.isfinite(v) else v) for k, v in r.items()} for r in data)
 
 
 def main() -> None:
@@ -165,11 +172,8 @@ def main() -> None:
     jobs = jobs_for(groups, conditions, args.stages, args.twins)
     rows = _read_rows(args.from_rows) if args.from_rows else run_flow_jobs(jobs, workers=args.workers, progress=not args.no_progress)
     summary = aggregate(rows)
-    for name, data in (("rows.csv", rows), ("summary.csv", summary)):
-        with open(out / name, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(data[0]))
-            w.writeheader()
-            w.writerows({k: (f"{v:.5f}" if isinstance(v, float) and math.isfinite(v) else v) for k, v in r.items()} for r in data)
+    _write_csv(out / "rows.csv", rows)
+    _write_csv(out / "summary.csv", summary)
     if args.speeds:
         plot_flow_polar(summary, out / "flow_polar.png", list(groups))
     labels = list(dict.fromkeys(j.stage_label for j in jobs))
@@ -178,16 +182,14 @@ def main() -> None:
     good = converged(rows)
     if 1 in args.stages and len(good) < len(rows):
         kept = {g: len({r["seed"] for r in good if r["group"] == g}) for g in groups}
-        text += ("\n# The seeds that learned the task (stage-1 01-Ideal SR >= 0.9): "
-                 + ", ".join(f"{g} {n} of {len(groups[g])}" for g, n in kept.items()) + "\n\n")  # fmt: skip
+        title = ("\n# The seeds that learned the task (stage-1 01-Ideal SR >= 0.9): "
+                 + ", ".join(f"{g} {n} of {len(groups[g])}" for g, n in kept.items()))  # fmt: skip
+        learned = [g for g in groups if kept[g]]
         summary_ok = aggregate(good)
         if args.speeds:
-            plot_flow_polar(summary_ok, out / "flow_polar_converged.png", [g for g in groups if kept[g]])
-        with open(out / "summary_converged.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(summary_ok[0]))
-            w.writeheader()
-            w.writerows(summary_ok)
-        text += report(summary_ok, [g for g in groups if kept[g]], labels, kept, args.named).split("\n", 2)[2]
+            plot_flow_polar(summary_ok, out / "flow_polar_converged.png", learned)
+        _write_csv(out / "summary_converged.csv", summary_ok)
+        text += report(summary_ok, learned, labels, kept, args.named, title=title, figure="flow_polar_converged.png")
     (out / "report.md").write_text(text)
     print(text)
 
