@@ -1,12 +1,14 @@
-"""Stage-1 env throughput: ASVEnv vs a plain raw-torch loop vs single-env gymnasium loops.
+"""Stage-1 env throughput against a plain raw-torch loop, all driven as a collector drives them.
 
-Prints env-steps/s for N in {256, 1024, 4096, 16384} with 1 and 2 threads. Baselines, measured in
-the same run: (a) the same dynamics and reward written plainly in raw torch (no TensorDict, no
-torchrl); (b) a plain NumPy single-env gymnasium loop of the same model; (c) our gymnasium
-adapter. Targets (shared/performance.md): >= 2 M steps/s at N = 4096 with 2 threads, >= 0.5 x
-the raw loop, >= 300 x the NumPy gymnasium loop.
+For each N (default 1024, 4096, 16384; 2 threads) prints env-steps/s and the ratio to the same
+dynamics and reward written plainly in raw torch (no TensorDict, no torchrl), measured in the same
+run in interleaved blocks (the best block counts; this machine is noisy): ``ASVEnv`` and the
+``"train"`` stack through ``step_and_maybe_reset`` with the native auto-reset and with torchrl's
+generic chain, and with ``compile_step=True``. Also the single-env gymnasium adapter against a
+plain NumPy single-env loop of the same model. Targets (shared/performance.md): base env >= 0.85 x
+the raw loop at N = 4096, the training stack >= 0.7 x, the compiled step >= 2 x.
 
-    python benchmarks/env_throughput.py [--sizes 256 4096] [--steps 200] [--device cpu]
+    python benchmarks/env_throughput.py [--sizes 4096] [--steps 200] [--no-compile] [--device cpu]
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import torch
 
 from asvrl.envs import ASVEnv, VesselParams
 from asvrl.envs.gym_adapter import KingfisherCaptureGym
+from asvrl.transforms import make_env
 
 V = VesselParams()
 TABLE = V.thrusters.table
@@ -71,18 +74,47 @@ def raw_torch_loop(n: int, steps: int, device: str) -> float:
     return n * steps / (time.perf_counter() - t)
 
 
-def asvrl_loop(n: int, steps: int, device: str) -> float:
-    env = ASVEnv(num_envs=n, device=device, seed=0)
-    td = env.reset()
-    act = torch.rand(n, 2, device=device) * 2 - 1
-    for _ in range(10):
-        td["action"] = act
-        _, td = env.step_and_maybe_reset(td)
-    t = time.perf_counter()
-    for _ in range(steps):
-        td["action"] = act
-        _, td = env.step_and_maybe_reset(td)
-    return n * steps / (time.perf_counter() - t)
+PILOT = "steer"
+
+
+def steer(obs: torch.Tensor) -> torch.Tensor:
+    """A cheap closed-loop pilot (turn toward the goal, cruise): episodes end at the goal at varied
+    times, so, as in training, some envs reset at nearly every step (~10 us of the step)."""
+    turn = 0.8 * obs[:, 6:7] * torch.tensor([-1.0, 1.0], device=obs.device)
+    return (0.6 + turn).clamp(-1.0, 1.0)
+
+
+class Blocks:
+    """Steps an env through ``step_and_maybe_reset`` in blocks; keeps the best block's s/step."""
+
+    def __init__(self, env, n: int, device: str, warmup: int = 10):
+        self.env, self.td = env, env.reset()
+        self.best, self.done, self.steps = float("inf"), 0, 0
+        self.act = torch.rand(n, 2, device=device) * 2 - 1
+        self.run(warmup)
+        self.best = float("inf")
+
+    def run(self, steps: int) -> None:
+        t = time.perf_counter()
+        for _ in range(steps):
+            self.td["action"] = steer(self.td["observation"]) if PILOT == "steer" else self.act
+            nxt, self.td = self.env.step_and_maybe_reset(self.td)
+            self.done += nxt["next", "done"].sum()
+        self.best = min(self.best, (time.perf_counter() - t) / steps)
+        self.steps += steps
+
+
+class RawBlocks(Blocks):
+    def __init__(self, n: int, device: str):
+        self.n, self.device, self.best, self.done, self.steps = n, device, float("inf"), 0, 0
+
+    def run(self, steps: int) -> None:
+        self.best = min(self.best, self.n / raw_torch_loop(self.n, steps, self.device))  # s per step
+
+
+def _generic(env):
+    env.native_autoreset = False  # torchrl's generic step / step_mdp / maybe_reset chain
+    return env
 
 
 class NumpyCaptureEnv(gym.Env):
@@ -135,24 +167,48 @@ def gym_loop(env: gym.Env, steps: int) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", type=int, nargs="+", default=[256, 1024, 4096, 16384])
-    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1024, 4096, 16384])
+    ap.add_argument("--threads", type=int, nargs="+", default=[2])
+    ap.add_argument("--steps", type=int, default=200, help="steps per variant, in interleaved blocks of 20")
     ap.add_argument("--device", default="cpu")
+    ap.add_argument("--no-compile", action="store_true", help="skip the compiled step (~10 s to compile)")
+    ap.add_argument("--actions", choices=["steer", "random"], default="steer",
+                    help="steer: a closed-loop pilot, episodes end at the goal and some envs reset at nearly "
+                         "every step (as in training); random: fixed random commands, resets only at the 60 s "
+                         "time limit (the raw loop never resets)")  # fmt: skip
     args = ap.parse_args()
+    global PILOT
+    PILOT = args.actions
 
     np_gym = gym_loop(NumpyCaptureEnv(), 3000)
     adapter = gym_loop(KingfisherCaptureGym(), 1000)
     print(f"single-env gymnasium, plain NumPy model : {np_gym:12,.0f} steps/s")
-    print(f"single-env gymnasium, asvrl adapter     : {adapter:12,.0f} steps/s")
-    print(f"{'threads':>7} {'N':>6} {'asvrl steps/s':>15} {'raw torch':>13} {'ratio':>6} {'x numpy gym':>12}")
+    print(f"single-env gymnasium, asvrl adapter     : {adapter:12,.0f} steps/s  ({adapter / np_gym:.2f} x)")
     for th in args.threads:
         torch.set_num_threads(th)
         for n in args.sizes:
-            steps = max(20, args.steps * 4096 // max(n, 4096)) if n > 4096 else args.steps
-            ours = asvrl_loop(n, steps, args.device)
-            raw = raw_torch_loop(n, steps, args.device)
-            print(f"{th:>7} {n:>6} {ours:>15,.0f} {raw:>13,.0f} {ours / raw:>6.2f} {ours / np_gym:>12.0f}")
+            dev = args.device
+            variants = {
+                "raw torch loop (eager)": RawBlocks(n, dev),
+                "ASVEnv, native auto-reset": Blocks(ASVEnv(num_envs=n, device=dev, seed=0), n, dev),
+                "ASVEnv, torchrl generic chain": Blocks(_generic(ASVEnv(num_envs=n, device=dev, seed=0)), n, dev),
+                "train stack, native auto-reset": Blocks(make_env("train", n, dev, seed=0), n, dev),
+                "train stack, torchrl generic chain": Blocks(_generic(make_env("train", n, dev, seed=0)), n, dev),
+            }
+            if not args.no_compile:
+                variants["ASVEnv(compile_step=True)"] = Blocks(ASVEnv(num_envs=n, device=dev, seed=0, compile_step=True), n, dev)
+                variants["train stack, compiled step"] = Blocks(
+                    make_env("train", n, dev, seed=0, compile_step=True), n, dev
+                )
+            for _ in range(max(3, args.steps // 20)):
+                for v in variants.values():
+                    v.run(20)
+            raw = variants["raw torch loop (eager)"].best
+            print(f"\nthreads {th}, N = {n}, actions: {args.actions} (best of interleaved blocks of 20 steps)")
+            print(f"{'variant':<36} {'env-steps/s':>13} {'x raw loop':>11} {'resets/step':>12}")
+            for name, v in variants.items():
+                rate = f"{float(v.done) / max(v.steps, 1):12.1f}" if v.steps else f"{'-':>12}"
+                print(f"{name:<36} {n / v.best:>13,.0f} {raw / v.best:>11.2f} {rate}")
 
 
 if __name__ == "__main__":

@@ -10,15 +10,23 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from asvrl.envs import dynamics as fd
-from asvrl.envs.capture import REWARD_TERMS, capture_observation, goal_in_body, reward_bearing, reward_terms
+from asvrl.envs.autoreset import NativeAutoReset
+from asvrl.envs.capture import (
+    REWARD_TERMS,
+    capture_observation,
+    capture_observation_from,
+    goal_in_body,
+    reward_bearing,
+    reward_terms,
+)
 from asvrl.envs.params import PARAM_KEYS, RewardWeights, TaskParams, VesselParams
 
-__all__ = ["ASVEnv", "PARAM_KEYS"]
+__all__ = ["ASVEnv", "PARAM_KEYS", "capture_step"]
 
 _INIT_KEYS: dict[str, int] = {"pose": 3, "velocity": 3, "goal": 2, "prev_action": 2}
 
 
-class ASVEnv(EnvBase):
+class ASVEnv(NativeAutoReset, EnvBase):
     """Batched planar Kingfisher capture task (stage 1 of the paper's two-stage methodology).
 
     The vessel follows the 3-DOF Fossen model of :mod:`asvrl.envs.dynamics`, integrated with
@@ -72,6 +80,11 @@ class ASVEnv(EnvBase):
         seed: seed of the env's own ``torch.Generator`` (random when ``None``).
         vessel: vessel parameters (Kingfisher defaults).
         task: timing, goal distribution and reward weights.
+        compile_step: run the step's arithmetic (:func:`capture_step`) through ``torch.compile`` as
+            one fused kernel (the same model up to float rounding; the first step of each flow
+            combination compiles for ~10 s; needs a C++ compiler on a CPU). (torchrl's own
+            ``compile=`` kwarg compiles its generic step chain instead and bypasses the native
+            auto-reset.)
 
     Examples:
         >>> env = ASVEnv(num_envs=4, seed=0)
@@ -89,6 +102,7 @@ class ASVEnv(EnvBase):
         seed: int | None = None,
         vessel: VesselParams | None = None,
         task: TaskParams | None = None,
+        compile_step: bool = False,
     ):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -103,6 +117,7 @@ class ASVEnv(EnvBase):
         self._windage = fd.windage_coefficients(self.vessel.windage)
         self._nominal = self._nominal_params()
         self._params = self._nominal.clone()
+        self._params_nominal = True  # every row's parameters are the nominal ones
         self._coef = self._coefficients()
         self._eta = torch.zeros(n, 3, **f32)
         self._nu = torch.zeros(n, 3, **f32)
@@ -113,6 +128,9 @@ class ASVEnv(EnvBase):
         self._steps = torch.zeros(n, dtype=torch.int64, device=dev)
         self._start = torch.zeros(n, 2, **f32)  # episode start position (the first-approach line)
         self._pending: TensorDictBase | None = None
+        self.compiled = bool(compile_step)
+        # one graph per flow combination; ~10 s to compile the first step of each
+        self._kernel = torch.compile(capture_step, dynamic=False) if compile_step else capture_step
         self._make_specs()
         if seed is None:
             seed = int(torch.empty((), dtype=torch.int64).random_().item())
@@ -214,6 +232,7 @@ class ASVEnv(EnvBase):
             setattr(self, k, state[k].to(self.device).clone())
         for k, v in state["params"].items():
             self._params.set_(k, v.to(self.device))
+        self._params_nominal = False
         self._coef = self._coefficients()
         self.rng.set_state(state["rng"])
 
@@ -285,7 +304,7 @@ class ASVEnv(EnvBase):
             if val is not None:
                 init[k] = self._check_entry(("init", k), val, (width,), mask)
 
-        params = self._reset_params(given, mask)
+        params, changed = self._reset_params(given, mask)
         m = mask.unsqueeze(-1)
         self._eta = torch.where(m, init["pose"], self._eta)
         self._nu = torch.where(m, init["velocity"], self._nu)
@@ -293,17 +312,19 @@ class ASVEnv(EnvBase):
         self._start = torch.where(m, init["pose"][:, :2], self._start)
         self._prev_action = torch.where(m, init["prev_action"], self._prev_action)
         self._steps = torch.where(mask, torch.zeros_like(self._steps), self._steps)
-        for k, val in params.items():
-            old = self._params[k]
-            self._params.set_(k, torch.where(mask.view(-1, *[1] * (old.dim() - 1)), val, old))
-        self._coef = self._coefficients()
-        d, beta = goal_in_body(self._eta, self._goal)
-        beta = reward_bearing(beta, self._nu, task.rewards.bearing_reference)
+        if changed or not self._params_nominal:  # else: every row stays nominal, nothing to write
+            for k, val in params.items():
+                old = self._params[k]
+                self._params.set_(k, torch.where(mask.view(-1, *[1] * (old.dim() - 1)), val, old))
+            self._coef = self._coefficients()
+            self._params_nominal = not changed and bool(mask.all())
+        d, beta_bow = goal_in_body(self._eta, self._goal)
+        beta = reward_bearing(beta_bow, self._nu, task.rewards.bearing_reference)
         self._d_prev = torch.where(mask, d, self._d_prev)
         self._cos_beta_prev = torch.where(mask, torch.cos(beta), self._cos_beta_prev)
 
         zeros = torch.zeros(n, 1, device=self.device)
-        out = self._measurements()
+        out = self._measurements(d, beta_bow)
         out["reward_terms"] = TensorDict(
             {k: zeros for k in REWARD_TERMS}, batch_size=[n], device=self.device
         )
@@ -325,9 +346,10 @@ class ASVEnv(EnvBase):
     _BOUNDS = (("mass", 0.0, True), ("izz", 0.0, True), ("linear_damping", 0.0, False),
                ("quadratic_damping", 0.0, False), ("thrust_gain", 0.0, False))  # fmt: skip
 
-    def _reset_params(self, given: TensorDictBase, mask: torch.Tensor) -> dict[str, torch.Tensor]:
+    def _reset_params(self, given: TensorDictBase, mask: torch.Tensor) -> tuple[dict[str, torch.Tensor], set]:
         """Each parameter of the rows being reset: ``(absolute or nominal) * factor + offset``
-        from the ``("params" | "param_factor" | "param_offset", k)`` reset entries; validated."""
+        from the ``("params" | "param_factor" | "param_offset", k)`` reset entries; validated.
+        Also returns the keys that differ from nominal."""
         params, changed = {}, set()
         for k, shape in PARAM_KEYS.items():
             val = given.get(("params", k), None)
@@ -349,10 +371,15 @@ class ASVEnv(EnvBase):
             i = int(bad[k].nonzero()[0])
             raise ValueError(f"parameter {k!r} must be {'>' if strict else '>='} {b} "
                              f"(got {params[k][i].tolist()} for env {i})")  # fmt: skip
-        return params
+        return params, changed
 
-    def _measurements(self) -> TensorDict:
-        obs = capture_observation(self._eta, self._nu, self._goal, self._prev_action)
+    def _measurements(self, d: torch.Tensor | None = None, beta: torch.Tensor | None = None) -> TensorDict:
+        """The measurement entries and the observation (``d``, ``beta``: the goal's distance and
+        heading bearing of the current state, when already computed)."""
+        if d is None:
+            obs = capture_observation(self._eta, self._nu, self._goal, self._prev_action)
+        else:
+            obs = capture_observation_from(d, beta, self._nu, self._prev_action)
         return TensorDict(
             pose=self._eta.clone(),
             velocity=self._nu.clone(),
@@ -373,7 +400,6 @@ class ASVEnv(EnvBase):
                 raise ValueError(f"{name} is not finite for env(s) {bad.nonzero().flatten()[:8].tolist()}")
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        task, p = self.task, self._params
         action = tensordict["action"]
         flow = {k: tensordict.get(k, None) for k in self._FLOW_KEYS}
         given = {k: v for k, v in flow.items() if v is not None}
@@ -382,40 +408,23 @@ class ASVEnv(EnvBase):
             ok = ok & torch.isfinite(v).all()
         if not bool(ok):  # one host sync: a NaN would poison the state for good
             self._raise_not_finite(action, given)
-        action = action.clamp(-1.0, 1.0)
-        thrust = fd.thrust_from_command(action, self._table) * p["thrust_gain"]
-        tau = fd.thruster_wrench(thrust, self._thruster_xy) + p["external_wrench"]
-        eta, nu = fd.integrate(self._eta, self._nu, tau, self._coef, task.physics_dt, task.decimation,
-                               current=flow["current"], wind=flow["wind"], windage=self._windage)  # fmt: skip
-        self._eta, self._nu, self._prev_action = eta, nu, action
-        self._steps = self._steps + 1
-        if flow["goal_velocity"] is not None:
-            self._goal = torch.add(self._goal, flow["goal_velocity"], alpha=task.control_dt)
-
-        d, beta = goal_in_body(eta, self._goal)
-        w: RewardWeights = task.rewards
-        beta = reward_bearing(beta, nu, w.bearing_reference)
-        terms = reward_terms(
-            w, action, nu[:, 0], self._d_prev, d, self._cos_beta_prev, beta,
-            task.control_dt, task.success_distance,
+        p = self._params
+        k = self._kernel(
+            action, self._eta, self._nu, self._goal, self._start, self._d_prev, self._cos_beta_prev,
+            self._steps, self._coef, p["thrust_gain"], p["external_wrench"], self._table, self._thruster_xy,
+            self._windage, self.task, flow["current"], flow["wind"], flow["goal_velocity"],
         )  # fmt: skip
-        reward = sum(getattr(w, k) * t for k, t in terms.items())
-        self._d_prev, self._cos_beta_prev = d, torch.cos(beta)
-
-        terminated = d < task.success_distance
-        if task.first_approach:  # past the line through the goal orthogonal to start -> goal
-            crossed = ((eta[:, :2] - self._goal) * (self._goal - self._start)).sum(-1) >= 0
-            terminated = terminated | crossed
-        terminated = terminated.unsqueeze(-1)
-        truncated = (self._steps >= task.max_steps).unsqueeze(-1) & ~terminated
-        out = self._measurements()
+        self._eta, self._nu, self._goal, self._prev_action = k["eta"], k["nu"], k["goal"], k["action"]
+        self._steps, self._d_prev, self._cos_beta_prev = k["steps"], k["d"], k["cos_beta"]
+        out = self._measurements(k["d"], k["beta_bow"])
         out["reward_terms"] = TensorDict(
-            {k: t.unsqueeze(-1) for k, t in terms.items()}, batch_size=self.batch_size,
+            {name: k[name].unsqueeze(-1) for name in REWARD_TERMS}, batch_size=self.batch_size,
             device=self.device,
         )  # fmt: skip
+        terminated, truncated = k["terminated"].unsqueeze(-1), k["truncated"].unsqueeze(-1)
         out.update(
             {
-                "reward": reward.unsqueeze(-1),
+                "reward": k["reward"].unsqueeze(-1),
                 "terminated": terminated,
                 "truncated": truncated,
                 "done": terminated | truncated,
@@ -423,3 +432,54 @@ class ASVEnv(EnvBase):
         )
         return out
 
+
+def capture_step(
+    action: torch.Tensor,
+    eta: torch.Tensor,
+    nu: torch.Tensor,
+    goal: torch.Tensor,
+    start: torch.Tensor,
+    d_prev: torch.Tensor,
+    cos_beta_prev: torch.Tensor,
+    steps: torch.Tensor,
+    coef: fd.PlanarCoefficients,
+    thrust_gain: torch.Tensor,
+    external_wrench: torch.Tensor,
+    table: torch.Tensor,
+    thruster_xy: torch.Tensor,
+    windage: fd.WindageCoefficients,
+    task: TaskParams,
+    current: torch.Tensor | None = None,
+    wind: torch.Tensor | None = None,
+    goal_velocity: torch.Tensor | None = None,
+) -> dict[str, torch.Tensor]:
+    """One policy step of the capture task as a pure function of ``[N, ...]`` tensors.
+
+    Saturation, thrust table, wrench, ``task.decimation`` substeps of :func:`dynamics.integrate`,
+    the goal drift, the seven reward terms and their weighted sum, success / first-approach
+    termination and the time limit. Returns the new ``eta``, ``nu``, ``goal``, the saturated
+    ``action``, ``steps``, ``d``, ``beta_bow`` (the goal's bearing from the bow), ``cos_beta`` (of
+    the rewarded bearing), each term by name, ``reward``, ``terminated`` and ``truncated`` (``[N]``).
+    This is what ``ASVEnv(compile_step=True)`` hands to ``torch.compile`` as one graph.
+    """
+    action = action.clamp(-1.0, 1.0)
+    thrust = fd.thrust_from_command(action, table) * thrust_gain
+    tau = fd.thruster_wrench(thrust, thruster_xy) + external_wrench
+    eta, nu = fd.integrate(eta, nu, tau, coef, task.physics_dt, task.decimation,
+                           current=current, wind=wind, windage=windage)  # fmt: skip
+    if goal_velocity is not None:
+        goal = torch.add(goal, goal_velocity, alpha=task.control_dt)
+    steps = steps + 1
+    d, beta_bow = goal_in_body(eta, goal)
+    w: RewardWeights = task.rewards
+    beta = reward_bearing(beta_bow, nu, w.bearing_reference)
+    terms = reward_terms(w, action, nu[:, 0], d_prev, d, cos_beta_prev, beta, task.control_dt, task.success_distance)
+    reward = sum(getattr(w, name) * t for name, t in terms.items())
+    terminated = d < task.success_distance
+    if task.first_approach:  # past the line through the goal orthogonal to start -> goal
+        crossed = ((eta[:, :2] - goal) * (goal - start)).sum(-1) >= 0
+        terminated = terminated | crossed
+    truncated = (steps >= task.max_steps) & ~terminated
+    return {"eta": eta, "nu": nu, "goal": goal, "action": action, "steps": steps, "d": d, "beta_bow": beta_bow,
+            "cos_beta": torch.cos(beta), **terms, "reward": reward, "terminated": terminated,
+            "truncated": truncated}  # fmt: skip

@@ -15,6 +15,7 @@ from asvrl.envs.params import RewardWeights
 __all__ = [
     "goal_in_body",
     "capture_observation",
+    "capture_observation_from",
     "distance_progress",
     "bearing_progress",
     "bearing_bonus",
@@ -44,8 +45,15 @@ def capture_observation(
 ) -> torch.Tensor:
     """The 8-dim policy input ``[a_L, a_R, u, v, r, cos beta, sin beta, d]``, ``[..., 8]``."""
     d, beta = goal_in_body(pose, goal)
+    return capture_observation_from(d, beta, velocity, prev_action)
+
+
+def capture_observation_from(
+    d: torch.Tensor, beta: torch.Tensor, velocity: torch.Tensor, prev_action: torch.Tensor
+) -> torch.Tensor:
+    """:func:`capture_observation` from an already computed goal distance and bearing ``[...]``."""
     # filling a preallocated tensor is ~5x cheaper than cat/stack at N = 4096
-    out = torch.empty(*d.shape, 8, dtype=pose.dtype, device=pose.device)
+    out = torch.empty(*d.shape, 8, dtype=velocity.dtype, device=velocity.device)
     out[..., 0:2] = prev_action
     out[..., 2:5] = velocity
     torch.cos(beta, out=out[..., 5])

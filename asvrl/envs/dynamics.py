@@ -310,6 +310,9 @@ class PlanarCoefficients(NamedTuple):
     y_g: torch.Tensor
     dl: tuple[torch.Tensor, torch.Tensor, torch.Tensor]
     dq: tuple[torch.Tensor, torch.Tensor, torch.Tensor]
+    #: False when every env has its CG at the CO (x_g = y_g = 0): M_RB^-1 is diagonal and C_RB
+    #: reduces to m (-v r, u r, 0), so :func:`integrate` skips the terms that are exactly zero
+    coupled: bool = True
 
 
 def planar_coefficients(
@@ -322,12 +325,13 @@ def planar_coefficients(
 ) -> PlanarCoefficients:
     """Builds :class:`PlanarCoefficients` from ``[N]`` rigid-body and ``[N, 3]`` damping values."""
     return PlanarCoefficients(
-        mass_matrix_rb_inverse(mass, iz_cg, x_g, y_g),
-        mass,
-        x_g,
-        y_g,
-        tuple(d_lin.unbind(-1)),
-        tuple(d_quad.unbind(-1)),
+        tuple(c.contiguous() for c in mass_matrix_rb_inverse(mass, iz_cg, x_g, y_g)),
+        mass.contiguous(),
+        x_g.contiguous(),
+        y_g.contiguous(),
+        tuple(c.contiguous() for c in d_lin.unbind(-1)),
+        tuple(c.contiguous() for c in d_quad.unbind(-1)),
+        bool(((x_g != 0) | (y_g != 0)).any()),  # one host sync per parameter change
     )
 
 
@@ -383,17 +387,28 @@ def integrate(
             fx = tx - windage.kx * speed * uw
             fy = ty + fy_w
             fn = tn + windage.x_cp * fy_w - windage.kn * uw * vw
-        a = mass * torch.addcmul(v, k.x_g, r)
-        b = mass * torch.addcmul(u, k.y_g, r, value=-1.0)
-        fu = torch.addcmul(fx, a, r) - torch.addcmul(dlu, dqu, ur.abs()) * ur
-        fv = torch.addcmul(fy, b, r, value=-1.0) - torch.addcmul(dlv, dqv, vr.abs()) * vr
-        fr = fn - torch.addcmul(a * u, b, v, value=-1.0) - torch.addcmul(dlr, dqr, r.abs()) * r
-        u = torch.add(u, torch.addcmul(torch.addcmul(m00 * fu, m01, fv), m02, fr), alpha=dt)
-        v = torch.add(v, torch.addcmul(torch.addcmul(m01 * fu, m11, fv), m12, fr), alpha=dt)
-        r = torch.add(r, torch.addcmul(torch.addcmul(m02 * fu, m12, fv), m22, fr), alpha=dt)
+        if k.coupled:
+            a = mass * torch.addcmul(v, k.x_g, r)
+            b = mass * torch.addcmul(u, k.y_g, r, value=-1.0)
+            fu = torch.addcmul(fx, a, r) - torch.addcmul(dlu, dqu, ur.abs()) * ur
+            fv = torch.addcmul(fy, b, r, value=-1.0) - torch.addcmul(dlv, dqv, vr.abs()) * vr
+            fr = fn - torch.addcmul(a * u, b, v, value=-1.0) - torch.addcmul(dlr, dqr, r.abs()) * r
+            u = torch.add(u, torch.addcmul(torch.addcmul(m00 * fu, m01, fv), m02, fr), alpha=dt)
+            v = torch.add(v, torch.addcmul(torch.addcmul(m01 * fu, m11, fv), m12, fr), alpha=dt)
+            r = torch.add(r, torch.addcmul(torch.addcmul(m02 * fu, m12, fv), m22, fr), alpha=dt)
+        else:  # CG at CO: a = m v, b = m u, M^-1 = diag(1/m, 1/m, 1/I_z); bit-identical to the above
+            a, b = mass * v, mass * u
+            fu = torch.addcmul(fx, a, r) - torch.addcmul(dlu, dqu, ur.abs()) * ur
+            fv = torch.addcmul(fy, b, r, value=-1.0) - torch.addcmul(dlv, dqv, vr.abs()) * vr
+            fr = fn - torch.addcmul(a * u, b, v, value=-1.0) - torch.addcmul(dlr, dqr, r.abs()) * r
+            u = torch.add(u, m00 * fu, alpha=dt)
+            v = torch.add(v, m11 * fv, alpha=dt)
+            r = torch.add(r, m22 * fr, alpha=dt)
         x = torch.add(x, torch.addcmul(c * u, s, v, value=-1.0), alpha=dt)
         y = torch.add(y, torch.addcmul(s * u, c, v), alpha=dt)
         psi = torch.add(psi, r, alpha=dt)
     if wrap_yaw:
         psi = torch.atan2(torch.sin(psi), torch.cos(psi))
-    return torch.stack((x, y, psi), -1), torch.stack((u, v, r), -1)
+    # [N, 3] views of [3, N] storage: the next call's columns are contiguous (vectorized, ~15 %
+    # faster eager, and what lets torch.compile emit SIMD code)
+    return torch.stack((x, y, psi), 0).mT, torch.stack((u, v, r), 0).mT

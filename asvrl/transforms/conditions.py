@@ -23,6 +23,7 @@ from asvrl.conditions import (
     register_condition,
 )
 from asvrl.envs import ASVEnv, TaskParams, VesselParams
+from asvrl.envs.autoreset import NativeAutoReset
 from asvrl.transforms.actuation import ActuatorRateLimit, ThrusterLoE
 from asvrl.transforms.flow import WaterCurrent, Wind
 from asvrl.transforms.observation import CaptureObservation
@@ -40,7 +41,15 @@ __all__ = [
     "load_conditions",
     "condition_transforms",
     "make_env",
+    "AutoResetTransformedEnv",
 ]
+
+
+class AutoResetTransformedEnv(NativeAutoReset, TransformedEnv):
+    """A ``TransformedEnv`` with the native auto-reset of :class:`~asvrl.envs.autoreset.NativeAutoReset`:
+    ``step_and_maybe_reset`` calls the stack's own step and (masked) reset directly instead of
+    torchrl's generic chain. Otherwise a plain ``TransformedEnv`` (``append_transform``,
+    ``check_env_specs``, rollouts and collectors work as usual)."""
 
 
 def condition_transforms(condition: str | Condition, seed: int) -> list[Transform]:
@@ -85,6 +94,7 @@ def make_env(
     seed: int | None = None,
     vessel: VesselParams | None = None,
     task: TaskParams | None = None,
+    compile_step: bool = False,
 ) -> TransformedEnv:
     """The stage-1 env of a condition: ``ASVEnv`` + the condition's transforms +
     :class:`CaptureObservation`.
@@ -95,12 +105,17 @@ def make_env(
             ``"train-authors-norate"``, and any you registered).
         num_envs, device, seed: as :class:`ASVEnv`; transforms draw from seeds derived from ``seed``.
         vessel, task: override the env's parameters (``task`` wins over the condition's).
+        compile_step: compile the base env's step arithmetic (``ASVEnv(compile_step=True)``).
+
+    The returned :class:`AutoResetTransformedEnv` resets done rows inside ``step_and_maybe_reset``
+    (the native auto-reset; same result as torchrl's chain, less overhead).
     """
     cond = get_condition(condition)
     if seed is None:
         seed = int(torch.randint(0, 2**31 - 1, ()).item())
-    base = ASVEnv(num_envs=num_envs, device=device, seed=seed, vessel=vessel, task=task or cond.task)
-    env = TransformedEnv(base, Compose(*condition_transforms(cond, seed), CaptureObservation()))
+    base = ASVEnv(num_envs=num_envs, device=device, seed=seed, vessel=vessel, task=task or cond.task,
+                  compile_step=compile_step)
+    env = AutoResetTransformedEnv(base, Compose(*condition_transforms(cond, seed), CaptureObservation()))
     for t in env.transform:  # resolve every transform's timing against this env now, not mid-rollout
         if hasattr(t, "_check_timing"):
             _ = t.control_dt
