@@ -21,6 +21,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+import asvrl.envs  # noqa: F401  (registers the gymnasium ids)
 from asvrl.envs import ASVEnv, VesselParams
 from asvrl.envs.gym_adapter import KingfisherCaptureGym
 from asvrl.transforms import make_env
@@ -112,6 +113,25 @@ class RawBlocks(Blocks):
         self.best = min(self.best, self.n / raw_torch_loop(self.n, steps, self.device))  # s per step
 
 
+class VecBlocks:
+    """``gymnasium.make_vec`` of the same stack, NumPy in and out, the same pilot."""
+
+    def __init__(self, n: int):
+        self.env = gym.make_vec("asvrl/KingfisherCapture-v0", num_envs=n)
+        self.obs, _ = self.env.reset(seed=0)
+        self.act = np.random.default_rng(0).uniform(-1, 1, (n, 2)).astype(np.float32)
+        self.best, self.done, self.steps = float("inf"), 0, 0
+
+    def run(self, steps: int) -> None:
+        t = time.perf_counter()
+        for _ in range(steps):
+            a = steer(torch.from_numpy(self.obs)).numpy() if PILOT == "steer" else self.act
+            self.obs, _, te, tr, _ = self.env.step(a)
+            self.done += int((te | tr).sum())
+        self.best = min(self.best, (time.perf_counter() - t) / steps)
+        self.steps += steps
+
+
 def _generic(env):
     env.native_autoreset = False  # torchrl's generic step / step_mdp / maybe_reset chain
     return env
@@ -180,10 +200,12 @@ def main() -> None:
     global PILOT
     PILOT = args.actions
 
-    np_gym = gym_loop(NumpyCaptureEnv(), 3000)
-    adapter = gym_loop(KingfisherCaptureGym(), 1000)
-    print(f"single-env gymnasium, plain NumPy model : {np_gym:12,.0f} steps/s")
-    print(f"single-env gymnasium, asvrl adapter     : {adapter:12,.0f} steps/s  ({adapter / np_gym:.2f} x)")
+    np_gym = max(gym_loop(NumpyCaptureEnv(), 3000) for _ in range(3))
+    single = max(gym_loop(gym.make("asvrl/KingfisherCapture-v0").unwrapped, 3000) for _ in range(3))
+    adapter = gym_loop(KingfisherCaptureGym(), 500)
+    print(f"single-env gymnasium, plain NumPy model          : {np_gym:10,.0f} steps/s")
+    print(f"gymnasium.make('asvrl/KingfisherCapture-v0')     : {single:10,.0f} steps/s  ({single / np_gym:.2f} x)")
+    print(f"  the same through the torch stack (N = 1)       : {adapter:10,.0f} steps/s  ({adapter / np_gym:.2f} x)")
     for th in args.threads:
         torch.set_num_threads(th)
         for n in args.sizes:
@@ -195,6 +217,8 @@ def main() -> None:
                 "train stack, native auto-reset": Blocks(make_env("train", n, dev, seed=0), n, dev),
                 "train stack, torchrl generic chain": Blocks(_generic(make_env("train", n, dev, seed=0)), n, dev),
             }
+            variants["gymnasium make_vec (01-Ideal)"] = VecBlocks(n)
+            variants["torchrl stack (01-Ideal)"] = Blocks(make_env("01-Ideal", n, dev, seed=0), n, dev)
             if not args.no_compile:
                 variants["ASVEnv(compile_step=True)"] = Blocks(ASVEnv(num_envs=n, device=dev, seed=0, compile_step=True), n, dev)
                 variants["train stack, compiled step"] = Blocks(

@@ -1,0 +1,330 @@
+"""The gymnasium surface of stage 1: ``asvrl/KingfisherCapture-v0`` for any condition, single or vector.
+
+``gymnasium.make("asvrl/KingfisherCapture-v0", condition="07-ThrLoE50")`` gives one boat
+(:class:`CaptureGymEnv`); ``gymnasium.make_vec("asvrl/KingfisherCapture-v0", num_envs=N,
+condition=...)`` gives a gymnasium 1.x :class:`~gymnasium.vector.VectorEnv` backed by the batched
+torch stack of :func:`asvrl.transforms.make_env` (:class:`CaptureVectorEnv`). The default
+condition is ``"01-Ideal"``, the paper's undisturbed evaluation condition (MCU rate limiter on, no
+other disturbance); pass ``condition="train"`` for the paper's training stack.
+
+Observation ``float32[8]`` ``[a_L, a_R, u, v, r, cos beta, sin beta, d]``; action ``float32[2]``
+thruster commands in [-1, 1]; reward, termination (d < 0.1 m) and truncation (60 s) as the torch
+env. The vector env auto-resets in gymnasium's ``SAME_STEP`` mode (``metadata["autoreset_mode"]``):
+a finished env's step returns the first observation of its next episode, and the last one of the
+finished episode is in ``info["final_obs"]`` (gymnasium's object array, with the mask
+``info["_final_obs"]``) and, as one dense ``[N, 8]`` array, ``info["final_observation"]``.
+
+The single env runs a plain-Python copy of the stage-1 step for the conditions it covers
+(:func:`scalar_supported`: no disturbance but the rate limiter, the nominal vessel), because at
+N = 1 torch's per-op cost dominates; a test holds it to the torch stack. Other conditions use the
+torch stack with N = 1.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from asvrl.conditions import Condition, get_condition
+from asvrl.envs.params import TaskParams, VesselParams
+
+__all__ = ["CaptureGymEnv", "CaptureVectorEnv", "scalar_supported", "DEFAULT_CONDITION"]
+
+#: the condition ``gymnasium.make("asvrl/KingfisherCapture-v0")`` runs without ``condition=``
+DEFAULT_CONDITION = "01-Ideal"
+
+_OBS = gym.spaces.Box(-np.inf, np.inf, shape=(8,), dtype=np.float32)
+_ACT = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+
+
+def scalar_supported(condition: Condition) -> bool:
+    """Whether the single env's plain-Python step covers ``condition``: nothing but (optionally)
+    the rate limiter, the nominal task timing and goal distribution."""
+    c = condition
+    return (
+        not c.dynamics and c.perception is None and c.randomization is None and not c.delay_s
+        and (c.loe is None or c.loe.alpha == 0) and c.flow is None
+    )  # fmt: skip
+
+
+class _ScalarCapture:
+    """One boat of ``make_env(condition, 1)`` in plain Python floats (float64): the rate limiter, the
+    thrust table, ``decimation`` semi-implicit Euler substeps of the planar Fossen model, the seven
+    reward terms and the termination rules, in the order the torch stack applies them."""
+
+    def __init__(self, vessel: VesselParams, task: TaskParams, rate_limit: float | None):
+        v, self.task = vessel, task
+        self.table = [float(t) for t in v.thrusters.table]
+        self.ys = [float(p[1]) for p in v.thrusters.positions]
+        self.m, xg, yg = float(v.mass), float(v.cog[0]), float(v.cog[1])
+        izg = float(v.izz)
+        iz = izg + self.m * (xg * xg + yg * yg)
+        self.xg, self.yg = xg, yg
+        self.minv = ((iz - self.m * xg * xg) / (self.m * izg), -xg * yg / izg, yg / izg,
+                     (iz - self.m * yg * yg) / (self.m * izg), -xg / izg, 1.0 / izg)  # fmt: skip
+        self.dl = [float(x) for x in v.planar_linear_damping]
+        self.dq = [float(x) for x in v.planar_quadratic_damping]
+        self.max_delta = None if rate_limit is None else rate_limit * task.control_dt
+
+    def reset(self, rng: np.random.Generator, pose=None, velocity=None, goal=None) -> None:
+        t = self.task
+        heading = rng.uniform(-math.pi, math.pi)
+        rng_, brg = rng.uniform(*t.goal_range), rng.uniform(*t.goal_bearing)
+        self.eta = [0.0, 0.0, heading] if pose is None else [float(x) for x in pose]
+        self.nu = [0.0, 0.0, 0.0] if velocity is None else [float(x) for x in velocity]
+        self.goal = ([rng_ * math.cos(heading + brg), rng_ * math.sin(heading + brg)] if goal is None
+                     else [float(x) for x in goal])  # fmt: skip
+        self.start = self.eta[:2]
+        self.applied, self.policy_prev, self.steps = [0.0, 0.0], [0.0, 0.0], 0
+        self.d_prev, beta = self._goal_in_body()
+        self.cos_prev = math.cos(self._reward_bearing(beta))
+
+    def _goal_in_body(self) -> tuple[float, float]:
+        dx, dy, psi = self.goal[0] - self.eta[0], self.goal[1] - self.eta[1], self.eta[2]
+        c, s = math.cos(psi), math.sin(psi)
+        xb, yb = c * dx + s * dy, -s * dx + c * dy
+        return math.hypot(xb, yb), math.atan2(yb, xb)
+
+    def _reward_bearing(self, beta: float) -> float:
+        if self.task.rewards.bearing_reference == "heading":
+            return beta
+        u, v = self.nu[0], self.nu[1]
+        s = min(max(u / 0.2, 0.0), 1.0)
+        b = beta - s * math.atan2(v, max(u, 1e-6))
+        return math.atan2(math.sin(b), math.cos(b))
+
+    def _thrust(self, cmd: float) -> float:
+        n = len(self.table) - 1
+        x = (min(max(cmd, -1.0), 1.0) + 1.0) * (n / 2.0)
+        i = min(max(math.floor(x), 0), n - 1)
+        return self.table[i] + (x - i) * (self.table[i + 1] - self.table[i])
+
+    def observation(self) -> np.ndarray:
+        d, beta = self._goal_in_body()
+        return np.array([*self.policy_prev, *self.nu, math.cos(beta), math.sin(beta), d], dtype=np.float32)
+
+    def step(self, action) -> tuple[float, bool, bool, dict[str, float]]:
+        t, w = self.task, self.task.rewards
+        target = [min(max(float(a), -1.0), 1.0) for a in action]
+        if self.max_delta is None:
+            cmd = target
+        else:
+            k = self.max_delta
+            cmd = [p + min(max(a - p, -k), k) for a, p in zip(target, self.applied)]
+        self.applied, self.policy_prev = cmd, target
+        cmd = [min(max(c, -1.0), 1.0) for c in cmd]
+        thrust = [self._thrust(c) for c in cmd]
+        tx, tn = thrust[0] + thrust[1], -(thrust[0] * self.ys[0] + thrust[1] * self.ys[1])
+        (m00, m01, m02, m11, m12, m22), m, xg, yg = self.minv, self.m, self.xg, self.yg
+        (dlu, dlv, dlr), (dqu, dqv, dqr) = self.dl, self.dq
+        x, y, psi = self.eta
+        u, v, r = self.nu
+        dt = t.physics_dt
+        for _ in range(t.decimation):
+            c, s = math.cos(psi), math.sin(psi)
+            a, b = m * (v + xg * r), m * (u - yg * r)
+            fu = tx + a * r - (dlu + dqu * abs(u)) * u
+            fv = -b * r - (dlv + dqv * abs(v)) * v
+            fr = tn - (a * u - b * v) - (dlr + dqr * abs(r)) * r
+            u, v, r = (u + dt * (m00 * fu + m01 * fv + m02 * fr), v + dt * (m01 * fu + m11 * fv + m12 * fr),
+                       r + dt * (m02 * fu + m12 * fv + m22 * fr))  # fmt: skip
+            x, y, psi = x + dt * (c * u - s * v), y + dt * (s * u + c * v), psi + dt * r
+        self.eta, self.nu = [x, y, math.atan2(math.sin(psi), math.cos(psi))], [u, v, r]
+        self.steps += 1
+        d, beta_bow = self._goal_in_body()
+        beta = self._reward_bearing(beta_bow)
+        cos_beta = math.cos(beta)
+        excess = max(u - w.speed_max, w.speed_min - u, 0.0)
+        terms = {
+            "distance_progress": self.d_prev - d,
+            "bearing_progress": cos_beta - self.cos_prev,
+            "bearing_bonus": max(0.0, 1.0 - (beta / w.bearing_threshold) ** 2),
+            "energy": (cmd[0] ** 2 + cmd[1] ** 2) * t.control_dt / w.energy_max,
+            "speed_window": math.expm1(w.speed_kappa * excess),
+            "time": 1.0,
+            "success": float(d < t.success_distance),
+        }
+        self.d_prev, self.cos_prev = d, cos_beta
+        reward = sum(getattr(w, k) * val for k, val in terms.items())
+        terminated = d < t.success_distance
+        if t.first_approach:
+            gx, gy = self.goal
+            crossed = (x - gx) * (gx - self.start[0]) + (y - gy) * (gy - self.start[1]) >= 0
+            terminated = terminated or crossed
+        truncated = self.steps >= t.max_steps and not terminated
+        return reward, bool(terminated), bool(truncated), terms
+
+
+class CaptureGymEnv(gym.Env):
+    """One Kingfisher on the stage-1 capture task under a condition (see the module docstring).
+
+    Args:
+        condition: a :class:`~asvrl.conditions.Condition` or registered name (default ``"01-Ideal"``).
+        vessel, task: override the vessel and the condition's task.
+        scalar: use the plain-Python step (default: wherever :func:`scalar_supported`); ``False``
+            forces the torch stack, ``True`` raises where the condition needs it.
+
+    ``info`` carries the true ``pose``, ``velocity``, ``goal`` and the unweighted ``reward_terms``;
+    ``reset(options={"pose": ..., "velocity": ..., "goal": ...})`` sets the start state.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, condition: str | Condition = DEFAULT_CONDITION, vessel: VesselParams | None = None,
+                 task: TaskParams | None = None, scalar: bool | None = None):  # fmt: skip
+        self.condition = get_condition(condition)
+        self.observation_space, self.action_space = _OBS, _ACT
+        ok = scalar_supported(self.condition)
+        if scalar and not ok:
+            raise ValueError(f"condition {self.condition.name!r} needs the torch stack (scalar=False)")
+        self.scalar = ok if scalar is None else bool(scalar)
+        self._vessel, self._task = vessel or VesselParams(), task or self.condition.task or TaskParams()
+        self._core: _ScalarCapture | None = None
+        self._env = None
+        self._td = None
+        if self.scalar:
+            self._core = _ScalarCapture(self._vessel, self._task, self.condition.rate_limit)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"pose", "velocity", "goal"}
+        if unknown:
+            raise ValueError(f"unknown reset options {sorted(unknown)}; use pose, velocity, goal")
+        for k, n in (("pose", 3), ("velocity", 3), ("goal", 2)):
+            if k in options:
+                val = np.asarray(options[k], dtype=np.float64).reshape(-1)
+                if val.shape != (n,) or not np.isfinite(val).all():
+                    raise ValueError(f"reset option {k!r} must be {n} finite numbers, got {options[k]!r}")
+                options[k] = val
+        if self._core is not None:
+            self._core.reset(self.np_random, **options)
+            return self._core.observation(), self._info_scalar({k: 0.0 for k in _TERMS})
+        if self._env is None or seed is not None:
+            from asvrl.transforms import make_env
+
+            s = int(self.np_random.integers(0, 2**31 - 1))
+            self._env = make_env(self.condition, 1, seed=s, vessel=self._vessel, task=self._task)
+        if options:
+            self._env.base_env.set_reset_state(
+                **{k: torch.as_tensor(v, dtype=torch.float32).reshape(1, -1) for k, v in options.items()})
+        self._td = self._env.reset()
+        return self._td["observation"][0].numpy().copy(), self._info_td(self._td)
+
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float32)
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"action must be finite, got {a}")
+        if self._core is not None:
+            if not hasattr(self._core, "eta"):
+                raise RuntimeError("call reset() before step()")
+            reward, term, trunc, terms = self._core.step(a)
+            return self._core.observation(), float(reward), term, trunc, self._info_scalar(terms)
+        if self._td is None:
+            raise RuntimeError("call reset() before step()")
+        self._td["action"] = torch.from_numpy(a).reshape(1, 2)
+        full, self._td = self._env.step_and_maybe_reset(self._td)
+        nxt = full["next"]
+        return (nxt["observation"][0].numpy().copy(), float(nxt["reward"][0, 0]), bool(nxt["terminated"][0, 0]),
+                bool(nxt["truncated"][0, 0]), self._info_td(nxt))  # fmt: skip
+
+    def _info_scalar(self, terms: dict[str, float]) -> dict[str, Any]:
+        c = self._core
+        return {"pose": np.array(c.eta, np.float32), "velocity": np.array(c.nu, np.float32),
+                "goal": np.array(c.goal, np.float32), "reward_terms": dict(terms)}  # fmt: skip
+
+    @staticmethod
+    def _info_td(td) -> dict[str, Any]:
+        info = {k: td[k][0].numpy().copy() for k in ("pose", "velocity", "goal")}
+        info["reward_terms"] = {k: float(v[0, 0]) for k, v in td["reward_terms"].items()}
+        return info
+
+
+_TERMS = ("distance_progress", "bearing_progress", "bearing_bonus", "energy", "speed_window", "time", "success")
+
+
+class CaptureVectorEnv(VectorEnv):
+    """``num_envs`` boats in one batched torch stack, NumPy in and out (gymnasium 1.x ``VectorEnv``).
+
+    Args:
+        num_envs: N.
+        condition: as :class:`CaptureGymEnv` (default ``"01-Ideal"``).
+        device: torch device of the stack (``"cuda"`` on a GPU machine; NumPy still in and out).
+        compile_step: ``ASVEnv(compile_step=True)`` (a fused step; ~10 s to compile once).
+        vessel, task: overrides, as :func:`asvrl.transforms.make_env`.
+
+    ``reset(seed=s)`` rebuilds the stack with seed ``s`` (the env and every transform generator),
+    so a seeded reset reproduces the whole run. ``info`` of a step holds ``final_obs`` /
+    ``_final_obs`` (gymnasium's ``SAME_STEP`` convention), ``final_observation`` (dense ``[N, 8]``,
+    the pre-reset observation of every env) and ``success`` (``[N]`` bool, the success term fired).
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, condition: str | Condition = DEFAULT_CONDITION, device: str = "cpu",
+                 compile_step: bool = False, vessel: VesselParams | None = None,
+                 task: TaskParams | None = None):  # fmt: skip
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        self.num_envs = num_envs
+        self.condition = get_condition(condition)
+        self.single_observation_space, self.single_action_space = _OBS, _ACT
+        self.observation_space = batch_space(_OBS, num_envs)
+        self.action_space = batch_space(_ACT, num_envs)
+        self._kw = dict(device=device, vessel=vessel, task=task, compile_step=compile_step)
+        self._env, self._td = None, None
+
+    def _build(self, seed: int | None) -> None:
+        from asvrl.transforms import make_env
+
+        if seed is None:
+            seed = int(np.random.SeedSequence().generate_state(1)[0] % (2**31 - 1))
+        self._env = make_env(self.condition, self.num_envs, seed=seed, **self._kw)
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
+        if isinstance(seed, (list, tuple)):
+            seed = seed[0] if seed else None  # one stack, one seed: the first one seeds it all
+        if options:
+            raise ValueError("CaptureVectorEnv.reset takes no options; set start states on .torch_env")
+        if self._env is None or seed is not None:
+            self._build(seed)
+        self._td = self._env.reset()
+        return self._td["observation"].cpu().numpy(), {}
+
+    @property
+    def torch_env(self):
+        """The underlying torchrl stack (built by the first ``reset``)."""
+        return self._env
+
+    def step(self, actions):
+        if self._td is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(actions, dtype=np.float32)
+        if a.shape != (self.num_envs, 2):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
+        self._td["action"] = torch.from_numpy(a).to(self._env.device)
+        full, self._td = self._env.step_and_maybe_reset(self._td)
+        nxt = full["next"]
+        term = nxt["terminated"].squeeze(-1).cpu().numpy()
+        trunc = nxt["truncated"].squeeze(-1).cpu().numpy()
+        final = nxt["observation"].cpu().numpy()
+        info: dict[str, Any] = {"final_observation": final,
+                                "success": nxt["reward_terms", "success"].squeeze(-1).cpu().numpy() > 0}  # fmt: skip
+        done = term | trunc
+        if done.any():
+            objs = np.full(self.num_envs, None, dtype=object)
+            for i in np.flatnonzero(done):
+                objs[i] = final[i]
+            info["final_obs"], info["_final_obs"] = objs, done
+        return (self._td["observation"].cpu().numpy(), nxt["reward"].squeeze(-1).cpu().numpy(), term, trunc, info)
+
+    def close_extras(self, **kwargs):
+        self._env, self._td = None, None
