@@ -17,6 +17,7 @@ from asvrl.transforms.conditions import (
     NO_RATE_LIMIT,
     PAPER_CONDITIONS,
     RATE_LIMITED,
+    AutoResetTransformedEnv,
     Condition,
     condition_transforms,
     load_conditions,
@@ -50,6 +51,7 @@ __all__ = [
     "load_conditions",
     "condition_transforms",
     "make_env",
+    "AutoResetTransformedEnv",
     "RATE_LIMITED",
     "NO_RATE_LIMIT",
 ]
