@@ -175,6 +175,10 @@ def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None)
     out.mkdir(parents=True, exist_ok=True)
     logger = None
     if args.tensorboard:
+        import importlib.util
+
+        if importlib.util.find_spec("tensorboard") is None:
+            raise SystemExit("--tensorboard needs the tensorboard package: pip install -e '.[tensorboard]'")
         from torchrl.record.loggers import get_logger
 
         logger = get_logger("tensorboard", logger_name=str(out), experiment_name="tb")
