@@ -99,8 +99,12 @@ def goals_reached(policy: nn.Module) -> int:
     return int(m["SR"].sum())
 
 
+COMPILE_STEP = False
+
+
 def run_asvrl(cfg: PPOConfig, eval_every: int) -> list[dict]:
     rows = []
+    env = make_env(cfg.condition, cfg.num_envs, seed=cfg.seed, compile_step=COMPILE_STEP)
 
     def cb(it, row, actor):
         rec = {"iteration": it, "collect_s": row["collect_s"], "update_s": row["update_s"], "goals": ""}
@@ -110,14 +114,14 @@ def run_asvrl(cfg: PPOConfig, eval_every: int) -> list[dict]:
             rec["goals"] = goals_reached(export_controller(actor, Path("/tmp/asvrl_bench_policy.pt")))
         rows.append(rec)
 
-    train(cfg, progress=False, callback=cb)
+    train(cfg, env=env, progress=False, callback=cb)
     return rows
 
 
 def run_rsl(cfg: PPOConfig, eval_every: int) -> list[dict]:
     _, OnPolicyRunner = _rsl_rl()
     torch.manual_seed(cfg.seed)
-    env = make_env(cfg.condition, cfg.num_envs, seed=cfg.seed)
+    env = make_env(cfg.condition, cfg.num_envs, seed=cfg.seed, compile_step=COMPILE_STEP)
     vec = make_vec_env(env, env.base_env.task.max_steps)
     with contextlib.redirect_stdout(io.StringIO()):
         runner = OnPolicyRunner(vec, rsl_config(cfg), log_dir=None, device="cpu")
@@ -157,9 +161,15 @@ def main() -> None:
     ap.add_argument("--eval-every", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="runs/rsl_bench")
+    ap.add_argument("--precision", choices=("fp32", "bf16"), default="fp32", help="asvrl's PPOConfig.precision")
+    ap.add_argument("--compile-step", action="store_true", help="the compiled env step, for both libraries")
     args = ap.parse_args()
     _rsl_rl()
-    cfg = PPOConfig(iterations=args.iterations, num_envs=args.num_envs, seed=args.seed, checkpoint_every=10**6)
+    global COMPILE_STEP
+    COMPILE_STEP = args.compile_step
+    cfg = PPOConfig(iterations=args.iterations, num_envs=args.num_envs, seed=args.seed, checkpoint_every=10**6,
+                    precision=args.precision)  # fmt: skip
+    print(f"asvrl precision {args.precision}, compiled env step {args.compile_step}", flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     results = []

@@ -18,14 +18,24 @@ import argparse
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 
 
+T0 = time.perf_counter()
+STAGES = 5
+
+
+def stage(k: int, what: str, estimate: str) -> None:
+    """One line per stage: where the job is, how long it has run, how long this stage takes."""
+    print(f"\n[{k}/{STAGES}] {what} (about {estimate} on 2 cores; {time.perf_counter() - T0:.0f} s elapsed)", flush=True)
+
+
 def run(*args: str) -> None:
     print("+", " ".join(args), flush=True)
-    subprocess.run([sys.executable, *args], check=True)
+    subprocess.run([sys.executable, *args], check=True)  # each job shows its own progress bar with an ETA
 
 
 def main() -> None:
@@ -39,18 +49,25 @@ def main() -> None:
     args = ap.parse_args()
     out = Path(args.out)
     iters = "200" if args.full else str(args.iterations)
-    common = ["--iterations", iters, "--dr", args.dr, "--seeds", str(args.seed), "--no-progress"]
+    common = ["--iterations", iters, "--dr", args.dr, "--seeds", str(args.seed)]
+    minutes = f"{max(1, round(int(iters) * 1.8 / 60))} min"  # ~1.5-2 s per iteration here
+    print(f"asvrl main job -> {out}: train 2 policies, ablation, bundle, mission, report", flush=True)
+    stage(1, f"training the rate-limited policy ({iters} PPO iterations)", minutes)
     run(str(HERE / "train_ppo.py"), "--out", str(out / "rate_limited"), *common)
+    stage(2, f"training the policy without the rate limiter ({iters} iterations)", minutes)
     run(str(HERE / "train_ppo.py"), "--out", str(out / "no_rate_limit"), "--no-rate-limit", *common)
+    stage(3, "the 14-condition ablation, stage 1 and stage 2, both policies", "3 min")
     run(str(HERE / "ablation.py"), "--policy", str(out / "rate_limited" / "policy.pt"),
-        "--policy-norate", str(out / "no_rate_limit" / "policy.pt"), "--out", str(out / "ablation"), "--no-progress")  # fmt: skip
+        "--policy-norate", str(out / "no_rate_limit" / "policy.pt"), "--out", str(out / "ablation"))  # fmt: skip
+    stage(4, "exporting the deployment bundle", "10 s")
     from asvrl.deploy import export_bundle, load_bundle
 
     bundle = export_bundle(out / "rate_limited" / "policy.pt", out / "bundle")  # the boat's files
     manifest = load_bundle(bundle)[1]
     print(f"bundle: {bundle} ({', '.join(manifest['files'])})", flush=True)
+    stage(5, "search and capture, E2 in the Small area on the twin", "1 min")
     run(str(HERE / "search_and_capture.py"), "--policy", str(out / "rate_limited" / "policy.pt"), "--experiment", "E2",
-        "--area", "small", "--out", str(out / "search_and_capture"), "--no-progress")  # fmt: skip
+        "--area", "small", "--out", str(out / "search_and_capture"))  # fmt: skip
 
     def num(x, fmt: str) -> str:
         return "–" if x is None else format(x, fmt)
@@ -70,7 +87,7 @@ def main() -> None:
     sac = (out / "search_and_capture" / "report.md").read_text().replace("](", "](search_and_capture/")
     lines += ["", "## Search and capture (E2, Small area, twin)", "", sac.split("\n", 2)[2]]
     (out / "REPORT.md").write_text("\n".join(lines))
-    print(f"report: {out / 'REPORT.md'}")
+    print(f"report: {out / 'REPORT.md'} (done in {time.perf_counter() - T0:.0f} s)")
 
 
 if __name__ == "__main__":

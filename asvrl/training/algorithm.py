@@ -19,7 +19,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-from asvrl.training.networks import Critic, GaussianActor, make_actor_critic
+from asvrl.training.networks import Autocast, Critic, GaussianActor, make_actor_critic
 from asvrl.training.schedule import adaptive_lr, gaussian_kl
 
 __all__ = ["PPO"]
@@ -58,13 +58,18 @@ class PPO:
                  lam: float = 0.95, lr: float = 5e-4, schedule: str = "adaptive", desired_kl: float = 0.01,
                  max_grad_norm: float = 1.0, hidden=(64, 64), init_std: float = 1.0, update_chunks: int = 1,
                  compile: bool = False, device: str | torch.device = "cpu", obs_dim: int = 8, act_dim: int = 2,
-                 actor: GaussianActor | None = None, critic: Critic | None = None, features: str = "none"):  # fmt: skip
+                 actor: GaussianActor | None = None, critic: Critic | None = None, features: str = "none",
+                 precision: str = "fp32"):  # fmt: skip
         self.num_envs, self.steps_per_env, self.epochs, self.minibatches = num_envs, steps_per_env, epochs, minibatches
         self.schedule, self.desired_kl, self.max_grad_norm = schedule, desired_kl, max_grad_norm
         self.update_chunks, self.device, self.lr = update_chunks, torch.device(device), lr
         self.actor, self.critic, self.policy_module, value_module, self._recorder = make_actor_critic(
-            obs_dim, act_dim, hidden, init_std, compile=compile, actor=actor, critic=critic, features=features
+            obs_dim, act_dim, hidden, init_std, compile=compile, actor=actor, critic=critic, features=features,
+            precision=precision,
         )
+        # collection runs the networks at the update's precision (the first epoch's ratio is then 1)
+        self._actor_run = Autocast(self.actor) if precision == "bf16" else self.actor
+        self._critic_run = Autocast(self.critic) if precision == "bf16" else self.critic
         self.actor.to(self.device)
         self.critic.to(self.device)
         self.loss_fn = ClipPPOLoss(
@@ -81,7 +86,8 @@ class PPO:
     def from_config(cls, cfg, obs_dim: int = 8, act_dim: int = 2) -> PPO:
         """From a :class:`~asvrl.training.PPOConfig`."""
         keys = ("steps_per_env", "epochs", "minibatches", "clip", "value_coef", "entropy_coef", "gamma", "lam", "lr",
-                "schedule", "desired_kl", "max_grad_norm", "hidden", "init_std", "update_chunks", "compile", "device", "features")  # fmt: skip
+                "schedule", "desired_kl", "max_grad_norm", "hidden", "init_std", "update_chunks", "compile", "device", "features",
+                "precision")  # fmt: skip
         return cls(cfg.num_envs, obs_dim=obs_dim, act_dim=act_dim, **{k: getattr(cfg, k) for k in keys})
 
     # ------------------------------------------------------------------ collection
@@ -93,11 +99,11 @@ class PPO:
     @torch.no_grad()
     def act(self, obs: torch.Tensor) -> torch.Tensor:
         """Samples actions ``[N, act_dim]`` for ``obs`` ``[N, obs_dim]`` and records the step."""
-        loc, scale = self.actor(obs)
+        loc, scale = self._actor_run(obs)
         dist = self.actor.distribution(loc, scale)
         action = dist.sample()
         if self._v_obs is None:
-            self._v_obs = self.critic(obs)
+            self._v_obs = self._critic_run(obs)
         for k, v in zip(_STEP_KEYS, (obs, action, dist.log_prob(action), loc, scale, self._v_obs)):
             self._steps[k].append(v)
         return action
@@ -106,7 +112,7 @@ class PPO:
     def process_env_step(self, next_td: TensorDictBase, obs_after_reset: torch.Tensor) -> None:
         """Records ``reward``, ``done``, ``terminated`` of the step and the value of its (pre-reset)
         next observation; the next step's value is that one, except where the env was reset."""
-        v_next = self.critic(next_td["observation"])
+        v_next = self._critic_run(next_td["observation"])
         for k, v in (("reward", next_td["reward"]), ("done", next_td["done"]), ("terminated", next_td["terminated"]),
                      ("state_value", v_next)):  # fmt: skip
             self._steps[f"next_{k}"].append(v)
@@ -114,7 +120,7 @@ class PPO:
         self._v_obs = v_next
         if d.any():  # evaluate the critic only on the rows that were reset
             idx = d.nonzero().squeeze(-1)
-            self._v_obs = v_next.index_copy(0, idx, self.critic(obs_after_reset[idx]))
+            self._v_obs = v_next.index_copy(0, idx, self._critic_run(obs_after_reset[idx]))
 
     @torch.no_grad()
     def compute_returns(self) -> TensorDictBase:

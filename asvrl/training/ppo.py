@@ -78,6 +78,9 @@ class PPOConfig:
         update_chunks: each minibatch's gradient is accumulated over this many equal chunks before
             its single optimizer step: the same update (up to float rounding), but the 64-wide
             activations of a chunk stay in cache on a CPU (~10 % faster at 49k samples).
+        precision: ``"fp32"`` (the paper's) or ``"bf16"``: the networks' forward and backward in
+            collection and update under bfloat16 autocast (float32 weights, optimizer, losses;
+            ~1.6 x faster updates on a CPU with AMX / AVX512-BF16; see RESULTS.md for its learning).
     """
 
     condition: str = "train"
@@ -104,6 +107,7 @@ class PPOConfig:
     threads: int = 0
     compile: bool = True
     update_chunks: int = 2
+    precision: str = "fp32"
 
     def __post_init__(self) -> None:
         for name in ("num_envs", "iterations", "steps_per_env", "epochs", "minibatches", "checkpoint_every",
@@ -129,6 +133,8 @@ class PPOConfig:
 
         if self.features not in FEATURES:
             raise ValueError(f"PPOConfig.features must be one of {list(FEATURES)}, got {self.features!r}")
+        if self.precision not in ("fp32", "bf16"):
+            raise ValueError(f"PPOConfig.precision must be 'fp32' or 'bf16', got {self.precision!r}")
         if self.schedule not in ("adaptive", "fixed"):
             raise ValueError(f"schedule must be 'adaptive' or 'fixed', got {self.schedule!r}")
         if not self.hidden or any(isinstance(h, bool) or not isinstance(h, int) or h < 1 for h in self.hidden):

@@ -47,3 +47,23 @@ def test_values_bootstrap_the_pre_reset_observation_and_the_class_round_trips():
     for k, t in algo.actor.state_dict().items():
         assert torch.equal(other.actor.state_dict()[k], t)
     assert other.lr == algo.lr and algo.state_dict()["actor_spec"]["hidden"] == [64, 64]
+
+
+def test_bf16_precision_keeps_the_first_ratio_at_one_and_float32_outputs():
+    torch.manual_seed(0)
+    cfg = PPOConfig(num_envs=64, steps_per_env=8, minibatches=4, epochs=1, compile=False, update_chunks=1,
+                    precision="bf16")  # fmt: skip
+    algo = PPO.from_config(cfg)
+    batch = _collect(algo, make_env("train", num_envs=64, seed=0), 8)
+    assert batch["old_loc"].dtype == torch.float32 and batch["state_value"].dtype == torch.float32
+    assert next(algo.actor.parameters()).dtype == torch.float32
+    mb = batch.reshape(-1)[torch.randperm(64 * 8)][:128]
+    dist = algo.loss_fn.actor_network.get_dist(mb)
+    ratio = (dist.log_prob(mb["action"]) - mb["action_log_prob"]).exp()
+    assert torch.equal(ratio, torch.ones_like(ratio))  # collection and update at the same precision
+    # bf16 rounds the network outputs (~3 significant digits) but stays close to float32
+    loc32, _ = algo.actor(mb["observation"])
+    torch.testing.assert_close(mb["old_loc"], loc32, atol=0.05, rtol=0.05)
+    assert not torch.equal(mb["old_loc"], loc32)
+    stats = algo.update()
+    assert all(torch.isfinite(torch.tensor(v)) for v in stats.values())

@@ -147,3 +147,11 @@ def test_yaml_types_are_checked(tmp_path):
     (tmp_path / "c.yaml").write_text("lr: 1.0e-3\nhidden: [32, 32]\ncompile: false\n")
     cfg = load_yaml(tmp_path / "c.yaml", PPOConfig)
     assert cfg.lr == 1e-3 and cfg.hidden == (32, 32) and cfg.compile is False
+
+
+def test_bf16_training_improves_return_too():
+    cfg = small(num_envs=256, iterations=40, steps_per_env=48, epochs=5, seed=0, precision="bf16")
+    res = train(cfg, progress=False)
+    first = sum(r["mean_step_reward"] for r in res.log[:3]) / 3
+    last = sum(r["mean_step_reward"] for r in res.log[-3:]) / 3
+    assert last > first + 0.2, (first, last)
