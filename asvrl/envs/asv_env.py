@@ -380,15 +380,16 @@ class ASVEnv(NativeAutoReset, EnvBase):
             obs = capture_observation(self._eta, self._nu, self._goal, self._prev_action)
         else:
             obs = capture_observation_from(d, beta, self._nu, self._prev_action)
-        return TensorDict(
-            pose=self._eta.clone(),
-            velocity=self._nu.clone(),
-            goal=self._goal.clone(),
-            prev_action=self._prev_action.clone(),
-            observation=obs,
-            batch_size=self.batch_size,
-            device=self.device,
-        )
+        return self._td(self._measurement_entries(obs))
+
+    def _measurement_entries(self, obs: torch.Tensor) -> dict[str, torch.Tensor]:
+        return {"pose": self._eta.clone(), "velocity": self._nu.clone(), "goal": self._goal.clone(),
+                "prev_action": self._prev_action.clone(), "observation": obs}  # fmt: skip
+
+    def _td(self, entries: dict) -> TensorDict:
+        """A TensorDict of entries this env built: fresh ``[N, ...]`` tensors on its device (nested
+        dicts too), so tensordict's per-key validation has nothing to check (~3 us a key a step)."""
+        return TensorDict._new_unsafe(entries, batch_size=self.batch_size, device=self.device)
 
     #: optional step inputs: world water velocity, air velocity and goal velocity, each [N, 2]
     _FLOW_KEYS = ("current", "wind", "goal_velocity")
@@ -416,21 +417,12 @@ class ASVEnv(NativeAutoReset, EnvBase):
         )  # fmt: skip
         self._eta, self._nu, self._goal, self._prev_action = k["eta"], k["nu"], k["goal"], k["action"]
         self._steps, self._d_prev, self._cos_beta_prev = k["steps"], k["d"], k["cos_beta"]
-        out = self._measurements(k["d"], k["beta_bow"])
-        out["reward_terms"] = TensorDict(
-            {name: k[name].unsqueeze(-1) for name in REWARD_TERMS}, batch_size=self.batch_size,
-            device=self.device,
-        )  # fmt: skip
+        out = self._measurement_entries(capture_observation_from(k["d"], k["beta_bow"], self._nu, self._prev_action))
+        out["reward_terms"] = self._td({name: k[name].unsqueeze(-1) for name in REWARD_TERMS})
         terminated, truncated = k["terminated"].unsqueeze(-1), k["truncated"].unsqueeze(-1)
-        out.update(
-            {
-                "reward": k["reward"].unsqueeze(-1),
-                "terminated": terminated,
-                "truncated": truncated,
-                "done": terminated | truncated,
-            }
-        )
-        return out
+        out.update(reward=k["reward"].unsqueeze(-1), terminated=terminated, truncated=truncated,
+                   done=terminated | truncated)  # fmt: skip
+        return self._td(out)
 
 
 def capture_step(

@@ -33,14 +33,16 @@ class NativeAutoReset:
 
     native_autoreset: bool = True
 
-    def _autoreset_keys(self) -> tuple[list, list]:
-        """(keys the next root takes from ``"next"``, done keys), computed once per spec layout."""
+    def _autoreset_keys(self) -> tuple[list, list, list, bool]:
+        """(keys the next root takes from ``"next"``, done keys, action keys, whether the layout
+        suits the fast path), computed once per spec layout."""
         cache = self.__dict__.get("_autoreset_cache")
         if cache is None:
             obs = list(self.observation_spec.keys(True, True))
             state = [k for k in self.full_state_spec.keys(True, True) if k not in obs]
             done = list(self.full_done_spec.keys(True, True))
-            cache = (obs + state + done, done)
+            layout_ok = tuple(self.reset_keys) == ("_reset",) and "done" in done
+            cache = (obs + state + done, done, list(self.action_keys), layout_ok)
             self.__dict__["_autoreset_cache"] = cache
         return cache
 
@@ -49,15 +51,11 @@ class NativeAutoReset:
         return super().empty_cache()
 
     def _autoreset_supported(self, tensordict: TensorDictBase) -> bool:
-        return (
-            self.native_autoreset
-            and tensordict.device == self.device
-            and tuple(tensordict.batch_size) == tuple(self.batch_size)
-            and self._post_step_mdp_hooks is None
-            and "next" not in tensordict.keys()
-            and "_step" not in tensordict.keys()
-            and tuple(self.reset_keys) == ("_reset",)
-        )
+        if not self.native_autoreset or not self._autoreset_keys()[3] or self._post_step_mdp_hooks is not None:
+            return False
+        keys = tensordict.keys()
+        return ("next" not in keys and "_step" not in keys and tensordict.device == self.device
+                and tensordict.batch_size == self.batch_size)  # else torchrl's chain (and its checks)
 
     def step_and_maybe_reset(self, tensordict: TensorDictBase) -> tuple[TensorDictBase, TensorDictBase]:
         """Steps, then resets the done rows in place of torchrl's generic chain.
@@ -71,9 +69,9 @@ class NativeAutoReset:
             return super().step_and_maybe_reset(tensordict)
         nxt = self._step(tensordict)
         tensordict.set("next", nxt)
-        carry, done_keys = self._autoreset_keys()
+        carry, done_keys, action_keys, _ = self._autoreset_keys()
         root = nxt.select(*carry)
-        action_keys = [k for k in self.action_keys if k in tensordict.keys(True, True)]
+        action_keys = [k for k in action_keys if k in tensordict.keys(True)]
         done = nxt.get("done")
         if bool(done.any()):  # one host sync; free on a CPU, and resets happen nearly every step
             fresh = self._reset(TensorDict({"_reset": done.clone()}, batch_size=self.batch_size, device=self.device))
