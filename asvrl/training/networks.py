@@ -104,7 +104,8 @@ def make_actor_critic(
     ``actor`` / ``critic``: your own modules instead of the paper's. ``features``: an input
     feature layer of :data:`asvrl.nn.FEATURES` in both networks (``"none"``: the paper's).
     ``precision="bf16"``: the update's forward and backward run under bfloat16 autocast
-    (:class:`Autocast`; float32 parameters, optimizer and loss).
+    (:class:`Autocast`; float32 parameters, optimizer and loss), eagerly: ``compile`` is ignored
+    there (the compiled bf16 graphs ran 10-20 % slower than eager bf16 on this CPU).
 
     Returns ``(actor, critic, policy_module, value_module, recorder)``; ``recorder.last`` holds the
     (loc, scale) of the policy module's last forward.
@@ -113,6 +114,7 @@ def make_actor_critic(
     critic = critic if critic is not None else Critic(obs_dim, hidden, features=features)
     if precision not in PRECISIONS:
         raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+    compile = compile and precision == "fp32"  # compiled bf16 graphs measured slower than eager bf16 here
     actor_view = torch.compile(actor) if compile else actor
     critic_view = torch.compile(critic) if compile else critic
     if precision == "bf16":

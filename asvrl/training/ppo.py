@@ -80,7 +80,8 @@ class PPOConfig:
             activations of a chunk stay in cache on a CPU (~10 % faster at 49k samples).
         precision: ``"fp32"`` (the paper's) or ``"bf16"``: the networks' forward and backward in
             collection and update under bfloat16 autocast (float32 weights, optimizer, losses;
-            ~1.6 x faster updates on a CPU with AMX / AVX512-BF16; see RESULTS.md for its learning).
+            ~1.6 x faster network passes on a CPU with AMX / AVX512-BF16, 10-20 % faster updates;
+            runs the networks eagerly, ``compile`` is ignored; see RESULTS.md).
     """
 
     condition: str = "train"
