@@ -401,8 +401,9 @@ class ASVEnv(NativeAutoReset, EnvBase):
                 raise ValueError(f"{name} is not finite for env(s) {bad.nonzero().flatten()[:8].tolist()}")
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        action = tensordict["action"]
-        flow = {k: tensordict.get(k, None) for k in self._FLOW_KEYS}
+        action = tensordict.get("action")
+        keys = tensordict.keys()
+        flow = {k: (tensordict.get(k) if k in keys else None) for k in self._FLOW_KEYS}
         given = {k: v for k, v in flow.items() if v is not None}
         ok = torch.isfinite(action).all()
         for v in given.values():
@@ -415,8 +416,9 @@ class ASVEnv(NativeAutoReset, EnvBase):
             self._steps, self._coef, p["thrust_gain"], p["external_wrench"], self._table, self._thruster_xy,
             self._windage, self.task, flow["current"], flow["wind"], flow["goal_velocity"],
         )  # fmt: skip
-        self._eta, self._nu, self._goal, self._prev_action = k["eta"], k["nu"], k["goal"], k["action"]
-        self._steps, self._d_prev, self._cos_beta_prev = k["steps"], k["d"], k["cos_beta"]
+        # plain tensors, never registered as buffers: skip nn.Module.__setattr__ (~3 us each)
+        self.__dict__.update(_eta=k["eta"], _nu=k["nu"], _goal=k["goal"], _prev_action=k["action"],
+                             _steps=k["steps"], _d_prev=k["d"], _cos_beta_prev=k["cos_beta"])  # fmt: skip
         out = self._measurement_entries(capture_observation_from(k["d"], k["beta_bow"], self._nu, self._prev_action))
         out["reward_terms"] = self._td({name: k[name].unsqueeze(-1) for name in REWARD_TERMS})
         terminated, truncated = k["terminated"].unsqueeze(-1), k["truncated"].unsqueeze(-1)
