@@ -3,9 +3,9 @@
 torchrl's generic :meth:`~torchrl.envs.EnvBase.step_and_maybe_reset` runs a chain of generic
 steps around the env's own ``_step`` and ``_reset`` on every call: shape and done-spec checks,
 ``step_mdp`` (key filtering through the specs), ``any_done``, ``reset`` with its own checks and
-the masked merge. For ``ASVEnv`` (and a ``TransformedEnv`` of it) at N = 4096 that chain costs
-about a fifth of the step. :class:`NativeAutoReset` does the same work directly, as Isaac Lab and
-Brax do: the done rows are reset inside the call, the returned ``"next"`` keeps the pre-reset
+the masked merge. :class:`NativeAutoReset` does the same work directly, as Isaac Lab and Brax do
+(on a 2-core CPU at N = 4096 the difference is within the machine's noise, see RESULTS.md: there
+the resets' own arithmetic dominates; the chain's Python matters more at small N and on a GPU): the done rows are reset inside the call, the returned ``"next"`` keeps the pre-reset
 observation (for bootstrapping), and the root tensordict of the next step carries the reset
 rows' fresh start. The result is the generic one, key for key and value for value (tested).
 
