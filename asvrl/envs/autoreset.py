@@ -5,7 +5,7 @@ steps around the env's own ``_step`` and ``_reset`` on every call: shape and don
 ``step_mdp`` (key filtering through the specs), ``any_done``, ``reset`` with its own checks and
 the masked merge. :class:`NativeAutoReset` does the same work directly, as Isaac Lab and Brax do
 (on a 2-core CPU at N = 4096 the difference is within the machine's noise, see RESULTS.md: there
-the resets' own arithmetic dominates; the chain's Python matters more at small N and on a GPU): the done rows are reset inside the call, the returned ``"next"`` keeps the pre-reset
+the resets' own arithmetic dominates): the done rows are reset inside the call, the returned ``"next"`` keeps the pre-reset
 observation (for bootstrapping), and the root tensordict of the next step carries the reset
 rows' fresh start. The result is the generic one, key for key and value for value (tested).
 
