@@ -126,6 +126,9 @@ def reward_bearing(beta: torch.Tensor, nu: torch.Tensor, reference: str, full_sp
         return beta
     if reference != "course":
         raise ValueError(f"bearing reference must be 'heading' or 'course', got {reference!r}")
+    # row-major nu (the integrator hands out column-major views): the layout atan2 saw when the
+    # stored course-bearing results were made, which keeps them bit-for-bit reproducible
+    nu = nu.contiguous()
     u, v = nu[..., 0], nu[..., 1]
     s = (u / full_speed).clamp(0.0, 1.0)
     b = beta - s * torch.atan2(v, u.clamp_min(1e-6))

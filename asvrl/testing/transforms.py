@@ -60,6 +60,90 @@ class _Item:
         return False
 
 
+def _specs(make_transform, n: int, steps: int) -> None:
+    env = _stack(make_transform, n)
+    check_env_specs(env)
+    td = env.rollout(steps, break_when_any_done=False)
+    shape = tuple(td["next", "observation"].shape)
+    assert shape == (n, steps, 8), f"observation shape {shape}"
+
+
+def _serial(make_transform) -> None:
+    serial = SerialEnv(2, lambda: _stack(make_transform, 2, seed=1))
+    try:
+        check_env_specs(serial)
+    finally:
+        serial.close()
+
+
+def _native_equals_generic(make_transform, gen: torch.Generator) -> None:
+    # short episodes with near goals ahead and first-approach ends: full, partial and no resets
+    task = TaskParams(episode_length_s=2.5, goal_range=(0.1, 0.8), goal_bearing=(-1.0, 1.0), first_approach=True)
+    acts = [0.7 + (torch.rand(6, 2, generator=gen) - 0.5) * 1.2 for _ in range(40)]  # forward, turning
+    runs = []
+    for native in (True, False):
+        env = _stack(make_transform, 6, seed=2, task=task)
+        env.native_autoreset = native
+        td, out = env.reset(), []
+        for a in acts:
+            td["action"] = a.clone()
+            full, td = env.step_and_maybe_reset(td)
+            out.append((full.clone(), td.clone()))
+        runs.append(out)
+    for i, ((fa, ra), (fb, rb)) in enumerate(zip(*runs)):
+        for x, y, what in ((fa, fb, "step"), (ra, rb, "next root")):
+            ka, kb = set(x.keys(True, True)), set(y.keys(True, True))
+            assert ka == kb, f"step {i}, {what}: keys differ: {sorted(map(str, ka ^ kb))}"
+            for k in ka:
+                assert torch.equal(x[k], y[k]), f"step {i}, {what}: {k!r} differs"
+
+
+def _action_untouched(env, wild: torch.Tensor) -> None:
+    td, stored = env.reset(), []
+    for a in wild:
+        td["action"] = a.clone()
+        td, nxt = env.step_and_maybe_reset(td)
+        stored.append(td["action"].clone())
+        td = nxt
+    assert torch.equal(torch.stack(stored), wild), "the stored action differs from what the policy wrote"
+
+
+def _consistent(t, when: str) -> None:
+    want = capture_observation(t["pose"], t["velocity"], t["goal"], t["prev_action"])
+    assert torch.allclose(t["observation"], want, atol=1e-6), f"{when}: observation != f(measurements)"
+
+
+def _observation_consistent(env, wild: torch.Tensor) -> None:
+    td = env.reset()
+    _consistent(td, "at reset")
+    for i, a in enumerate(wild[:8]):
+        td["action"] = a
+        td, nxt = env.step_and_maybe_reset(td)
+        _consistent(td["next"], f"step {i}")
+        assert torch.equal(td["next", "prev_action"], a.clamp(-1, 1)), f"step {i}: prev_action is not the policy's action"
+        td = nxt
+
+
+def _partial_reset(make_transform, wild: torch.Tensor) -> None:
+    env = _stack(make_transform, 4, seed=3)
+    td = env.reset()
+    keep = torch.tensor([True, False, True, False])
+    for a in wild[:5]:
+        td["action"] = a.clone()
+        _, td = env.step_and_maybe_reset(td)
+    before = td.clone()
+    td["_reset"] = (~keep).unsqueeze(-1)
+    after = env.reset(td.clone())
+    for k in before.keys(True, True):
+        if k in after.keys(True, True):
+            assert torch.equal(after[k][keep], before[k][keep]), f"{k!r} of a row not reset changed"
+    _consistent(after, "reset rows")
+    assert not after["done"].any(), "a reset row is still done"
+    for a in wild[5:10]:  # and the stack steps on from the mixed state
+        after["action"] = a.clone()
+        _, after = env.step_and_maybe_reset(after)
+
+
 def check_transform(make_transform: Callable[[], Transform], steps: int = 12) -> None:
     """Runs the transform checklist on fresh instances from ``make_transform()``.
 
@@ -73,84 +157,22 @@ def check_transform(make_transform: Callable[[], Transform], steps: int = 12) ->
     a partial reset leaves every entry of the rows not reset as it was, gives the reset rows a
     consistent observation, and the stack steps on from the mixed state.
     """
+    gen = torch.Generator().manual_seed(0)
     with _Item(CHECKS[0]):
-        env = _stack(make_transform, 1)
-        check_env_specs(env)
-        td = env.rollout(steps, break_when_any_done=False)
-        assert td["next", "observation"].shape == (1, steps, 8), f"observation shape {tuple(td['next', 'observation'].shape)}"
+        _specs(make_transform, 1, steps)
     with _Item(CHECKS[1]):
-        env = _stack(make_transform, 5)
-        check_env_specs(env)
-        td = env.rollout(steps, break_when_any_done=False)
-        assert td["next", "observation"].shape == (5, steps, 8), f"observation shape {tuple(td['next', 'observation'].shape)}"
+        _specs(make_transform, 5, steps)
     with _Item(CHECKS[2]):
         check_env_specs(TransformedEnv(ASVEnv(num_envs=3, seed=0), make_transform()))
     with _Item(CHECKS[3]):
-        serial = SerialEnv(2, lambda: _stack(make_transform, 2, seed=1))
-        try:
-            check_env_specs(serial)
-        finally:
-            serial.close()
-    task = TaskParams(episode_length_s=2.5, goal_range=(0.1, 0.8), goal_bearing=(-1.0, 1.0), first_approach=True)
-    gen = torch.Generator().manual_seed(0)
-    acts = [0.7 + (torch.rand(6, 2, generator=gen) - 0.5) * 1.2 for _ in range(40)]  # forward, turning
+        _serial(make_transform)
     with _Item(CHECKS[4]):
-        runs = []
-        for native in (True, False):
-            env = _stack(make_transform, 6, seed=2, task=task)
-            env.native_autoreset = native
-            td, out = env.reset(), []
-            for a in acts:
-                td["action"] = a.clone()
-                full, td = env.step_and_maybe_reset(td)
-                out.append((full.clone(), td.clone()))
-            runs.append(out)
-        for i, ((fa, ra), (fb, rb)) in enumerate(zip(*runs)):
-            for x, y, what in ((fa, fb, "step"), (ra, rb, "next root")):
-                ka, kb = set(x.keys(True, True)), set(y.keys(True, True))
-                assert ka == kb, f"step {i}, {what}: keys differ: {sorted(map(str, ka ^ kb))}"
-                for k in ka:
-                    assert torch.equal(x[k], y[k]), f"step {i}, {what}: {k!r} differs"
+        _native_equals_generic(make_transform, gen)
+    env = _stack(make_transform, 4)
+    wild = torch.rand(20, 4, 2, generator=gen) * 2.4 - 1.2
     with _Item(CHECKS[5]):
-        env = _stack(make_transform, 4)
-        wild = torch.rand(20, 4, 2, generator=gen) * 2.4 - 1.2
-        td, stored = env.reset(), []
-        for a in wild:
-            td["action"] = a.clone()
-            td, nxt = env.step_and_maybe_reset(td)
-            stored.append(td["action"].clone())
-            td = nxt
-        assert torch.equal(torch.stack(stored), wild), "the stored action differs from what the policy wrote"
+        _action_untouched(env, wild)
     with _Item(CHECKS[6]):
-        td = env.reset()
-
-        def consistent(t, when):
-            want = capture_observation(t["pose"], t["velocity"], t["goal"], t["prev_action"])
-            assert torch.allclose(t["observation"], want, atol=1e-6), f"{when}: observation != f(measurements)"
-
-        consistent(td, "at reset")
-        for i, a in enumerate(wild[:8]):
-            td["action"] = a
-            td, nxt = env.step_and_maybe_reset(td)
-            consistent(td["next"], f"step {i}")
-            assert torch.equal(td["next", "prev_action"], a.clamp(-1, 1)), f"step {i}: prev_action is not the policy's action"
-            td = nxt
+        _observation_consistent(env, wild)
     with _Item(CHECKS[7]):
-        env = _stack(make_transform, 4, seed=3)
-        td = env.reset()
-        keep = torch.tensor([True, False, True, False])
-        for a in wild[:5]:
-            td["action"] = a.clone()
-            _, td = env.step_and_maybe_reset(td)
-        before = td.clone()
-        td["_reset"] = (~keep).unsqueeze(-1)
-        after = env.reset(td.clone())
-        for k in before.keys(True, True):
-            if k in after.keys(True, True):
-                assert torch.equal(after[k][keep], before[k][keep]), f"{k!r} of a row not reset changed"
-        want = capture_observation(after["pose"], after["velocity"], after["goal"], after["prev_action"])
-        assert torch.allclose(after["observation"], want, atol=1e-6), "reset rows: observation != f(measurements)"
-        assert not after["done"].any(), "a reset row is still done"
-        for a in wild[5:10]:  # and the stack steps on from the mixed state
-            after["action"] = a.clone()
-            _, after = env.step_and_maybe_reset(after)
+        _partial_reset(make_transform, wild)

@@ -59,3 +59,17 @@ def test_reward_bearing_heading_is_the_papers_and_course_is_from_the_velocity_ov
     torch.testing.assert_close(out, expected, atol=1e-6, rtol=0)
     with pytest.raises(ValueError, match="bearing reference"):
         reward_bearing(beta, nu, "bow")
+
+
+def test_course_bearing_does_not_depend_on_the_memory_layout_of_nu():
+    # the integrator hands out column-major [N, 3] views; the stored results were made row-major
+    import torch
+
+    from asvrl.envs.capture import reward_bearing
+
+    g = torch.Generator().manual_seed(0)
+    nu = torch.randn(4096, 3, generator=g) * 0.4
+    beta = (torch.rand(4096, generator=g) * 2 - 1) * 3.1
+    col_major = nu.mT.contiguous().mT
+    assert col_major.stride() != nu.stride()
+    assert torch.equal(reward_bearing(beta, col_major, "course"), reward_bearing(beta, nu, "course"))
