@@ -13,7 +13,6 @@ from asvrl.envs import dynamics as fd
 from asvrl.envs.autoreset import NativeAutoReset
 from asvrl.envs.capture import (
     REWARD_TERMS,
-    capture_observation,
     capture_observation_from,
     goal_in_body,
     reward_bearing,
@@ -373,14 +372,10 @@ class ASVEnv(NativeAutoReset, EnvBase):
                              f"(got {params[k][i].tolist()} for env {i})")  # fmt: skip
         return params, changed
 
-    def _measurements(self, d: torch.Tensor | None = None, beta: torch.Tensor | None = None) -> TensorDict:
+    def _measurements(self, d: torch.Tensor, beta: torch.Tensor) -> TensorDict:
         """The measurement entries and the observation (``d``, ``beta``: the goal's distance and
-        heading bearing of the current state, when already computed)."""
-        if d is None:
-            obs = capture_observation(self._eta, self._nu, self._goal, self._prev_action)
-        else:
-            obs = capture_observation_from(d, beta, self._nu, self._prev_action)
-        return self._td(self._measurement_entries(obs))
+        bearing from the bow in the current state)."""
+        return self._td(self._measurement_entries(capture_observation_from(d, beta, self._nu, self._prev_action)))
 
     def _measurement_entries(self, obs: torch.Tensor) -> dict[str, torch.Tensor]:
         return {"pose": self._eta.clone(), "velocity": self._nu.clone(), "goal": self._goal.clone(),
