@@ -32,6 +32,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from asvrl.conditions import Condition, get_condition
+from asvrl.envs.capture import REWARD_TERMS
 from asvrl.envs.params import TaskParams, VesselParams
 
 __all__ = ["CaptureGymEnv", "CaptureVectorEnv", "scalar_supported", "DEFAULT_CONDITION"]
@@ -205,7 +206,7 @@ class CaptureGymEnv(gym.Env):
                 options[k] = val
         if self._core is not None:
             self._core.reset(self.np_random, **options)
-            return self._core.observation(), self._info_scalar({k: 0.0 for k in _TERMS})
+            return self._core.observation(), self._info_scalar({k: 0.0 for k in REWARD_TERMS})
         if self._env is None or seed is not None:
             from asvrl.transforms import make_env
 
@@ -246,9 +247,6 @@ class CaptureGymEnv(gym.Env):
         info = {k: td[k][0].numpy().copy() for k in ("pose", "velocity", "goal")}
         info["reward_terms"] = {k: float(v[0, 0]) for k, v in td["reward_terms"].items()}
         return info
-
-
-_TERMS = ("distance_progress", "bearing_progress", "bearing_bonus", "energy", "speed_window", "time", "success")
 
 
 class CaptureVectorEnv(VectorEnv):

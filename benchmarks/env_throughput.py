@@ -75,9 +75,6 @@ def raw_torch_loop(n: int, steps: int, device: str) -> float:
     return n * steps / (time.perf_counter() - t)
 
 
-PILOT = "steer"
-
-
 def steer(obs: torch.Tensor) -> torch.Tensor:
     """A cheap closed-loop pilot (turn toward the goal, cruise): episodes end at the goal at varied
     times, so, as in training, some envs reset at nearly every step (~10 us of the step)."""
@@ -88,8 +85,8 @@ def steer(obs: torch.Tensor) -> torch.Tensor:
 class Blocks:
     """Steps an env through ``step_and_maybe_reset`` in blocks; keeps the best block's s/step."""
 
-    def __init__(self, env, n: int, device: str, warmup: int = 10):
-        self.env, self.td = env, env.reset()
+    def __init__(self, env, n: int, device: str, pilot: str = "steer", warmup: int = 10):
+        self.env, self.td, self.pilot = env, env.reset(), pilot
         self.best, self.done, self.steps = float("inf"), 0, 0
         self.act = torch.rand(n, 2, device=device) * 2 - 1
         self.run(warmup)
@@ -98,7 +95,7 @@ class Blocks:
     def run(self, steps: int) -> None:
         t = time.perf_counter()
         for _ in range(steps):
-            self.td["action"] = steer(self.td["observation"]) if PILOT == "steer" else self.act
+            self.td["action"] = steer(self.td["observation"]) if self.pilot == "steer" else self.act
             nxt, self.td = self.env.step_and_maybe_reset(self.td)
             self.done += nxt["next", "done"].sum()
         self.best = min(self.best, (time.perf_counter() - t) / steps)
@@ -116,7 +113,8 @@ class RawBlocks(Blocks):
 class VecBlocks:
     """``gymnasium.make_vec`` of the same stack, NumPy in and out, the same pilot."""
 
-    def __init__(self, n: int):
+    def __init__(self, n: int, pilot: str = "steer"):
+        self.pilot = pilot
         self.env = gym.make_vec("asvrl/KingfisherCapture-v0", num_envs=n)
         self.obs, _ = self.env.reset(seed=0)
         self.act = np.random.default_rng(0).uniform(-1, 1, (n, 2)).astype(np.float32)
@@ -125,7 +123,7 @@ class VecBlocks:
     def run(self, steps: int) -> None:
         t = time.perf_counter()
         for _ in range(steps):
-            a = steer(torch.from_numpy(self.obs)).numpy() if PILOT == "steer" else self.act
+            a = steer(torch.from_numpy(self.obs)).numpy() if self.pilot == "steer" else self.act
             self.obs, _, te, tr, _ = self.env.step(a)
             self.done += int((te | tr).sum())
         self.best = min(self.best, (time.perf_counter() - t) / steps)
@@ -197,8 +195,6 @@ def main() -> None:
                          "every step (as in training); random: fixed random commands, resets only at the 60 s "
                          "time limit (the raw loop never resets)")  # fmt: skip
     args = ap.parse_args()
-    global PILOT
-    PILOT = args.actions
 
     np_gym = max(gym_loop(NumpyCaptureEnv(), 3000) for _ in range(3))
     single = max(gym_loop(gym.make("asvrl/KingfisherCapture-v0").unwrapped, 3000) for _ in range(3))
@@ -210,19 +206,20 @@ def main() -> None:
         torch.set_num_threads(th)
         for n in args.sizes:
             dev = args.device
+            pilot = args.actions
             variants = {
                 "raw torch loop (eager)": RawBlocks(n, dev),
-                "ASVEnv, native auto-reset": Blocks(ASVEnv(num_envs=n, device=dev, seed=0), n, dev),
-                "ASVEnv, torchrl generic chain": Blocks(_generic(ASVEnv(num_envs=n, device=dev, seed=0)), n, dev),
-                "train stack, native auto-reset": Blocks(make_env("train", n, dev, seed=0), n, dev),
-                "train stack, torchrl generic chain": Blocks(_generic(make_env("train", n, dev, seed=0)), n, dev),
+                "ASVEnv, native auto-reset": Blocks(ASVEnv(num_envs=n, device=dev, seed=0), n, dev, pilot),
+                "ASVEnv, torchrl generic chain": Blocks(_generic(ASVEnv(num_envs=n, device=dev, seed=0)), n, dev, pilot),
+                "train stack, native auto-reset": Blocks(make_env("train", n, dev, seed=0), n, dev, pilot),
+                "train stack, torchrl generic chain": Blocks(_generic(make_env("train", n, dev, seed=0)), n, dev, pilot),
             }
-            variants["gymnasium make_vec (01-Ideal)"] = VecBlocks(n)
-            variants["torchrl stack (01-Ideal)"] = Blocks(make_env("01-Ideal", n, dev, seed=0), n, dev)
+            variants["gymnasium make_vec (01-Ideal)"] = VecBlocks(n, pilot)
+            variants["torchrl stack (01-Ideal)"] = Blocks(make_env("01-Ideal", n, dev, seed=0), n, dev, pilot)
             if not args.no_compile:
-                variants["ASVEnv(compile_step=True)"] = Blocks(ASVEnv(num_envs=n, device=dev, seed=0, compile_step=True), n, dev)
+                variants["ASVEnv(compile_step=True)"] = Blocks(ASVEnv(num_envs=n, device=dev, seed=0, compile_step=True), n, dev, pilot)
                 variants["train stack, compiled step"] = Blocks(
-                    make_env("train", n, dev, seed=0, compile_step=True), n, dev
+                    make_env("train", n, dev, seed=0, compile_step=True), n, dev, pilot
                 )
             for _ in range(max(3, args.steps // 20)):
                 for v in variants.values():

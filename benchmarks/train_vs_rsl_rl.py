@@ -99,12 +99,9 @@ def goals_reached(policy: nn.Module) -> int:
     return int(m["SR"].sum())
 
 
-COMPILE_STEP = False
-
-
-def run_asvrl(cfg: PPOConfig, eval_every: int) -> list[dict]:
+def run_asvrl(cfg: PPOConfig, eval_every: int, compile_step: bool = False) -> list[dict]:
     rows = []
-    env = make_env(cfg.condition, cfg.num_envs, seed=cfg.seed, compile_step=COMPILE_STEP)
+    env = make_env(cfg.condition, cfg.num_envs, seed=cfg.seed, compile_step=compile_step)
 
     def cb(it, row, actor):
         rec = {"iteration": it, "collect_s": row["collect_s"], "update_s": row["update_s"], "goals": ""}
@@ -118,10 +115,10 @@ def run_asvrl(cfg: PPOConfig, eval_every: int) -> list[dict]:
     return rows
 
 
-def run_rsl(cfg: PPOConfig, eval_every: int) -> list[dict]:
+def run_rsl(cfg: PPOConfig, eval_every: int, compile_step: bool = False) -> list[dict]:
     _, OnPolicyRunner = _rsl_rl()
     torch.manual_seed(cfg.seed)
-    env = make_env(cfg.condition, cfg.num_envs, seed=cfg.seed, compile_step=COMPILE_STEP)
+    env = make_env(cfg.condition, cfg.num_envs, seed=cfg.seed, compile_step=compile_step)
     vec = make_vec_env(env, env.base_env.task.max_steps)
     with contextlib.redirect_stdout(io.StringIO()):
         runner = OnPolicyRunner(vec, rsl_config(cfg), log_dir=None, device="cpu")
@@ -165,8 +162,6 @@ def main() -> None:
     ap.add_argument("--compile-step", action="store_true", help="the compiled env step, for both libraries")
     args = ap.parse_args()
     _rsl_rl()
-    global COMPILE_STEP
-    COMPILE_STEP = args.compile_step
     cfg = PPOConfig(iterations=args.iterations, num_envs=args.num_envs, seed=args.seed, checkpoint_every=10**6,
                     precision=args.precision)  # fmt: skip
     print(f"asvrl precision {args.precision}, compiled env step {args.compile_step}", flush=True)
@@ -175,7 +170,7 @@ def main() -> None:
     results = []
     for name, fn in (("asvrl", run_asvrl), ("rsl_rl", run_rsl)):
         t = time.perf_counter()
-        rows = fn(cfg, args.eval_every)
+        rows = fn(cfg, args.eval_every, args.compile_step)
         with open(out / f"{name}_iterations.csv", "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
             w.writeheader()
