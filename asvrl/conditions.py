@@ -63,13 +63,21 @@ def check_finite(name: str, *values: Any) -> None:
             raise ValueError(f"{name} must be finite, got {v}")
 
 
+#: how domain randomization sets the initial command (see ``DomainRandomizationConfig``)
+INITIAL_COMMAND_MODES = ("per_thruster", "shared_observed")
+
+
 @dataclass
 class DomainRandomizationConfig:
     """Ranges of the paper's domain randomization (uniform; defaults from the paper's text).
 
     Per reset:
         thrust_gain: factor on each thruster's thrust.
-        initial_command: the command both thrusters start from (rate-limiter state).
+        initial_command: range of each thruster's initial command (the rate limiter's state).
+        initial_command_mode: ``"per_thruster"`` (the authors' env: each thruster draws its own
+            command, the rate limiter starts from it, and the reset observation's previous-action
+            slot is zero) or ``"shared_observed"`` (asvrl before issue 11: one draw for both
+            thrusters, also shown in the reset observation).
         initial_surge: u at reset [m/s] (paper U[-0.7, 0.7]; authors' code U[0, 0.7]).
         initial_yaw_rate: r at reset [rad/s].
         cog_y_offset: offset [m] added to the lateral CoG (never accumulated across resets).
@@ -81,6 +89,7 @@ class DomainRandomizationConfig:
 
     thrust_gain: tuple[float, float] = (0.9, 1.1)
     initial_command: tuple[float, float] = (-0.35, 0.35)
+    initial_command_mode: str = "per_thruster"
     initial_surge: tuple[float, float] = (-0.7, 0.7)
     initial_yaw_rate: tuple[float, float] = (-1.0, 1.0)
     cog_y_offset: tuple[float, float] = (-0.05, 0.05)
@@ -100,6 +109,8 @@ class DomainRandomizationConfig:
             check_finite(f"DomainRandomizationConfig.{name}", lo, hi)
             if lo > hi:
                 raise ValueError(f"{name}: low {lo} > high {hi}")
+        if self.initial_command_mode not in INITIAL_COMMAND_MODES:
+            raise ValueError(f"initial_command_mode must be one of {INITIAL_COMMAND_MODES}, got {self.initial_command_mode!r}")
         if self.thrust_gain[0] < 0:
             raise ValueError(f"thrust_gain must be >= 0, got {self.thrust_gain}")
         for name in ("obs_position_noise", "obs_heading_noise", "action_noise"):

@@ -146,7 +146,7 @@ class _ScalarCapture:
             "distance_progress": self.d_prev - d,
             "bearing_progress": cos_beta - self.cos_prev,
             "bearing_bonus": max(0.0, 1.0 - (beta / w.bearing_threshold) ** 2),
-            "energy": (cmd[0] ** 2 + cmd[1] ** 2) * t.control_dt / w.energy_max,
+            "energy": (target[0] ** 2 + target[1] ** 2) * t.control_dt / w.energy_max,
             "speed_window": math.expm1(w.speed_kappa * excess),
             "time": 1.0,
             "success": float(d < t.success_distance),

@@ -8,12 +8,12 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.envs.transforms import Transform
 
-from asvrl.transforms._common import StatefulTransform, Timed, check_finite_tensor, reset_mask, rows
+from asvrl.transforms._common import OwnGenerator, StatefulTransform, Timed, check_finite_tensor, reset_mask, rows
 
 __all__ = ["ActuatorRateLimit", "ThrusterLoE"]
 
 
-class ActuatorRateLimit(Timed, StatefulTransform):
+class ActuatorRateLimit(OwnGenerator, Timed, StatefulTransform):
     """Slew-rate limit of the thruster commands, as the Kingfisher MCU applies it.
 
     Each command moves toward the (saturated) policy command by at most ``rate * control_dt``
@@ -25,8 +25,10 @@ class ActuatorRateLimit(Timed, StatefulTransform):
     MCU ticks at 20 Hz (Delta 0.05), which the stage-2 twin emulates exactly.
 
     State ``applied_action`` [.., 2] (the command the thrusters got last) is carried in the
-    tensordict; at reset it starts from the reset's ``prev_action`` (domain randomization sets a
-    random initial command there). The policy's ``action`` is never modified in place.
+    tensordict. At reset it starts from the reset's ``prev_action`` or, with ``initial_command``
+    given (domain randomization, the authors' env), from a command drawn uniformly per thruster
+    in that range: the MCU starts mid-slew while the observation's previous-action slot keeps the
+    reset's value. The policy's ``action`` is never modified in place.
 
     A non-finite policy command raises ``ValueError`` (it would poison the slew state).
 
@@ -34,17 +36,27 @@ class ActuatorRateLimit(Timed, StatefulTransform):
         rate: slew rate [1/s] of the normalised command.
         control_dt: policy period [s]; by default the period of the env it wraps (a task with
             decimation 10 keeps 1.0 per second, 0.2 per step).
+        initial_command: ``(low, high)`` of the random initial command of each thruster, or
+            ``None`` (start from ``prev_action``).
+        seed: seed of the initial-command draws.
     """
 
     state_shapes = {"applied_action": (2,)}
 
-    def __init__(self, rate: float = 1.0, control_dt: float | None = None):
+    def __init__(self, rate: float = 1.0, control_dt: float | None = None,
+                 initial_command: tuple[float, float] | None = None, seed: int | None = None):  # fmt: skip
         if not math.isfinite(rate) or rate <= 0:
             raise ValueError(f"rate must be positive and finite, got {rate}")
+        if initial_command is not None:
+            lo, hi = (float(x) for x in initial_command)
+            if not (math.isfinite(lo) and math.isfinite(hi) and -1.0 <= lo <= hi <= 1.0):
+                raise ValueError(f"initial_command must be a finite (low, high) within [-1, 1], got {initial_command}")
+            initial_command = (lo, hi)
         if control_dt is not None and (not math.isfinite(control_dt) or control_dt <= 0):
             raise ValueError(f"control_dt must be positive, got {control_dt}")
         super().__init__(in_keys=[], out_keys=[], in_keys_inv=["action"], out_keys_inv=["action"])
         self.rate, self._control_dt_arg = float(rate), control_dt
+        self.initial_command, self._seed = initial_command, seed
 
     @property
     def max_delta(self) -> float:
@@ -72,6 +84,10 @@ class ActuatorRateLimit(Timed, StatefulTransform):
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
         init = tensordict_reset.get("prev_action")
+        if self.initial_command is not None:
+            lo, hi = self.initial_command
+            u = torch.rand(init.shape, generator=self._g(init.device), device=init.device, dtype=init.dtype)
+            init = lo + (hi - lo) * u
         prev = tensordict.get("applied_action", None) if tensordict is not None else None
         if prev is not None:
             mask = reset_mask(tensordict, init.shape[:-1], init.device)

@@ -59,7 +59,8 @@ def condition_transforms(condition: str | Condition, seed: int) -> list[Transfor
     noise and, on the inverse path, its action noise after the limiter), localization delay, the
     MCU rate limiter, loss of effectiveness (the command the MCU receives); the water current and
     wind first of all (they only hold the flow the base env reads). Seeds: domain randomization
-    ``seed + 7``, perception ``seed + 11``, current ``seed + 13``, wind ``seed + 17``.
+    ``seed + 7``, perception ``seed + 11``, current ``seed + 13``, wind ``seed + 17``, the rate
+    limiter's per-thruster initial command (under domain randomization) ``seed + 19``.
     """
     c = get_condition(condition)
     ts: list[Transform] = []
@@ -81,7 +82,11 @@ def condition_transforms(condition: str | Condition, seed: int) -> list[Transfor
     if c.delay_s:
         ts.append(LocalizationDelay(c.delay_s))
     if c.rate_limit is not None:
-        ts.append(ActuatorRateLimit(c.rate_limit))
+        r = c.randomization
+        if r is not None and r.initial_command_mode == "per_thruster":
+            ts.append(ActuatorRateLimit(c.rate_limit, initial_command=r.initial_command, seed=seed + 19))
+        else:
+            ts.append(ActuatorRateLimit(c.rate_limit))
     if c.loe is not None and c.loe.alpha > 0:
         ts.append(ThrusterLoE(c.loe.alpha, side=c.loe.side))
     return ts

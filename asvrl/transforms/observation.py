@@ -5,7 +5,7 @@ from __future__ import annotations
 from tensordict import TensorDictBase
 from torchrl.envs.transforms import Transform
 
-from asvrl.envs.capture import capture_observation
+from asvrl.envs.capture import capture_observation, energy
 
 __all__ = ["CaptureObservation"]
 
@@ -17,6 +17,11 @@ class CaptureObservation(Transform):
     with the perturbed measurements, at reset as at every step. It also makes ``prev_action`` the
     policy's own (saturated) previous action, as the authors' env observed it: below it, action
     transforms (rate limit, loss of effectiveness, noise) change what the base env receives.
+
+    For the same reason the energy reward term is re-evaluated here on the policy's saturated
+    action, as the authors' env penalises it (the base env only sees the command after the rate
+    limit, loss of effectiveness and action noise): ``("reward_terms", "energy")`` is replaced and
+    ``reward`` corrected by ``w_energy * (new - old)``.
     """
 
     def __init__(self):
@@ -40,7 +45,18 @@ class CaptureObservation(Transform):
         policy_action = tensordict.get("policy_action", None)
         if policy_action is not None:
             next_tensordict.set("prev_action", policy_action)
+            self._policy_energy(policy_action, next_tensordict)
         return self._observe(next_tensordict)
+
+    def _policy_energy(self, action, next_tensordict: TensorDictBase) -> None:
+        terms = next_tensordict.get("reward_terms", None)
+        task = getattr(getattr(self.parent, "base_env", None), "task", None) if self.parent is not None else None
+        if terms is None or task is None:
+            return
+        w = task.rewards
+        new = energy(action, task.control_dt, w.energy_max).unsqueeze(-1)
+        next_tensordict.set("reward", next_tensordict.get("reward") + w.energy * (new - terms.get("energy")))
+        terms.set("energy", new)
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
         return self._observe(tensordict_reset)

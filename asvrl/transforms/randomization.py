@@ -56,8 +56,9 @@ def _reset_input(transform: Transform, td: TensorDictBase | None) -> TensorDictB
 class DomainRandomization(OwnGenerator, Transform):
     """The paper's domain randomization, every range a :class:`DomainRandomizationConfig` field.
 
-    At every reset (for the envs being reset) it draws thrust-gain factors, the initial command,
-    the initial surge speed and yaw rate, a lateral CoG offset and an external-wrench offset
+    At every reset (for the envs being reset) it draws thrust-gain factors, the initial command
+    (only in ``initial_command_mode="shared_observed"``: by default the stack's
+    :class:`~asvrl.transforms.ActuatorRateLimit` draws one per thruster), the initial surge speed and yaw rate, a lateral CoG offset and an external-wrench offset
     (around the nominal, or around a :class:`DynamicsPerturbation`'s values, in either order; never
     accumulated across resets), and hands them to the base env as ``("param_factor", k)``,
     ``("param_offset", k)`` and ``("init", k)`` reset entries. At every step it adds uniform noise to the
@@ -87,8 +88,11 @@ class DomainRandomization(OwnGenerator, Transform):
         contribute(td, "param_factor", "thrust_gain", torch.stack((draw(1, c.thrust_gain), draw(2, c.thrust_gain)), -1))
         contribute(td, "param_offset", "external_wrench",
                    torch.stack((draw(3, c.force_x), draw(4, c.force_y), draw(5, c.torque_z)), -1))  # fmt: skip
-        cmd = draw(6, c.initial_command)
-        td.set(("init", "prev_action"), torch.stack((cmd, cmd), -1))
+        if c.initial_command_mode == "shared_observed":
+            cmd = draw(6, c.initial_command)
+            td.set(("init", "prev_action"), torch.stack((cmd, cmd), -1))
+        # "per_thruster": the rate limiter draws each thruster's initial command itself (its own
+        # state); the observation's previous-action slot stays at the reset's (zero)
         u0, r0 = draw(7, c.initial_surge), draw(8, c.initial_yaw_rate)
         td.set(("init", "velocity"), torch.stack((u0, torch.zeros_like(u0), r0), -1))
         return td

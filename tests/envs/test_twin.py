@@ -1,6 +1,7 @@
 """Stage-2 twin: closed forms, stage-1 agreement with the extras off, MCU, drift, interfaces."""
 
 import math
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -43,7 +44,7 @@ def test_planar_reference_matches_stage1(seed):
 
 
 def test_scalar_model_equals_matrix_form():
-    twin = KingfisherTwin(TwinConfig())
+    twin = KingfisherTwin(TwinConfig(added_mass=True))
     m = twin.model
     fast = ScalarModel(m, True)
     rng = np.random.default_rng(0)
@@ -59,7 +60,7 @@ def test_scalar_model_equals_matrix_form():
 
 
 def test_coriolis_does_no_work():
-    twin = KingfisherTwin(TwinConfig())
+    twin = KingfisherTwin(TwinConfig(added_mass=True))
     nu = np.random.default_rng(1).normal(size=6)
     for m in (twin.model.m_rb, twin.model.m_a):
         assert abs(nu @ coriolis(m, nu)) < 1e-10
@@ -175,7 +176,7 @@ def test_sensor_noise_and_rates():
     twin = KingfisherTwin(TwinConfig(weather=WeatherConfig(enabled=False)))
     twin.reset()
     errs = []
-    for _ in range(500):
+    for _ in range(3000):
         twin.step((0.5, 0.5))
         errs.append(twin.measured()["pose"][:2] - twin.state.eta[:2])
     e = np.array(errs)
@@ -216,3 +217,68 @@ def test_run_scenario_with_a_torchscript_policy(tmp_path):
     assert out["eta"].shape == (51, 6) and out["command"].shape == (51, 2)
     assert np.allclose(out["goal"][0], [5, 0]) and np.allclose(out["goal"][-1], [5, 5])
     assert np.all(np.abs(out["command"]) <= 1)
+
+
+def test_added_mass_is_off_by_default():
+    """The Kingfisher's damping was identified with zero added mass (the authors' models):
+    the default twin adds none; the Otter ratios are an option."""
+    assert TwinConfig().added_mass is False
+    assert np.all(KingfisherTwin(TwinConfig()).model.m_a == 0)
+    m_a = KingfisherTwin(TwinConfig(added_mass=True)).model.m_a
+    assert m_a[5, 5] + VesselParams().izz == pytest.approx(21.8, abs=0.1)  # 8.06 * (1 + 1.7)
+
+
+@pytest.mark.parametrize("lag", [1, 10])
+def test_gauss_markov_stationary_stds_and_autocorrelation(lag):
+    from asvrl.envs.twin.sim import GaussMarkov2
+
+    dt, sx, sv = 0.1, 0.02, 0.03
+    g = GaussMarkov2([sx] * 4, sv, dt, np.random.default_rng(0))
+    xs, vs = zip(*(g.step() for _ in range(40000)))
+    x, v = np.array(xs), np.array(vs)
+    assert x.std() == pytest.approx(sx, rel=0.05) and v.std() == pytest.approx(sv, rel=0.05)
+    # closed form of x'' + 2 zeta w x' + w^2 x = noise: R(tau) / R(0) = e^{-zeta w tau}
+    # (cos(w_d tau) + zeta w / w_d sin(w_d tau)), w = sv / sx, zeta = 1 / sqrt 2
+    w, zeta, tau = sv / sx, 1 / math.sqrt(2), lag * dt
+    wd = w * math.sqrt(1 - zeta**2)
+    expected = math.exp(-zeta * w * tau) * (math.cos(wd * tau) + zeta * w / wd * math.sin(wd * tau))
+    got = np.mean([np.corrcoef(x[:-lag, i], x[lag:, i])[0, 1] for i in range(4)])
+    assert got == pytest.approx(expected, abs=0.03)
+    # the rate is the derivative of the error: central differences agree with it
+    fd = (x[2:] - x[:-2]) / (2 * dt)
+    assert np.corrcoef(fd[:, 0], v[1:-1, 0])[0, 1] > 0.95
+
+
+def test_heading_and_yaw_rate_errors_are_consistent():
+    """Heading error std 0.5 deg, yaw-rate error std 0.2 rad/s * 0.5 deg = 0.1 deg/s, the rate
+    error the heading error's derivative; position error 0.02 m with velocity error 0.3 * 0.02 m/s;
+    the white model keeps a noise-free yaw rate."""
+    cfg = TwinConfig(weather=WeatherConfig(enabled=False))
+    twin = KingfisherTwin(cfg)
+    twin.reset()
+    e_psi, e_r, e_v = [], [], []
+    for _ in range(6000):
+        twin.step((0.5, 0.52))
+        m = twin.measured()
+        e_psi.append(math.remainder(m["pose"][2] - twin.state.eta[5], 2 * math.pi))
+        e_r.append(m["velocity"][2] - twin.state.nu[5])
+        e_v.append(np.hypot(*(m["velocity"][:2] - twin.state.nu[:2])))
+    assert np.sqrt(np.mean(np.square(e_v)) / 2) == pytest.approx(0.006, rel=0.35)
+    e_psi, e_r = np.degrees(e_psi), np.degrees(e_r)
+    assert np.std(e_psi) == pytest.approx(0.5, rel=0.35)  # ~5 s correlation: few independent samples
+    assert np.std(e_r) == pytest.approx(0.1, rel=0.25)
+    fd = (e_psi[2:] - e_psi[:-2]) / 0.2
+    assert np.corrcoef(fd, e_r[1:-1])[0, 1] > 0.8
+    white = KingfisherTwin(replace(cfg, sensors=SensorConfig(error_model="white")))
+    white.reset()
+    white.step((0.5, 0.52))
+    assert white.measured()["velocity"][2] == white.state.nu[5]
+
+
+def test_sensor_config_rejects_bad_values():
+    with pytest.raises(ValueError, match="error_model"):
+        SensorConfig(error_model="pink")
+    with pytest.raises(ValueError, match="position_std"):
+        SensorConfig(position_std=-0.1)
+    with pytest.raises(ValueError, match="position_omega"):
+        SensorConfig(position_omega=0.0)

@@ -21,8 +21,10 @@ def test_straight_line():
     m = episode_metrics(traj([[x, 0.0] for x in xs], [0.0] * 9, [3.0, 0.0]))
     assert m["steps"].item() == 7 and m["crossed"].item()
     assert m["NT"].item() == pytest.approx(6 * 0.1 / 3.0)
-    assert m["NE"].item() == pytest.approx(7 * 1.0 / 3.0)  # samples 0..N, |0.5| + |0.5| each
-    assert m["NE_20Hz"].item() == pytest.approx(2 * 7 / 3.0)
+    # the commands sent at samples 0..5, before the line (not the one sent after the crossing)
+    assert m["NE"].item() == pytest.approx(6 * 1.0 / 3.0)
+    assert m["NE_20Hz"].item() == pytest.approx(2 * 6 / 3.0)
+    assert m["PD_path"].item() == pytest.approx(0.0)
     assert m["ER"].item() == pytest.approx(0.0)
     assert m["FD"].item() == pytest.approx(0.0)
     assert m["PD"].item() == pytest.approx(0.0)
@@ -40,13 +42,16 @@ def test_detour_path_deviation_and_rotation():
     assert m["PD"].item() > 0
     assert m["PD"].item() == pytest.approx(2 * (math.hypot(3, 1) - 3.0))  # the excursion, out and back
     assert m["ER"].item() == pytest.approx(1.0 + 0.8 + 0.7 - 0.0)
+    # excess path length: 1 + |(1.5, 0.5)| + |(1.5, -1.5)| travelled for 3 m of approach
+    assert m["PD_path"].item() == pytest.approx(1.0 + math.hypot(1.5, 0.5) + math.hypot(1.5, 1.5) - 3.0)
 
 
 def test_pass_that_misses():
     xy = [[0.0, 0.0], [1.5, 0.4], [3.2, 0.4]]
     m = episode_metrics(traj(xy, [0.0] * 3, [3.0, 0.0]))
     assert m["crossed"].item() and m["steps"].item() == 3
-    assert m["FD"].item() == pytest.approx(math.hypot(0.2, 0.4))
+    # crossing interpolated between (1.5, 0.4) and (3.2, 0.4): at (3.0, 0.4), not the sample past it
+    assert m["FD"].item() == pytest.approx(0.4)
     assert m["SR"].item() == 0.0
     assert episode_metrics(traj(xy, [0.0] * 3, [3.0, 0.0]), success_radius=0.5)["SR"].item() == 1.0
 
@@ -65,6 +70,8 @@ def test_never_crosses_is_a_failure_not_dropped():
     m = episode_metrics(traj(xy, [0.0] * 3, [3.0, 0.0]))
     assert not m["crossed"].item() and m["SR"].item() == 0.0
     assert m["steps"].item() == 3 and m["FD"].item() == pytest.approx(2.0)
+    assert m["NE"].item() == pytest.approx(3 * 1.0 / 3.0)  # every command of the record
+    assert m["NT"].item() == pytest.approx(2 * 0.1 / 3.0)
 
 
 def test_first_crossing_truncation_ignores_what_follows():
@@ -98,3 +105,42 @@ def test_paper_goals():
     pos = g.positions()
     assert torch.linalg.norm(pos, dim=-1).tolist() == pytest.approx([3.0] * 5 + [6.0] * 5 + [9.0] * 5, abs=1e-5)
     assert math.degrees(math.atan2(pos[0, 1], pos[0, 0])) == pytest.approx(-30.0, abs=1e-4)
+
+
+def test_interpolated_crossing_closed_form():
+    # s_1 = -1.5, s_2 = +1.5 along the 3 m axis: the line is crossed half way, at (3.0, 0.2)
+    xy = [[0.0, 0.0], [2.5, 0.1], [3.5, 0.3]]
+    psi = [0.0, 0.0, 0.4]
+    m = episode_metrics(traj(xy, psi, [3.0, 0.0]))
+    assert m["FD"].item() == pytest.approx(0.2)  # the sample past the line is 0.583 m away
+    assert m["NT"].item() == pytest.approx(1.5 * 0.1 / 3.0)
+    assert m["ER"].item() == pytest.approx(0.2)  # half of the last step's 0.4 rad
+    assert m["NE"].item() == pytest.approx(2 * 1.0 / 3.0)  # commands at samples 0 and 1
+    d1, d_star = math.hypot(2.5, 0.1), 0.2
+    assert m["PD"].item() == pytest.approx((3.0 - d1) + abs(d_star - d1) + d_star - 3.0)
+    path = math.hypot(2.5, 0.1) + 0.5 * math.hypot(1.0, 0.2)
+    assert m["PD_path"].item() == pytest.approx(path - (3.0 - 0.2))
+
+
+@pytest.mark.parametrize("lateral, success", [(0.149, 1.0), (0.151, 0.0)])
+def test_success_is_decided_at_the_crossing_point(lateral, success):
+    # a pass moving toward the axis: the sample after the line is nearer (0.06 m) than the
+    # crossing itself; success is judged where the line is crossed
+    xy = [[0.0, 0.0], [2.9, lateral], [3.1, lateral - 0.1]]
+    m = episode_metrics(traj(xy, [0.0] * 3, [3.0, 0.0]))
+    assert m["FD"].item() == pytest.approx(math.hypot(0.0, lateral - 0.05))
+    xy = [[0.0, 0.0], [2.9, lateral], [3.1, lateral]]
+    m = episode_metrics(traj(xy, [0.0] * 3, [3.0, 0.0]))
+    assert m["FD"].item() == pytest.approx(lateral)
+    assert m["SR"].item() == success
+
+
+def test_both_stages_sum_the_same_commands():
+    """Stage 1 records the command sent after the crossing sample, stage 2 records 0 there: NE
+    must not see the difference."""
+    xy = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.5, 0.0]]
+    c1 = [[0.5, 0.5], [0.6, 0.4], [0.3, 0.7], [0.9, 0.9]]
+    c2 = [[0.5, 0.5], [0.6, 0.4], [0.3, 0.7], [0.0, 0.0]]
+    a = episode_metrics(traj(xy, [0.0] * 4, [3.0, 0.0], cmd=c1))
+    b = episode_metrics(traj(xy, [0.0] * 4, [3.0, 0.0], cmd=c2))
+    assert a["NE"].item() == b["NE"].item() == pytest.approx(3.0 / 3.0)

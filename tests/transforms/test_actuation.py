@@ -113,3 +113,29 @@ def test_non_finite_commands_and_rates_raise(bad):
     td["action"] = torch.tensor([[0.1, 0.2], [0.0, bad]])
     with pytest.raises(ValueError, match=r"action is not finite for env\(s\) \[1\]"):
         plain.step(td)
+
+
+def test_energy_reward_is_on_the_policy_action_not_the_rate_limited_command():
+    """The authors' env penalises (a_L^2 + a_R^2) dt / E_max of the policy's saturated action,
+    dt = 0.1 s, E_max = 2, weight -0.1 (shared/reference/kingfisher.md)."""
+    env = TransformedEnv(ASVEnv(num_envs=2, seed=0), Compose(ActuatorRateLimit(), CaptureObservation()))
+    env.base_env.set_reset_state(prev_action=torch.zeros(2, 2))
+    td = env.reset()
+    td["action"] = torch.tensor([[1.0, -1.0], [3.0, 0.5]])  # saturated to (1, -1), (1, 0.5)
+    nxt = env.step(td)["next"]
+    expected = torch.tensor([[2.0 * 0.1 / 2.0], [1.25 * 0.1 / 2.0]])
+    torch.testing.assert_close(nxt["reward_terms", "energy"], expected)
+    # the reward is the weighted sum of the terms it reports, energy weight -0.1 included
+    w = {"distance_progress": 1.0, "bearing_progress": 5.0, "bearing_bonus": 0.01, "energy": -0.1,
+         "speed_window": 1.0, "time": -0.05, "success": 10.0}  # fmt: skip
+    total = sum(wt * nxt["reward_terms", k] for k, wt in w.items())
+    torch.testing.assert_close(nxt["reward"], total)
+    # the base env itself received the slewed command (0.1, -0.1) and (0.1, 0.1)
+    torch.testing.assert_close(env.base_env._prev_action, torch.tensor([[0.1, -0.1], [0.1, 0.1]]))
+
+
+def test_rate_limit_initial_command_draws_validated():
+    with pytest.raises(ValueError, match="initial_command"):
+        ActuatorRateLimit(initial_command=(-2.0, 0.3))
+    with pytest.raises(ValueError, match="initial_command"):
+        ActuatorRateLimit(initial_command=(0.3, -0.3))

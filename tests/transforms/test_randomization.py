@@ -27,7 +27,7 @@ def _env(n, *ts):
 
 
 def test_dr_samples_stay_in_range_and_cog_never_drifts():
-    cfg = DomainRandomizationConfig()
+    cfg = DomainRandomizationConfig(initial_command_mode="shared_observed")
     env = _env(64, DomainRandomization(cfg, seed=1), ActuatorRateLimit())
     cog_means = []
     for _ in range(1000 // 64 + 1):
@@ -151,3 +151,27 @@ def test_dr_config_rejects_non_finite_ranges(field):
         DomainRandomizationConfig(**{field: (0.0, float("nan"))})
     with pytest.raises(ValueError, match="obs_position_noise must be finite"):
         DomainRandomizationConfig(obs_position_noise=float("inf"))
+
+
+def test_initial_command_per_thruster_is_unobserved_as_in_the_authors_env():
+    """The default (the authors' env): each thruster starts from its own U[-0.35, 0.35] command in
+    the rate limiter, and the reset observation's previous-action slot is zero."""
+    from asvrl.transforms import make_env
+
+    env = make_env("train-authors", num_envs=4000, seed=5)
+    td = env.reset()
+    a = td["applied_action"]
+    assert a.abs().max() <= 0.35 + 1e-7 and a.abs().max() > 0.34
+    assert (a[:, 0] != a[:, 1]).all()  # independent draws
+    assert abs(torch.corrcoef(a.T)[0, 1].item()) < 0.05
+    assert a.std(0).tolist() == pytest.approx([0.7 / 12**0.5] * 2, rel=0.05)  # uniform on 0.7 m wide
+    assert (td["prev_action"] == 0).all() and (td["observation"][:, :2] == 0).all()
+    # the first step starts from that command: a zero action moves it by at most 0.1 toward 0
+    td["action"] = torch.zeros(4000, 2)
+    nxt = env.step(td)["next"]
+    assert torch.allclose(nxt["applied_action"], a - (a.clamp(-0.1, 0.1)), atol=1e-6)
+
+
+def test_initial_command_mode_is_validated():
+    with pytest.raises(ValueError, match="initial_command_mode"):
+        DomainRandomizationConfig(initial_command_mode="both")

@@ -2,8 +2,9 @@
 
 On top of the 6-DOF hull model (:mod:`.model`): the MCU emulated at its own tick (slew limit,
 command timeout), the bollard-pull thrust table, per-thruster loss of effectiveness, current and
-wind as Ornstein-Uhlenbeck processes, an RTK/IMU sensor model with its own rates and noise, an
-optional localization delay, and payload changes mid-run. Every constant is a config field.
+wind as Ornstein-Uhlenbeck processes, an RTK/INS sensor model (its own rates, the Gauss-Markov
+errors of a navigation filter's output), an optional localization delay, and payload changes
+mid-run. Every constant is a config field.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from asvrl.envs.params import HydrostaticParams, VesselParams
 from asvrl.envs.twin.model import HullGeometry, RigidBodyModel, ScalarModel, coriolis, euler_rate, rotation
 from asvrl.geometry import world_to_body
 
-__all__ = ["MCUConfig", "WeatherConfig", "SensorConfig", "TwinConfig", "KingfisherTwin", "TwinState"]
+__all__ = ["MCUConfig", "WeatherConfig", "SensorConfig", "TwinConfig", "KingfisherTwin", "TwinState", "GaussMarkov2"]
 
 #: Fossen's added-mass ratios for the Otter USV (a 2 m catamaran), used here scaled by the
 #: Kingfisher's mass and inertia: (X_udot/m, Y_vdot/m, Z_wdot/m, K_pdot/I_x, M_qdot/I_y, N_rdot/I_z).
@@ -81,26 +82,101 @@ class WeatherConfig:
     wind_moment_tau: float = 30.0
 
 
+#: sensor error models of :class:`SensorConfig`
+SENSOR_ERROR_MODELS = ("gauss_markov", "white")
+
+
 @dataclass
 class SensorConfig:
-    """RTK-GNSS / IMU localization as the boat has it.
+    """RTK-GNSS / INS localization as the boat has it: a navigation filter's output.
+
+    The accuracies are those of the Kingfisher's localization (``shared/reference/kingfisher.md``:
+    RTK position 0.02 m, velocity 0.03 m/s, heading 0.5 deg). They describe a filter's output,
+    which is smooth and correlated in time, so by default (``error_model="gauss_markov"``) each
+    pose error is a second-order Gauss-Markov process (:class:`GaussMarkov2`, damping 1/sqrt 2)
+    whose stationary std is the stated accuracy, and the reported rate's error is its derivative:
+    the velocity error is d/dt of the position error (per world axis, at the GNSS rate), the
+    body-rate error d/dt of the attitude error (at the IMU rate), so integrating the reported
+    velocity drifts exactly as the reported pose does. The natural frequencies are assumptions
+    (no datasheet gives them): ``position_omega`` 0.3 rad/s (errors correlated over ~5 s; velocity
+    error std 0.3 * 0.02 = 0.006 m/s) and ``attitude_omega`` 0.2 rad/s (heading-rate error std
+    0.1 deg/s). The datasheet's 0.03 m/s velocity accuracy is a bound on the receiver's raw Doppler
+    velocity, used by ``error_model="white"`` (the model before issue 11: independent noise on
+    every sample and a noise-free yaw rate). ``RESULTS.md`` measures how much the choice matters.
 
     Attributes:
-        enabled: add noise and sample at the sensor rates (else the true state, every step).
-        position_std [m], velocity_std [m/s], attitude_std_deg [deg] (heading),
+        enabled: add errors and sample at the sensor rates (else the true state, every step).
+        error_model: ``"gauss_markov"`` (default) or ``"white"``.
+        position_std [m], velocity_std [m/s] (white model only), attitude_std_deg [deg] (heading),
         roll_pitch_std_deg [deg] (an IMU's roll and pitch are far better than the heading).
+        position_omega, attitude_omega: natural frequencies of the Gauss-Markov errors [rad/s].
         gnss_rate_hz: position/velocity rate; imu_rate_hz: attitude rate.
         delay_s: extra localization delay of everything the controller sees [s].
     """
 
     enabled: bool = True
+    error_model: str = "gauss_markov"
     position_std: float = 0.02
     velocity_std: float = 0.03
     attitude_std_deg: float = 0.5
     roll_pitch_std_deg: float = 0.1
+    position_omega: float = 0.3
+    attitude_omega: float = 0.2
     gnss_rate_hz: float = 10.0
     imu_rate_hz: float = 50.0
     delay_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.error_model not in SENSOR_ERROR_MODELS:
+            raise ValueError(f"SensorConfig.error_model must be one of {SENSOR_ERROR_MODELS}, got {self.error_model!r}")
+        for name in ("position_std", "velocity_std", "attitude_std_deg", "roll_pitch_std_deg", "delay_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"SensorConfig.{name} must be finite and >= 0, got {v}")
+        for name in ("gnss_rate_hz", "imu_rate_hz", "position_omega", "attitude_omega"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"SensorConfig.{name} must be positive and finite, got {v}")
+
+
+class GaussMarkov2:
+    """Second-order Gauss-Markov errors ``(e, e_dot)`` of ``n`` channels, sampled every ``dt``.
+
+    x'' = -2 zeta omega x' - omega^2 x + w (white w): stationary, E[x x'] = 0 and
+    std(x') = omega std(x), so ``(std, rate_std)`` fix omega = rate_std / std. Discretised exactly:
+    x_{k+1} = Phi x_k + L n_k with Phi = expm(A dt) and L L^T = P - Phi P Phi^T, P = diag(std^2,
+    rate_std^2) the stationary covariance; it starts in the stationary distribution. A channel
+    with ``std == 0`` or ``rate_std == 0`` stays at zero error.
+    """
+
+    def __init__(self, std, rate_std, dt: float, rng: np.random.Generator, zeta: float = 1.0 / math.sqrt(2.0)):
+        from scipy.linalg import expm
+
+        self.std = np.asarray(std, dtype=float)
+        self.rate_std = np.broadcast_to(np.asarray(rate_std, dtype=float), self.std.shape).copy()
+        self.rng = rng
+        n = self.std.size
+        self.phi = np.zeros((n, 2, 2))
+        self.chol = np.zeros((n, 2, 2))
+        self.state = np.zeros((n, 2))
+        for i in range(n):
+            sx, sv = float(self.std.flat[i]), float(self.rate_std.flat[i])
+            if sx == 0.0 or sv == 0.0:
+                continue
+            w = sv / sx
+            a = np.array([[0.0, 1.0], [-w * w, -2.0 * zeta * w]])
+            phi = expm(a * dt)
+            p = np.diag([sx * sx, sv * sv])
+            q = p - phi @ p @ phi.T
+            self.phi[i] = phi
+            self.chol[i] = np.linalg.cholesky(0.5 * (q + q.T) + 1e-18 * np.eye(2))
+            self.state[i] = (sx * rng.normal(), sv * rng.normal())
+
+    def step(self) -> tuple[np.ndarray, np.ndarray]:
+        """Advances one ``dt``; returns the errors and their rates, ``[n]`` each."""
+        n = self.rng.normal(size=self.state.shape)
+        self.state = np.einsum("nij,nj->ni", self.phi, self.state) + np.einsum("nij,nj->ni", self.chol, n)
+        return self.state[:, 0].copy(), self.state[:, 1].copy()
 
 
 @dataclass
@@ -111,7 +187,12 @@ class TwinConfig:
         vessel, hydrostatics: the shared parameter dataclasses.
         physics_dt: RK4 step [s] (100 Hz: 30 steps per period of the 0.29 s roll mode).
         control_dt: period at which commands arrive [s].
-        added_mass: use M_A from ``added_mass_ratios`` (and its Coriolis C_A if ``fluid_coriolis``).
+        added_mass: add M_A from ``added_mass_ratios`` (and its Coriolis C_A if ``fluid_coriolis``).
+            Off by default: the Kingfisher's damping (and so its identified step responses) comes
+            from models with zero added mass (the authors' Isaac and Gazebo models both set it to
+            zero), so M_A on top double-counts inertia (Fossen's Otter ratios raise I_zz from 8.06
+            to 21.8 kg m^2). ``added_mass=True`` with the Otter ratios is the documented option;
+            ``RESULTS.md`` (stage 2 vs stage 1) has the evidence.
         heave_roll_pitch: simulate w, p, q (else the planar subsystem of the same equations).
         cog_height: CG height above the design waterline [m] (the public model puts the CoM at
             base_link, 0.22 m above the keel, i.e. 0.114 m above the waterline).
@@ -126,7 +207,7 @@ class TwinConfig:
     hydrostatics: HydrostaticParams = field(default_factory=HydrostaticParams)
     physics_dt: float = 0.01
     control_dt: float = 0.1
-    added_mass: bool = True
+    added_mass: bool = False
     added_mass_ratios: tuple[float, ...] = OTTER_ADDED_MASS_RATIOS
     fluid_coriolis: bool = True
     heave_roll_pitch: bool = True
@@ -291,6 +372,13 @@ class KingfisherTwin:
         self.failure: str | None = None
         self.rejected_commands = 0
         self._thrust_wrench()
+        self._gm_pos = self._gm_att = None
+        sc = c.sensors
+        if sc.enabled and sc.error_model == "gauss_markov":
+            p = [sc.position_std] * 2
+            self._gm_pos = GaussMarkov2(p, [sc.position_omega * x for x in p], 1.0 / sc.gnss_rate_hz, self.rng)
+            att = np.radians([sc.roll_pitch_std_deg, sc.roll_pitch_std_deg, sc.attitude_std_deg])
+            self._gm_att = GaussMarkov2(att, sc.attitude_omega * att, 1.0 / sc.imu_rate_hz, self.rng)
         self._meas = self._sense_now()
         self._meas_hist: deque = deque()
         self._next_gnss = self._next_imu = t
@@ -490,19 +578,32 @@ class KingfisherTwin:
             return
         changed = False
         if t + 1e-9 >= self._next_gnss:
-            n = self.rng.normal(0.0, 1.0, 5)
             pos = st.eta[:3].copy()
-            pos[:2] += sc.position_std * n[:2]
             vel = self._meas["velocity"].copy()
-            vel[:3] = st.nu[:3] + sc.velocity_std * n[2:]
+            vel[:3] = st.nu[:3]
+            if self._gm_pos is not None:  # a filter's output: position error and its derivative
+                e, e_dot = self._gm_pos.step()
+                pos[:2] += e
+                bx, by = world_to_body(float(e_dot[0]), float(e_dot[1]), float(st.eta[5]))
+                vel[0] += bx
+                vel[1] += by
+            else:
+                n = self.rng.normal(0.0, 1.0, 5)
+                pos[:2] += sc.position_std * n[:2]
+                vel[:3] += sc.velocity_std * n[2:]
             self._meas = {**self._meas, "t": t, "position": pos, "velocity": vel}
             self._next_gnss += 1.0 / sc.gnss_rate_hz
             changed = True
         if t + 1e-9 >= self._next_imu:
-            std = np.radians([sc.roll_pitch_std_deg, sc.roll_pitch_std_deg, sc.attitude_std_deg])
-            att = st.eta[3:] + std * self.rng.normal(0.0, 1.0, 3)
             vel = self._meas["velocity"].copy()
-            vel[3:] = st.nu[3:]
+            if self._gm_att is not None:  # attitude error and, consistent with it, the rate error
+                e, e_dot = self._gm_att.step()
+                att = st.eta[3:] + e
+                vel[3:] = st.nu[3:] + e_dot
+            else:
+                std = np.radians([sc.roll_pitch_std_deg, sc.roll_pitch_std_deg, sc.attitude_std_deg])
+                att = st.eta[3:] + std * self.rng.normal(0.0, 1.0, 3)
+                vel[3:] = st.nu[3:]
             self._meas = {**self._meas, "attitude": att, "velocity": vel}
             self._next_imu += 1.0 / sc.imu_rate_hz
             changed = True
