@@ -284,6 +284,9 @@ class Condition:
         randomization: domain randomization (training conditions).
         flow: water current and wind (``None``: still water, no wind).
         task: task parameters (``None``: defaults).
+        rate_limit_substeps: ramp the stage-1 rate limiter per physics substep (the authors'
+            training code: 0.02 per 0.02 s) instead of per control step; see
+            :class:`~asvrl.transforms.ActuatorRateLimit`.
     """
 
     name: str
@@ -298,6 +301,7 @@ class Condition:
     randomization: DomainRandomizationConfig | None = None
     flow: FlowSpec | None = None
     task: TaskParams | None = None
+    rate_limit_substeps: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:

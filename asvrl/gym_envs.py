@@ -63,6 +63,7 @@ class _ScalarCapture:
         v, self.task = vessel, task
         self.table = [float(t) for t in v.thrusters.table]
         self.ys = [float(p[1]) for p in v.thrusters.positions]
+        self.gain = [float(g) for g in v.thrust_gain]
         self.m, xg, yg = float(v.mass), float(v.cog[0]), float(v.cog[1])
         izg = float(v.izz)
         iz = izg + self.m * (xg * xg + yg * yg)
@@ -120,7 +121,7 @@ class _ScalarCapture:
             cmd = [p + min(max(a - p, -k), k) for a, p in zip(target, self.applied)]
         self.applied, self.policy_prev = cmd, target
         cmd = [min(max(c, -1.0), 1.0) for c in cmd]
-        thrust = [self._thrust(c) for c in cmd]
+        thrust = [self._thrust(c) * g for c, g in zip(cmd, self.gain)]
         tx, tn = thrust[0] + thrust[1], -(thrust[0] * self.ys[0] + thrust[1] * self.ys[1])
         (m00, m01, m02, m11, m12, m22), m, xg, yg = self.minv, self.m, self.xg, self.yg
         (dlu, dlv, dlr), (dqu, dqv, dqr) = self.dl, self.dq

@@ -3,9 +3,14 @@
 The same random command sequence (a clipped random walk, 30 s at 10 Hz) drives ``ASVEnv`` and the
 twin from the same start; the table gives the largest horizontal position difference for the twin
 with everything beyond stage 1 off (``TwinConfig.planar_reference()``) and with one effect on at a
-time, then the full twin. Seeds average the random walk.
+time, then the full twin (its default, and with the Otter added mass). Seeds average the random walk.
 
-    python recipes/stage_gap.py [--seeds 0 1 2] [--out docs/stage_gap.csv]
+A second table (``--steps``) holds the step responses that decide the twin's added mass: from rest,
+both thrusters at 0.8 (surge: steady speed, time to 63 % of it) and, from 0.5 m/s, a turn command
+(left 0.3, right 0.8: steady yaw rate, time to 63 %), for stage 1 (the identified model) and the
+twin's calm planar dynamics with and without the Otter added mass.
+
+    python recipes/stage_gap.py [--seeds 0 1 2] [--out docs/stage_gap.csv] [--steps docs/step_responses.csv]
 """
 
 from __future__ import annotations
@@ -25,12 +30,52 @@ def variants() -> dict[str, TwinConfig]:
     ref = TwinConfig.planar_reference()
     return {
         "everything beyond stage 1 off (planar_reference)": ref,
-        "+ added mass and fluid Coriolis (Otter ratios)": replace(ref, added_mass=True, fluid_coriolis=True),
+        "+ added mass and fluid Coriolis (Otter ratios, an option)": replace(ref, added_mass=True, fluid_coriolis=True),
         "+ heave, roll, pitch only": replace(ref, heave_roll_pitch=True),
         "+ MCU at 20 Hz only": replace(ref, mcu=MCUConfig()),
         "+ current and wind only": replace(ref, weather=WeatherConfig()),
-        "full twin (all on, sensor noise on)": TwinConfig(sensors=SensorConfig()),
+        "+ sensor errors only (Gauss-Markov)": replace(ref, sensors=SensorConfig()),
+        "full twin (default: no added mass; MCU, 6-DOF, weather, sensors on)": TwinConfig(),
+        "full twin with the Otter added mass": TwinConfig(added_mass=True),
     }
+
+
+def _response(trace: np.ndarray, dt: float) -> tuple[float, float]:
+    """(steady value, time to 63 % of the change) of a step response."""
+    final = float(trace[-1])
+    start = float(trace[0])
+    k = int(np.argmax((trace - start) / (final - start) >= 0.632))
+    return final, k * dt
+
+
+def step_responses() -> list[dict]:
+    """Surge and yaw step responses of stage 1 and the twin (calm, planar, no MCU), 30 s each."""
+    rows = []
+    steps = {"surge (0.8, 0.8) from rest": ((0.8, 0.8), (0.0, 0.0, 0.0), 0),
+             "yaw rate (0.3, 0.8) from 0.5 m/s": ((0.3, 0.8), (0.5, 0.0, 0.0), 2)}  # fmt: skip
+    ref = TwinConfig.planar_reference()
+    models = {"stage 1 (identified model)": None, "twin, no added mass (default)": ref,
+              "twin, Otter added mass": replace(ref, added_mass=True, fluid_coriolis=True)}  # fmt: skip
+    for step, (cmd, v0, ch) in steps.items():
+        for name, cfg in models.items():
+            tr = []
+            if cfg is None:
+                env = ASVEnv(num_envs=1, seed=0)
+                env.set_reset_state(pose=torch.zeros(1, 3), velocity=torch.tensor([v0]), goal=torch.tensor([[1e4, 0.0]]))
+                td = env.reset()
+                for _ in range(300):
+                    td["action"] = torch.tensor([cmd])
+                    td = env.step(td)["next"]
+                    tr.append(float(env.state()["nu"][0, ch]))
+            else:
+                twin = KingfisherTwin(cfg)
+                twin.reset(velocity=v0)
+                for _ in range(300):
+                    twin.step(cmd)
+                    tr.append(float(twin.state.nu[[0, 1, 5][ch]]))
+            steady, t63 = _response(np.array([v0[ch], *tr]), 0.1)
+            rows.append({"step": step, "model": name, "steady": round(steady, 4), "t63_s": round(t63, 2)})
+    return rows
 
 
 def largest_difference(cfg: TwinConfig, seed: int) -> tuple[float, float]:
@@ -56,8 +101,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--out", default="docs/stage_gap.csv")
+    ap.add_argument("--steps", default="docs/step_responses.csv")
     args = ap.parse_args()
     torch.set_num_threads(1)
+    steps = step_responses()
+    for r in steps:
+        print(r, flush=True)
+    with open(args.steps, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(steps[0]))
+        w.writeheader()
+        w.writerows(steps)
     rows = []
     for name, cfg in variants().items():
         res = [largest_difference(cfg, s) for s in args.seeds]

@@ -42,6 +42,8 @@ def main() -> None:
     ap.add_argument("--backend", choices=("auto", "ray", "sequential"), default="auto")
     ap.add_argument("--address", help="Ray cluster address ('auto' joins a running one); default: start a local one")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--reevaluate", action="store_true",
+                    help="re-run the evaluation of the complete trials from their policy.pt (no training), then aggregate")  # fmt: skip
     args = ap.parse_args()
 
     cfg = SweepConfig.from_yaml(args.config) if args.config else SweepConfig()
@@ -57,7 +59,8 @@ def main() -> None:
         cfg = dataclasses.replace(cfg, ppo=ppo, **changes)
     except (ValueError, KeyError) as e:
         ap.error(str(e))
-    result = run_sweep(cfg, args.out, backend=args.backend, address=args.address, progress=not args.no_progress)
+    result = run_sweep(cfg, args.out, backend=args.backend, address=args.address, progress=not args.no_progress,
+                       reevaluate=args.reevaluate)
     print(json.dumps({k: (v if k != "failed" else sorted(v)) for k, v in result.items()}, indent=1))
     if result["failed"]:
         raise SystemExit(f"{len(result['failed'])} trial(s) failed after retries: see {args.out}/failed.json")

@@ -174,7 +174,7 @@ class ASVEnv(NativeAutoReset, EnvBase):
             cog=rep(v.cog[:2]),
             linear_damping=rep(v.planar_linear_damping),
             quadratic_damping=rep(v.planar_quadratic_damping),
-            thrust_gain=rep((1.0, 1.0)),
+            thrust_gain=rep(v.thrust_gain),
             external_wrench=rep((0.0, 0.0, 0.0)),
             batch_size=[n],
             device=dev,

@@ -143,6 +143,11 @@ class VesselParams:
         quadratic_damping: D_q for [u, v, w, p, q, r]; drag is -(D_l + D_q |nu|) nu.
         thrusters: thruster geometry and bollard-pull table.
         windage: wind loads on the hull (used only where a wind is simulated).
+        thrust_gain: (left, right) factor on each thruster's table thrust (1: the table as
+            measured; :mod:`asvrl.sysid` identifies it from logs).
+
+    ``VesselParams.from_yaml(path)`` / ``params.to_yaml(path)`` read and write the YAML that
+    ``recipes/identify.py`` produces (``yaml.safe_load``, every field type-checked).
     """
 
     mass: float = 35.0
@@ -154,8 +159,11 @@ class VesselParams:
     quadratic_damping: tuple[float, ...] = (17.257603, 99.99, 10.0, 5.0, 5.0, 17.33600724)
     thrusters: ThrusterParams = field(default_factory=ThrusterParams)
     windage: WindageParams = field(default_factory=WindageParams)
+    thrust_gain: tuple[float, float] = (1.0, 1.0)
 
     def __post_init__(self) -> None:
+        if len(self.thrust_gain) != 2 or not all(math.isfinite(float(g)) and g >= 0 for g in self.thrust_gain):
+            raise ValueError(f"thrust_gain must be two finite factors >= 0, got {self.thrust_gain}")
         if self.mass <= 0 or self.izz <= 0:
             raise ValueError(f"mass and izz must be positive, got {self.mass}, {self.izz}")
         if len(self.linear_damping) != 6 or len(self.quadratic_damping) != 6:
@@ -169,6 +177,19 @@ class VesselParams:
             raise ValueError("damping coefficients must be >= 0")
         if self.ixx <= 0 or self.iyy <= 0:
             raise ValueError(f"ixx and iyy must be positive, got {self.ixx}, {self.iyy}")
+
+    @classmethod
+    def from_yaml(cls, path) -> VesselParams:
+        """Reads a vessel YAML (``to_yaml``'s, ``recipes/identify.py``'s); never executes code."""
+        from asvrl.config import load_yaml
+
+        return load_yaml(path, cls)
+
+    def to_yaml(self, path) -> None:
+        """Writes every field as YAML (atomically)."""
+        from asvrl.config import save_yaml
+
+        save_yaml(self, path)
 
     @property
     def planar_linear_damping(self) -> tuple[float, float, float]:

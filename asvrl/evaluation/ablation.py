@@ -24,7 +24,7 @@ PAPER_TABLE_PATH = Path(__file__).resolve().parent / "data" / "paper_table_metri
 
 #: metrics.csv columns: the design's schema, then the documented variants.
 METRIC_COLUMNS = ["stage", "condition", "goal_range", "goal_bearing_deg", *METRICS, "NE_20Hz", "NE_applied",
-                  "PD_measured", "crossed"]  # fmt: skip
+                  "PD_path", "PD_measured", "crossed"]  # fmt: skip
 
 
 def _trial_rows(res, success_radius: float) -> list[dict]:
@@ -37,6 +37,7 @@ def _trial_rows(res, success_radius: float) -> list[dict]:
             "stage": res.stage, "condition": res.condition, "goal_range": res.goals.ranges[i],
             "goal_bearing_deg": res.goals.bearings_deg[i],
             **{k: float(m[k][0]) for k in METRICS}, "NE_20Hz": float(m["NE_20Hz"][0]), "NE_applied": float(applied["NE"][0]),
+            "PD_path": float(m["PD_path"][0]),
             "PD_measured": float(measured["PD"][0]), "crossed": int(m["crossed"][0]),
             "_traj": tr,
         })  # fmt: skip
@@ -85,9 +86,9 @@ def summarize(rows: list[dict]) -> list[dict]:
         s2 = [r for r in rows if r["condition"] == c and r["stage"] == 2]
         row = {"experiment": c}
         for name, rs in (("s1", s1), ("s2", s2)):
-            for k in (*METRICS, "NE_20Hz"):
+            for k in (*METRICS, "NE_20Hz", "PD_path"):
                 row[f"{name}_{k}"] = float(np.mean([r[k] for r in rs])) if rs else math.nan
-        for k in (*METRICS, "NE_20Hz"):
+        for k in (*METRICS, "NE_20Hz", "PD_path"):
             if s1 and s2:
                 pairs = {(r["goal_range"], r["goal_bearing_deg"]): r[k] for r in s2}
                 row[f"gap_{k}"] = float(np.mean([abs(r[k] - pairs[(r["goal_range"], r["goal_bearing_deg"])]) for r in s1]))

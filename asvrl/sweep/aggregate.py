@@ -17,7 +17,7 @@ from asvrl.conditions import CONDITIONS
 __all__ = ["SUMMARY_METRICS", "load_trial_rows", "aggregate", "write_summary", "write_sweep_report"]
 
 #: the metrics aggregated (NE at the paper's 20 Hz rate)
-SUMMARY_METRICS = ("NT", "NE_20Hz", "ER", "FD", "PD", "SR")
+SUMMARY_METRICS = ("NT", "NE_20Hz", "ER", "FD", "PD", "PD_path", "SR")
 
 
 def load_trial_rows(out: str | Path) -> list[dict]:
@@ -88,10 +88,12 @@ def write_sweep_report(cells: list[dict], path: str | Path, paper: dict | None =
     conds = list(dict.fromkeys((c["variant"], c["condition"]) for c in cells))
     shared = {c for _, c in conds if sum(1 for _, cc in conds if cc == c) > 1}  # conditions several variants ran
     n = max((c["n_seeds"] for c in cells), default=0)
-    ms = ("NT", "NE_20Hz", "ER", "FD", "SR")
+    ms = ("NT", "NE_20Hz", "ER", "FD", "PD_path", "SR")
     lines = [f"# Sweep: mean ± std over {n} seeds", "",
              "| condition (policy) | stage | " + " | ".join("NE₂₀" if m == "NE_20Hz" else m for m in ms) + " | paper (sim / field / gap) NE, ER, SR |",
              "|---|---|" + "---|" * (len(ms) + 1)]  # fmt: skip
+    header = {"NE_20Hz": "NE₂₀", "PD_path": "PD (path)"}
+    lines[2] = "| condition (policy) | stage | " + " | ".join(header.get(m, m) for m in ms) + " | paper (sim / field / gap) NE, ER, SR |"
     present = {c["stage"] for c in cells}
     for v, c in conds:
         p = paper.get(c) if paper else None
@@ -109,5 +111,7 @@ def write_sweep_report(cells: list[dict], path: str | Path, paper: dict | None =
     lines += ["", "s1: stage 1 (`ASVEnv`), s2: stage 2 (the twin with simulated perception); G: per seed the mean over",
               "matched goals of |s1 - s2|, then mean ± std over seeds (the paper's gap is |sim - field| of its",
               "condition means, so it is smaller by construction where trials scatter). NE₂₀: the 20 Hz equivalent",
-              "of the policy's command sum (the paper's rate).", "", *notes]  # fmt: skip
+              "of the policy's command sum (the paper's rate). PD (path): the excess path length, the variant",
+              "the paper's PD values match (its formula, `PD` in summary.csv, is zero for a monotone approach).",
+              "", *notes]  # fmt: skip
     Path(path).write_text("\n".join(lines) + "\n")

@@ -15,7 +15,7 @@ from tqdm.auto import tqdm
 from asvrl.evaluation.ablation import PAPER_TABLE_PATH, load_paper_table
 from asvrl.sweep.aggregate import aggregate, load_trial_rows, write_summary, write_sweep_report
 from asvrl.sweep.grid import SweepConfig, Trial
-from asvrl.sweep.trial import KILL_ONCE_ENV, run_trial, trial_done
+from asvrl.sweep.trial import KILL_ONCE_ENV, evaluate_trial, run_trial, trial_done
 
 __all__ = ["run_sweep", "ray_available"]
 
@@ -28,13 +28,13 @@ def ray_available() -> bool:
     return True
 
 
-def _sequential(trials: list[Trial], out: Path, retries: int, bar) -> tuple[list[dict], dict[str, str]]:
+def _sequential(trials: list[Trial], out: Path, retries: int, bar, fn=run_trial) -> tuple[list[dict], dict[str, str]]:
     done, failed = [], {}
     for t in trials:
         bar.set_postfix(running=1, failed=len(failed), trial=t.id)
         for attempt in range(retries + 1):
             try:
-                done.append(run_trial(t, out))
+                done.append(fn(t, out))
                 break
             except Exception:  # noqa: BLE001 - reported below, never dropped
                 if attempt == retries:
@@ -43,7 +43,8 @@ def _sequential(trials: list[Trial], out: Path, retries: int, bar) -> tuple[list
     return done, failed
 
 
-def _on_ray(trials: list[Trial], out: Path, cfg: SweepConfig, address: str | None, bar) -> tuple[list[dict], dict[str, str]]:
+def _on_ray(trials: list[Trial], out: Path, cfg: SweepConfig, address: str | None, bar,
+            fn=run_trial) -> tuple[list[dict], dict[str, str]]:  # fmt: skip
     import ray
 
     if not ray.is_initialized():
@@ -51,7 +52,7 @@ def _on_ray(trials: list[Trial], out: Path, cfg: SweepConfig, address: str | Non
     opts = dict(num_cpus=cfg.threads, num_gpus=cfg.gpu_fraction, max_retries=cfg.max_retries, retry_exceptions=True)
     if os.environ.get(KILL_ONCE_ENV):  # fault injection reaches the workers of an already running cluster
         opts["runtime_env"] = {"env_vars": {KILL_ONCE_ENV: os.environ[KILL_ONCE_ENV]}}
-    task = ray.remote(run_trial).options(**opts)
+    task = ray.remote(fn).options(**opts)
     pending = {task.remote(t, str(out.resolve())): t for t in trials}
     done, failed = [], {}
     while pending:
@@ -74,12 +75,15 @@ def _slots(cfg: SweepConfig) -> int:
 
 
 def run_sweep(cfg: SweepConfig, out: str | Path, backend: str = "auto", address: str | None = None,
-              progress: bool = True) -> dict:  # fmt: skip
+              progress: bool = True, reevaluate: bool = False) -> dict:  # fmt: skip
     """Runs every trial of ``cfg`` not yet complete under ``out/trials/``, then aggregates all.
 
     Args:
         backend: ``"ray"``, ``"sequential"`` or ``"auto"`` (Ray when installed).
         address: a Ray cluster to join (``"auto"``, ``"ray://host:10001"``); ``None`` starts a local one.
+        reevaluate: instead, re-run the evaluation of every *complete* trial from its stored
+            ``policy.pt`` (:func:`~asvrl.sweep.trial.evaluate_trial`; after a change to the metrics,
+            the twin or the conditions), then aggregate; incomplete trials are left alone.
 
     Folders left by attempts that died (``trials/.<id>.*``) are removed once every task has ended.
     Writes ``sweep.yaml``, ``summary.csv``, ``report.md`` and ``failed.json`` (trials that failed after
@@ -89,7 +93,8 @@ def run_sweep(cfg: SweepConfig, out: str | Path, backend: str = "auto", address:
     out.mkdir(parents=True, exist_ok=True)
     cfg.to_yaml(out / "sweep.yaml")
     trials = cfg.trials()
-    todo = [t for t in trials if not trial_done(out, t)]
+    todo = [t for t in trials if trial_done(out, t) == reevaluate]
+    fn = evaluate_trial if reevaluate else run_trial
     if backend == "auto":
         backend = "ray" if ray_available() else "sequential"
     if backend not in ("ray", "sequential"):
@@ -97,9 +102,9 @@ def run_sweep(cfg: SweepConfig, out: str | Path, backend: str = "auto", address:
     t0 = time.perf_counter()
     bar = tqdm(total=len(todo), desc=f"sweep ({backend})", unit="trial", disable=not progress)
     if backend == "ray":
-        done, failed = _on_ray(todo, out, cfg, address, bar)
+        done, failed = _on_ray(todo, out, cfg, address, bar, fn)
     else:
-        done, failed = _sequential(todo, out, cfg.max_retries, bar)
+        done, failed = _sequential(todo, out, cfg.max_retries, bar, fn)
     bar.close()
     for stale in (out / "trials").glob(".*"):  # folders of attempts that died (every task has ended now)
         if stale.is_dir():
@@ -109,7 +114,8 @@ def run_sweep(cfg: SweepConfig, out: str | Path, backend: str = "auto", address:
     if rows:
         cells = aggregate(rows)
         write_summary(cells, out / "summary.csv")
-        notes = [f"{len(trials)} trials ({len(trials) - len(todo)} skipped as complete, {len(done)} run, "
+        what = "re-evaluated from their policy.pt" if reevaluate else "run"
+        notes = [f"{len(trials)} trials ({len(trials) - len(todo)} skipped, {len(done)} {what}, "
                  f"{len(failed)} failed), {time.perf_counter() - t0:.0f} s on backend {backend}."]  # fmt: skip
         if failed:
             notes.append("Failed trials (not in the table): " + ", ".join(sorted(failed)))

@@ -16,7 +16,7 @@ import torch
 
 from asvrl.sweep.grid import Trial
 
-__all__ = ["run_trial", "trial_done", "KILL_ONCE_ENV"]
+__all__ = ["run_trial", "evaluate_trial", "trial_done", "KILL_ONCE_ENV"]
 
 #: fault injection for testing recovery: when this environment variable names a file that does not
 #: exist yet, the trial creates it and SIGKILLs its own process after training (once per file)
@@ -43,7 +43,6 @@ def run_trial(trial: Trial, out: str | Path) -> dict:
     ``trial.json`` (the trial, wall times, host and process). Returns ``trial.json``'s content.
     """
     from asvrl.deploy import export_controller
-    from asvrl.evaluation.ablation import run_ablation, write_metrics_csv
     from asvrl.training import PPOConfig, train
 
     out = Path(out)
@@ -55,19 +54,46 @@ def run_trial(trial: Trial, out: str | Path) -> dict:
     res = train(cfg, run_dir=work, progress=False)
     t_train = time.perf_counter() - t0
     _maybe_die()
-    policy = export_controller(res.actor, work / "policy.pt")
-    torch.set_num_threads(1)  # single-boat evaluation: one thread is fastest
-    rows = run_ablation({_policy_kind(trial): policy}, list(trial.conditions), _goals(trial), stages=trial.stages,
-                        seed=trial.eval_seed, progress=False)  # fmt: skip
-    for r in rows:
-        r["variant"], r["seed"] = trial.variant, trial.seed
-    write_metrics_csv(rows, work / "metrics.csv", extra=("variant", "seed"))
+    export_controller(res.actor, work / "policy.pt")
+    _evaluate(trial, work)
     info = {**trial.to_dict(), "train_s": round(t_train, 2), "eval_s": round(time.perf_counter() - t0 - t_train, 2),
             "host": socket.gethostname(), "pid": os.getpid(), "final_return": _finite_or_none(res.log[-1]["mean_return"])}  # fmt: skip
     (work / "trial.json").write_text(json.dumps(info, indent=2, allow_nan=False))
     if final.exists():  # a partial folder of an earlier, interrupted attempt
         shutil.rmtree(final)
     os.replace(work, final)
+    return info
+
+
+def _evaluate(trial: Trial, folder: Path) -> None:
+    """The trial's evaluation from ``folder/policy.pt``, written to ``folder/metrics.csv``."""
+    from asvrl.evaluation.ablation import run_ablation, write_metrics_csv
+
+    policy = torch.jit.load(str(folder / "policy.pt"))
+    torch.set_num_threads(1)  # single-boat evaluation: one thread is fastest
+    rows = run_ablation({_policy_kind(trial): policy}, list(trial.conditions), _goals(trial), stages=trial.stages,
+                        seed=trial.eval_seed, progress=False)  # fmt: skip
+    for r in rows:
+        r["variant"], r["seed"] = trial.variant, trial.seed
+    tmp = folder / ".metrics.csv.tmp"
+    write_metrics_csv(rows, tmp, extra=("variant", "seed"))
+    os.replace(tmp, folder / "metrics.csv")
+
+
+def evaluate_trial(trial: Trial, out: str | Path) -> dict:
+    """Re-runs the evaluation of a complete trial from its stored ``policy.pt`` (after a change to
+    the metrics, the twin or the conditions: no retraining) and rewrites its ``metrics.csv``;
+    ``trial.json`` gains ``reevaluated_s``. Returns the updated ``trial.json``."""
+    folder = Path(out) / "trials" / trial.id
+    if not trial_done(out, trial):
+        raise FileNotFoundError(f"trial {trial.id} is not complete under {out}")
+    t0 = time.perf_counter()
+    _evaluate(trial, folder)
+    info = json.loads((folder / "trial.json").read_text())
+    info["reevaluated_s"] = round(time.perf_counter() - t0, 2)
+    tmp = folder / ".trial.json.tmp"
+    tmp.write_text(json.dumps(info, indent=2, allow_nan=False))
+    os.replace(tmp, folder / "trial.json")
     return info
 
 

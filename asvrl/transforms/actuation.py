@@ -8,9 +8,24 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.envs.transforms import Transform
 
+from asvrl.envs.dynamics import thrust_from_command
 from asvrl.transforms._common import OwnGenerator, StatefulTransform, Timed, check_finite_tensor, reset_mask, rows
 
-__all__ = ["ActuatorRateLimit", "ThrusterLoE"]
+__all__ = ["ActuatorRateLimit", "ThrusterLoE", "command_from_thrust"]
+
+
+def command_from_thrust(thrust: torch.Tensor, table: torch.Tensor) -> torch.Tensor:
+    """A command whose table thrust (:func:`~asvrl.envs.dynamics.thrust_from_command`) is ``thrust``:
+    the table inverted by linear interpolation (on a flat stretch, its first command); thrusts
+    beyond the table's ends give its end commands."""
+    n = table.shape[-1] - 1
+    grid = torch.linspace(-1.0, 1.0, n + 1, dtype=thrust.dtype, device=thrust.device)
+    t = thrust.clamp(float(table[0]), float(table[-1]))
+    hi = torch.searchsorted(table.contiguous(), t.contiguous()).clamp(1, n)
+    lo = hi - 1
+    t0, t1 = table[lo], table[hi]
+    frac = torch.where(t1 > t0, (t - t0) / torch.where(t1 > t0, t1 - t0, torch.ones_like(t1)), torch.ones_like(t))
+    return grid[lo] + frac * (grid[hi] - grid[lo])
 
 
 class ActuatorRateLimit(OwnGenerator, Timed, StatefulTransform):
@@ -19,10 +34,13 @@ class ActuatorRateLimit(OwnGenerator, Timed, StatefulTransform):
     Each command moves toward the (saturated) policy command by at most ``rate * control_dt``
     per policy step: 1.0 per second is 0.1 per 0.1 s step, so -1 -> +1 takes 2 s.
 
-    It limits per control step, not per physics substep: a transform acts at the policy rate and
-    the env holds the command over its 5 substeps. The authors' training code ramped per 0.02 s
-    substep (its time-averaged command lags ours by at most half a step's slew, 0.05); the real
-    MCU ticks at 20 Hz (Delta 0.05), which the stage-2 twin emulates exactly.
+    By default it limits per control step: a transform acts at the policy rate and the env holds
+    the command over its substeps. The authors' training code ramped per 0.02 s substep (its
+    time-averaged command lags ours by up to 0.04); ``substeps=True`` emulates that: the command
+    ramps by ``rate * physics_dt`` at each of the env's substeps, and the base env receives the
+    command whose table thrust is the period's mean thrust of that ramp (exact in the mean wrench,
+    which is linear in each thruster's thrust; the thrust table is inverted on its rising part).
+    The real MCU ticks at 20 Hz (Delta 0.05), which the stage-2 twin emulates exactly.
 
     State ``applied_action`` [.., 2] (the command the thrusters got last) is carried in the
     tensordict. At reset it starts from the reset's ``prev_action`` or, with ``initial_command``
@@ -39,12 +57,14 @@ class ActuatorRateLimit(OwnGenerator, Timed, StatefulTransform):
         initial_command: ``(low, high)`` of the random initial command of each thruster, or
             ``None`` (start from ``prev_action``).
         seed: seed of the initial-command draws.
+        substeps: ramp per physics substep of the env (above) instead of per control step.
     """
 
     state_shapes = {"applied_action": (2,)}
 
     def __init__(self, rate: float = 1.0, control_dt: float | None = None,
-                 initial_command: tuple[float, float] | None = None, seed: int | None = None):  # fmt: skip
+                 initial_command: tuple[float, float] | None = None, seed: int | None = None,
+                 substeps: bool = False):  # fmt: skip
         if not math.isfinite(rate) or rate <= 0:
             raise ValueError(f"rate must be positive and finite, got {rate}")
         if initial_command is not None:
@@ -56,7 +76,7 @@ class ActuatorRateLimit(OwnGenerator, Timed, StatefulTransform):
             raise ValueError(f"control_dt must be positive, got {control_dt}")
         super().__init__(in_keys=[], out_keys=[], in_keys_inv=["action"], out_keys_inv=["action"])
         self.rate, self._control_dt_arg = float(rate), control_dt
-        self.initial_command, self._seed = initial_command, seed
+        self.initial_command, self._seed, self.substeps = initial_command, seed, bool(substeps)
 
     @property
     def max_delta(self) -> float:
@@ -72,11 +92,27 @@ class ActuatorRateLimit(OwnGenerator, Timed, StatefulTransform):
         action = tensordict.get("action")
         check_finite_tensor("ActuatorRateLimit: action", action)
         target = action.clamp(-1.0, 1.0)
-        step = self.max_delta
-        applied = prev + (target - prev).clamp(-step, step)
-        tensordict.set("action", applied)
+        if self.substeps:
+            sent, applied = self._substep_ramp(prev, target)
+        else:
+            step = self.max_delta
+            applied = prev + (target - prev).clamp(-step, step)
+            sent = applied
+        tensordict.set("action", sent)
         tensordict.set("applied_action", applied)
         return tensordict
+
+    def _substep_ramp(self, prev: torch.Tensor, target: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(the command of the period's mean ramp thrust, the command after the last substep)."""
+        base = self.parent.base_env
+        task = base.task
+        table = torch.tensor(base.vessel.thrusters.table, dtype=prev.dtype, device=prev.device)
+        k = self.rate * task.physics_dt
+        total, p = torch.zeros_like(prev), prev
+        for _ in range(task.decimation):
+            p = p + (target - p).clamp(-k, k)
+            total = total + thrust_from_command(p, table)
+        return command_from_thrust(total / task.decimation, table), p
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
         next_tensordict.set("applied_action", tensordict.get("applied_action"))

@@ -83,10 +83,9 @@ def condition_transforms(condition: str | Condition, seed: int) -> list[Transfor
         ts.append(LocalizationDelay(c.delay_s))
     if c.rate_limit is not None:
         r = c.randomization
-        if r is not None and r.initial_command_mode == "per_thruster":
-            ts.append(ActuatorRateLimit(c.rate_limit, initial_command=r.initial_command, seed=seed + 19))
-        else:
-            ts.append(ActuatorRateLimit(c.rate_limit))
+        init = dict(initial_command=r.initial_command, seed=seed + 19) if r is not None and \
+            r.initial_command_mode == "per_thruster" else {}  # fmt: skip
+        ts.append(ActuatorRateLimit(c.rate_limit, substeps=c.rate_limit_substeps, **init))
     if c.loe is not None and c.loe.alpha > 0:
         ts.append(ThrusterLoE(c.loe.alpha, side=c.loe.side))
     return ts

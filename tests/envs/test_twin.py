@@ -282,3 +282,19 @@ def test_sensor_config_rejects_bad_values():
         SensorConfig(position_std=-0.1)
     with pytest.raises(ValueError, match="position_omega"):
         SensorConfig(position_omega=0.0)
+
+
+def test_mcu_tick_phase_delays_the_slew_within_the_period():
+    """With its ticks 0.03 s after each command, the MCU reaches the same output by the end of
+    the period (two ticks of 0.05), but the thrust rises later, so the boat gains less speed."""
+    speeds, outs = [], []
+    for phase in (0.0, 0.03):
+        twin = KingfisherTwin(TwinConfig(mcu=MCUConfig(phase_s=phase), **CALM))
+        twin.reset(command=(0.5, 0.5))
+        twin.step((1.0, 1.0))
+        outs.append(twin.mcu_output[0])
+        speeds.append(twin.state.nu[0])
+    assert outs == pytest.approx([0.6, 0.6])
+    assert speeds[1] < speeds[0]
+    with pytest.raises(ValueError, match="phase_s"):
+        MCUConfig(phase_s=0.05)

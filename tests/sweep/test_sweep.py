@@ -74,6 +74,25 @@ def test_sequential_backend_gives_the_same_outputs(tmp_path, cluster):
     assert read("ray") == read("seq")
 
 
+def test_reevaluate_rewrites_metrics_from_the_stored_policy(tmp_path, cluster):
+    """A finished trial re-evaluated (no training) reproduces its metrics.csv exactly; a stale
+    one (here: a tampered value) is overwritten; incomplete trials are not touched."""
+    out = tmp_path / "sweep"
+    run_sweep(tiny(seeds=[5]), out, backend="sequential", progress=False)
+    path = out / "trials" / "rate_limited-seed5" / "metrics.csv"
+    original = path.read_text()
+    lines = original.splitlines()
+    lines[1] = lines[1].replace(lines[1].split(",")[4], "99.0", 1)
+    path.write_text("\n".join(lines) + "\n")
+    weights = (out / "trials" / "rate_limited-seed5" / "policy.pt").stat().st_mtime_ns
+    res = run_sweep(tiny(seeds=[5, 6]), out, backend="sequential", progress=False, reevaluate=True)
+    assert res["done"] == ["rate_limited-seed5"] and res["skipped"] == ["rate_limited-seed6"]
+    assert path.read_text() == original
+    assert (out / "trials" / "rate_limited-seed5" / "policy.pt").stat().st_mtime_ns == weights
+    assert "reevaluated_s" in json.loads((out / "trials" / "rate_limited-seed5" / "trial.json").read_text())
+    assert not (out / "trials" / "rate_limited-seed6").exists()
+
+
 def test_a_trial_that_keeps_failing_is_reported_not_dropped(tmp_path, cluster):
     cfg = tiny(seeds=[0], ppo={"num_envs": 64, "iterations": 2, "steps_per_env": 8, "minibatches": 3}, max_retries=1)
     res = run_sweep(cfg, tmp_path, backend="sequential", progress=False)  # 64 x 8 is not divisible by 3

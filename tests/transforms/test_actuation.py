@@ -139,3 +139,27 @@ def test_rate_limit_initial_command_draws_validated():
         ActuatorRateLimit(initial_command=(-2.0, 0.3))
     with pytest.raises(ValueError, match="initial_command"):
         ActuatorRateLimit(initial_command=(0.3, -0.3))
+
+
+def test_substep_rate_limit_checklist():
+    run_checklist(lambda: ActuatorRateLimit(substeps=True))
+
+
+def test_command_from_thrust_inverts_the_table():
+    from asvrl.envs.dynamics import thrust_from_command
+    from asvrl.envs.params import BOLLARD_PULL_TABLE
+    from asvrl.transforms.actuation import command_from_thrust
+
+    table = torch.tensor(BOLLARD_PULL_TABLE)
+    thrust = torch.linspace(-4.0, 19.5, 501)
+    torch.testing.assert_close(thrust_from_command(command_from_thrust(thrust, table), table), thrust, atol=3e-5, rtol=0)
+
+
+def test_substep_ramp_hand_computed():
+    """prev 0.5, target 1.0, 1/s over five 0.02 s substeps: 0.52 .. 0.60, table thrusts 5.45, 6.15,
+    6.85, 7.55, 8.25 N (between 4.75 N at 0.5 and 8.25 N at 0.6), mean 6.85 N, i.e. command 0.56;
+    the limiter's state ends at 0.60. The per-step limiter sends 0.60 at once."""
+    for substeps, sent in ((True, 0.56), (False, 0.60)):
+        env = TransformedEnv(ASVEnv(num_envs=1, seed=0), Compose(ActuatorRateLimit(substeps=substeps), CaptureObservation()))
+        got = _received(env, [torch.tensor([[1.0, 0.5]])], init=torch.tensor([[0.5, 0.5]]))
+        torch.testing.assert_close(got[0], torch.tensor([[sent, 0.5]]), atol=1e-5, rtol=0)

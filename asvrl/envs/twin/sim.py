@@ -30,12 +30,17 @@ OTTER_ADDED_MASS_RATIOS = (0.1, 1.5, 1.0, 0.2, 0.8, 1.7)
 class MCUConfig:
     """The thruster micro-controller: it ticks at ``tick_hz``, slews each command toward its target
     by at most ``slew_per_s / tick_hz`` per tick, and drops the target to 0 when no command has
-    arrived for more than ``timeout_s``. ``enabled=False`` applies commands at once."""
+    arrived for more than ``timeout_s``. ``enabled=False`` applies commands at once.
+
+    ``phase_s`` in [0, 1 / tick_hz): how long after each command's arrival the MCU's next tick
+    comes (0: ticks in step with the command stream; the real MCU's clock is not synchronised with
+    the controller, so any phase can occur)."""
 
     enabled: bool = True
     tick_hz: float = 20.0
     slew_per_s: float = 1.0
     timeout_s: float = 0.1
+    phase_s: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.tick_hz) and self.tick_hz > 0):
@@ -44,6 +49,8 @@ class MCUConfig:
             raise ValueError(f"MCUConfig.slew_per_s must be > 0 (inf: no limit), got {self.slew_per_s}")
         if not (math.isfinite(self.timeout_s) and self.timeout_s > 0):
             raise ValueError(f"MCUConfig.timeout_s must be positive and finite, got {self.timeout_s}")
+        if not (math.isfinite(self.phase_s) and 0.0 <= self.phase_s < 1.0 / self.tick_hz):
+            raise ValueError(f"MCUConfig.phase_s must be in [0, 1 / tick_hz), got {self.phase_s}")
 
 
 @dataclass
@@ -198,7 +205,8 @@ class TwinConfig:
             base_link, 0.22 m above the keel, i.e. 0.114 m above the waterline).
         thruster_depth: thrust line below the waterline [m].
         loss_of_effectiveness: (left, right) fraction lost, applied to the commands the MCU gets.
-        thrust_gain: (left, right) factor on each thruster's table thrust.
+        thrust_gain: (left, right) factor on each thruster's table thrust (on top of the vessel's
+            ``thrust_gain``).
         external_wrench: constant body-frame (F_x [N], F_y [N], M_z [N m]) on top of the weather.
         mcu, weather, sensors: sub-configs. seed: random seed of weather and sensor noise.
     """
@@ -277,7 +285,7 @@ class KingfisherTwin:
         self._grid = np.linspace(-1.0, 1.0, len(self._table))
         self._thr_pos = np.array([[x, y, -c.thruster_depth] for x, y in v.thrusters.positions])
         self._n_sub = int(round(c.control_dt / c.physics_dt))
-        self._thrust_gain = np.asarray(c.thrust_gain, dtype=float)
+        self._thrust_gain = np.asarray(c.thrust_gain, dtype=float) * np.asarray(v.thrust_gain, dtype=float)
         self.model = self._build_model(v.mass, v.cog, None)
         self.reset()
 
@@ -361,7 +369,7 @@ class KingfisherTwin:
         self.mcu_output = np.asarray(command, dtype=float).copy()
         self.mcu_target = self.mcu_output.copy()
         self._last_cmd_t = t
-        self._next_tick = t
+        self._next_tick = t + (c.mcu.phase_s if c.mcu.enabled else 0.0)
         self.current = np.array(c.weather.current_mean, dtype=float) if c.weather.enabled else np.zeros(2)
         self.wind = np.zeros(3)
         if c.weather.enabled:

@@ -1,0 +1,76 @@
+"""Identify a vessel's ``VesselParams`` from manoeuvre logs (CSV, format in ``asvrl.sysid.logs``).
+
+    python recipes/identify.py log1.csv [log2.csv ...] --out vessel.yaml [--slew-rate 1.0]
+        [--fit d_lin_u d_quad_u ...] [--prior prior.yaml] [--window 30] [--stride 10]
+
+Writes ``vessel.yaml`` (load it with ``VesselParams.from_yaml``) and, beside it,
+``vessel.identification.yaml``: the fitted values with their Gauss-Newton standard deviations,
+the prior, the per-channel RMS prediction error before and after, and the settings used.
+
+``--demo DIR`` first writes three 120 s logs of the stage-2 twin (random manoeuvres, sensor
+errors on) into DIR and identifies from them, so the command runs with nothing to bring.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import torch
+
+from asvrl.config import save_yaml
+from asvrl.envs import VesselParams
+from asvrl.sysid import DEFAULT_FIT, PARAMETERS, identify, read_log_csv, simulate_twin_log, write_log_csv
+
+
+def main(argv=None) -> Path:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("logs", nargs="*", help="CSV logs")
+    ap.add_argument("--out", default="vessel.yaml", help="identified VesselParams (YAML)")
+    ap.add_argument("--fit", nargs="+", default=list(DEFAULT_FIT), choices=PARAMETERS, metavar="NAME",
+                    help=f"parameters to fit (of {', '.join(PARAMETERS)})")  # fmt: skip
+    ap.add_argument("--prior", help="starting VesselParams YAML (default: the nominal Kingfisher)")
+    ap.add_argument("--slew-rate", type=float, default=None,
+                    help="the MCU's slew [1/s] between logged commands and thrusters (Kingfisher: 1.0)")  # fmt: skip
+    ap.add_argument("--window", type=int, default=30, help="window length [rows]")
+    ap.add_argument("--stride", type=int, default=10, help="rows between window starts")
+    ap.add_argument("--demo", metavar="DIR", help="write three twin logs into DIR and identify from them")
+    args = ap.parse_args(argv)
+    torch.set_num_threads(1)
+    paths = [Path(p) for p in args.logs]
+    if args.demo:
+        d = Path(args.demo)
+        d.mkdir(parents=True, exist_ok=True)
+        for s in range(3):
+            write_log_csv(simulate_twin_log(duration_s=120.0, seed=s), d / f"twin_log_{s}.csv")
+            paths.append(d / f"twin_log_{s}.csv")
+        if args.slew_rate is None:
+            args.slew_rate = 1.0  # the twin's MCU
+    if not paths:
+        ap.error("give at least one log (or --demo DIR)")
+    logs = [read_log_csv(p) for p in paths]
+    prior = VesselParams.from_yaml(args.prior) if args.prior else VesselParams()
+    res = identify(logs, prior=prior, fit=args.fit, window_steps=args.window, stride=args.stride,
+                   slew_rate=args.slew_rate)  # fmt: skip
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    res.vessel.to_yaml(out)
+    report = {
+        "logs": [str(p) for p in paths], "windows": res.windows, "lbfgs_evaluations": res.iterations,
+        "parameters": {n: {"prior": res.prior[n], "fit": res.values[n], "std": res.std[n]} for n in res.values},
+        "rms_before": dict(zip(("x", "y", "psi", "u", "v", "r"), res.rms_before)),
+        "rms_after": dict(zip(("x", "y", "psi", "u", "v", "r"), res.rms_after)),
+        "settings": res.config,
+    }  # fmt: skip
+    save_yaml(report, out.with_suffix(".identification.yaml"))
+    print(f"{'parameter':12s} {'prior':>9s} {'fit':>9s} {'std':>8s}")
+    for n in res.values:
+        print(f"{n:12s} {res.prior[n]:9.4f} {res.values[n]:9.4f} {res.std[n]:8.4f}")
+    print("RMS prediction error (x, y, psi, u, v, r): before", [f"{x:.4f}" for x in res.rms_before],
+          "after", [f"{x:.4f}" for x in res.rms_after])  # fmt: skip
+    print(f"wrote {out} and {out.with_suffix('.identification.yaml')}")
+    return out
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,138 @@
+"""Identification from logs: exact recovery on stage-1 logs, tolerances on the independent twin,
+the MCU emulation against the twin's MCU, the CSV format and the YAML round trip."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+
+from asvrl.envs import ASVEnv, TaskParams, VesselParams
+from asvrl.envs.twin import KingfisherTwin, MCUConfig, TwinConfig
+from asvrl.sysid import (
+    ManoeuvreLog,
+    identify,
+    prediction_error,
+    random_commands,
+    read_log_csv,
+    simulate_twin_log,
+    vessel_values,
+    write_log_csv,
+)
+from asvrl.sysid.fit import applied_commands
+
+#: a boat that is not the nominal Kingfisher: every fitted parameter moved
+TRUE = replace(VesselParams(), linear_damping=(2.0, 99.99, 99.99, 13.0, 13.0, 7.0),
+               quadratic_damping=(21.0, 99.99, 10.0, 5.0, 5.0, 14.0), thrust_gain=(0.92, 1.04),
+               cog=(0.0, 0.03, 0.0))  # fmt: skip
+EXCITED = ("d_lin_u", "d_lin_r", "d_quad_u", "d_quad_r", "gain_left", "gain_right", "cog_y")
+
+
+def stage1_log(vessel: VesselParams, seconds: float, seed: int) -> ManoeuvreLog:
+    """A noise-free log of ASVEnv itself (the goal far away, no time limit)."""
+    cmds = random_commands(seconds, 0.1, np.random.default_rng(seed))
+    env = ASVEnv(num_envs=1, seed=0, vessel=vessel, task=TaskParams(episode_length_s=10 * seconds))
+    env.set_reset_state(pose=torch.zeros(1, 3), velocity=torch.zeros(1, 3), goal=torch.tensor([[1e4, 0.0]]))
+    td = env.reset()
+    t, pose, vel = [], [], []
+    for k, c in enumerate(cmds):
+        s = env.state()
+        t.append(0.1 * k)
+        pose.append(s["eta"][0].tolist())
+        vel.append(s["nu"][0].tolist())
+        td["action"] = torch.tensor(c, dtype=torch.float32).view(1, 2)
+        td = env.step(td)["next"]
+    pose = np.array(pose)
+    pose[:, 2] = np.unwrap(pose[:, 2])
+    return ManoeuvreLog(t=np.array(t), command=cmds, pose=pose, velocity=np.array(vel))
+
+
+def test_recovers_stage1_parameters_exactly():
+    logs = [stage1_log(TRUE, 40.0, s) for s in range(2)]
+    res = identify(logs, fit=EXCITED)
+    truth = vessel_values(TRUE)
+    for n in EXCITED:
+        assert res.values[n] == pytest.approx(truth[n], rel=2e-3, abs=2e-4), n
+    assert max(res.rms_after[:2]) < 1e-4  # float32 logs against a float64 model
+    assert all(np.isfinite(res.std[n]) and res.std[n] > 0 for n in EXCITED)
+
+
+def test_twin_planar_reference_within_tolerance_and_prediction_error_cut():
+    """The twin's own RK4 model (planar, no MCU, no noise): surge and yaw damping and the thrust
+    gains within 5 % (stage 1's semi-implicit Euler at 0.02 s responds a little faster than the
+    continuous model, which the fit absorbs as ~2.5 % weaker forces), the CG within 5 mm; the
+    refitted stage 1 predicts the twin at least 3x better than the nominal parameters."""
+    cfg = TwinConfig.planar_reference(vessel=TRUE)
+    logs = [simulate_twin_log(cfg, 60.0, seed=s) for s in range(2)]
+    res = identify(logs, fit=EXCITED)
+    truth = vessel_values(TRUE)
+    for n in ("d_quad_u", "d_quad_r", "gain_left", "gain_right"):
+        assert res.values[n] == pytest.approx(truth[n], rel=0.05), n
+    assert res.values["d_lin_r"] == pytest.approx(truth["d_lin_r"], rel=0.10)
+    assert res.values["cog_y"] == pytest.approx(truth["cog_y"], abs=0.005)
+    held_out = [simulate_twin_log(cfg, 60.0, seed=9)]
+    before = prediction_error(VesselParams(), held_out)["position_rms"]
+    after = prediction_error(res.vessel, held_out)["position_rms"]
+    assert after * 3 < before
+
+
+def test_mcu_emulation_matches_the_twin_mcu():
+    """applied_commands at 20 Hz ticks, 1/s slew, from rest equals the twin's MCU output."""
+    cfg = replace(TwinConfig.planar_reference(), mcu=MCUConfig(tick_hz=20.0, slew_per_s=1.0))
+    cmds = random_commands(20.0, 0.1, np.random.default_rng(3))
+    twin = KingfisherTwin(cfg)
+    twin.reset()
+    got = []
+    for c in cmds:
+        twin.step(c)
+        got.append(twin.mcu_output.copy())  # the output after the row's last tick
+    ours = applied_commands(cmds, 0.1, 5, slew_rate=1.0, tick_hz=20.0)
+    np.testing.assert_allclose(ours[:, -1], np.array(got), atol=1e-12)
+    # without a slew: the command itself, held over the row's substeps
+    np.testing.assert_array_equal(applied_commands(cmds, 0.1, 5)[:, 3], cmds)
+
+
+def test_csv_round_trip_and_errors(tmp_path):
+    log = simulate_twin_log(TwinConfig(), 5.0, seed=1)
+    p = tmp_path / "log.csv"
+    write_log_csv(log, p)
+    back = read_log_csv(p)
+    np.testing.assert_allclose(back.pose, log.pose, atol=1e-6)
+    np.testing.assert_allclose(back.command, log.command, atol=1e-6)
+    assert back.dt == pytest.approx(0.1)
+    text = p.read_text().splitlines()
+    (tmp_path / "missing.csv").write_text("\n".join(line.rsplit(",", 1)[0] for line in text))
+    with pytest.raises(ValueError, match="missing column"):
+        read_log_csv(tmp_path / "missing.csv")
+    bad = text[:3] + [text[3].replace(text[3].split(",")[1], "nan", 1)] + text[4:]
+    (tmp_path / "nan.csv").write_text("\n".join(bad))
+    with pytest.raises(ValueError, match="not finite"):
+        read_log_csv(tmp_path / "nan.csv")
+    with pytest.raises(ValueError, match=r"\[-1, 1\]"):
+        ManoeuvreLog(t=[0, 0.1], command=[[0, 0], [1.5, 0]], pose=np.zeros((2, 3)), velocity=np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="constant step"):
+        ManoeuvreLog(t=[0, 0.1, 0.3], command=np.zeros((3, 2)), pose=np.zeros((3, 3)), velocity=np.zeros((3, 3)))
+
+
+def test_identify_rejects_degenerate_or_unknown_parameters():
+    log = simulate_twin_log(TwinConfig(), 10.0, seed=0)
+    with pytest.raises(ValueError, match="scale every force"):
+        identify([log], fit=("mass", "gain_left", "gain_right"))
+    with pytest.raises(KeyError, match="unknown"):
+        identify([log], fit=("draught",))
+    with pytest.raises(ValueError, match="period"):
+        identify([log], physics_dt=0.01)
+
+
+def test_vessel_yaml_round_trip_and_type_check(tmp_path):
+    p = tmp_path / "vessel.yaml"
+    TRUE.to_yaml(p)
+    assert VesselParams.from_yaml(p) == TRUE
+    p.write_text(p.read_text().replace("mass: 35.0", "mass: heavy"))
+    with pytest.raises(TypeError, match="mass"):
+        VesselParams.from_yaml(p)
+    p.write_text("!!python/object/apply:os.system ['echo pwned']\n")
+    with pytest.raises(Exception, match="could not determine a constructor|ConstructorError"):
+        VesselParams.from_yaml(p)
+    assert math.isclose(VesselParams().thrust_gain[0], 1.0)
