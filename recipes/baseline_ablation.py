@@ -38,18 +38,20 @@ def main(argv=None) -> None:
     ap.add_argument("--sweep", help="a finished sweep folder to report beside")
     ap.add_argument("--report", help="combined Markdown report (with --sweep)")
     ap.add_argument("--summary", help="combined summary CSV (with --sweep)")
+    ap.add_argument("--aggregate-only", action="store_true", help="reuse OUT/metrics.csv instead of evaluating again")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    ctrl = torch.jit.script(LOSCaptureController())
-    rows = []
-    for s in tqdm(args.seeds, desc="baseline seeds"):
-        rs = run_ablation({"rate_limited": ctrl, "no_rate_limit": ctrl}, args.conditions, seed=s, progress=False)
-        for r in rs:
-            r["variant"], r["seed"] = VARIANT, s
-        rows += rs
-    write_metrics_csv(rows, out / "metrics.csv", extra=("variant", "seed"))
+    if not args.aggregate_only:
+        ctrl = torch.jit.script(LOSCaptureController())
+        rows = []
+        for s in tqdm(args.seeds, desc="baseline seeds"):
+            rs = run_ablation({"rate_limited": ctrl, "no_rate_limit": ctrl}, args.conditions, seed=s, progress=False)
+            for r in rs:
+                r["variant"], r["seed"] = VARIANT, s
+            rows += rs
+        write_metrics_csv(rows, out / "metrics.csv", extra=("variant", "seed"))
     mine = load_metrics(out / "metrics.csv")
     write_summary(aggregate(mine), out / "summary.csv")
     if args.sweep:

@@ -47,7 +47,7 @@ def parse() -> argparse.Namespace:
     ap.add_argument("--directions", type=float, nargs="+", default=list(range(0, 360, 45)))
     ap.add_argument("--stages", type=int, nargs="+", default=[1, 2], choices=(1, 2))
     ap.add_argument("--twins", nargs="+", default=["full"], choices=TWIN_VARIANTS,
-                    help="stage-2 twin variants (no-added-mass: the twin without its added mass)")
+                    help="stage-2 twin variants (otter-added-mass: the twin with Fossen's Otter added mass)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="runs/flow_study")
     ap.add_argument("--no-progress", action="store_true")

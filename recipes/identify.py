@@ -1,14 +1,15 @@
 """Identify a vessel's ``VesselParams`` from manoeuvre logs (CSV, format in ``asvrl.sysid.logs``).
 
-    python recipes/identify.py log1.csv [log2.csv ...] --out vessel.yaml [--slew-rate 1.0]
+    python recipes/identify.py log1.csv [log2.csv ...] --out vessel.yaml [--slew-rate 1.0 --tick-hz 20]
         [--fit d_lin_u d_quad_u ...] [--prior prior.yaml] [--window 30] [--stride 10]
 
 Writes ``vessel.yaml`` (load it with ``VesselParams.from_yaml``) and, beside it,
 ``vessel.identification.yaml``: the fitted values with their Gauss-Newton standard deviations,
 the prior, the per-channel RMS prediction error before and after, and the settings used.
 
-``--demo DIR`` first writes three 120 s logs of the stage-2 twin (random manoeuvres, sensor
-errors on) into DIR and identifies from them, so the command runs with nothing to bring.
+``--demo DIR`` first writes ``--demo-logs`` logs of ``--demo-seconds`` each (3 x 120 s) of the
+stage-2 twin (random manoeuvres, sensor errors on) into DIR and identifies from them, so the
+command runs with nothing to bring.
 """
 
 from __future__ import annotations
@@ -32,26 +33,29 @@ def main(argv=None) -> Path:
     ap.add_argument("--prior", help="starting VesselParams YAML (default: the nominal Kingfisher)")
     ap.add_argument("--slew-rate", type=float, default=None,
                     help="the MCU's slew [1/s] between logged commands and thrusters (Kingfisher: 1.0)")  # fmt: skip
+    ap.add_argument("--tick-hz", type=float, default=None, help="the MCU's tick rate [Hz] (Kingfisher: 20)")
     ap.add_argument("--window", type=int, default=30, help="window length [rows]")
     ap.add_argument("--stride", type=int, default=10, help="rows between window starts")
-    ap.add_argument("--demo", metavar="DIR", help="write three twin logs into DIR and identify from them")
+    ap.add_argument("--demo", metavar="DIR", help="write twin logs into DIR and identify from them")
+    ap.add_argument("--demo-logs", type=int, default=3)
+    ap.add_argument("--demo-seconds", type=float, default=120.0)
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     paths = [Path(p) for p in args.logs]
     if args.demo:
         d = Path(args.demo)
         d.mkdir(parents=True, exist_ok=True)
-        for s in range(3):
-            write_log_csv(simulate_twin_log(duration_s=120.0, seed=s), d / f"twin_log_{s}.csv")
+        for s in range(args.demo_logs):
+            write_log_csv(simulate_twin_log(duration_s=args.demo_seconds, seed=s), d / f"twin_log_{s}.csv")
             paths.append(d / f"twin_log_{s}.csv")
         if args.slew_rate is None:
-            args.slew_rate = 1.0  # the twin's MCU
+            args.slew_rate, args.tick_hz = 1.0, 20.0  # the twin's MCU
     if not paths:
         ap.error("give at least one log (or --demo DIR)")
     logs = [read_log_csv(p) for p in paths]
     prior = VesselParams.from_yaml(args.prior) if args.prior else VesselParams()
     res = identify(logs, prior=prior, fit=args.fit, window_steps=args.window, stride=args.stride,
-                   slew_rate=args.slew_rate)  # fmt: skip
+                   slew_rate=args.slew_rate, tick_hz=args.tick_hz)  # fmt: skip
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     res.vessel.to_yaml(out)

@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from asvrl.envs import ASVEnv
-from asvrl.envs.twin import KingfisherTwin, MCUConfig, SensorConfig, TwinConfig, WeatherConfig
+from asvrl.envs.twin import KingfisherTwin, MCUConfig, TwinConfig, WeatherConfig
 
 
 def variants() -> dict[str, TwinConfig]:
@@ -34,7 +34,6 @@ def variants() -> dict[str, TwinConfig]:
         "+ heave, roll, pitch only": replace(ref, heave_roll_pitch=True),
         "+ MCU at 20 Hz only": replace(ref, mcu=MCUConfig()),
         "+ current and wind only": replace(ref, weather=WeatherConfig()),
-        "+ sensor errors only (Gauss-Markov)": replace(ref, sensors=SensorConfig()),
         "full twin (default: no added mass; MCU, 6-DOF, weather, sensors on)": TwinConfig(),
         "full twin with the Otter added mass": TwinConfig(added_mass=True),
     }

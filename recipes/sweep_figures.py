@@ -1,11 +1,15 @@
 """Figures of a finished sweep: learning curves over seeds and per-condition metrics with spread.
 
-    python recipes/sweep_figures.py runs/sweep_results --out docs/figures
+    python recipes/sweep_figures.py runs/sweep_results --out docs/figures [--summary docs/sweep_summary.csv]
+        [--gap-table docs/gap_table.md]
 
 Writes ``sweep_learning_curves.png`` (mean episode return and success per training variant, mean ±
 std over seeds) and ``sweep_metrics.png`` (NE₂₀, ER and SR per condition and stage, mean ± std over
 seeds, beside the paper's simulation and field values), and prints the 15-goal check of every
-rate-limited seed (stage 1, 01-Ideal, final distance ≤ 0.15 m).
+rate-limited seed (stage 1, 01-Ideal, final distance ≤ 0.15 m). ``--summary`` takes another
+summary (e.g. the sweep's with the classical baseline's rows, ``recipes/baseline_ablation.py``);
+``--gap-table`` writes per condition and metric our gap G (mean ± std over seeds) beside the
+paper's |sim − field|, with PD against the excess path length the paper's PD values match.
 """
 
 from __future__ import annotations
@@ -51,8 +55,31 @@ def learning_curves(sweep: Path, out: Path) -> None:
     plt.close(fig)
 
 
-def metric_bars(sweep: Path, out: Path) -> None:
-    cells = {(r["variant"], r["condition"], r["stage"], r["metric"]): r for r in csv.DictReader((sweep / "summary.csv").open())}
+def _cells(summary: Path) -> dict:
+    return {(r["variant"], r["condition"], r["stage"], r["metric"]): r for r in csv.DictReader(summary.open())}
+
+
+def gap_table(summary: Path, path: Path) -> None:
+    """Markdown: per (policy, condition) our G per metric (mean ± std over seeds) and the paper's gap."""
+    cells, paper = _cells(summary), load_paper_table(PAPER_TABLE_PATH)
+    ms = (("NT", "NT"), ("NE_20Hz", "NE"), ("ER", "ER"), ("FD", "FD"), ("PD_path", "PD"), ("SR", "SR"))
+    lines = ["| condition | policy | " + " | ".join(f"G {p} (paper)" for _, p in ms) + " |", "|---|---|" + "---|" * len(ms)]
+    for v, c in dict.fromkeys((v, c) for v, c, _, _ in cells):
+        vals = []
+        for m, pm in ms:
+            cell = cells.get((v, c, "gap", m))
+            ours = f"{float(cell['mean']):.2f} ± {float(cell['std']):.2f}" if cell else "–"
+            ref = paper.get(c, {}).get(f"gap_{pm}")
+            vals.append(f"{ours} ({ref:.2f})" if ref is not None else ours)
+        lines.append(f"| {c} | {v} | " + " | ".join(vals) + " |")
+    lines += ["", "G: per seed the mean over the 15 matched goals of |stage 1 − stage 2|, then mean ± std over seeds;",
+              "the paper's gap (in brackets) is |sim − field| of its condition means. PD: ours is the excess path",
+              "length (`PD_path`), the variant the paper's PD values match."]  # fmt: skip
+    path.write_text("\n".join(lines) + "\n")
+
+
+def metric_bars(sweep: Path, out: Path, summary: Path | None = None) -> None:
+    cells = _cells(summary or sweep / "summary.csv")
     keys = list(dict.fromkeys((v, c) for v, c, _, _ in cells))
     paper = load_paper_table(PAPER_TABLE_PATH)
     fig, axes = plt.subplots(3, 1, figsize=(13, 9), sharex=True)
@@ -87,10 +114,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("sweep", type=Path)
     ap.add_argument("--out", type=Path, default=Path("docs/figures"))
+    ap.add_argument("--summary", type=Path, help="summary CSV to plot (default SWEEP/summary.csv)")
+    ap.add_argument("--gap-table", type=Path, help="write the gap table (Markdown) here")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     learning_curves(args.sweep, args.out)
-    metric_bars(args.sweep, args.out)
+    metric_bars(args.sweep, args.out, args.summary)
+    if args.gap_table:
+        gap_table(args.summary or args.sweep / "summary.csv", args.gap_table)
     goal_check(args.sweep)
 
 

@@ -85,3 +85,53 @@ def test_flow_study_recipe_runs_both_stages_and_writes_the_polar_plot(tmp_path):
     assert all(float(r["SR_std"]) == 0.0 and r["FD_min"] == r["FD_max"] for r in summary)
     assert (tmp_path / "fs" / "flow_polar.png").stat().st_size > 20_000
     assert "| 01-Ideal | 2 | hand |" in (tmp_path / "fs" / "report.md").read_text()
+
+
+def test_identify_recipe_writes_a_loadable_vessel_and_its_report(tmp_path):
+    import yaml
+
+    from asvrl.envs import VesselParams
+
+    out = _run("identify.py", "--demo", str(tmp_path / "logs"), "--demo-logs", "1", "--demo-seconds", "30",
+               "--out", str(tmp_path / "vessel.yaml"), "--fit", "d_quad_u", "d_quad_r", "gain_left", "gain_right",
+               cwd=tmp_path)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    v = VesselParams.from_yaml(tmp_path / "vessel.yaml")
+    report = yaml.safe_load((tmp_path / "vessel.identification.yaml").read_text())
+    assert report["parameters"]["gain_left"]["fit"] == v.thrust_gain[0]
+    assert report["settings"]["slew_rate"] == 1.0 and report["settings"]["tick_hz"] == 20.0
+    # the demo twin is the nominal boat: the fitted gains are near 1
+    assert abs(v.thrust_gain[0] - 1.0) < 0.1 and abs(v.thrust_gain[1] - 1.0) < 0.1
+    with open(tmp_path / "logs" / "twin_log_0.csv") as f:
+        assert next(csv.reader(f)) == ["t", "cmd_left", "cmd_right", "x", "y", "psi", "u", "v", "r"]
+    bad = _run("identify.py", "--out", str(tmp_path / "x.yaml"), cwd=tmp_path)
+    assert bad.returncode == 2 and "give at least one log" in bad.stderr
+
+
+def test_baseline_ablation_recipe_rows_and_summary(tmp_path):
+    out = _run("baseline_ablation.py", "--out", str(tmp_path / "bl"), "--seeds", "0", "--conditions", "01-Ideal",
+               cwd=tmp_path)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    rows = list(csv.DictReader(open(tmp_path / "bl" / "metrics.csv")))
+    assert len(rows) == 30 and {r["variant"] for r in rows} == {"los_baseline"}  # 15 goals x 2 stages
+    assert all(float(r["SR"]) == 1.0 for r in rows if r["stage"] == "1")  # it captures every paper goal
+    summary = {(r["stage"], r["metric"]): r for r in csv.DictReader(open(tmp_path / "bl" / "summary.csv"))}
+    assert float(summary[("1", "SR")]["mean"]) == 1.0
+
+
+def test_twin_study_recipe_tables_per_group_and_variant(tmp_path):
+    import torch
+
+    from asvrl.baselines import LOSCaptureController
+
+    p = tmp_path / "los.pt"
+    torch.jit.save(torch.jit.script(LOSCaptureController()), str(p))
+    out = _run("twin_study.py", "--group", "los", str(p), str(p), "--conditions", "01-Ideal", "--variants",
+               "stage 1, rate limit ramped per 0.02 s substep (authors' code)", "stage 2, no sensor errors",
+               "--workers", "1", "--out", str(tmp_path / "study"), cwd=tmp_path)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    rows = list(csv.DictReader(open(tmp_path / "study" / "rows.csv")))
+    assert len(rows) == 4 and {r["variant"] for r in rows} == {
+        "stage 1, rate limit ramped per 0.02 s substep (authors' code)", "stage 2, no sensor errors"}
+    table = (tmp_path / "study" / "table.md").read_text()
+    assert "| los (2) | stage 2, no sensor errors | 01-Ideal |" in table and "± 0.00" in table  # same policy twice

@@ -42,9 +42,9 @@ def flow_grid(speeds: Sequence[float] = (0.1, 0.2, 0.3), directions_deg: Sequenc
     return out
 
 
-#: the stage-2 twin variants a study can run: the default twin, and the twin without added mass
-#: (whose hydrodynamic derivatives the identified damping already holds; see RESULTS.md)
-TWIN_VARIANTS = ("full", "no-added-mass")
+#: the stage-2 twin variants a study can run: the default twin (no added mass: the identified
+#: damping already holds the boat's hydrodynamics), and the twin with Fossen's Otter added mass
+TWIN_VARIANTS = ("full", "otter-added-mass")
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,7 @@ class FlowJob:
 
     @property
     def stage_label(self) -> str:
-        """``"1"``, ``"2"`` or ``"2, no-added-mass"``."""
+        """``"1"``, ``"2"`` or ``"2, otter-added-mass"``."""
         return str(self.stage) if self.stage == 1 or self.twin == "full" else f"2, {self.twin}"
 
 
@@ -80,7 +80,7 @@ def _run(job: FlowJob) -> dict:
     else:
         from asvrl.envs.twin import TwinConfig
 
-        base = TwinConfig(added_mass=False) if job.twin == "no-added-mass" else None
+        base = TwinConfig(added_mass=True) if job.twin == "otter-added-mass" else None
         m = run_stage2(_load(job.policy), job.condition, base_config=base).metrics
     c = job.condition
     f = c.flow or FlowSpec()

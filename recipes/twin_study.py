@@ -1,5 +1,7 @@
-"""The 03/04 study: what makes a policy trained without the rate limiter weave on the rate-limited boat?
+"""Policies under variants of the evaluation: the 03/04 study, and the twin's sensitivity to its models.
 
+The 03/04 study asks what makes a policy trained without the rate limiter weave on the
+rate-limited boat.
 The paper's strongest result: the no-rate-limit policy on the rate-limited boat reaches ER 2.2
 (simulation) / 2.15 (field) and SR 0.93 / 0.73 in 03-NoRateLim. This recipe evaluates groups of
 such policies (one per training seed; e.g. the sweep's ``no_rate_limit`` and
@@ -42,6 +44,7 @@ def variants() -> dict[str, TwinConfig | None]:
         "stage 2, no sensor errors": replace(t, sensors=SensorConfig(enabled=False)),
         "stage 2, MCU ticks 25 ms after each command": replace(t, mcu=MCUConfig(phase_s=0.025)),
         "stage 2, Otter added mass": replace(t, added_mass=True),
+        "stage 2, position error at 1.5 rad/s (velocity error 0.03 m/s)": replace(t, sensors=SensorConfig(position_omega=1.5)),
     }
 
 
@@ -74,7 +77,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     jobs = [(g[0], p, v, c) for g in args.group for p in g[1:] for v in args.variants for c in args.conditions]
     with ProcessPoolExecutor(args.workers) as pool:
-        rows = list(tqdm(pool.map(_job, jobs), total=len(jobs), desc="03/04 study"))
+        rows = list(tqdm(pool.map(_job, jobs), total=len(jobs), desc="twin study"))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "rows.csv", "w", newline="") as f:
@@ -83,7 +86,8 @@ def main(argv=None) -> None:
         w.writerows(rows)
     lines = ["| training group (seeds) | evaluation | condition | ER | SR | NE₂₀ | paper (sim / field) ER, SR |",
              "|---|---|---|---|---|---|---|"]  # fmt: skip
-    paper = {"03-NoRateLim": "2.22 / 2.15, 0.93 / 0.73", "04-LDandNRL": "2.31 / 2.06, 0.67 / 0.60"}
+    paper = {"01-Ideal": "0.21 / 0.18, 1.00 / 1.00", "03-NoRateLim": "2.22 / 2.15, 0.93 / 0.73",
+             "04-LDandNRL": "2.31 / 2.06, 0.67 / 0.60"}  # fmt: skip
     for g in dict.fromkeys(r["group"] for r in rows):
         for v in args.variants:
             for c in args.conditions:
