@@ -166,6 +166,7 @@ class GaussMarkov2:
         self.phi = np.zeros((n, 2, 2))
         self.chol = np.zeros((n, 2, 2))
         self.state = np.zeros((n, 2))
+        self._coef = None
         for i in range(n):
             sx, sv = float(self.std.flat[i]), float(self.rate_std.flat[i])
             if sx == 0.0 or sv == 0.0:
@@ -181,8 +182,15 @@ class GaussMarkov2:
 
     def step(self) -> tuple[np.ndarray, np.ndarray]:
         """Advances one ``dt``; returns the errors and their rates, ``[n]`` each."""
-        n = self.rng.normal(size=self.state.shape)
-        self.state = np.einsum("nij,nj->ni", self.phi, self.state) + np.einsum("nij,nj->ni", self.chol, n)
+        # x <- Phi x + L n per channel in plain floats: for 2-3 channels of 2x2 blocks NumPy's
+        # per-call overhead would cost more than the arithmetic (this runs at the sensor rates)
+        if self._coef is None:
+            self._coef = [(*p.ravel().tolist(), c[0, 0], c[1, 0], c[1, 1]) for p, c in zip(self.phi, self.chol)]
+        n = self.rng.normal(size=2 * len(self._coef)).tolist()
+        x = self.state.tolist()
+        out = [(p00 * e + p01 * r + l00 * n[2 * i], p10 * e + p11 * r + (l10 * n[2 * i] + l11 * n[2 * i + 1]))
+               for i, ((p00, p01, p10, p11, l00, l10, l11), (e, r)) in enumerate(zip(self._coef, x))]
+        self.state = np.array(out)
         return self.state[:, 0].copy(), self.state[:, 1].copy()
 
 
