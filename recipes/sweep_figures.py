@@ -1,7 +1,7 @@
 """Figures of a finished sweep: learning curves over seeds and per-condition metrics with spread.
 
     python recipes/sweep_figures.py runs/sweep_results --out docs/figures [--summary docs/sweep_summary.csv]
-        [--gap-table docs/gap_table.md]
+        [--gap-table docs/gap_table.md] [--trials docs/sweep_trials.csv]
 
 Writes ``sweep_learning_curves.png`` (mean episode return and success per training variant, mean ±
 std over seeds) and ``sweep_metrics.png`` (NE₂₀, ER and SR per condition and stage, mean ± std over
@@ -101,6 +101,18 @@ def metric_bars(sweep: Path, out: Path, summary: Path | None = None) -> None:
     plt.close(fig)
 
 
+def trials_table(sweep: Path, path: Path) -> None:
+    """One row per complete trial (``trial.json``): id, variant, seed, wall times, final return."""
+    import json
+
+    cols = ["id", "variant", "seed", "train_s", "eval_s", "reevaluated_s", "final_return", "pid"]
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
+        w.writeheader()
+        for p in sorted(sweep.glob("trials/*/trial.json")):
+            w.writerow(json.loads(p.read_text()))
+
+
 def goal_check(sweep: Path) -> None:
     for path in sorted(sweep.glob("trials/rate_limited-seed*/metrics.csv")):
         if not (path.parent / "trial.json").exists():
@@ -116,10 +128,13 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("docs/figures"))
     ap.add_argument("--summary", type=Path, help="summary CSV to plot (default SWEEP/summary.csv)")
     ap.add_argument("--gap-table", type=Path, help="write the gap table (Markdown) here")
+    ap.add_argument("--trials", type=Path, help="write one row per trial (CSV) here")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     learning_curves(args.sweep, args.out)
     metric_bars(args.sweep, args.out, args.summary)
+    if args.trials:
+        trials_table(args.sweep, args.trials)
     if args.gap_table:
         gap_table(args.summary or args.sweep / "summary.csv", args.gap_table)
     goal_check(args.sweep)
