@@ -41,7 +41,9 @@ def variants() -> dict[str, TwinConfig | None]:
         **{k: None for k in STAGE1},
         "stage 2 (default twin)": t,
         "stage 2, white sensor noise (pre-issue-11 model)": replace(t, sensors=SensorConfig(error_model="white")),
-        "stage 2, no sensor errors": replace(t, sensors=SensorConfig(enabled=False)),
+        # zero errors, same sensor rates and (in 04) the same localization delay
+        "stage 2, no sensor errors": replace(t, sensors=SensorConfig(position_std=0.0, velocity_std=0.0,
+                                                                    attitude_std_deg=0.0, roll_pitch_std_deg=0.0)),
         "stage 2, MCU ticks 25 ms after each command": replace(t, mcu=MCUConfig(phase_s=0.025)),
         "stage 2, Otter added mass": replace(t, added_mass=True),
         "stage 2, position error at 1.5 rad/s (velocity error 0.03 m/s)": replace(t, sensors=SensorConfig(position_omega=1.5)),
@@ -68,17 +70,29 @@ def _job(args) -> dict:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--group", nargs="+", action="append", required=True, metavar=("NAME", "POLICY"),
+    ap.add_argument("--group", nargs="+", action="append", metavar=("NAME", "POLICY"),
                     help="a group name and its policies (one per training seed)")  # fmt: skip
+    ap.add_argument("--merge", nargs="+", type=Path, metavar="ROWS_CSV",
+                    help="instead of evaluating, tabulate the rows.csv of earlier runs together")  # fmt: skip
     ap.add_argument("--conditions", nargs="+", default=["03-NoRateLim", "04-LDandNRL"])
     ap.add_argument("--variants", nargs="+", default=list(variants()), choices=list(variants()), metavar="VARIANT")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="docs/norate_study")
     args = ap.parse_args(argv)
+    if args.merge:
+        rows = [r for p in args.merge for r in csv.DictReader(p.open())]
+        write_outputs(rows, args.variants, args.conditions, Path(args.out))
+        return
+    if not args.group:
+        ap.error("give --group NAME POLICY... (or --merge)")
     jobs = [(g[0], p, v, c) for g in args.group for p in g[1:] for v in args.variants for c in args.conditions]
     with ProcessPoolExecutor(args.workers) as pool:
         rows = list(tqdm(pool.map(_job, jobs), total=len(jobs), desc="twin study"))
-    out = Path(args.out)
+    write_outputs(rows, args.variants, args.conditions, Path(args.out))
+
+
+def write_outputs(rows: list[dict], variants_: list[str], conditions: list[str], out: Path) -> None:
+    """``rows.csv`` and ``table.md`` (per group, variant and condition: mean ± std over policies)."""
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "rows.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -89,10 +103,12 @@ def main(argv=None) -> None:
     paper = {"01-Ideal": "0.21 / 0.18, 1.00 / 1.00", "03-NoRateLim": "2.22 / 2.15, 0.93 / 0.73",
              "04-LDandNRL": "2.31 / 2.06, 0.67 / 0.60"}  # fmt: skip
     for g in dict.fromkeys(r["group"] for r in rows):
-        for v in args.variants:
-            for c in args.conditions:
+        for v in variants_:
+            for c in conditions:
                 sel = [r for r in rows if r["group"] == g and r["variant"] == v and r["condition"] == c]
-                pm = {m: (np.mean([r[m] for r in sel]), np.std([r[m] for r in sel], ddof=1) if len(sel) > 1 else 0.0)
+                if not sel:
+                    continue
+                pm = {m: (np.mean([float(r[m]) for r in sel]), np.std([float(r[m]) for r in sel], ddof=1) if len(sel) > 1 else 0.0)
                       for m in ("ER", "SR", "NE_20Hz")}  # fmt: skip
                 lines.append(f"| {g} ({len(sel)}) | {v} | {c} | " + " | ".join(f"{a:.2f} ± {b:.2f}" for a, b in pm.values())
                              + f" | {paper.get(c, '')} |")  # fmt: skip
