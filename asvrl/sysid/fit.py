@@ -141,6 +141,21 @@ def _residuals(pred: torch.Tensor, target: torch.Tensor, scales: torch.Tensor) -
     return (e / scales).reshape(-1)
 
 
+def _gauss_newton_std(residual, th: torch.Tensor, r1: torch.Tensor, fit: Sequence[str]):
+    """Standard deviations of the scaled parameters, s^2 (J^T J)^-1 at the optimum, and which
+    parameters sit at a bound (a damping at 0: no gradient, no std; the rest computed without them)."""
+    jac = torch.autograd.functional.jacobian(residual, th, vectorize=True, strategy="forward-mode")
+    s2 = float(r1.pow(2).sum()) / max(r1.numel() - len(fit), 1)
+    at_bound = [n in _NONNEG and float(th[i]) <= 0.0 for i, n in enumerate(fit)]
+    free = [i for i, b in enumerate(at_bound) if not b]
+    std_t = torch.full((len(fit),), float("nan"), dtype=torch.float64)
+    if free:
+        j = jac[:, free]
+        cov = s2 * torch.linalg.pinv(j.T @ j, hermitian=True)
+        std_t[free] = cov.diagonal().clamp_min(0).sqrt()
+    return std_t, at_bound
+
+
 @dataclass
 class IdentificationResult:
     """What :func:`identify` found.
@@ -263,17 +278,7 @@ def identify(
     th = theta.detach()
     with torch.no_grad():
         r1 = residual(th)
-    jac = torch.autograd.functional.jacobian(residual, th, vectorize=True, strategy="forward-mode")
-    dof = max(r1.numel() - len(fit), 1)
-    s2 = float(r1.pow(2).sum()) / dof
-    # parameters held at a bound (a damping at 0) have no gradient: no std, the rest without them
-    at_bound = [n in _NONNEG and float(th[i]) <= 0.0 for i, n in enumerate(fit)]
-    free = [i for i, b in enumerate(at_bound) if not b]
-    std_t = torch.full((len(fit),), float("nan"), dtype=torch.float64)
-    if free:
-        j = jac[:, free]
-        cov = s2 * torch.linalg.pinv(j.T @ j, hermitian=True)
-        std_t[free] = cov.diagonal().clamp_min(0).sqrt()
+    std_t, at_bound = _gauss_newton_std(residual, th, r1, fit)
     fitted = {n: float(v) for n, v in values_of(th).items() if n in fit}
     std = {n: float(std_t[i]) * scale[n] for i, n in enumerate(fit)}
 

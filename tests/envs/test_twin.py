@@ -298,3 +298,8 @@ def test_mcu_tick_phase_delays_the_slew_within_the_period():
     assert speeds[1] < speeds[0]
     with pytest.raises(ValueError, match="phase_s"):
         MCUConfig(phase_s=0.05)
+
+
+def test_mcu_faster_than_the_physics_is_refused():
+    with pytest.raises(ValueError, match="faster than the physics"):
+        TwinConfig(mcu=MCUConfig(tick_hz=200.0))

@@ -249,6 +249,9 @@ class TwinConfig:
             raise ValueError(f"thrust_gain entries must be finite and >= 0, got {self.thrust_gain}")
         if not all(math.isfinite(w) for w in self.external_wrench):
             raise ValueError(f"external_wrench must be finite, got {self.external_wrench}")
+        if self.mcu.enabled and self.mcu.tick_hz * self.physics_dt > 1.0 + 1e-9:
+            raise ValueError(f"MCUConfig.tick_hz {self.mcu.tick_hz} is faster than the physics "
+                             f"({1 / self.physics_dt:g} Hz): the MCU can only tick at physics steps")
 
     @classmethod
     def planar_reference(cls, **kw) -> TwinConfig:
