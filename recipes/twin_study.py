@@ -86,8 +86,13 @@ def main(argv=None) -> None:
     if not args.group:
         ap.error("give --group NAME POLICY... (or --merge)")
     jobs = [(g[0], p, v, c) for g in args.group for p in g[1:] for v in args.variants for c in args.conditions]
-    with ProcessPoolExecutor(args.workers) as pool:
-        rows = list(tqdm(pool.map(_job, jobs), total=len(jobs), desc="twin study"))
+    if args.workers < 1:
+        ap.error(f"--workers must be >= 1, got {args.workers}")
+    if args.workers == 1:  # in this process: no pool to start
+        rows = [_job(j) for j in tqdm(jobs, desc="twin study")]
+    else:
+        with ProcessPoolExecutor(args.workers) as pool:
+            rows = list(tqdm(pool.map(_job, jobs), total=len(jobs), desc="twin study"))
     write_outputs(rows, args.variants, args.conditions, Path(args.out))
 
 

@@ -2,15 +2,13 @@
 
 import csv
 import json
-import subprocess
-import sys
-from pathlib import Path
 
-RECIPES = Path(__file__).resolve().parents[1] / "recipes"
+from tests.conftest import run_recipe
 
 
 def _run(*args, cwd):
-    return subprocess.run([sys.executable, str(RECIPES / args[0]), *args[1:]], capture_output=True, text=True, cwd=cwd)
+    """The recipe in this process (argparse, exit status and output as from a subprocess)."""
+    return run_recipe(*args, cwd=cwd)
 
 
 def test_bad_flags_are_named(tmp_path):
