@@ -16,7 +16,7 @@ demo: $(STAMP)
 	$(VENV)/bin/python recipes/main.py
 
 test: $(STAMP)
-	$(VENV)/bin/python -m pytest
+	$(VENV)/bin/python -m pytest -n 2
 
 bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/env_throughput.py
