@@ -283,30 +283,48 @@ class Heartbeat:
     """Sends the latest command every ``period`` seconds on a thread (proof of life).
 
     ``send(command, seq)`` is the transport. :meth:`set` updates the command; if it has not been
-    updated for ``stale_s`` (the control loop stalled), zero is sent instead.
+    updated for ``stale_s`` on ``clock`` (the control loop stalled), zero is sent instead. A
+    non-finite command is replaced by zero (logged); a failing ``send`` is logged and counted in
+    ``send_errors``, and the next beat tries again.
     """
 
     def __init__(self, send: Callable[[np.ndarray, int], None], period: float = 0.025, stale_s: float = 0.25,
                  clock: Callable[[], float] = time.monotonic):  # fmt: skip
+        for key, val in (("period", period), ("stale_s", stale_s)):
+            if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
+                raise ValueError(f"Heartbeat: {key} must be positive and finite, got {val!r}")
         self.send, self.period, self.stale_s, self.clock = send, float(period), float(stale_s), clock
         self._cmd, self._t = np.zeros(2), -math.inf
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self.seq = 0
+        self.send_errors = 0
         self._thread = threading.Thread(target=self._run, daemon=True)
 
     def set(self, command) -> None:
+        cmd = np.asarray(command, float).reshape(2)
+        if not np.all(np.isfinite(cmd)):
+            LOG.warning("heartbeat: non-finite command %s replaced by zero", cmd)
+            cmd = np.zeros(2)
         with self._lock:
-            self._cmd = np.clip(np.asarray(command, float).reshape(2), -1.0, 1.0)
-            self._t = time.monotonic()
+            self._cmd = np.clip(cmd, -1.0, 1.0)
+            self._t = self.clock()
+
+    def current(self) -> np.ndarray:
+        """What the next beat sends: the latest command, or zero once it is older than ``stale_s``."""
+        with self._lock:
+            return self._cmd.copy() if self.clock() - self._t <= self.stale_s else np.zeros(2)
 
     def _run(self) -> None:
         nxt = time.monotonic()
         while not self._stop.is_set():
-            with self._lock:
-                cmd = self._cmd if time.monotonic() - self._t <= self.stale_s else np.zeros(2)
+            cmd = self.current()
             self.seq += 1
-            self.send(cmd, self.seq)
+            try:
+                self.send(cmd, self.seq)
+            except Exception as e:  # a transport error must not end the proof of life
+                self.send_errors += 1
+                LOG.warning("heartbeat: send failed (%s: %s)", type(e).__name__, e)
             nxt += self.period
             self._stop.wait(max(0.0, nxt - time.monotonic()))
 

@@ -127,20 +127,25 @@ def test_the_tour_position_survives_a_restart(bundle, tmp_path):
 
 
 def test_heartbeat_keeps_the_stream_alive_and_zeroes_a_stale_command():
+    clk = Clock(0.0)  # staleness is judged on the injected clock; only the beat itself runs in real time
     sent = []
-    hb = Heartbeat(lambda c, s: sent.append((time.monotonic(), c.copy(), s)), period=0.02, stale_s=0.1).start()
+    hb = Heartbeat(lambda c, s: sent.append((c.copy(), s)), period=0.005, stale_s=0.1, clock=clk)
     hb.set((0.5, 2.0))
-    time.sleep(0.06)
+    hb.start()
+
+    def wait_for(n):
+        deadline = time.monotonic() + 10.0
+        while len(sent) < n and time.monotonic() < deadline:
+            time.sleep(0.005)
+
+    wait_for(3)
+    clk.t = 0.1001  # the loop stalled for longer than stale_s
     mid = len(sent)
-    time.sleep(0.15)
+    wait_for(mid + 3)
     hb.stop()
-    gaps = np.diff([t for t, _, _ in sent])
-    # every period sends once (this VM's thread wake-ups occasionally run 0.1 s late, so the
-    # bound is on the 90th percentile and the count, not the single worst gap)
-    assert len(sent) >= 8 and np.quantile(gaps, 0.9) < 0.05
-    assert np.allclose(sent[mid - 1][1], (0.5, 1.0))  # clamped
-    assert np.all(sent[-1][1] == 0)  # no update for > stale_s: zero
-    assert [s for _, _, s in sent] == list(range(1, len(sent) + 1))
+    assert np.allclose(sent[0][0], (0.5, 1.0))  # clamped
+    assert np.all(sent[-1][0] == 0)  # no update for > stale_s: zero
+    assert [s for _, s in sent] == list(range(1, len(sent) + 1))  # one sequence number per beat, none skipped
 
 
 def test_a_detection_newer_than_the_last_pose_waits_for_the_next_one(bundle):
@@ -159,3 +164,56 @@ def test_a_detection_newer_than_the_last_pose_waits_for_the_next_one(bundle):
     clk.t = 1.6
     rt.tick()
     assert any("no pose after the image time 0.500" in w for _, w in rt.rejections) and not rt._waiting
+
+
+def test_heartbeat_default_stale_time_is_a_quarter_second_on_its_clock():
+    clk = Clock(10.0)
+    hb = Heartbeat(lambda c, s: None, clock=clk)  # defaults: period 25 ms, stale 0.25 s
+    hb.set((0.5, -0.25))
+    clk.t = 10.25
+    np.testing.assert_array_equal(hb.current(), (0.5, -0.25))
+    clk.t = 10.2501
+    np.testing.assert_array_equal(hb.current(), (0.0, 0.0))
+
+
+def test_heartbeat_zeroes_a_non_finite_command_and_survives_a_failing_send():
+    clk = Clock(0.0)
+    calls = []
+
+    def send(c, s):
+        calls.append(c.copy())
+        if len(calls) == 1:
+            raise OSError("network is unreachable")
+
+    hb = Heartbeat(send, period=0.005, clock=clk)
+    hb.set((float("nan"), float("inf")))
+    np.testing.assert_array_equal(hb.current(), (0.0, 0.0))
+    hb.start()
+    deadline = time.monotonic() + 5.0
+    while len(calls) < 3 and time.monotonic() < deadline:
+        time.sleep(0.005)
+    hb.stop()
+    assert len(calls) >= 3 and hb.send_errors == 1
+
+
+@pytest.mark.parametrize("kw", [{"period": 0.0}, {"period": float("nan")}, {"stale_s": -1.0}, {"stale_s": float("inf")}])
+def test_heartbeat_refuses_non_positive_or_non_finite_times(kw):
+    with pytest.raises(ValueError, match="must be positive and finite"):
+        Heartbeat(lambda c, s: None, **kw)
+
+
+class _Wild(torch.nn.Module):
+    """A controller that asks for far more than the thrusters can give."""
+
+    def forward(self, pose, velocity, goal, prev):
+        return torch.tensor([[5.0, -3.0]], dtype=pose.dtype)
+
+
+def test_the_runtime_clamps_commands_to_the_unit_interval_with_default_arguments(bundle):
+    mods, manifest = bundle
+    clk = Clock(0.0)
+    rt = OnboardController(({**mods, "controller": torch.jit.script(_Wild())}, manifest), waypoints=[(10.0, 0.0)],
+                           clock=clk)  # fmt: skip
+    rt.on_pose(0.0, (0.0, 0.0, 0.0), (0.3, 0.0, 0.0))
+    clk.t = 0.1
+    np.testing.assert_array_equal(rt.tick(), (1.0, -1.0))

@@ -110,3 +110,13 @@ def test_bad_inputs_raise():
         a.update(0.0, (0.0, 0.0, 0.0), [det(np.inf, 0.0, 0.0)])
     with pytest.raises(ValueError, match="laps"):
         a.reset(WPS, laps=0)
+
+
+def test_exactly_r_w_from_the_waypoint_advances_the_tour():
+    # the paper's rule: w_k is visited when ||p - w_k|| <= r_w (r_w = 1.5 m, the authors' field code)
+    arb = NearestEligibleArbiter()
+    arb.reset([(1.5, 0.0), (5.0, 0.0)])
+    c = arb.update(0.0, (0.0, 0.0, 0.0))
+    assert c.waypoint_index == 1 and c.source == "waypoint" and np.allclose(c.goal, (5.0, 0.0))
+    arb.reset([(1.5 + 1e-9, 0.0), (5.0, 0.0)])
+    assert arb.update(0.0, (0.0, 0.0, 0.0)).waypoint_index == 0

@@ -106,3 +106,10 @@ def test_targets_drift_with_the_twins_surface_current():
                                atol=1e-12)  # fmt: skip
     with pytest.raises(ValueError, match="windage"):
         Mission("x", area, [(0.0, 0.0)], [(1.0, 1.0)], windage=-1.0)
+
+
+def test_a_bottle_half_a_metre_ahead_is_inside_the_net_and_captured_in_a_mission():
+    # body (0.5, 0): between the hulls, behind the bows at +0.65 m; outside a 0.30 m disc at the centre
+    m = Mission("net", (-5.0, -5.0, 5.0, 5.0), [(4.0, 4.0)], [(0.5, 0.0), (0.0, 0.5)], time_limit_s=1.0)
+    r = run_mission(Still(), m, NearestEligibleArbiter())
+    assert r.capture_times[0] == 0.0 and np.isnan(r.capture_times[1]) and r.captured == 1

@@ -145,3 +145,45 @@ def test_bad_tracker_parameters_raise():
         TargetTracker().update([Detection(pixel=(1.0, 1.0), stamp=0.0, world=(np.nan, 0.0))], (0, 0, 0))
     with pytest.raises(ValueError, match="hysteresis"):
         TrackingArbiter(hysteresis=0.0)
+
+
+def _second_detection_at(d2: float):
+    """A track from one detection at t = 0, and a second detection (same pixel, so the same R)
+    at t = 0.5 s placed at squared Mahalanobis distance ``d2`` from the track's prediction.
+
+    By hand: the new track's position covariance is R and its velocity variance sigma_v^2 (no
+    cross terms); over dt the constant-velocity prediction adds dt^2 sigma_v^2 and the discrete
+    white-noise acceleration sigma_a^2 dt^4 / 4 to each position variance, so the innovation
+    covariance is S = 2 R + (dt^2 sigma_v^2 + sigma_a^2 dt^4 / 4) I."""
+    trk = TargetTracker()
+    pose = (0.0, 0.0, 0.0)
+    first = seen((3.0, 0.5), pose, 0.0)
+    trk.update([first], pose)
+    r = trk.measurement_covariance([first], pose)[0][0]
+    dt = 0.5
+    s = 2 * r + (dt**2 * 0.1**2 + 0.01**2 * dt**4 / 4) * np.eye(2)  # sigma_v = 0.1, sigma_a = 0.01 (defaults)
+    offset = np.linalg.cholesky(s) @ np.array([math.sqrt(d2), 0.0])
+    world = tuple(np.asarray(first.world) + offset)
+    trk.update([Detection(pixel=first.pixel, stamp=dt, world=world)], pose)
+    return trk
+
+
+def test_association_gate_is_the_2_dof_99_percent_quantile():
+    # chi-square with 2 dof: 99 % at 9.21; a 1-dof gate (6.63) would refuse d^2 = 8
+    assert len(_second_detection_at(8.0).tracks) == 1
+    assert len(_second_detection_at(9.0).tracks) == 1
+    assert len(_second_detection_at(9.5).tracks) == 2
+
+
+def test_a_tentative_track_at_3_m_is_deleted_at_its_second_expected_miss():
+    trk = TargetTracker()
+    pose = (0.0, 0.0, 0.0)
+    trk.update([seen((3.0, 0.0), pose, 0.0)], pose)
+    trk.age(0.0, pose)
+    p = 1 - (1 / (1 + math.exp(-(0.4 * 3.0 - 3)))) ** 0.99  # p_D(3 m) = 0.856, the authors' miss model
+    trk.age(0.5, pose)  # the next image: a detection could still be in the pipeline, no miss yet
+    assert trk.tracks[0].misses == 0.0
+    trk.age(1.0, pose)  # first expected miss
+    assert len(trk.tracks) == 1 and trk.tracks[0].misses == pytest.approx(p)
+    trk.age(1.5, pose)  # second: 2 p = 1.71 >= 1.5 (a tentative track's limit)
+    assert not trk.tracks and trk.deleted[-1][2] == "unseen in view"

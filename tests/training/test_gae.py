@@ -43,3 +43,44 @@ def test_gae_bootstraps_truncation_not_termination():
     assert expected[2] == pytest.approx(-0.2 + gamma * 0.7 - 0.1)
     assert expected[4] == pytest.approx(0.3 - 0.2)
     torch.testing.assert_close(td["value_target"], td["advantage"] + td["state_value"])
+
+
+def _paper_ppo(**kw):
+    from asvrl.training import PPO, PPOConfig
+
+    return PPO.from_config(PPOConfig(num_envs=1, steps_per_env=2, minibatches=1, compile=False, **kw))
+
+
+def test_the_configured_gae_matches_the_paper_constants_by_hand():
+    # two non-terminal steps, rewards 1, values 0: A_1 = 1, A_0 = 1 + gamma lambda = 1 + 0.99 * 0.95
+    td = TensorDict(
+        {"state_value": torch.zeros(1, 2, 1),
+         "next": {"state_value": torch.zeros(1, 2, 1), "reward": torch.ones(1, 2, 1),
+                  "done": torch.zeros(1, 2, 1, dtype=torch.bool), "terminated": torch.zeros(1, 2, 1, dtype=torch.bool)}},
+        batch_size=[1, 2],
+    )  # fmt: skip
+    _paper_ppo().gae(td)
+    assert td["advantage"].view(-1).tolist() == pytest.approx([1.9405, 1.0], abs=1e-6)
+
+
+class _Obs2Value(torch.nn.Module):
+    """A critic whose value is the observation's first entry: values known by construction."""
+
+    def forward(self, obs):
+        return obs[..., :1]
+
+
+@pytest.mark.parametrize("terminated", [False, True])
+def test_the_batch_ppo_builds_bootstraps_a_time_out_from_the_pre_reset_observation(terminated):
+    algo = _paper_ppo()
+    algo._critic_run = _Obs2Value()
+    obs0, obs1, obs_reset = torch.full((1, 8), 0.5), torch.full((1, 8), 2.0), torch.full((1, 8), -7.0)
+    algo.act(obs0)
+    nxt = TensorDict({"observation": obs1, "reward": torch.ones(1, 1), "done": torch.ones(1, 1, dtype=torch.bool),
+                      "terminated": torch.full((1, 1), terminated)}, batch_size=[1])  # fmt: skip
+    algo.process_env_step(nxt, obs_reset)
+    batch = algo.compute_returns()
+    assert batch["state_value"].item() == 0.5
+    assert batch["next", "state_value"].item() == 2.0  # the final observation's value, not the reset one's
+    # truncated: r + gamma V(final obs) = 1 + 0.99 * 2; terminated: r alone
+    assert batch["value_target"].item() == pytest.approx(1.0 if terminated else 1.0 + 0.99 * 2.0, abs=1e-6)
