@@ -180,101 +180,128 @@ class _TwinLink:
                 "gaps_over_mcu_timeout": int(np.sum(g > 0.1))}  # fmt: skip
 
 
+class _GoalTrials:
+    """The 15 paper goals one after the other from a standing start at 0.5 m/s, each a bottle to
+    pass over: success when the first crossing of the line through the goal orthogonal to the
+    approach lies within 0.15 m of it; 6 s held at the start between trials."""
+
+    START_POSE, START_VELOCITY, HOLD_S, LIMIT_S = (0.0, 0.0, 0.0), (0.5, 0.0, 0.0), 6.0, 60.0
+
+    def __init__(self, twin, seed: int):
+        from asvrl.evaluation import paper_goals
+
+        g = paper_goals()
+        self.targets = np.array([[r * math.cos(math.radians(b)), r * math.sin(math.radians(b))]
+                                 for r, b in zip(g.ranges.tolist(), g.bearings_deg.tolist())])  # fmt: skip
+        self.fd = np.full(len(self.targets), np.nan)
+        self.twin, self.seed = twin, seed
+        self.trial, self.trial_t, self.hold, self.prev_xy = 0, 0.0, 0.0, None
+        twin.reset(pose=self.START_POSE, velocity=self.START_VELOCITY, seed=seed)
+
+    def step(self, dt: float) -> str | None:
+        """Before this period's measurement: the between-trials hold, or the crossing test."""
+        tw, ts, n = self.twin, self.twin.state.t, len(self.targets)
+        if self.hold > 0:  # held at the start, nothing in view (the runtime's memory expires)
+            self.hold -= dt
+            moving = self.hold <= 1e-9  # the trial starts at 0.5 m/s
+            tw.reset(pose=self.START_POSE, velocity=self.START_VELOCITY if moving else (0.0, 0.0, 0.0),
+                     seed=self.seed + self.trial, t=ts)  # fmt: skip
+            self.prev_xy, self.trial_t = None, 0.0
+            self.floating = np.full((n, 2), np.nan)
+            return None
+        self.floating = np.full((n, 2), np.nan)
+        goal = self.targets[self.trial]
+        self.floating[self.trial] = goal
+        gvec = goal - np.asarray(self.START_POSE[:2])
+        xy = tw.state.eta[:2].copy()
+        s_now = float(np.dot(xy - goal, gvec))
+        if self.prev_xy is not None and s_now >= 0 > float(np.dot(self.prev_xy - goal, gvec)) or self.trial_t > self.LIMIT_S:
+            if self.trial_t <= self.LIMIT_S:  # interpolate the crossing point
+                s_prev = float(np.dot(self.prev_xy - goal, gvec))
+                w = -s_prev / (s_now - s_prev)
+                self.fd[self.trial] = float(np.hypot(*(self.prev_xy + w * (xy - self.prev_xy) - goal)))
+            self.trial += 1
+            self.hold = self.HOLD_S
+            if self.trial == n:
+                return "all_goals"
+        self.prev_xy = xy
+        self.trial_t += dt
+        return None
+
+    def result(self) -> dict:
+        return {"final_distance": self.fd.tolist(), "captured": int(np.sum(self.fd <= 0.15)), "targets": len(self.targets)}
+
+
 def twin_server(ready_q, start_q, speedup: float, faults: dict, seed: int, result_path: str, mission: str = "E2-small",
                 laps: int = 2, time_limit_s: float = 400.0) -> None:  # fmt: skip
     """The twin process: physics, MCU, sensors, simulated camera, targets; UDP in and out.
 
-    ``mission``: ``"E2-small"`` / ``"E2-large"`` (the programmed bottles, captured in the net
-    opening), or ``"goals"`` (the 15 paper goals one after the other from a standing start at
-    0.5 m/s, each a bottle to pass over: success when the boat's first crossing of the line through
-    the goal orthogonal to the approach lies within 0.15 m of it). Puts ``("twin", port)`` on
-    ``ready_q`` once bound, then waits for the mission epoch ``t0`` on ``start_q``."""
-    from asvrl.envs.twin import KingfisherTwin, TwinConfig, WeatherConfig
-    from asvrl.evaluation import paper_goals
-    from asvrl.integration.experiments import e2_mission
-    from asvrl.integration.net import in_net
-    from asvrl.perception import SimulatedPerception
+    The mission's twin, perception, net capture and drift are :func:`~asvrl.integration.run_mission`'s
+    own (:func:`~asvrl.integration.mission.mission_twin`, :class:`~asvrl.integration.mission.Targets`),
+    on the one stage-2 loop :func:`~asvrl.envs.twin.run_episode`, with the UDP link as the controller.
 
-    f = HILFaults(**faults)
-    link = _TwinLink(f, seed, speedup)
-    twin = KingfisherTwin(TwinConfig(weather=WeatherConfig(enabled=False), seed=seed))
-    perc = SimulatedPerception(seed=seed)
+    ``mission``: ``"E2-small"`` / ``"E2-large"`` (the programmed bottles, captured in the net
+    opening), or ``"goals"`` (:class:`_GoalTrials`). Puts ``("twin", port)`` on ``ready_q`` once
+    bound, then waits for the mission epoch ``t0`` on ``start_q``."""
+    from asvrl.envs.twin import KingfisherTwin, TwinConfig, WeatherConfig, run_episode
+    from asvrl.integration.experiments import e2_mission
+    from asvrl.integration.mission import Targets, mission_twin
+    from asvrl.perception.simulated import SimulatedPerception, make_perception
+
+    link = _TwinLink(HILFaults(**faults), seed, speedup)
     goals = mission == "goals"
     if goals:
-        g = paper_goals()
-        trials = [(float(r), math.radians(float(b))) for r, b in zip(g.ranges, g.bearings_deg)]
-        targets = np.array([[r * math.cos(b), r * math.sin(b)] for r, b in trials])
-        start_pose, start_vel = (0.0, 0.0, 0.0), (0.5, 0.0, 0.0)
+        twin = KingfisherTwin(TwinConfig(weather=WeatherConfig(enabled=False), seed=seed))
+        trials, perc = _GoalTrials(twin, seed), SimulatedPerception(seed=seed)
     else:
         m = e2_mission(mission.split("-")[1], laps=laps)
-        targets, start_pose, start_vel = m.targets.copy(), m.start_pose, (0.0, 0.0, 0.0)
-    twin.reset(pose=start_pose, velocity=start_vel, seed=seed)
+        twin, spec = mission_twin(m, seed)
+        tg, perc, events = Targets(m), make_perception(spec, seed), []
+        tg.deploy(0.0, events)
     perc.reset(0.0)
-    captured = np.full(len(targets), np.nan)
-    fd = np.full(len(targets), np.nan)
     ready_q.put(("twin", link.port))
     t0 = start_q.get()
     dt = twin.cfg.control_dt
     log = {"t": [], "x": [], "y": [], "speed": [], "thrust": [], "cmd": []}
-    dist, last_xy = 0.0, twin.state.eta[:2].copy()
-    trial, trial_t, hold = 0, 0.0, 0.0
-    prev_xy = None
-    for k in range(int(round(time_limit_s / dt))):
+    dist, last_xy = [0.0], twin.state.eta[:2].copy()
+
+    def before(k: int, t: float) -> str | None:  # in step with the mission clock; datagrams in; captures
         _sleep_until(t0, speedup, k * dt)
         link.receive()
         e = twin.state.eta
-        ts = twin.state.t
-        pose = np.array([e[0], e[1], e[5]])
-        dist += float(np.hypot(*(e[:2] - last_xy)))
-        last_xy = e[:2].copy()
+        dist[0] += float(np.hypot(*(e[:2] - last_xy)))
+        last_xy[:] = e[:2]
         if goals:
-            if hold > 0:  # between trials: held at the start, nothing in view (the runtime's memory expires)
-                hold -= dt
-                moving = hold <= 1e-9  # the trial starts at 0.5 m/s
-                twin.reset(pose=start_pose, velocity=start_vel if moving else (0.0, 0.0, 0.0), seed=seed + trial, t=ts)
-                floating = np.full((len(targets), 2), np.nan)
-                prev_xy, trial_t = None, 0.0
-            else:
-                floating = np.full((len(targets), 2), np.nan)
-                floating[trial] = targets[trial]
-                gvec = targets[trial] - np.asarray(start_pose[:2])
-                xy = e[:2].copy()
-                s_now = float(np.dot(xy - targets[trial], gvec))
-                if prev_xy is not None and s_now >= 0 > float(np.dot(prev_xy - targets[trial], gvec)) or trial_t > 60.0:
-                    if trial_t <= 60.0:  # interpolate the crossing point
-                        s_prev = float(np.dot(prev_xy - targets[trial], gvec))
-                        w = -s_prev / (s_now - s_prev)
-                        fd[trial] = float(np.hypot(*(prev_xy + w * (xy - prev_xy) - targets[trial])))
-                    trial += 1
-                    hold = 6.0
-                    if trial == len(targets):
-                        break
-                prev_xy = xy
-                trial_t += dt
-        else:
-            for i in np.flatnonzero(np.isnan(captured)):
-                if in_net(pose, targets[i : i + 1])[0]:
-                    captured[i] = ts
-            floating = np.where(np.isnan(captured)[:, None], targets, np.nan)
-            if not np.isnan(captured).any():
-                break
-        mm = twin.measured()
-        for key, val in (("t", ts), ("x", e[0]), ("y", e[1]), ("speed", float(np.hypot(*twin.state.nu[:2]))),
+            return trials.step(dt)
+        tg.capture_and_recover(t, np.array([e[0], e[1], e[5]]), m, events)
+        return "all_captured" if tg.done else None
+
+    def send(k: int, rec) -> str | None:  # the log; poses and detections out; the runtime's STOP
+        s, e = rec.samples, twin.state.eta
+        for key, val in (("t", s["t"][-1]), ("x", e[0]), ("y", e[1]), ("speed", float(np.hypot(*twin.state.nu[:2]))),
                          ("thrust", float(np.abs(twin.mcu_output).max())), ("cmd", link.latest.tolist())):  # fmt: skip
             log[key].append(val)
-        link.send_pose(ts, mm, dt)
+        mm = {"t": s["measured_t"][-1], "pose": s["measured_pose"][-1], "velocity": s["measured_velocity"][-1],
+              "attitude": s["attitude"][-1]}  # fmt: skip
+        link.send_pose(s["t"][-1], mm, dt)
         if link.peer is not None:
-            link.queue_detections(perc.update(ts, e, floating, mm["pose"]))
-        link.flush_detections(ts)
-        if link.done and not goals:  # (the goal protocol's tour is one waypoint: its end means nothing)
-            break
-        twin.step(link.command())  # None: no command this period, the MCU's timeout runs
-    res = {"mission": mission, "time_s": float(twin.state.t), "distance_m": dist, "log": log, **link.close()}
+            link.queue_detections(perc.update(s["t"][-1], e, trials.floating if goals else tg.visible(), mm["pose"]))
+        link.flush_detections(s["t"][-1])
+        # the goal protocol's tour is one waypoint: the runtime's end of it means nothing there
+        return "runtime_done" if link.done and not goals else None
+
+    def drift(k: int, cmd) -> None:
+        if not goals:
+            tg.drift_with(twin, m, dt)
+
+    # the link is the controller: the latest command of this period, None (the MCU's timeout runs)
+    run_episode(twin, lambda obs: link.command(), None, int(round(time_limit_s / dt)), before=before, stop=send,
+                after=drift, record_final=False)  # fmt: skip
+    res = {"mission": mission, "time_s": float(twin.state.t), "distance_m": dist[0], "log": log, **link.close()}
     if goals:
-        res.update({"final_distance": fd.tolist(), "captured": int(np.sum(fd <= 0.15)), "targets": len(targets)})
+        res.update(trials.result())
     else:
-        res.update({"captured": int((~np.isnan(captured)).sum()), "targets": len(targets),
-                    "capture_times": captured.tolist()})  # fmt: skip
+        res.update({"captured": int(tg.captured.sum()), "targets": len(tg.pos), "capture_times": tg.capture_t.tolist()})
     Path(result_path).write_text(json.dumps(res))
 
 

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from asvrl.envs.twin.episode import as_controller
 from asvrl.evaluation.goals import GoalSet
 
 __all__ = ["StageResult", "as_batch_controller", "as_single_controller"]
@@ -58,13 +59,5 @@ def as_batch_controller(controller: Callable) -> Callable[[torch.Tensor], torch.
     return batched
 
 
-def as_single_controller(controller: Callable) -> Callable[[np.ndarray], np.ndarray]:
-    """``obs [8] -> command [2]`` (NumPy) from a torch module or a NumPy callable (as is)."""
-    if not _is_torch(controller):
-        return controller
-
-    def single(obs: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            return controller(torch.from_numpy(np.asarray(obs, dtype=np.float32)).view(1, 8)).view(2).numpy()
-
-    return single
+#: ``obs [8] -> command [2]`` (NumPy) from a torch module or a NumPy callable: the twin's one adapter
+as_single_controller = as_controller

@@ -17,11 +17,12 @@ import torch
 
 from asvrl.conditions import Condition, get_condition
 from asvrl.envs.dynamics import steady_command
-from asvrl.envs.twin import KingfisherTwin, TwinConfig, observation_from, twin_setup
+from asvrl.envs.twin import KingfisherTwin, TwinConfig, run_episode, twin_setup
 from asvrl.evaluation.goals import GoalSet, paper_goals
 from asvrl.evaluation.metrics import episode_metrics
 from asvrl.evaluation.result import StageResult, as_single_controller
-from asvrl.perception import SimulatedPerception
+from asvrl.geometry import wrap_angle
+from asvrl.perception.simulated import make_perception
 
 __all__ = ["run_stage2_trial", "run_stage2"]
 
@@ -36,7 +37,7 @@ def _speed_up(twin: KingfisherTwin, speed: float, hold_s: float, tol: float, max
         m = twin.measured()
         err = speed - m["velocity"][0]
         integ += err * dt
-        dpsi = math.atan2(math.sin(psi_ref - m["pose"][2]), math.cos(psi_ref - m["pose"][2]))
+        dpsi = wrap_angle(float(psi_ref - m["pose"][2]))
         base = c0 + 0.8 * err + 0.2 * integ
         turn = 1.5 * dpsi - 0.5 * m["velocity"][2]
         twin.step((base - turn, base + turn))
@@ -70,48 +71,37 @@ def run_stage2_trial(
     b = psi0 + math.radians(goal_bearing_deg)
     goal = np.array([x0 + goal_range * math.cos(b), y0 + goal_range * math.sin(b)])
     start = twin.state.eta[:2].copy()
-    sp = SimulatedPerception(radius_px=p.radius_px, noise=p.noise, frame_rate=p.frame_rate, miss_model=p.miss_model,
-                             pitch_bias_deg=p.pitch_bias_deg, seed=seed)  # fmt: skip
+    sp = make_perception(p, seed)
     t0 = twin.state.t
     # the goal is issued with the image taken now; the next images follow at the frame rate
     first = sp.capture(t0, twin.state.eta, goal, m0["pose"])
-    held = np.array(first[0].world) if first else goal.copy()
+    held = [np.array(first[0].world) if first else goal.copy()]
     sp.reset(t0, first_frame=t0 + sp.frame_period)
-    prev = twin.mcu_output.copy()
     axis = goal - start
-    rec = {k: [] for k in ("pose", "perceived_goal", "command", "applied_command", "measured_distance", "attitude")}
-    for _ in range(int(round(time_limit_s / cfg.control_dt)) + 1):
-        m = twin.measured()
-        for det in sp.update(twin.state.t, twin.state.eta, goal, m["pose"]):
-            held = np.array(det.world)
-        obs = observation_from(m["pose"], m["velocity"], held, prev)
-        e = twin.state.eta
-        rec["pose"].append((e[0], e[1], e[5]))
-        rec["attitude"].append((e[3], e[4]))
-        rec["perceived_goal"].append(held.copy())
-        rec["measured_distance"].append(obs[7])
-        if np.dot(e[:2] - goal, axis) >= 0:  # first crossing: stop (metrics truncate here too)
-            rec["command"].append((0.0, 0.0))
-            rec["applied_command"].append(tuple(twin.mcu_output))
-            break
-        cmd = np.clip(np.asarray(policy(obs), dtype=float).reshape(2), -1.0, 1.0)
-        rec["command"].append(tuple(cmd))
-        twin.step(cmd)
-        # what the thrusters ran on: the MCU output (loss of effectiveness and slew applied)
-        rec["applied_command"].append(tuple(twin.mcu_output))
-        prev = cmd
-    out = {k: torch.tensor(np.asarray(v, dtype=np.float64)).unsqueeze(0) for k, v in rec.items()}
+
+    def perceived(t: float, m: dict) -> np.ndarray:
+        for det in sp.update(t, twin.state.eta, goal, m["pose"]):
+            held[0] = np.array(det.world)
+        return held[0].copy()
+
+    def crossed(k: int, rec) -> str | None:  # the first crossing ends the trial (metrics truncate here too)
+        return "crossed" if np.dot(twin.state.eta[:2] - goal, axis) >= 0 else None
+
+    # the trial's record ends at its last command: steps + 1 commands, the state after the last unrecorded
+    rec = run_episode(twin, policy, perceived, int(round(time_limit_s / cfg.control_dt)) + 1, stop=crossed,
+                      prev_command=twin.mcu_output, record_final=False)  # fmt: skip
+    eta = rec.array("eta")
+    pose = np.ascontiguousarray(eta[:, [0, 1, 5]])  # row-major, as the metrics' reductions expect
+    f64 = lambda a: torch.tensor(np.asarray(a, dtype=np.float64)).unsqueeze(0)  # noqa: E731
     traj = {
-        "pose": out["pose"], "goal": torch.tensor(goal).view(1, 2), "start": torch.tensor(start).view(1, 2),
-        "command": out["command"], "applied_command": out["applied_command"],
-        "perceived_goal": out["perceived_goal"], "measured_distance": out["measured_distance"],
-        "attitude": out["attitude"], "dt": cfg.control_dt,
+        "pose": f64(pose), "goal": torch.tensor(goal).view(1, 2), "start": torch.tensor(start).view(1, 2),
+        "command": f64(rec.array("command")), "applied_command": f64(rec.array("applied")),
+        "perceived_goal": f64(np.stack(rec.samples["goal"])),
+        "measured_distance": f64([o[7] for o in rec.samples["observation"]]),
+        "attitude": f64(np.ascontiguousarray(eta[:, 3:5])), "dt": cfg.control_dt,
     }  # fmt: skip
     # delta_1: bearing of the goal from the true heading when it is issued
-    traj["initial_bearing"] = torch.tensor(
-        [math.atan2(math.sin(math.atan2(goal[1] - start[1], goal[0] - start[0]) - rec["pose"][0][2]),
-                    math.cos(math.atan2(goal[1] - start[1], goal[0] - start[0]) - rec["pose"][0][2]))]
-    )  # fmt: skip
+    traj["initial_bearing"] = torch.tensor([wrap_angle(math.atan2(goal[1] - start[1], goal[0] - start[0]) - float(pose[0, 2]))])
     return traj
 
 

@@ -18,14 +18,15 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from asvrl.conditions import get_condition
-from asvrl.envs.twin import KingfisherTwin, TwinConfig, WeatherConfig, observation_from, twin_setup
+from asvrl.envs.twin import KingfisherTwin, TwinConfig, WeatherConfig, as_controller, run_episode, twin_setup
 from asvrl.geometry import world_to_body
 from asvrl.integration.net import NET_OPENING, in_net
 from asvrl.integration.waypoints import lawnmower
-from asvrl.perception import CameraModel, SimulatedPerception
+from asvrl.perception import CameraModel
+from asvrl.perception.simulated import make_perception
 
 __all__ = ["NET_OPENING", "in_net", "Mission", "MissionResult", "run_mission", "small_area", "large_area",
-           "FAILURE_MODES"]  # fmt: skip
+           "FAILURE_MODES", "Targets", "mission_twin"]  # fmt: skip
 
 #: failure modes counted per mission: a pursuit that ended without a capture while the target was
 #: in view and another target was chosen (goal switch), while it was out of view (lost at the
@@ -174,7 +175,7 @@ class MissionResult:
                 "end": self.end}  # fmt: skip
 
 
-class _Targets:
+class Targets:
     """The floating targets: deployment, drift, capture."""
 
     def __init__(self, mission: Mission):
@@ -201,6 +202,15 @@ class _Targets:
     def drift(self, velocity: np.ndarray, dt: float) -> None:
         a = self.active
         self.pos[a] += velocity * dt
+
+    def drift_with(self, twin: KingfisherTwin, mission: Mission, dt: float) -> None:
+        """One control period of drift: the mission's leeway, plus the twin's surface current and
+        ``windage`` x its wind force (world x, y) when the twin has weather."""
+        leeway = np.asarray(mission.leeway, dtype=float)
+        if twin.cfg.weather.enabled:
+            self.drift(twin.current + leeway + mission.windage * twin.wind[:2], dt)
+        else:
+            self.drift(leeway, dt)
 
     @property
     def done(self) -> bool:
@@ -246,7 +256,7 @@ class _Pursuits:
         self.pursuit, self.k = -1, 0
         self.fails = dict.fromkeys(FAILURE_MODES, 0)
 
-    def update(self, t: float, choice, tg: _Targets, perc, true_pose: np.ndarray, events: list) -> None:
+    def update(self, t: float, choice, tg: Targets, perc, true_pose: np.ndarray, events: list) -> None:
         new = choice.target if choice.source in ("detection", "track") else -1
         if choice.waypoint_index != self.k:
             events.append({"t": t, "kind": "waypoint", "index": int(choice.waypoint_index)})
@@ -267,9 +277,7 @@ class _Pursuits:
 def _make_perception(perception, spec, seed: int):
     """The perception object and its label for :func:`run_mission`'s ``perception`` argument."""
     if perception == "simulated":
-        perc = SimulatedPerception(radius_px=spec.radius_px, noise=spec.noise, frame_rate=spec.frame_rate,
-                                   miss_model=spec.miss_model, pitch_bias_deg=spec.pitch_bias_deg, seed=seed)  # fmt: skip
-        return perc, "SP"
+        return make_perception(spec, seed), "SP"
     if perception == "rendered":
         from asvrl.integration.rendered import RenderedPerception
 
@@ -277,7 +285,7 @@ def _make_perception(perception, spec, seed: int):
     return perception, getattr(perception, "label", type(perception).__name__)
 
 
-def _make_twin(mission: Mission, seed: int, twin_config: TwinConfig | None):
+def mission_twin(mission: Mission, seed: int, twin_config: TwinConfig | None = None):
     """The twin of the mission's condition and weather, at its start pose; and the perception spec."""
     base = twin_config if twin_config is not None else TwinConfig()
     weather = mission.weather if mission.weather is not None else WeatherConfig(enabled=False)
@@ -304,7 +312,8 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
     """Runs ``mission`` on the twin with ``controller`` and ``arbiter``.
 
     Args:
-        controller: observation [8] -> command [2] (NumPy), e.g. ``torchscript_controller(policy)``.
+        controller: observation [8] -> command [2] (NumPy), or a torch / TorchScript policy
+            (adapted by :func:`asvrl.envs.twin.as_controller`).
         mission: the :class:`Mission`.
         arbiter: a :class:`~asvrl.integration.NearestEligibleArbiter` or
             :class:`~asvrl.integration.TrackingArbiter` (anything with ``reset(waypoints)`` and
@@ -322,78 +331,65 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
     from tqdm.auto import tqdm
 
     t_wall = time.perf_counter()
-    twin, spec = _make_twin(mission, seed, twin_config)
+    twin, spec = mission_twin(mission, seed, twin_config)
     perc, label = _make_perception(perception, spec, seed)
     perc.reset(0.0)
     arbiter.reset(mission.waypoints, mission.area, laps=mission.laps)
-    tg = _Targets(mission)
+    tg = Targets(mission)
     events: list[dict] = []
     tg.deploy(0.0, events)
     book = _Pursuits()
     dt = twin.cfg.control_dt
-    steps = int(round(mission.time_limit_s / dt))
-    leeway = np.asarray(mission.leeway, dtype=float)
-    rec_t, rec_pose, rec_goal, rec_src = [], [], [], []
-    det_log, frame_log = [], []
-    prev = np.zeros(2)
-    end = "time_limit"
-    dist, last_xy = 0.0, twin.state.eta[:2].copy()
+    sources, det_log, frame_log = [], [], []
+    dist, last_xy = [0.0], twin.state.eta[:2].copy()
     bar = tqdm(total=round(mission.time_limit_s), unit="s", desc=mission.name, disable=not progress, leave=False)
-    for step in range(steps + 1):
-        t = twin.state.t
+
+    def true_pose() -> np.ndarray:
         e = twin.state.eta
-        true_pose = np.array([e[0], e[1], e[5]])
-        tg.capture_and_recover(t, true_pose, mission, events)
-        if tg.done and mission.stop_when_all_captured:
-            end = "no_targets_left"
-            break
-        m = twin.measured()
+        return np.array([e[0], e[1], e[5]])
+
+    def capture(k: int, t: float) -> str | None:
+        tg.capture_and_recover(t, true_pose(), mission, events)
+        return "no_targets_left" if tg.done and mission.stop_when_all_captured else None
+
+    def arbitrate(t: float, m: dict):
+        pose = true_pose()
         if hasattr(perc, "observe"):
             perc.observe(t, m)
-        dets = perc.update(t, e, tg.visible(), m["pose"])
+        dets = perc.update(t, twin.state.eta, tg.visible(), m["pose"])
         for d in dets:
             j = d.target
-            rng = math.hypot(*(tg.pos[j] - true_pose[:2])) if j >= 0 else math.nan
+            rng = math.hypot(*(tg.pos[j] - pose[:2])) if j >= 0 else math.nan
             err = math.hypot(d.world[0] - tg.pos[j][0], d.world[1] - tg.pos[j][1]) if j >= 0 else math.nan
             det_log.append((d.stamp, j, rng, err))
         frame_log.extend(getattr(perc, "frame_log", lambda: [])())
         choice = arbiter.update(t, m["pose"], dets)
-        book.update(t, choice, tg, perc, true_pose, events)
-        if choice.goal is None:
-            end = "tour_done"
-            break
-        rec_t.append(t)
-        rec_pose.append(true_pose)
-        rec_goal.append(choice.goal)
-        rec_src.append(choice.source)
-        if step == steps:
-            break
-        if twin.failure is not None:
-            end = twin.failure
-            break
-        cmd = np.clip(np.asarray(controller(observation_from(m["pose"], m["velocity"], choice.goal, prev)),
-                              dtype=float).reshape(2), -1.0, 1.0)  # fmt: skip
-        twin.step(cmd)
-        prev = cmd
-        if twin.cfg.weather.enabled:  # the twin's surface current and wind force (world x, y)
-            tg.drift(twin.current + leeway + mission.windage * twin.wind[:2], dt)
-        else:
-            tg.drift(leeway, dt)
+        book.update(t, choice, tg, perc, pose, events)
+        if choice.goal is not None:
+            sources.append(choice.source)
+        return choice.goal
+
+    def drift_and_distance(k: int, cmd) -> None:
+        tg.drift_with(twin, mission, dt)
         xy = twin.state.eta[:2]
-        dist += float(math.hypot(*(xy - last_xy)))
-        last_xy = xy.copy()
-        if step % 10 == 0:
+        dist[0] += float(math.hypot(*(xy - last_xy)))
+        last_xy[:] = xy
+        if k % 10 == 0:
             bar.update(int(twin.state.t) - bar.n)
+
+    rec = run_episode(twin, as_controller(controller), arbitrate, int(round(mission.time_limit_s / dt)),
+                      before=capture, after=drift_and_distance)  # fmt: skip
     bar.close()
+    end = {"no_goal": "tour_done"}.get(rec.end, rec.end)
     captured = int(tg.captured.sum())
     fails = book.fails
     fails["never_captured"] = len(tg.pos) - captured
     fails["left_area"] = int(tg.recovered.sum())
-    t_end = float(twin.state.t)
+    eta = rec.array("eta").reshape(-1, 6)
     return MissionResult(
         mission.name, getattr(arbiter, "name", type(arbiter).__name__), label, len(tg.pos), captured, tg.capture_t,
-        t_end, dist, np.asarray(rec_t), np.asarray(rec_pose).reshape(-1, 3), np.asarray(rec_goal).reshape(-1, 2),
-        np.asarray(rec_src), [np.asarray(p).reshape(-1, 2) for p in tg.paths], events, fails,
+        float(twin.state.t), dist[0], rec.array("t"), np.ascontiguousarray(eta[:, [0, 1, 5]]), np.asarray(rec.samples["goal"]).reshape(-1, 2),
+        np.asarray(sources), [np.asarray(p).reshape(-1, 2) for p in tg.paths], events, fails,
         np.asarray(det_log, dtype=float).reshape(-1, 4), np.asarray(frame_log, dtype=float).reshape(-1, 4), end,
-        time.perf_counter() - t_wall,
+        time.perf_counter() - t_wall, extra={"nonfinite_commands": rec.nonfinite_commands},
     )  # fmt: skip

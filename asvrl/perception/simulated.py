@@ -20,7 +20,7 @@ from asvrl.perception.camera import CameraModel, pitched
 from asvrl.perception.detection import Detection
 from asvrl.perception.projection import NOISE_MODES, perceive_targets
 
-__all__ = ["SimulatedPerception"]
+__all__ = ["SimulatedPerception", "make_perception"]
 
 
 class SimulatedPerception:
@@ -88,3 +88,11 @@ class SimulatedPerception:
         ready = [d for d in self._pending if d.available <= t + 1e-9]
         self._pending = [d for d in self._pending if d.available > t + 1e-9]
         return ready
+
+
+def make_perception(spec, seed: int = 0) -> SimulatedPerception:
+    """The simulated perception of a condition's perception spec (anything with ``radius_px``,
+    ``noise``, ``frame_rate``, ``miss_model`` and ``pitch_bias_deg``: a
+    :class:`~asvrl.conditions.PerceptionSpec`), seeded with ``seed``."""
+    return SimulatedPerception(radius_px=spec.radius_px, noise=spec.noise, frame_rate=spec.frame_rate,
+                               miss_model=spec.miss_model, pitch_bias_deg=spec.pitch_bias_deg, seed=seed)  # fmt: skip

@@ -50,3 +50,29 @@ def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(
     assert max_thrust(r, 36.5, 38.0) == 0.0
     assert max_thrust(r, 40.0, 60.0) > 0.1  # and it went on after the restart
     assert (tmp_path / "run" / "runtime_log_1.json").is_file()
+
+
+def test_the_same_mission_in_process_and_over_hil_agrees_where_the_protocol_allows(tmp_path):
+    import json
+
+    from asvrl.envs.twin import as_controller
+    from asvrl.integration import NearestEligibleArbiter, run_mission
+    from asvrl.integration.experiments import e2_mission
+
+    ctrl = torch.jit.script(HeadingController())
+    inproc = run_mission(as_controller(ctrl), e2_mission("small"), NearestEligibleArbiter())
+    hil = run_hil(export_bundle(ctrl, tmp_path / "bundle"), tmp_path / "run", speedup=5.0, mission="E2-small",
+                  time_limit_s=15.0)  # fmt: skip
+    hil_times = np.asarray(json.loads((tmp_path / "run" / "twin_result.json").read_text())["capture_times"])
+    # the first bottles (in process: two, at 7.5 s and 11.9 s) are caught over the link too, within a
+    # period or two: there the command acts one period later and the detections cross it as pixels.
+    # Later choices may differ (a small timing difference can change which bottle the arbiter picks
+    # next), so the comparison stops at the second capture.
+    first = np.argsort(inproc.capture_times)[:2]
+    assert np.all(inproc.capture_times[first] < 15.0)
+    np.testing.assert_allclose(hil_times[first], inproc.capture_times[first], atol=0.5)
+    # the same path until then: the twin's log against the in-process poses, sample by sample
+    t, x, y = (np.asarray(hil.log[k]) for k in ("t", "x", "y"))
+    n = int(np.sum(t <= inproc.capture_times[first].max()))
+    np.testing.assert_array_equal(t[:n], inproc.t[:n])
+    assert np.hypot(x[:n] - inproc.pose[:n, 0], y[:n] - inproc.pose[:n, 1]).max() < 0.3

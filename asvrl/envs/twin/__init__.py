@@ -2,7 +2,8 @@
 
 from asvrl.envs.twin.conditions import TwinSetup, twin_setup
 from asvrl.envs.twin.gym_env import KingfisherTwinEnv
-from asvrl.envs.twin.scenario import Scenario, observation_from, run_scenario, torchscript_controller
+from asvrl.envs.twin.episode import EpisodeRecord, as_controller, observation_from, run_episode
+from asvrl.envs.twin.scenario import Scenario, run_scenario, torchscript_controller
 from asvrl.envs.twin.sim import (
     OTTER_ADDED_MASS_RATIOS,
     KingfisherTwin,
@@ -18,6 +19,9 @@ __all__ = [
     "twin_setup",
     "KingfisherTwin",
     "KingfisherTwinEnv",
+    "run_episode",
+    "EpisodeRecord",
+    "as_controller",
     "Scenario",
     "run_scenario",
     "observation_from",

@@ -8,7 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from asvrl.envs.twin.scenario import observation_from
+from asvrl.envs.twin.episode import observation_from
 from asvrl.envs.twin.sim import KingfisherTwin, TwinConfig
 
 __all__ = ["KingfisherTwinEnv"]
