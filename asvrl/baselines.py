@@ -29,7 +29,7 @@ import torch
 from torch import nn
 
 from asvrl.envs.dynamics import steady_command
-from asvrl.envs.params import VesselParams
+from asvrl.spec import VesselParams
 
 __all__ = ["LOSCaptureController"]
 

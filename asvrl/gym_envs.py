@@ -31,9 +31,9 @@ import torch
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from asvrl.conditions import Condition, get_condition
 from asvrl.envs.capture import REWARD_TERMS
-from asvrl.envs.params import TaskParams, VesselParams
+from asvrl.spec import TaskParams, VesselParams
+from asvrl.spec.conditions import Condition, get_condition
 
 __all__ = ["CaptureGymEnv", "CaptureVectorEnv", "scalar_supported", "DEFAULT_CONDITION"]
 
@@ -167,7 +167,7 @@ class CaptureGymEnv(gym.Env):
     """One Kingfisher on the stage-1 capture task under a condition (see the module docstring).
 
     Args:
-        condition: a :class:`~asvrl.conditions.Condition` or registered name (default ``"01-Ideal"``).
+        condition: a :class:`~asvrl.spec.conditions.Condition` or registered name (default ``"01-Ideal"``).
         vessel, task: override the vessel and the condition's task.
         scalar: use the plain-Python step (default: wherever :func:`scalar_supported`); ``False``
             forces the torch stack, ``True`` raises where the condition needs it.

@@ -18,7 +18,6 @@ from pathlib import Path
 
 import torch
 
-from asvrl.conditions import CONDITIONS, NO_RATE_LIMIT, PAPER_CONDITIONS, load_conditions
 from asvrl.evaluation import paper_goals
 from asvrl.evaluation.ablation import (
     PAPER_TABLE_PATH,
@@ -30,6 +29,7 @@ from asvrl.evaluation.ablation import (
     write_summary_csv,
 )
 from asvrl.evaluation.plots import plot_metric_bars, plot_trajectories, plot_worst_commands
+from asvrl.spec.conditions import CONDITIONS, NO_RATE_LIMIT, PAPER_CONDITIONS, load_conditions
 
 NOTES = [
     "## How the numbers are made",
@@ -53,7 +53,7 @@ def main() -> None:
     ap.add_argument("--out", default="runs/ablation")
     ap.add_argument("--conditions", nargs="+", default=None,
                     help="condition names (default: the paper's 14); your own from --conditions-file too")  # fmt: skip
-    ap.add_argument("--conditions-file", help="a YAML list of conditions to register first (asvrl.conditions)")
+    ap.add_argument("--conditions-file", help="a YAML list of conditions to register first (asvrl.spec.conditions)")
     ap.add_argument("--stages", nargs="+", type=int, choices=(1, 2), default=[1, 2])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--success-radius", type=float, default=0.15)

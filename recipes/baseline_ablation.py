@@ -23,8 +23,8 @@ import torch
 from tqdm.auto import tqdm
 
 from asvrl.baselines import LOSCaptureController
-from asvrl.conditions import PAPER_CONDITIONS
 from asvrl.evaluation.ablation import PAPER_TABLE_PATH, load_paper_table, run_ablation, write_metrics_csv
+from asvrl.spec.conditions import PAPER_CONDITIONS
 from asvrl.sweep.aggregate import aggregate, load_trial_rows, write_summary, write_sweep_report
 
 VARIANT = "los_baseline"

@@ -22,7 +22,6 @@ from pathlib import Path
 
 import yaml
 
-from asvrl.conditions import CONDITIONS, FLOW_CONDITIONS
 from asvrl.evaluation.flow import (
     FLOW_METRICS,
     TWIN_VARIANTS,
@@ -32,6 +31,7 @@ from asvrl.evaluation.flow import (
     plot_flow_polar,
     run_flow_jobs,
 )
+from asvrl.spec.conditions import CONDITIONS, FLOW_CONDITIONS
 
 TABLE_METRICS = FLOW_METRICS
 

@@ -22,7 +22,7 @@ import torch
 from torch import nn
 
 import asvrl.envs  # noqa: F401  (registers asvrl/KingfisherCapture-v0)
-from asvrl.config import save_yaml
+from asvrl.spec.io import save_yaml
 
 
 def mlp(out: int, hidden: int = 64) -> nn.Sequential:

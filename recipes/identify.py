@@ -19,8 +19,8 @@ from pathlib import Path
 
 import torch
 
-from asvrl.config import save_yaml
 from asvrl.envs import VesselParams
+from asvrl.spec.io import save_yaml
 from asvrl.sysid import DEFAULT_FIT, PARAMETERS, identify, read_log_csv, simulate_twin_log, write_log_csv
 
 

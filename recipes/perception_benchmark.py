@@ -21,8 +21,8 @@ import numpy as np
 import torch
 
 from asvrl.perception import CameraModel, OnnxDetector
+from asvrl.perception.blobnet import export_blob_detector
 from asvrl.perception.pipeline import PerceptionPipeline, PoseHistory
-from asvrl.testing.blobnet import export_blob_detector
 from asvrl.testing.scenes import bottle_scene
 
 PAPER_MS = {"capture": 16.0, "extraction": 180.0, "preprocess": 11.4, "detection": 42.5, "projection": 0.23, "total": 248.0}

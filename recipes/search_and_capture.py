@@ -24,12 +24,12 @@ from pathlib import Path
 import torch
 from tqdm.auto import tqdm
 
-from asvrl.config import save_yaml
 from asvrl.envs.twin import torchscript_controller
 from asvrl.integration import NearestEligibleArbiter, TrackingArbiter, run_mission
 from asvrl.integration.experiments import EXPERIMENTS, experiment_missions
 from asvrl.integration.plots import plot_missions
 from asvrl.integration.report import perception_stats, plot_perception, runs_table, summarize_runs, write_runs_csv
+from asvrl.spec.io import save_yaml
 
 ARBITERS = ("paper", "tracking")
 

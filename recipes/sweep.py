@@ -16,7 +16,7 @@ import argparse
 import dataclasses
 import json
 
-from asvrl.conditions import CONDITIONS
+from asvrl.spec.conditions import CONDITIONS
 from asvrl.sweep import SweepConfig, run_sweep
 
 

@@ -37,10 +37,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import torch  # noqa: E402
 
-from asvrl.conditions import CONDITIONS, Condition  # noqa: E402
-from asvrl.config import atomic_write_text  # noqa: E402
 from asvrl.deploy import export_controller  # noqa: E402
 from asvrl.evaluation import paper_goals, run_stage1  # noqa: E402
+from asvrl.spec.conditions import CONDITIONS, Condition  # noqa: E402
+from asvrl.spec.io import atomic_write_text  # noqa: E402
 from asvrl.training import PPOConfig, load_run_config, train  # noqa: E402
 
 

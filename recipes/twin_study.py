@@ -53,8 +53,8 @@ def variants() -> dict[str, TwinConfig | None]:
 def _job(args) -> dict:
     import torch
 
-    from asvrl.conditions import get_condition
     from asvrl.evaluation import run_stage1, run_stage2
+    from asvrl.spec.conditions import get_condition
 
     torch.set_num_threads(1)
     group, path, variant, condition = args

@@ -57,7 +57,7 @@ def test_scalar_step_matches_the_torch_stack(condition, reference):
 
 
 def test_scalar_supported_matches_the_conditions_without_disturbance():
-    from asvrl.conditions import CONDITIONS
+    from asvrl.spec.conditions import CONDITIONS
 
     assert {n for n, c in CONDITIONS.items() if scalar_supported(c)} == {"01-Ideal", "03-NoRateLim"}
 

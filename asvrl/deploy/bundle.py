@@ -29,8 +29,8 @@ import torch.nn.functional as F
 import yaml
 from torch import Tensor, nn
 
-from asvrl.config import atomic_write_text
 from asvrl.perception.camera import CameraModel
+from asvrl.spec.io import atomic_write_text
 
 __all__ = ["ControllerModule", "PerceptionModule", "ArbiterModule", "export_bundle", "load_bundle", "BundleError",
            "SOURCE_WAYPOINT", "SOURCE_DETECTION", "SOURCE_DONE", "BUNDLE_FILES"]  # fmt: skip

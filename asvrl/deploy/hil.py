@@ -188,11 +188,10 @@ class _GoalTrials:
     START_POSE, START_VELOCITY, HOLD_S, LIMIT_S = (0.0, 0.0, 0.0), (0.5, 0.0, 0.0), 6.0, 60.0
 
     def __init__(self, twin, seed: int):
-        from asvrl.evaluation import paper_goals
+        from asvrl.spec.task import PAPER_GOAL_BEARINGS_DEG, PAPER_GOAL_RANGES
 
-        g = paper_goals()
         self.targets = np.array([[r * math.cos(math.radians(b)), r * math.sin(math.radians(b))]
-                                 for r, b in zip(g.ranges.tolist(), g.bearings_deg.tolist())])  # fmt: skip
+                                 for r in PAPER_GOAL_RANGES for b in PAPER_GOAL_BEARINGS_DEG])  # fmt: skip
         self.fd = np.full(len(self.targets), np.nan)
         self.twin, self.seed = twin, seed
         self.trial, self.trial_t, self.hold, self.prev_xy = 0, 0.0, 0.0, None

@@ -1,15 +1,16 @@
-"""Simulation stages: ``ASVEnv`` (stage 1, batched torch), ``KingfisherTwin`` (stage 2, NumPy) and
-their parameter dataclasses.
+"""Simulation stages: ``ASVEnv`` (stage 1, batched torch), ``KingfisherTwin`` (stage 2, NumPy), and
+the parameter dataclasses of :mod:`asvrl.spec` they read (re-exported here).
 
-The env classes load on first use (PEP 562), so importing the plain parameter dataclasses (as
-:mod:`asvrl.conditions` does) pulls in neither torchrl nor the twin.
+The env classes load on first use (PEP 562): a process that needs only the twin (the HIL twin
+side, a scenario script) does not pay for torch and torchrl, and one that needs only stage 1
+does not load the twin.
 """
 
 from __future__ import annotations
 
 import importlib
 
-from asvrl.envs.params import (
+from asvrl.spec import (
     BOLLARD_PULL_TABLE,
     PARAM_KEYS,
     HydrostaticParams,

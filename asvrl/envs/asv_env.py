@@ -18,7 +18,7 @@ from asvrl.envs.capture import (
     reward_bearing,
     reward_terms,
 )
-from asvrl.envs.params import PARAM_KEYS, RewardWeights, TaskParams, VesselParams
+from asvrl.spec import PARAM_KEYS, RewardWeights, TaskParams, VesselParams
 
 __all__ = ["ASVEnv", "PARAM_KEYS", "capture_step"]
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import torch
 
 from asvrl import geometry
-from asvrl.envs.params import RewardWeights
+from asvrl.spec import RewardWeights
 
 __all__ = [
     "goal_in_body",

@@ -19,7 +19,7 @@ the velocity relative to the water, nu_r = nu - (R(psi)^T v_c, 0), in the dampin
 
 (with no added mass the rigid-body terms keep nu, the velocity over ground; eta_dot = R(psi) nu), so
 with the thrusters off the boat ends up drifting at exactly the current. The wind loads are those
-of :class:`~asvrl.envs.params.WindageParams` on the relative wind (u, v) - R(psi)^T v_wind.
+of :class:`~asvrl.spec.WindageParams` on the relative wind (u, v) - R(psi)^T v_wind.
 
 Every function takes tensors with any leading batch shape ``[...]`` and is free of host syncs.
 """
@@ -31,8 +31,8 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-from asvrl.envs.params import VesselParams, WindageParams
 from asvrl.geometry import body_to_world
+from asvrl.spec import VesselParams, WindageParams
 
 __all__ = [
     "thrust_from_command",
@@ -194,7 +194,7 @@ def relative_velocity(nu: torch.Tensor, psi: torch.Tensor, current: torch.Tensor
 
 
 class WindageCoefficients(NamedTuple):
-    """k_x, k_y, k_n and x_cp of :class:`~asvrl.envs.params.WindageParams` (floats)."""
+    """k_x, k_y, k_n and x_cp of :class:`~asvrl.spec.WindageParams` (floats)."""
 
     kx: float
     ky: float

@@ -15,7 +15,7 @@ import torch
 from tensordict import TensorDict
 
 from asvrl.envs.asv_env import ASVEnv
-from asvrl.envs.params import TaskParams, VesselParams
+from asvrl.spec import TaskParams, VesselParams
 
 __all__ = ["KingfisherCaptureGym"]
 

@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from asvrl.conditions import get_condition
 from asvrl.evaluation.goals import GoalSet, paper_goals
 from asvrl.evaluation.metrics import METRICS, episode_metrics
 from asvrl.evaluation.stage1 import run_stage1
 from asvrl.evaluation.stage2 import run_stage2
+from asvrl.spec.conditions import get_condition
 
 __all__ = ["METRIC_COLUMNS", "PAPER_TABLE_PATH", "run_ablation", "summarize", "write_metrics_csv", "write_summary_csv",
            "load_paper_table", "write_report"]  # fmt: skip

@@ -1,8 +1,8 @@
 """Capture in water current and wind: a speed x direction grid of steady currents in both stages,
 the per-seed aggregation, and the polar plot of success and final distance.
 
-A grid cell is an unregistered :class:`~asvrl.conditions.Condition` with a steady
-:class:`~asvrl.conditions.FlowSpec` (the rate-limited boat otherwise ideal), so both stage runners
+A grid cell is an unregistered :class:`~asvrl.spec.conditions.Condition` with a steady
+:class:`~asvrl.spec.conditions.FlowSpec` (the rate-limited boat otherwise ideal), so both stage runners
 read the same data. Directions are where the water flows toward, relative to the trials' start
 heading (0: with the boat, 90: to its port side, 180: against it).
 """
@@ -21,7 +21,7 @@ from pathlib import Path
 
 from tqdm.auto import tqdm
 
-from asvrl.conditions import Condition, FlowSpec, get_condition
+from asvrl.spec.conditions import Condition, FlowSpec, get_condition
 
 __all__ = ["FLOW_METRICS", "TWIN_VARIANTS", "FlowJob", "flow_grid", "jobs_for", "run_flow_jobs", "aggregate", "plot_flow_polar"]
 

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import torch
 
+from asvrl.spec.task import PAPER_GOAL_BEARINGS_DEG, PAPER_GOAL_RANGES
+
 __all__ = ["GoalSet", "paper_goals", "goal_set"]
 
 
@@ -48,4 +50,4 @@ def goal_set(ranges, bearings_deg) -> GoalSet:
 
 def paper_goals() -> GoalSet:
     """The paper's 15 goals: {3, 6, 9} m x {-30, -15, 0, 15, 30} deg."""
-    return goal_set((3.0, 6.0, 9.0), (-30.0, -15.0, 0.0, 15.0, 30.0))
+    return goal_set(PAPER_GOAL_RANGES, PAPER_GOAL_BEARINGS_DEG)

@@ -6,11 +6,11 @@ from collections.abc import Callable
 
 import torch
 
-from asvrl.conditions import Condition, get_condition
 from asvrl.envs.dynamics import steady_command
 from asvrl.evaluation.goals import GoalSet, paper_goals
 from asvrl.evaluation.metrics import episode_metrics, first_crossing
 from asvrl.evaluation.result import StageResult, as_batch_controller
+from asvrl.spec.conditions import Condition, get_condition
 
 __all__ = ["run_stage1"]
 

@@ -15,7 +15,6 @@ from dataclasses import replace
 import numpy as np
 import torch
 
-from asvrl.conditions import Condition, get_condition
 from asvrl.envs.dynamics import steady_command
 from asvrl.envs.twin import KingfisherTwin, TwinConfig, run_episode, twin_setup
 from asvrl.evaluation.goals import GoalSet, paper_goals
@@ -23,6 +22,7 @@ from asvrl.evaluation.metrics import episode_metrics
 from asvrl.evaluation.result import StageResult, as_single_controller
 from asvrl.geometry import wrap_angle
 from asvrl.perception.simulated import make_perception
+from asvrl.spec.conditions import Condition, get_condition
 
 __all__ = ["run_stage2_trial", "run_stage2"]
 

@@ -17,13 +17,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from asvrl.conditions import get_condition
 from asvrl.envs.twin import KingfisherTwin, TwinConfig, WeatherConfig, as_controller, run_episode, twin_setup
 from asvrl.geometry import world_to_body
 from asvrl.integration.net import NET_OPENING, in_net
 from asvrl.integration.waypoints import lawnmower
 from asvrl.perception import CameraModel
 from asvrl.perception.simulated import make_perception
+from asvrl.spec.conditions import get_condition
 
 __all__ = ["NET_OPENING", "in_net", "Mission", "MissionResult", "run_mission", "small_area", "large_area",
            "FAILURE_MODES", "Targets", "mission_twin"]  # fmt: skip

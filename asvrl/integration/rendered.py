@@ -7,7 +7,7 @@ the ONNX detector, back-projects the detections with the calibration and places 
 with the *measured* pose at the image time (latency compensation through a pose history). Each
 frame's detections become available ``latency`` seconds after the image (the paper's measured
 248 ms on the Jetson). With no ``detector`` given, the fixed-weight bright-blob network of
-:mod:`asvrl.testing.blobnet` is exported to a temporary ONNX file and stands in for the user's
+:mod:`asvrl.perception.blobnet` is exported to a temporary ONNX file and stands in for the user's
 YOLO weights.
 """
 
@@ -33,7 +33,7 @@ PAPER_LATENCY_S = 0.248
 
 def default_detector(directory: str | Path | None = None) -> OnnxDetector:
     """The bright-blob stand-in detector, exported to ONNX (in a temporary folder by default)."""
-    from asvrl.testing.blobnet import export_blob_detector
+    from asvrl.perception.blobnet import export_blob_detector
 
     d = Path(directory) if directory is not None else Path(tempfile.mkdtemp(prefix="asvrl-blobnet-"))
     return OnnxDetector(export_blob_detector(d / "blobnet.onnx"))

@@ -93,6 +93,6 @@ class SimulatedPerception:
 def make_perception(spec, seed: int = 0) -> SimulatedPerception:
     """The simulated perception of a condition's perception spec (anything with ``radius_px``,
     ``noise``, ``frame_rate``, ``miss_model`` and ``pitch_bias_deg``: a
-    :class:`~asvrl.conditions.PerceptionSpec`), seeded with ``seed``."""
+    :class:`~asvrl.spec.conditions.PerceptionSpec`), seeded with ``seed``."""
     return SimulatedPerception(radius_px=spec.radius_px, noise=spec.noise, frame_rate=spec.frame_rate,
                                miss_model=spec.miss_model, pitch_bias_deg=spec.pitch_bias_deg, seed=seed)  # fmt: skip

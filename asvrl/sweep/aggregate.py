@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from asvrl.conditions import CONDITIONS
+from asvrl.spec.conditions import CONDITIONS
 
 __all__ = ["SUMMARY_METRICS", "load_trial_rows", "aggregate", "write_summary", "write_sweep_report"]
 

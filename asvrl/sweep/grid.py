@@ -9,8 +9,8 @@ from typing import Any
 
 import yaml
 
-from asvrl.conditions import NO_RATE_LIMIT, PAPER_CONDITIONS, RATE_LIMITED, get_condition
-from asvrl.config import from_dict, to_dict
+from asvrl.spec.conditions import NO_RATE_LIMIT, PAPER_CONDITIONS, RATE_LIMITED, get_condition
+from asvrl.spec.io import from_dict, to_dict
 
 __all__ = ["TrainVariant", "Trial", "SweepConfig"]
 
@@ -21,7 +21,7 @@ class TrainVariant:
 
     Attributes:
         name: short id used in trial names (``"rate_limited"``).
-        condition: the training condition of :mod:`asvrl.conditions` (``"train-authors"``, ...).
+        condition: the training condition of :mod:`asvrl.spec.conditions` (``"train-authors"``, ...).
         ppo: :class:`~asvrl.training.PPOConfig` overrides for this variant (on top of the sweep's).
     """
 

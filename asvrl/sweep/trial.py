@@ -98,7 +98,7 @@ def evaluate_trial(trial: Trial, out: str | Path) -> dict:
 
 
 def _policy_kind(trial: Trial) -> str:
-    from asvrl.conditions import get_condition
+    from asvrl.spec.conditions import get_condition
 
     return get_condition(trial.train_condition).policy
 

@@ -33,7 +33,7 @@ import numpy as np
 import torch
 
 from asvrl.envs import dynamics as fd
-from asvrl.envs.params import VesselParams
+from asvrl.spec import VesselParams
 from asvrl.sysid.logs import ManoeuvreLog
 
 __all__ = ["PARAMETERS", "DEFAULT_FIT", "IdentificationResult", "identify", "simulate_windows", "vessel_values",

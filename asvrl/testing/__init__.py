@@ -1,15 +1,14 @@
 """Testing tools: :func:`check_transform` (the transform checklist, public) and test fixtures that
-build their own data (a fixed-weight ONNX blob detector, synthetic polarized bottle scenes,
-checkerboard renderings). ``check_transform`` loads torchrl on first use."""
+build their own data (synthetic polarized bottle scenes, checkerboard renderings, a hand-written
+heading controller). ``check_transform`` loads torchrl on first use. Production code never imports
+this package (the stand-in blob detector is :mod:`asvrl.perception.blobnet`)."""
 
 import importlib
 
-from asvrl.testing.blobnet import BlobNet, export_blob_detector
 from asvrl.testing.checkerboard import render_checkerboard
 from asvrl.testing.scenes import bottle_scene, render_raw
 
-__all__ = ["check_transform", "CHECKS", "BlobNet", "export_blob_detector", "render_checkerboard", "bottle_scene",
-           "render_raw"]  # fmt: skip
+__all__ = ["check_transform", "CHECKS", "render_checkerboard", "bottle_scene", "render_raw"]
 
 
 def __getattr__(name: str):

@@ -25,11 +25,11 @@ from torchrl.envs import EnvBase
 from tqdm.auto import tqdm
 
 from asvrl.checkpoint import load_checkpoint, save_checkpoint
-from asvrl.conditions import Condition, get_condition
-from asvrl.config import atomic_write_text, from_dict, load_yaml, save_yaml, to_dict
 from asvrl.envs.capture import REWARD_TERMS
+from asvrl.spec.conditions import Condition, get_condition
+from asvrl.spec.io import atomic_write_text, from_dict, load_yaml, save_yaml, to_dict
 from asvrl.training.algorithm import PPO
-from asvrl.training.checkpoint import env_restore, env_snapshot
+from asvrl.training.env_state import env_restore, env_snapshot
 
 __all__ = ["PPOConfig", "TrainResult", "train", "LOG_COLUMNS", "RESUMABLE_FIELDS", "load_run_config"]
 
@@ -55,7 +55,7 @@ class PPOConfig:
     """PPO hyperparameters (defaults: the paper, rsl_rl style). Every field is range-checked.
 
     Attributes:
-        condition: the training condition of :mod:`asvrl.conditions` (``"train"``: paper DR
+        condition: the training condition of :mod:`asvrl.spec.conditions` (``"train"``: paper DR
             with the rate limiter; ``"train-norate"``; ``"train-authors"``, ``"train-authors-norate"``).
         num_envs: parallel envs (>= 1). iterations: PPO iterations (>= 1). steps_per_env: horizon per
             iteration (>= 1).

@@ -10,9 +10,9 @@ Stack them nearest-the-env first, :class:`CaptureObservation` last::
 that the base env reads).
 """
 
-from asvrl.conditions import DomainRandomizationConfig, FlowSpec, LossOfEffectiveness, PerceptionSpec
+from asvrl.spec.conditions import DomainRandomizationConfig, FlowSpec, LossOfEffectiveness, PerceptionSpec
 from asvrl.transforms.actuation import ActuatorRateLimit, ThrusterLoE
-from asvrl.transforms.conditions import (
+from asvrl.transforms.builder import (
     CONDITIONS,
     NO_RATE_LIMIT,
     PAPER_CONDITIONS,

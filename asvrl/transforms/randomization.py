@@ -15,8 +15,8 @@ import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.envs.transforms import Transform
 
-from asvrl.conditions import DomainRandomizationConfig, check_dynamics
-from asvrl.envs.params import PARAM_KEYS
+from asvrl.spec import PARAM_KEYS
+from asvrl.spec.conditions import DomainRandomizationConfig, check_dynamics
 from asvrl.transforms._common import OwnGenerator
 
 __all__ = ["DomainRandomizationConfig", "DomainRandomization", "DynamicsPerturbation"]

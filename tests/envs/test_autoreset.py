@@ -4,8 +4,8 @@ import pytest
 import torch
 from torchrl.envs.utils import check_env_specs
 
-from asvrl.conditions import CONDITIONS
 from asvrl.envs import ASVEnv, TaskParams
+from asvrl.spec.conditions import CONDITIONS
 from asvrl.transforms import make_env
 
 # short episodes with near goals and first-approach ends: full, partial and no resets all occur

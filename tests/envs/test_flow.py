@@ -196,7 +196,7 @@ def test_twin_wind_loads_agree_with_stage_one():
 
 def test_twin_unactuated_drifts_with_its_current():
     from asvrl.envs.twin import KingfisherTwin, TwinConfig
-    from asvrl.envs.twin.sim import MCUConfig, SensorConfig, WeatherConfig
+    from asvrl.spec.twin import MCUConfig, SensorConfig, WeatherConfig
 
     w = WeatherConfig(current_mean=(0.0, 0.2), current_std=0.0, wind_force_std=0.0, wind_moment_std=0.0)
     twin = KingfisherTwin(TwinConfig(weather=w, mcu=MCUConfig(enabled=False), sensors=SensorConfig(enabled=False)))

@@ -9,7 +9,7 @@ import pytest
 pytest.importorskip("onnx")
 
 from asvrl.perception import OnnxDetector  # noqa: E402
-from asvrl.testing.blobnet import export_blob_detector  # noqa: E402
+from asvrl.perception.blobnet import export_blob_detector  # noqa: E402
 
 
 def scene(centres, h=1024, w=1224, sigma=2.5):

@@ -10,9 +10,9 @@ import torch
 pytest.importorskip("onnx")
 
 from asvrl.perception import CameraModel, OnnxDetector  # noqa: E402
+from asvrl.perception.blobnet import export_blob_detector  # noqa: E402
 from asvrl.perception.pipeline import PerceptionPipeline, PoseHistory, to_body  # noqa: E402
 from asvrl.perception.projection import perceive_targets  # noqa: E402
-from asvrl.testing.blobnet import export_blob_detector  # noqa: E402
 from asvrl.testing.scenes import bottle_scene  # noqa: E402
 
 CAM = CameraModel()

@@ -52,7 +52,7 @@ def test_chunked_gradient_accumulation_is_the_same_update():
 
 
 def test_config_yaml_holds_everything_and_reproduces_the_run(tmp_path):
-    from asvrl.conditions import CONDITIONS
+    from asvrl.spec.conditions import CONDITIONS
     from asvrl.training import load_run_config
 
     cfg = small(iterations=2)
@@ -136,7 +136,7 @@ def test_every_bad_field_is_an_error(kwargs, match):
 
 
 def test_yaml_types_are_checked(tmp_path):
-    from asvrl.config import load_yaml
+    from asvrl.spec.io import load_yaml
 
     for text, match in (("lr: '0.001'\n", "lr: expected a number"), ("compile: 'no'\n", "compile: expected true or false"),
                         ("num_envs: 8.5\n", "num_envs: expected an integer"), ("lr: 5e-4\n", "write 5.0e-4"),

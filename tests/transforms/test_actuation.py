@@ -147,7 +147,7 @@ def test_substep_rate_limit_checklist():
 
 def test_command_from_thrust_inverts_the_table():
     from asvrl.envs.dynamics import thrust_from_command
-    from asvrl.envs.params import BOLLARD_PULL_TABLE
+    from asvrl.spec import BOLLARD_PULL_TABLE
     from asvrl.transforms.actuation import command_from_thrust
 
     table = torch.tensor(BOLLARD_PULL_TABLE)

@@ -102,7 +102,7 @@ def test_miss_model_drops_far_goals_more():
 def test_invalid_frame_rate():
     with pytest.raises(ValueError, match="frame_rate"):
         PerceptionNoise(frame_rate=3.0, control_dt=0.1)
-    from asvrl.conditions import Condition, PerceptionSpec
+    from asvrl.spec.conditions import Condition, PerceptionSpec
     from asvrl.transforms import make_env
 
     with pytest.raises(ValueError, match="frame_rate 3.0 Hz must divide the policy rate 10 Hz"):

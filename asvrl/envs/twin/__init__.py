@@ -1,18 +1,11 @@
 """Stage 2: the independent higher-fidelity twin (6-DOF NumPy model, MCU, weather, sensors)."""
 
-from asvrl.envs.twin.conditions import TwinSetup, twin_setup
-from asvrl.envs.twin.gym_env import KingfisherTwinEnv
 from asvrl.envs.twin.episode import EpisodeRecord, as_controller, observation_from, run_episode
+from asvrl.envs.twin.gym_env import KingfisherTwinEnv
 from asvrl.envs.twin.scenario import Scenario, run_scenario, torchscript_controller
-from asvrl.envs.twin.sim import (
-    OTTER_ADDED_MASS_RATIOS,
-    KingfisherTwin,
-    MCUConfig,
-    SensorConfig,
-    TwinConfig,
-    TwinState,
-    WeatherConfig,
-)
+from asvrl.envs.twin.setup import TwinSetup, twin_setup
+from asvrl.envs.twin.sim import KingfisherTwin, TwinState
+from asvrl.spec.twin import OTTER_ADDED_MASS_RATIOS, MCUConfig, SensorConfig, TwinConfig, WeatherConfig
 
 __all__ = [
     "TwinSetup",

@@ -9,7 +9,8 @@ import gymnasium as gym
 import numpy as np
 
 from asvrl.envs.twin.episode import observation_from
-from asvrl.envs.twin.sim import KingfisherTwin, TwinConfig
+from asvrl.envs.twin.sim import KingfisherTwin
+from asvrl.spec.twin import TwinConfig
 
 __all__ = ["KingfisherTwinEnv"]
 

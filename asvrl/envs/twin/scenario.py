@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from asvrl.envs.twin.episode import as_controller, run_episode
-from asvrl.envs.twin.sim import KingfisherTwin, TwinConfig
+from asvrl.envs.twin.sim import KingfisherTwin
+from asvrl.spec.twin import TwinConfig
 
 __all__ = ["Scenario", "run_scenario", "torchscript_controller"]
 

@@ -1,6 +1,6 @@
-"""Stage-2 builder of the conditions of :mod:`asvrl.conditions`: the twin's configuration.
+"""Stage-2 builder of the conditions of :mod:`asvrl.spec.conditions`: the twin's configuration.
 
-The same :class:`~asvrl.conditions.Condition` objects that :func:`asvrl.transforms.make_env` turns
+The same :class:`~asvrl.spec.conditions.Condition` objects that :func:`asvrl.transforms.make_env` turns
 into the stage-1 transform stack become here the twin's own mechanisms: the MCU's slew limit, loss
 of effectiveness on the commands the MCU receives, the sensor model's localization delay, the
 simulated perception's pixel noise and pitch bias, every dynamics override (mass, yaw inertia,
@@ -16,8 +16,8 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from asvrl.conditions import Condition, PerceptionSpec, get_condition
-from asvrl.envs.twin.sim import TwinConfig
+from asvrl.spec.conditions import Condition, PerceptionSpec, get_condition
+from asvrl.spec.twin import TwinConfig
 
 __all__ = ["TwinSetup", "twin_setup"]
 

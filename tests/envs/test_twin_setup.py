@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from asvrl.conditions import CONDITIONS, PAPER_CONDITIONS, Condition, LossOfEffectiveness, PerceptionSpec
 from asvrl.envs.twin import KingfisherTwin, TwinConfig, twin_setup
+from asvrl.spec.conditions import CONDITIONS, PAPER_CONDITIONS, Condition, LossOfEffectiveness, PerceptionSpec
 from asvrl.transforms import make_env
 
 
@@ -121,8 +121,8 @@ def test_twin_config_checks_gains_and_wrench():
 def test_flow_conditions_set_the_twins_mean_current_and_wind():
     from dataclasses import replace
 
-    from asvrl.conditions import Condition, FlowSpec
     from asvrl.envs.twin import WeatherConfig
+    from asvrl.spec.conditions import Condition, FlowSpec
 
     w = twin_setup("20-CurWind").config.weather
     s = math.sqrt(0.5)

@@ -3,9 +3,9 @@
 A :class:`Condition` is a declarative, serialisable description of what a trial or a training run
 experiences: the MCU slew limit, a thruster loss of effectiveness, a localization delay, image-plane
 perception noise and calibration pitch bias, vessel-dynamics overrides by
-:data:`~asvrl.envs.params.PARAM_KEYS` name, domain randomization, and the task. It is the
+:data:`~asvrl.spec.PARAM_KEYS` name, domain randomization, and the task. It is the
 evaluation protocol, not a transform: two builders read it, :func:`asvrl.transforms.make_env`
-(stage 1, the transform stack) and :func:`asvrl.envs.twin.conditions.twin_setup` (stage 2, the
+(stage 1, the transform stack) and :func:`asvrl.envs.twin.setup.twin_setup` (stage 2, the
 twin's configuration), so the two stages cannot disagree about what a condition means. An effect a
 stage cannot represent raises there, never silently dropped.
 
@@ -28,8 +28,9 @@ from typing import Any
 
 import yaml
 
-from asvrl.config import from_dict, to_dict
-from asvrl.envs.params import PARAM_KEYS, TaskParams
+from asvrl.spec.io import from_dict, to_dict
+from asvrl.spec.task import TaskParams
+from asvrl.spec.vessel import PARAM_KEYS
 
 __all__ = [
     "DomainRandomizationConfig",

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from asvrl.conditions import (
+from asvrl.spec.conditions import (
     CONDITIONS,
     NO_RATE_LIMIT,
     PAPER_CONDITIONS,
@@ -94,13 +94,13 @@ def test_register_rejects_duplicates_and_non_conditions():
 
 
 def test_condition_data_imports_nothing_of_torch():
-    code = "import sys, asvrl.conditions; print(sorted(m for m in sys.modules if m.split('.')[0] in ('torch', 'torchrl')))"
+    code = "import sys, asvrl.spec.conditions; print(sorted(m for m in sys.modules if m.split('.')[0] in ('torch', 'torchrl')))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
 
 
 def test_flow_conditions_follow_the_fourteen_with_their_flows():
-    from asvrl.conditions import FLOW_CONDITIONS, FlowSpec
+    from asvrl.spec.conditions import FLOW_CONDITIONS, FlowSpec
 
     assert FLOW_CONDITIONS == ("15-Cur20Cross", "16-Cur30Cross", "17-Cur30Head", "18-Cur30Follow", "19-Wind5Cross",
                                "20-CurWind")  # fmt: skip
@@ -129,7 +129,7 @@ def test_flow_conditions_follow_the_fourteen_with_their_flows():
     (dict(goal_drift=2.0), "goal_drift"),
 ])  # fmt: skip
 def test_flow_spec_is_validated(kwargs, match):
-    from asvrl.conditions import FlowSpec
+    from asvrl.spec.conditions import FlowSpec
 
     with pytest.raises(ValueError, match=match):
         FlowSpec(**kwargs)

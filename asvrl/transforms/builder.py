@@ -1,6 +1,6 @@
-"""Stage-1 builder of the conditions of :mod:`asvrl.conditions`: the transform stack of ``ASVEnv``.
+"""Stage-1 builder of the conditions of :mod:`asvrl.spec.conditions`: the transform stack of ``ASVEnv``.
 
-The condition data (the paper's 14, the training stacks, your own) live in :mod:`asvrl.conditions`
+The condition data (the paper's 14, the training stacks, your own) live in :mod:`asvrl.spec.conditions`
 and are re-exported here; this module only turns one into transforms.
 """
 
@@ -12,7 +12,9 @@ import torch
 from torchrl.envs import Compose, TransformedEnv
 from torchrl.envs.transforms import Transform
 
-from asvrl.conditions import (
+from asvrl.envs import ASVEnv, TaskParams, VesselParams
+from asvrl.envs.autoreset import NativeAutoReset
+from asvrl.spec.conditions import (
     CONDITIONS,
     NO_RATE_LIMIT,
     PAPER_CONDITIONS,
@@ -22,8 +24,6 @@ from asvrl.conditions import (
     load_conditions,
     register_condition,
 )
-from asvrl.envs import ASVEnv, TaskParams, VesselParams
-from asvrl.envs.autoreset import NativeAutoReset
 from asvrl.transforms.actuation import ActuatorRateLimit, ThrusterLoE
 from asvrl.transforms.flow import WaterCurrent, Wind
 from asvrl.transforms.observation import CaptureObservation

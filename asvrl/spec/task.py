@@ -1,0 +1,98 @@
+"""Parameter dataclasses of the point-goal capture task: timing, goals, and the paper's reward.
+
+Defaults from the paper's reward table and the authors' training code
+(`shared/reference/kingfisher.md`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+__all__ = ["TaskParams", "RewardWeights", "PAPER_GOAL_RANGES", "PAPER_GOAL_BEARINGS_DEG"]
+
+#: the paper's evaluation goals: every range [m] at every bearing from the start heading [deg]
+PAPER_GOAL_RANGES: tuple[float, ...] = (3.0, 6.0, 9.0)
+PAPER_GOAL_BEARINGS_DEG: tuple[float, ...] = (-30.0, -15.0, 0.0, 15.0, 30.0)
+
+
+@dataclass
+class RewardWeights:
+    """Weights lambda_1..7 and parameters of the seven reward terms (paper table, final code).
+
+    Attributes:
+        distance_progress: lambda_1 of d(t-1) - d(t).
+        bearing_progress: lambda_2 of cos beta(t) - cos beta(t-1).
+        bearing_bonus: lambda_3 of max(0, 1 - (beta / bearing_threshold)^2).
+        energy: lambda_4 of (a_L^2 + a_R^2) dt / energy_max.
+        speed_window: lambda_5 of exp(kappa max(0, u - v_max, v_min - u)) - 1.
+        time: lambda_6 of the constant 1.
+        success: lambda_7 of 1 once when d < success_distance.
+        bearing_threshold: delta_thr [rad].
+        energy_max: E_max.
+        speed_kappa: kappa.
+        speed_min, speed_max: the surge-speed window [m/s] (paper 0; authors' code -0.05).
+        bearing_reference: what the bearing terms measure the goal's bearing from: ``"heading"``
+            (the paper: the bow) or ``"course"`` (the velocity over ground, see
+            :func:`asvrl.envs.capture.reward_bearing`; for training in currents).
+    """
+
+    distance_progress: float = 1.0
+    bearing_progress: float = 5.0
+    bearing_bonus: float = 0.01
+    energy: float = -0.1
+    speed_window: float = 1.0
+    time: float = -0.05
+    success: float = 10.0
+    bearing_threshold: float = 0.1
+    energy_max: float = 2.0
+    speed_kappa: float = -10.0
+    speed_min: float = 0.0
+    speed_max: float = 0.6
+    bearing_reference: str = "heading"
+
+    def __post_init__(self) -> None:
+        if self.bearing_reference not in ("heading", "course"):
+            raise ValueError(f"bearing_reference must be 'heading' or 'course', got {self.bearing_reference!r}")
+
+
+@dataclass
+class TaskParams:
+    """Timing and goal distribution of the point-goal capture task.
+
+    Attributes:
+        physics_dt: integration step [s].
+        decimation: physics steps per policy step (0.02 s x 5 = 10 Hz policy).
+        episode_length_s: time limit [s]; reaching it truncates the episode.
+        goal_range: (min, max) [m] of the goal distance from the start pose.
+        goal_bearing: (min, max) [rad] of the goal bearing relative to the start heading.
+        success_distance: d_thr [m]; d below it terminates the episode with success.
+        rewards: reward weights and parameters.
+        first_approach: also end the episode (terminated, no success) when the boat first crosses
+            the line through the goal orthogonal to the start-goal segment, the evaluation
+            protocol's first approach (off in the paper's training; a missed pass can then be retried).
+    """
+
+    physics_dt: float = 0.02
+    decimation: int = 5
+    episode_length_s: float = 60.0
+    goal_range: tuple[float, float] = (1.0, 10.0)
+    goal_bearing: tuple[float, float] = (-3.141592653589793, 3.141592653589793)
+    success_distance: float = 0.1
+    rewards: RewardWeights = field(default_factory=RewardWeights)
+    first_approach: bool = False
+
+    def __post_init__(self) -> None:
+        if self.physics_dt <= 0 or self.decimation < 1:
+            raise ValueError("physics_dt must be > 0 and decimation >= 1")
+        if not 0 <= self.goal_range[0] <= self.goal_range[1]:
+            raise ValueError(f"goal_range must be 0 <= min <= max, got {self.goal_range}")
+
+    @property
+    def control_dt(self) -> float:
+        """Policy period [s]."""
+        return self.physics_dt * self.decimation
+
+    @property
+    def max_steps(self) -> int:
+        """Policy steps per episode."""
+        return int(round(self.episode_length_s / self.control_dt))
