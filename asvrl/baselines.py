@@ -29,6 +29,7 @@ import torch
 from torch import nn
 
 from asvrl.envs.dynamics import steady_command
+from asvrl.geometry.tensor import wrap_angle
 from asvrl.spec import VesselParams
 
 __all__ = ["LOSCaptureController"]
@@ -76,7 +77,7 @@ class LOSCaptureController(nn.Module):
         beta = torch.atan2(obs[..., 6], obs[..., 5])
         s = (u / 0.2).clamp(0.0, 1.0)
         chi = beta - s * torch.atan2(v, u.clamp_min(1e-3))
-        chi = torch.atan2(torch.sin(chi), torch.cos(chi))
+        chi = wrap_angle(chi)
         turn = (self.k_chi * chi - self.k_r * r).clamp(-self.turn_max, self.turn_max)
         u_ref = (self.u_min + (self.u_max - self.u_min) * (d / self.d_slow).clamp(0.0, 1.0)) * torch.cos(chi).clamp_min(0.0)
         fwd = self.feed_forward(u_ref) + self.k_u * (u_ref - u)

@@ -32,6 +32,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from asvrl.envs.capture import REWARD_TERMS
+from asvrl.geometry import wrap_angle
 from asvrl.spec import TaskParams, VesselParams
 from asvrl.spec.conditions import Condition, get_condition
 
@@ -99,7 +100,7 @@ class _ScalarCapture:
         u, v = self.nu[0], self.nu[1]
         s = min(max(u / 0.2, 0.0), 1.0)
         b = beta - s * math.atan2(v, max(u, 1e-6))
-        return math.atan2(math.sin(b), math.cos(b))
+        return wrap_angle(b)
 
     def _thrust(self, cmd: float) -> float:
         n = len(self.table) - 1
@@ -137,7 +138,7 @@ class _ScalarCapture:
             u, v, r = (u + dt * (m00 * fu + m01 * fv + m02 * fr), v + dt * (m01 * fu + m11 * fv + m12 * fr),
                        r + dt * (m02 * fu + m12 * fv + m22 * fr))  # fmt: skip
             x, y, psi = x + dt * (c * u - s * v), y + dt * (s * u + c * v), psi + dt * r
-        self.eta, self.nu = [x, y, math.atan2(math.sin(psi), math.cos(psi))], [u, v, r]
+        self.eta, self.nu = [x, y, wrap_angle(psi)], [u, v, r]
         self.steps += 1
         d, beta_bow = self._goal_in_body()
         beta = self._reward_bearing(beta_bow)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import torch
 
 from asvrl import geometry
+from asvrl.geometry.tensor import wrap_angle as wrap_angle_tensor
 from asvrl.spec import RewardWeights
 
 __all__ = [
@@ -132,7 +133,7 @@ def reward_bearing(beta: torch.Tensor, nu: torch.Tensor, reference: str, full_sp
     u, v = nu[..., 0], nu[..., 1]
     s = (u / full_speed).clamp(0.0, 1.0)
     b = beta - s * torch.atan2(v, u.clamp_min(1e-6))
-    return torch.atan2(torch.sin(b), torch.cos(b))
+    return wrap_angle_tensor(b)
 
 
 def reward_terms(

@@ -32,6 +32,7 @@ import numpy as np
 import torch
 
 from asvrl.geometry import body_to_world
+from asvrl.geometry.tensor import wrap_angle
 from asvrl.spec import VesselParams, WindageParams
 
 __all__ = [
@@ -408,7 +409,7 @@ def integrate(
         y = torch.add(y, torch.addcmul(s * u, c, v), alpha=dt)
         psi = torch.add(psi, r, alpha=dt)
     if wrap_yaw:
-        psi = torch.atan2(torch.sin(psi), torch.cos(psi))
+        psi = wrap_angle(psi)
     # [N, 3] views of [3, N] storage: the next call's columns are contiguous (vectorized, ~15 %
     # faster eager, and what lets torch.compile emit SIMD code)
     return torch.stack((x, y, psi), 0).mT, torch.stack((u, v, r), 0).mT

@@ -33,6 +33,8 @@ import math
 
 import torch
 
+from asvrl.geometry.tensor import wrap_angle
+
 __all__ = ["METRICS", "first_crossing", "crossing", "episode_metrics", "sim_to_real_gap"]
 
 METRICS = ("NT", "NE", "ER", "FD", "PD", "SR")
@@ -79,7 +81,7 @@ def crossing(positions: torch.Tensor, start: torch.Tensor, goal: torch.Tensor):
 
 
 def _wrap(a: torch.Tensor) -> torch.Tensor:
-    return torch.atan2(torch.sin(a), torch.cos(a))
+    return wrap_angle(a)
 
 
 def _up_to_crossing(x: torch.Tensor, j: torch.Tensor, lam: torch.Tensor) -> torch.Tensor:

@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from asvrl.geometry import world_to_body
+from asvrl.geometry import world_to_body, wrap_angle
 from asvrl.perception.camera import CameraModel, with_attitude
 from asvrl.perception.detection import Detection
 from asvrl.perception.polarimetric import glare_suppressed
@@ -70,7 +70,7 @@ class PoseHistory:
         d = b - a
         d[2:] = np.arctan2(np.sin(d[2:]), np.cos(d[2:]))
         out = a + w * d
-        out[2] = math.atan2(math.sin(out[2]), math.cos(out[2]))
+        out[2] = wrap_angle(float(out[2]))
         return out
 
 

@@ -33,6 +33,7 @@ import numpy as np
 import torch
 
 from asvrl.envs import dynamics as fd
+from asvrl.geometry.tensor import wrap_angle
 from asvrl.spec import VesselParams
 from asvrl.sysid.logs import ManoeuvreLog
 
@@ -137,7 +138,7 @@ def simulate_windows(values: dict[str, torch.Tensor], x0: torch.Tensor, commands
 
 def _residuals(pred: torch.Tensor, target: torch.Tensor, scales: torch.Tensor) -> torch.Tensor:
     e = pred - target
-    e = torch.cat((e[..., :2], torch.atan2(torch.sin(e[..., 2:3]), torch.cos(e[..., 2:3])), e[..., 3:]), -1)
+    e = torch.cat((e[..., :2], wrap_angle(e[..., 2:3]), e[..., 3:]), -1)
     return (e / scales).reshape(-1)
 
 
@@ -194,7 +195,7 @@ def prediction_error(vessel: VesselParams, logs: Sequence[ManoeuvreLog], window_
         pred = simulate_windows(vals, x0, cmds, vessel, physics_dt, decimation)
     e = pred - target
     pos = torch.linalg.norm(e[..., :2], dim=-1)
-    psi = torch.atan2(torch.sin(e[..., 2]), torch.cos(e[..., 2]))
+    psi = wrap_angle(e[..., 2])
     return {"position_rms": float(pos.pow(2).mean().sqrt()), "final_position_mean": float(pos[:, -1].mean()),
             "heading_rms": float(psi.pow(2).mean().sqrt()), "surge_rms": float(e[..., 3].pow(2).mean().sqrt()),
             "yaw_rate_rms": float(e[..., 5].pow(2).mean().sqrt())}  # fmt: skip

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from asvrl.envs.twin.model import HullGeometry, RigidBodyModel, ScalarModel, coriolis, euler_rate, rotation
-from asvrl.geometry import world_to_body
+from asvrl.geometry import world_to_body, wrap_angle
 from asvrl.spec.twin import TwinConfig
 
 __all__ = ["KingfisherTwin", "TwinState", "GaussMarkov2"]
@@ -318,7 +318,7 @@ class KingfisherTwin:
             w = dt / 6.0
             s.eta = np.array([a + w * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(e0, k1e, k2e, k3e, k4e)])
             s.nu = np.array([a + w * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(n0, k1n, k2n, k3n, k4n)])
-        s.eta[5] = math.atan2(math.sin(s.eta[5]), math.cos(s.eta[5]))
+        s.eta[5] = wrap_angle(float(s.eta[5]))
 
     def _weather_step(self, dt: float) -> None:
         w = self.cfg.weather
