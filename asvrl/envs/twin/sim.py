@@ -10,63 +10,18 @@ mid-run. Every constant is a config field.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
+from asvrl.envs.twin.mcu import MotorController
 from asvrl.envs.twin.model import HullGeometry, RigidBodyModel, ScalarModel, coriolis, euler_rate, rotation
+from asvrl.envs.twin.sensors import GaussMarkov2, NavigationSensors
+from asvrl.envs.twin.weather import SurfaceWeather
 from asvrl.geometry import world_to_body, wrap_angle
 from asvrl.spec.twin import TwinConfig
 
 __all__ = ["KingfisherTwin", "TwinState", "GaussMarkov2"]
-
-class GaussMarkov2:
-    """Second-order Gauss-Markov errors ``(e, e_dot)`` of ``n`` channels, sampled every ``dt``.
-
-    x'' = -2 zeta omega x' - omega^2 x + w (white w): stationary, E[x x'] = 0 and
-    std(x') = omega std(x), so ``(std, rate_std)`` fix omega = rate_std / std. Discretised exactly:
-    x_{k+1} = Phi x_k + L n_k with Phi = expm(A dt) and L L^T = P - Phi P Phi^T, P = diag(std^2,
-    rate_std^2) the stationary covariance; it starts in the stationary distribution. A channel
-    with ``std == 0`` or ``rate_std == 0`` stays at zero error.
-    """
-
-    def __init__(self, std, rate_std, dt: float, rng: np.random.Generator, zeta: float = 1.0 / math.sqrt(2.0)):
-        from scipy.linalg import expm
-
-        self.std = np.asarray(std, dtype=float)
-        self.rate_std = np.broadcast_to(np.asarray(rate_std, dtype=float), self.std.shape).copy()
-        self.rng = rng
-        n = self.std.size
-        self.phi = np.zeros((n, 2, 2))
-        self.chol = np.zeros((n, 2, 2))
-        self.state = np.zeros((n, 2))
-        self._coef = None
-        for i in range(n):
-            sx, sv = float(self.std.flat[i]), float(self.rate_std.flat[i])
-            if sx == 0.0 or sv == 0.0:
-                continue
-            w = sv / sx
-            a = np.array([[0.0, 1.0], [-w * w, -2.0 * zeta * w]])
-            phi = expm(a * dt)
-            p = np.diag([sx * sx, sv * sv])
-            q = p - phi @ p @ phi.T
-            self.phi[i] = phi
-            self.chol[i] = np.linalg.cholesky(0.5 * (q + q.T) + 1e-18 * np.eye(2))
-            self.state[i] = (sx * rng.normal(), sv * rng.normal())
-
-    def step(self) -> tuple[np.ndarray, np.ndarray]:
-        """Advances one ``dt``; returns the errors and their rates, ``[n]`` each."""
-        # x <- Phi x + L n per channel in plain floats: for 2-3 channels of 2x2 blocks NumPy's
-        # per-call overhead would cost more than the arithmetic (this runs at the sensor rates)
-        if self._coef is None:
-            self._coef = [(*p.ravel().tolist(), c[0, 0], c[1, 0], c[1, 1]) for p, c in zip(self.phi, self.chol)]
-        n = self.rng.normal(size=2 * len(self._coef)).tolist()
-        x = self.state.tolist()
-        out = [(p00 * e + p01 * r + l00 * n[2 * i], p10 * e + p11 * r + (l10 * n[2 * i] + l11 * n[2 * i + 1]))
-               for i, ((p00, p01, p10, p11, l00, l10, l11), (e, r)) in enumerate(zip(self._coef, x))]
-        self.state = np.array(out)
-        return self.state[:, 0].copy(), self.state[:, 1].copy()
 
 
 @dataclass
@@ -105,19 +60,23 @@ class KingfisherTwin:
         self._thr_pos = np.array([[x, y, -c.thruster_depth] for x, y in v.thrusters.positions])
         self._n_sub = int(round(c.control_dt / c.physics_dt))
         self._thrust_gain = np.asarray(c.thrust_gain, dtype=float) * np.asarray(v.thrust_gain, dtype=float)
+        self._drag_scale = self._dq_override = self._dl_override = self._izz = None
         self.model = self._build_model(v.mass, v.cog, None)
+        self.mcu = MotorController(c.mcu)
+        self.weather = SurfaceWeather(c.weather)
+        self.sensors = NavigationSensors(c.sensors)
         self.reset()
 
     # ---------------------------------------------------------------- construction
     def _build_model(self, mass: float, cog, drag_scale) -> RigidBodyModel:
         c, v, h = self.cfg, self.cfg.vessel, self.cfg.hydrostatics
-        inertia = (v.ixx, v.iyy, getattr(self, "_izz", None) or v.izz)
+        inertia = (v.ixx, v.iyy, self._izz or v.izz)
         ratios = np.asarray(c.added_mass_ratios) if c.added_mass else np.zeros(6)
         added = ratios * np.array([mass, mass, mass, *inertia])
         d_lin, d_quad = np.asarray(v.linear_damping, float), np.asarray(v.quadratic_damping, float)
-        if getattr(self, "_dl_override", None) is not None:
+        if self._dl_override is not None:
             d_lin = self._dl_override.copy()
-        if getattr(self, "_dq_override", None) is not None:
+        if self._dq_override is not None:
             d_quad = self._dq_override.copy()
         if drag_scale is not None:
             d_lin, d_quad = d_lin * drag_scale, d_quad * drag_scale
@@ -153,7 +112,7 @@ class KingfisherTwin:
                                   ("linear_damping", linear_damping, "_dl_override")):  # fmt: skip
             if given is None:
                 continue
-            current = getattr(self, attr, None)
+            current = getattr(self, attr)
             base = current if current is not None else np.asarray(getattr(self.cfg.vessel, name), float)
             new = np.array([b if q is None else float(q) for b, q in zip(base, given)])
             if len(given) != 6 or not np.all(np.isfinite(new)) or np.any(new < 0):
@@ -185,31 +144,13 @@ class KingfisherTwin:
         self.state = TwinState(np.array([x, y, 0.0, 0.0, 0.0, psi]), np.array([u, v, 0.0, 0.0, 0.0, r]), t)
         if settle and c.heave_roll_pitch:
             self.state.eta[2] = self._equilibrium_heave()
-        self.mcu_output = np.asarray(command, dtype=float).copy()
-        self.mcu_target = self.mcu_output.copy()
-        self._last_cmd_t = t
-        self._next_tick = t + (c.mcu.phase_s if c.mcu.enabled else 0.0)
-        self.current = np.array(c.weather.current_mean, dtype=float) if c.weather.enabled else np.zeros(2)
-        self.wind = np.zeros(3)
-        if c.weather.enabled:
-            w = c.weather
-            self.current = self.current + self.rng.normal(0.0, w.current_std, 2)
-            self.wind = self.rng.normal(0.0, 1.0, 3) * np.array([w.wind_force_std, w.wind_force_std, w.wind_moment_std])
+        self.mcu.reset(command, t)
+        self.weather.reset(self.rng)
         self.thrust = np.zeros(2)
-        self.failure: str | None = None
+        self.failure = None
         self.rejected_commands = 0
         self._thrust_wrench()
-        self._gm_pos = self._gm_att = None
-        sc = c.sensors
-        if sc.enabled and sc.error_model == "gauss_markov":
-            p = [sc.position_std] * 2
-            self._gm_pos = GaussMarkov2(p, [sc.position_omega * x for x in p], 1.0 / sc.gnss_rate_hz, self.rng)
-            att = np.radians([sc.roll_pitch_std_deg, sc.roll_pitch_std_deg, sc.attitude_std_deg])
-            self._gm_att = GaussMarkov2(att, sc.attitude_omega * att, 1.0 / sc.imu_rate_hz, self.rng)
-        self._meas = self._sense_now()
-        self._meas_hist: deque = deque()
-        self._next_gnss = self._next_imu = t
-        self._push_measurement()
+        self.sensors.reset(self.state, self.rng)
 
     def _equilibrium_heave(self) -> float:
         """Heave z where buoyancy balances weight for the level hull (solved on the prisms)."""
@@ -223,12 +164,25 @@ class KingfisherTwin:
         """Bollard-pull table lookup (np.interp, saturating at the ends)."""
         return np.interp(np.clip(command, -1.0, 1.0), self._grid, self._table)
 
-    def _mcu_tick(self, t: float) -> None:
-        mc = self.cfg.mcu
-        if t - self._last_cmd_t > mc.timeout_s + 1e-9:
-            self.mcu_target = np.zeros(2)
-        step = mc.slew_per_s / mc.tick_hz
-        self.mcu_output = self.mcu_output + np.clip(self.mcu_target - self.mcu_output, -step, step)
+    @property
+    def mcu_output(self) -> np.ndarray:
+        """The MCU's output: the commands the thrusters run on (loss of effectiveness applied)."""
+        return self.mcu.output
+
+    @property
+    def mcu_target(self) -> np.ndarray:
+        """The latest command the MCU received (zero after its timeout)."""
+        return self.mcu.target
+
+    @property
+    def current(self) -> np.ndarray:
+        """The surface current (world x, y) [m/s]."""
+        return self.weather.current
+
+    @property
+    def wind(self) -> np.ndarray:
+        """The wind force and moment (world X, Y [N], N [N m])."""
+        return self.weather.wind
 
     def _thrust_wrench(self) -> None:
         """Body wrench of the two thrusters for the current MCU output (constant between ticks)."""
@@ -320,19 +274,6 @@ class KingfisherTwin:
             s.nu = np.array([a + w * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(n0, k1n, k2n, k3n, k4n)])
         s.eta[5] = wrap_angle(float(s.eta[5]))
 
-    def _weather_step(self, dt: float) -> None:
-        w = self.cfg.weather
-        if not w.enabled:
-            return
-
-        def ou(x, mean, std, tau):
-            a = math.exp(-dt / tau)
-            return mean + a * (x - mean) + std * math.sqrt(1 - a * a) * self.rng.normal(size=np.shape(x))
-
-        self.current = ou(self.current, np.asarray(w.current_mean), w.current_std, w.current_tau)
-        self.wind[:2] = ou(self.wind[:2], 0.0, w.wind_force_std, w.wind_force_tau)
-        self.wind[2] = ou(self.wind[2], 0.0, w.wind_moment_std, w.wind_moment_tau)
-
     #: roll or pitch beyond which the hull counts as capsized [rad]
     CAPSIZE_ANGLE = math.radians(60.0)
 
@@ -369,19 +310,13 @@ class KingfisherTwin:
         if command is not None:
             cmd = np.clip(np.asarray(command, dtype=float), -1.0, 1.0)
             cmd = cmd * (1.0 - np.asarray(c.loss_of_effectiveness))
-            self._last_cmd_t = s.t
-            if c.mcu.enabled:
-                self.mcu_target = cmd
-            else:
-                self.mcu_output = cmd
+            self.mcu.receive(cmd, s.t)
         for _ in range(self._n_sub):
-            if s.t + 1e-9 >= self._next_tick:  # MCU tick: slew, and the slow weather update
-                if c.mcu.enabled:
-                    self._mcu_tick(s.t)
+            if self.mcu.due(s.t):  # MCU tick: slew, and the slow weather update
+                self.mcu.tick(s.t)
                 self._thrust_wrench()
-                self._weather_step(1.0 / c.mcu.tick_hz)
-                self._next_tick += 1.0 / c.mcu.tick_hz
-            elif not c.mcu.enabled and command is not None and s.t == self._last_cmd_t:
+                self.weather.step(1.0 / c.mcu.tick_hz)
+            elif not c.mcu.enabled and command is not None and s.t == self.mcu.last_command_t:
                 self._thrust_wrench()  # without an MCU the new command acts at once
             try:
                 self._rk4(c.physics_dt)
@@ -389,66 +324,10 @@ class KingfisherTwin:
                 self.failure = "capsized"
                 return
             s.t += c.physics_dt
-            self._push_measurement()
+            self.sensors.sample(s)
         self.failure = self.hull_failure()
 
     # ---------------------------------------------------------------- sensing
-    def _sense_now(self) -> dict:
-        s = self.state
-        return {"t": s.t, "position": s.eta[:3].copy(), "attitude": s.eta[3:].copy(), "velocity": s.nu.copy()}
-
-    def _push_measurement(self) -> None:
-        """Samples the sensors that are due (GNSS: position, velocity; IMU: attitude, rates)."""
-        sc, st, t = self.cfg.sensors, self.state, self.state.t
-        if not sc.enabled:
-            self._meas = self._sense_now()
-            return
-        changed = False
-        if t + 1e-9 >= self._next_gnss:
-            pos = st.eta[:3].copy()
-            vel = self._meas["velocity"].copy()
-            vel[:3] = st.nu[:3]
-            if self._gm_pos is not None:  # a filter's output: position error and its derivative
-                e, e_dot = self._gm_pos.step()
-                pos[:2] += e
-                bx, by = world_to_body(float(e_dot[0]), float(e_dot[1]), float(st.eta[5]))
-                vel[0] += bx
-                vel[1] += by
-            else:
-                n = self.rng.normal(0.0, 1.0, 5)
-                pos[:2] += sc.position_std * n[:2]
-                vel[:3] += sc.velocity_std * n[2:]
-            self._meas = {**self._meas, "t": t, "position": pos, "velocity": vel}
-            self._next_gnss += 1.0 / sc.gnss_rate_hz
-            changed = True
-        if t + 1e-9 >= self._next_imu:
-            vel = self._meas["velocity"].copy()
-            if self._gm_att is not None:  # attitude error and, consistent with it, the rate error
-                e, e_dot = self._gm_att.step()
-                att = st.eta[3:] + e
-                vel[3:] = st.nu[3:] + e_dot
-            else:
-                std = np.radians([sc.roll_pitch_std_deg, sc.roll_pitch_std_deg, sc.attitude_std_deg])
-                att = st.eta[3:] + std * self.rng.normal(0.0, 1.0, 3)
-                vel[3:] = st.nu[3:]
-            self._meas = {**self._meas, "attitude": att, "velocity": vel}
-            self._next_imu += 1.0 / sc.imu_rate_hz
-            changed = True
-        if changed and sc.delay_s > 0:
-            self._meas_hist.append((t, self._meas))
-            while len(self._meas_hist) > 1 and t - self._meas_hist[1][0] >= sc.delay_s - 1e-9:
-                self._meas_hist.popleft()
-
     def measured(self) -> dict:
-        """The localization as the controller sees it (``delay_s`` old): ``pose`` (x, y, psi),
-        ``velocity`` (u, v, r), ``attitude`` (phi, theta, psi), ``position`` (x, y, z), ``t``."""
-        delayed = self.cfg.sensors.enabled and self.cfg.sensors.delay_s > 0 and self._meas_hist
-        m = self._meas_hist[0][1] if delayed else self._meas
-        return {
-            "t": m["t"],
-            "pose": np.array([m["position"][0], m["position"][1], m["attitude"][2]]),
-            "velocity": np.array([m["velocity"][0], m["velocity"][1], m["velocity"][5]]),
-            "attitude": m["attitude"].copy(),
-            "position": m["position"].copy(),
-        }
-
+        """The localization as the controller sees it (:meth:`NavigationSensors.measured`)."""
+        return self.sensors.measured()
