@@ -12,17 +12,23 @@ of, ``actor.distribution(loc, scale)``; the loss's ``ProbabilisticActor`` uses t
 
 from __future__ import annotations
 
+import inspect
 import math
+from dataclasses import fields
 
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
+from asvrl.training.config import PPOConfig
 from asvrl.training.networks import Autocast, Critic, GaussianActor, make_actor_critic
 from asvrl.training.schedule import adaptive_lr, gaussian_kl
 
 __all__ = ["PPO"]
+
+#: the paper configuration: the defaults of every hyperparameter keyword below
+_PAPER = PPOConfig()
 
 _STEP_KEYS = ("observation", "action", "action_log_prob", "old_loc", "old_scale", "state_value")
 _NEXT_KEYS = ("state_value", "reward", "done", "terminated")
@@ -53,13 +59,14 @@ class PPO:
         torch.Size([4, 2])
     """
 
-    def __init__(self, num_envs: int, steps_per_env: int = 48, epochs: int = 5, minibatches: int = 4,
-                 clip: float = 0.2, value_coef: float = 1.0, entropy_coef: float = 0.0, gamma: float = 0.99,
-                 lam: float = 0.95, lr: float = 5e-4, schedule: str = "adaptive", desired_kl: float = 0.01,
-                 max_grad_norm: float = 1.0, hidden=(64, 64), init_std: float = 1.0, update_chunks: int = 1,
-                 compile: bool = False, device: str | torch.device = "cpu", obs_dim: int = 8, act_dim: int = 2,
-                 actor: GaussianActor | None = None, critic: Critic | None = None, features: str = "none",
-                 precision: str = "fp32"):  # fmt: skip
+    def __init__(self, num_envs: int, steps_per_env: int = _PAPER.steps_per_env, epochs: int = _PAPER.epochs,
+                 minibatches: int = _PAPER.minibatches, clip: float = _PAPER.clip, value_coef: float = _PAPER.value_coef,
+                 entropy_coef: float = _PAPER.entropy_coef, gamma: float = _PAPER.gamma, lam: float = _PAPER.lam,
+                 lr: float = _PAPER.lr, schedule: str = _PAPER.schedule, desired_kl: float = _PAPER.desired_kl,
+                 max_grad_norm: float = _PAPER.max_grad_norm, hidden=_PAPER.hidden, init_std: float = _PAPER.init_std,
+                 update_chunks: int = 1, compile: bool = False, device: str | torch.device = "cpu", obs_dim: int = 8,
+                 act_dim: int = 2, actor: GaussianActor | None = None, critic: Critic | None = None,
+                 features: str = _PAPER.features, precision: str = _PAPER.precision):  # fmt: skip
         self.num_envs, self.steps_per_env, self.epochs, self.minibatches = num_envs, steps_per_env, epochs, minibatches
         self.schedule, self.desired_kl, self.max_grad_norm = schedule, desired_kl, max_grad_norm
         self.update_chunks, self.device, self.lr = update_chunks, torch.device(device), lr
@@ -83,12 +90,10 @@ class PPO:
         self._clear()
 
     @classmethod
-    def from_config(cls, cfg, obs_dim: int = 8, act_dim: int = 2) -> PPO:
-        """From a :class:`~asvrl.training.PPOConfig`."""
-        keys = ("steps_per_env", "epochs", "minibatches", "clip", "value_coef", "entropy_coef", "gamma", "lam", "lr",
-                "schedule", "desired_kl", "max_grad_norm", "hidden", "init_std", "update_chunks", "compile", "device", "features",
-                "precision")  # fmt: skip
-        return cls(cfg.num_envs, obs_dim=obs_dim, act_dim=act_dim, **{k: getattr(cfg, k) for k in keys})
+    def from_config(cls, cfg: PPOConfig, obs_dim: int = 8, act_dim: int = 2) -> PPO:
+        """From a :class:`~asvrl.training.PPOConfig`: every field this class has a keyword for."""
+        keys = inspect.signature(cls.__init__).parameters.keys() & {f.name for f in fields(cfg)}
+        return cls(obs_dim=obs_dim, act_dim=act_dim, **{k: getattr(cfg, k) for k in keys})
 
     # ------------------------------------------------------------------ collection
     def _clear(self) -> None:
