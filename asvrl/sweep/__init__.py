@@ -8,7 +8,7 @@ Ray, or sequentially without it, aggregated into mean, std and 95 % intervals ov
 from asvrl.sweep.aggregate import SUMMARY_METRICS, aggregate, load_trial_rows, write_summary, write_sweep_report
 from asvrl.sweep.grid import SweepConfig, TrainVariant, Trial
 from asvrl.sweep.runner import ray_available, run_sweep
-from asvrl.sweep.trial import KILL_ONCE_ENV, run_trial, trial_done
+from asvrl.sweep.trial import run_trial, trial_done
 
 __all__ = ["SweepConfig", "TrainVariant", "Trial", "run_sweep", "run_trial", "trial_done", "ray_available", "aggregate",
-           "load_trial_rows", "write_summary", "write_sweep_report", "SUMMARY_METRICS", "KILL_ONCE_ENV"]
+           "load_trial_rows", "write_summary", "write_sweep_report", "SUMMARY_METRICS"]

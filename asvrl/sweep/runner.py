@@ -3,11 +3,12 @@ else sequentially in this process; the same outputs either way."""
 
 from __future__ import annotations
 
+import inspect
 import json
-import os
 import shutil
 import time
 import traceback
+from collections.abc import Callable
 from pathlib import Path
 
 from tqdm.auto import tqdm
@@ -15,7 +16,7 @@ from tqdm.auto import tqdm
 from asvrl.evaluation.ablation import PAPER_TABLE_PATH, load_paper_table
 from asvrl.sweep.aggregate import aggregate, load_trial_rows, write_summary, write_sweep_report
 from asvrl.sweep.grid import SweepConfig, Trial
-from asvrl.sweep.trial import KILL_ONCE_ENV, evaluate_trial, run_trial, trial_done
+from asvrl.sweep.trial import evaluate_trial, run_trial, trial_done
 
 __all__ = ["run_sweep", "ray_available"]
 
@@ -50,8 +51,8 @@ def _on_ray(trials: list[Trial], out: Path, cfg: SweepConfig, address: str | Non
     if not ray.is_initialized():
         ray.init(address=address, include_dashboard=False, log_to_driver=False)
     opts = dict(num_cpus=cfg.threads, num_gpus=cfg.gpu_fraction, max_retries=cfg.max_retries, retry_exceptions=True)
-    if os.environ.get(KILL_ONCE_ENV):  # fault injection reaches the workers of an already running cluster
-        opts["runtime_env"] = {"env_vars": {KILL_ONCE_ENV: os.environ[KILL_ONCE_ENV]}}
+    if not inspect.isfunction(fn):  # ray.remote takes functions only (not a functools.partial)
+        fn = (lambda f: lambda trial, out: f(trial, out))(fn)
     task = ray.remote(fn).options(**opts)
     pending = {task.remote(t, str(out.resolve())): t for t in trials}
     done, failed = [], {}
@@ -75,7 +76,7 @@ def _slots(cfg: SweepConfig) -> int:
 
 
 def run_sweep(cfg: SweepConfig, out: str | Path, backend: str = "auto", address: str | None = None,
-              progress: bool = True, reevaluate: bool = False) -> dict:  # fmt: skip
+              progress: bool = True, reevaluate: bool = False, trial_fn: Callable | None = None) -> dict:  # fmt: skip
     """Runs every trial of ``cfg`` not yet complete under ``out/trials/``, then aggregates all.
 
     Args:
@@ -84,6 +85,8 @@ def run_sweep(cfg: SweepConfig, out: str | Path, backend: str = "auto", address:
         reevaluate: instead, re-run the evaluation of every *complete* trial from its stored
             ``policy.pt`` (:func:`~asvrl.sweep.trial.evaluate_trial`; after a change to the metrics,
             the twin or the conditions), then aggregate; incomplete trials are left alone.
+        trial_fn: ``(trial, out) -> trial.json dict`` run per trial instead of
+            :func:`~asvrl.sweep.trial.run_trial` (a wrapped one with a hook, say).
 
     Folders left by attempts that died (``trials/.<id>.*``) are removed once every task has ended.
     Writes ``sweep.yaml``, ``summary.csv``, ``report.md`` and ``failed.json`` (trials that failed after
@@ -94,7 +97,7 @@ def run_sweep(cfg: SweepConfig, out: str | Path, backend: str = "auto", address:
     cfg.to_yaml(out / "sweep.yaml")
     trials = cfg.trials()
     todo = [t for t in trials if trial_done(out, t) == reevaluate]
-    fn = evaluate_trial if reevaluate else run_trial
+    fn = trial_fn if trial_fn is not None else evaluate_trial if reevaluate else run_trial
     if backend == "auto":
         backend = "ray" if ray_available() else "sequential"
     if backend not in ("ray", "sequential"):

@@ -6,21 +6,17 @@ import json
 import math
 import os
 import shutil
-import signal
 import socket
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import torch
 
 from asvrl.sweep.grid import Trial
 
-__all__ = ["run_trial", "evaluate_trial", "trial_done", "KILL_ONCE_ENV"]
-
-#: fault injection for testing recovery: when this environment variable names a file that does not
-#: exist yet, the trial creates it and SIGKILLs its own process after training (once per file)
-KILL_ONCE_ENV = "ASVRL_SWEEP_KILL_ONCE"
+__all__ = ["run_trial", "evaluate_trial", "trial_done"]
 
 
 def trial_done(out: Path, trial: Trial) -> bool:
@@ -28,19 +24,13 @@ def trial_done(out: Path, trial: Trial) -> bool:
     return (Path(out) / "trials" / trial.id / "trial.json").exists()
 
 
-def _maybe_die() -> None:
-    marker = os.environ.get(KILL_ONCE_ENV)
-    if marker and not Path(marker).exists():
-        Path(marker).write_text(str(os.getpid()))
-        os.kill(os.getpid(), signal.SIGKILL)
-
-
-def run_trial(trial: Trial, out: str | Path) -> dict:
+def run_trial(trial: Trial, out: str | Path, after_training: Callable[[], None] | None = None) -> dict:
     """Runs ``trial`` and moves its folder into ``out/trials/<id>/`` in one rename.
 
     The folder holds ``config.yaml``, ``train_log.csv``, ``checkpoint.pt`` and ``policy.pt`` of the
     training run, ``metrics.csv`` (the evaluation rows, with ``variant`` and ``seed``) and
     ``trial.json`` (the trial, wall times, host and process). Returns ``trial.json``'s content.
+    ``after_training`` runs between training and export (a test's fault injection goes there).
     """
     from asvrl.deploy import export_controller
     from asvrl.training import PPOConfig, train
@@ -53,7 +43,8 @@ def run_trial(trial: Trial, out: str | Path) -> dict:
     cfg = PPOConfig(condition=trial.train_condition, seed=trial.seed, **dict(trial.ppo))
     res = train(cfg, run_dir=work, progress=False)
     t_train = time.perf_counter() - t0
-    _maybe_die()
+    if after_training is not None:
+        after_training()
     export_controller(res.actor, work / "policy.pt")
     _evaluate(trial, work)
     info = {**trial.to_dict(), "train_s": round(t_train, 2), "eval_s": round(time.perf_counter() - t0 - t_train, 2),

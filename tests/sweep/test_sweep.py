@@ -3,11 +3,13 @@
 import csv
 import json
 import os
+from functools import partial
 
 import numpy as np
 import pytest
 
-from asvrl.sweep import KILL_ONCE_ENV, SweepConfig, TrainVariant, run_sweep
+from asvrl.sweep import SweepConfig, TrainVariant, run_sweep, run_trial
+from tests.sweep import faults
 
 ray = pytest.importorskip("ray")
 
@@ -32,11 +34,15 @@ def _summary(path):
     return {(r["condition"], r["stage"], r["metric"]): r for r in csv.DictReader(open(path)) if r["variant"] == "rate_limited"}
 
 
-def test_ray_sweep_retries_a_killed_trial_aggregates_and_resumes(tmp_path, cluster, monkeypatch):
+def test_ray_sweep_retries_a_killed_trial_aggregates_and_resumes(tmp_path, cluster):
+    import cloudpickle
+
     marker = tmp_path / "killed-once"
-    monkeypatch.setenv(KILL_ONCE_ENV, str(marker))  # the first trial to finish training SIGKILLs its worker
+    cloudpickle.register_pickle_by_value(faults)  # the workers need not import the tests
+    # the first trial to finish training SIGKILLs its worker
+    killing = partial(run_trial, after_training=partial(faults.die_once, str(marker)))
     out = tmp_path / "sweep"
-    res = run_sweep(tiny(), out, backend="ray", progress=False)
+    res = run_sweep(tiny(), out, backend="ray", progress=False, trial_fn=killing)
     assert marker.exists() and not res["failed"], res["failed"]
     assert not list((out / "trials").glob(".*"))  # the killed attempt's partial folder is cleaned up
     assert sorted(res["done"]) == ["rate_limited-seed0", "rate_limited-seed1"]
