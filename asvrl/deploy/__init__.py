@@ -1,9 +1,11 @@
 """Deployment: the TorchScript controller (``policy.pt``) and the bundle of controller,
-perception and arbitration (``export_bundle``), each loadable without asvrl."""
+perception and arbitration (``export_bundle``), each loadable without asvrl; the onboard runtime.
+Names load on first use (:mod:`asvrl._lazy`): the HIL twin side imports none of torch's export."""
 
-from asvrl.deploy.bundle import BundleError, export_bundle, load_bundle
-from asvrl.deploy.export import DeployedPolicy, export_controller, mean_network_from_spec
-from asvrl.deploy.runtime import Heartbeat, OnboardController
+from asvrl._lazy import lazy_exports
 
-__all__ = ["DeployedPolicy", "export_controller", "mean_network_from_spec", "export_bundle", "load_bundle",
-           "BundleError", "OnboardController", "Heartbeat"]  # fmt: skip
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    "DeployedPolicy": "export", "export_controller": "export", "mean_network_from_spec": "export",
+    "export_bundle": "bundle", "load_bundle": "bundle", "BundleError": "bundle", "OnboardController": "runtime",
+    "Heartbeat": "runtime",
+})  # fmt: skip

@@ -29,6 +29,7 @@ import torch.nn.functional as F
 import yaml
 from torch import Tensor, nn
 
+from asvrl.integration.waypoints import next_waypoint
 from asvrl.perception.camera import CameraModel
 from asvrl.spec.io import atomic_write_text
 
@@ -169,9 +170,7 @@ class ArbiterModule(nn.Module):
         k, lap = int(tour[0]), int(tour[1])
         n_wp = wps.shape[0]
         if k < n_wp and float(torch.hypot(wps[k, 0] - p[0], wps[k, 1] - p[1])) <= self.r_w:
-            k += 1
-            if k >= n_wp and (self.loop or lap + 1 < laps):
-                k, lap = 0, lap + 1
+            k, lap = next_waypoint(k, lap, n_wp, laps, self.loop)
         key = torch.where(ok, st, torch.full_like(st, -1.0e300))
         order = torch.argsort(key, stable=True)[-self.capacity :]
         new_xy, new_st, new_ok = xy[order], st[order], ok[order]

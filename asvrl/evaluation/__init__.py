@@ -1,23 +1,11 @@
-"""Evaluation: goal sets, the paper's six metrics, first-approach logic, the sim-to-real gap."""
+"""Evaluation: goal sets, the paper's six metrics, first-approach logic, the sim-to-real gap, the
+stage runners. Names load on first use (:mod:`asvrl._lazy`)."""
 
-from asvrl.evaluation.goals import GoalSet, goal_set, paper_goals
-from asvrl.evaluation.metrics import METRICS, episode_metrics, first_crossing, sim_to_real_gap
-from asvrl.evaluation.result import StageResult, as_batch_controller, as_single_controller
-from asvrl.evaluation.stage1 import run_stage1
-from asvrl.evaluation.stage2 import run_stage2, run_stage2_trial
+from asvrl._lazy import lazy_exports
 
-__all__ = [
-    "GoalSet",
-    "goal_set",
-    "paper_goals",
-    "METRICS",
-    "episode_metrics",
-    "first_crossing",
-    "sim_to_real_gap",
-    "run_stage1",
-    "StageResult",
-    "as_batch_controller",
-    "as_single_controller",
-    "run_stage2",
-    "run_stage2_trial",
-]
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    "GoalSet": "goals", "goal_set": "goals", "paper_goals": "goals", "METRICS": "metrics",
+    "episode_metrics": "metrics", "first_crossing": "metrics", "sim_to_real_gap": "metrics", "run_stage1": "stage1",
+    "StageResult": "result", "as_batch_controller": "result", "as_single_controller": "result",
+    "run_stage2": "stage2", "run_stage2_trial": "stage2",
+})  # fmt: skip

@@ -1,19 +1,13 @@
 """Search and capture: coverage waypoints, goal arbitration (the paper's mu and a tracking
-arbiter with memory), the target tracker and the mission runner on the stage-2 twin."""
+arbiter with memory), the target tracker and the mission runner on the stage-2 twin.
 
-from asvrl.integration.arbiter import GoalChoice, NearestEligibleArbiter
-from asvrl.integration.mission import (
-    FAILURE_MODES,
-    NET_OPENING,
-    Mission,
-    MissionResult,
-    in_net,
-    large_area,
-    run_mission,
-    small_area,
-)
-from asvrl.integration.tracking import TargetTracker, Track, TrackingArbiter
-from asvrl.integration.waypoints import lawnmower
+Names load on first use (:mod:`asvrl._lazy`): the arbiters do not pull in the twin or filterpy."""
 
-__all__ = ["lawnmower", "GoalChoice", "NearestEligibleArbiter", "Mission", "MissionResult", "run_mission",
-           "NET_OPENING", "in_net", "small_area", "large_area", "FAILURE_MODES", "TargetTracker", "Track", "TrackingArbiter"]  # fmt: skip
+from asvrl._lazy import lazy_exports
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    "lawnmower": "waypoints", "next_waypoint": "waypoints", "GoalChoice": "arbiter", "NearestEligibleArbiter": "arbiter",
+    "Mission": "mission", "MissionResult": "mission", "run_mission": "mission", "NET_OPENING": "mission",
+    "in_net": "mission", "small_area": "mission", "large_area": "mission", "FAILURE_MODES": "mission",
+    "TargetTracker": "tracking", "Track": "tracking", "TrackingArbiter": "tracking",
+})  # fmt: skip

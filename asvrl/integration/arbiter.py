@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from asvrl.integration.waypoints import next_waypoint
 from asvrl.perception.detection import Detection
 
 __all__ = ["GoalChoice", "NearestEligibleArbiter"]
@@ -134,9 +135,7 @@ class NearestEligibleArbiter:
         self.collected += int(near.sum())
         self._keep(~near)  # removed on collection
         if not self.tour_done and math.hypot(*(self.waypoints[self.k] - p)) <= self.r_w:
-            self.k += 1  # w_k visited
-            if self.tour_done and (self.loop or self.lap + 1 < self.n_laps):
-                self.k, self.lap = 0, self.lap + 1
+            self.k, self.lap = next_waypoint(self.k, self.lap, len(self.waypoints), self.n_laps, self.loop)  # w_k visited
         if not len(self.waypoints):
             return GoalChoice(None, "done", self.k)
         # after the last waypoint the eligibility region stays around it until nothing is left there

@@ -27,9 +27,10 @@ from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
 from scipy.optimize import linear_sum_assignment
 
-from asvrl.geometry import world_to_body
+from asvrl.geometry import world_to_body, wrap_angle
 from asvrl.integration.arbiter import GoalChoice, _check_pose
 from asvrl.integration.net import in_net
+from asvrl.integration.waypoints import next_waypoint
 from asvrl.perception.camera import CameraModel
 from asvrl.perception.detection import Detection
 from asvrl.perception.projection import miss_probability, water_covariance
@@ -394,17 +395,17 @@ class TrackingArbiter:
             vis, rng = self.tracker.in_view(self.waypoints[rest], p)
             self.covered[rest[vis & (rng <= self.cover_range)]] = True
         while not self.tour_done and self.covered[self.k]:
-            self.k += 1
-            if self.tour_done and (self.loop or self.lap + 1 < self.n_laps):
-                self.k, self.lap, self.covered[:] = 0, self.lap + 1, False
+            lap = self.lap
+            self.k, self.lap = next_waypoint(self.k, self.lap, len(self.waypoints), self.n_laps, self.loop)
+            if self.lap != lap:  # a new lap: every waypoint to cover again
+                self.covered[:] = False
         best, best_cost = None, math.inf
         for tr in self.tracker.confirmed:
             q = tr.position(t)
             if not self._inside(q):
                 continue
             d = math.hypot(*(q - p[:2]))
-            turn = abs(math.atan2(math.sin(math.atan2(q[1] - p[1], q[0] - p[0]) - p[2]),
-                                  math.cos(math.atan2(q[1] - p[1], q[0] - p[0]) - p[2])))  # fmt: skip
+            turn = abs(wrap_angle(float(math.atan2(q[1] - p[1], q[0] - p[0]) - p[2])))
             cost = d + self.turn_radius * turn
             if tr.id == self._pursuit:
                 cost *= self.hysteresis

@@ -6,7 +6,18 @@ import math
 
 import numpy as np
 
-__all__ = ["lawnmower"]
+__all__ = ["lawnmower", "next_waypoint"]
+
+
+def next_waypoint(k: int, lap: int, n_waypoints: int, laps: int, loop: bool) -> tuple[int, int]:
+    """The tour after waypoint ``k`` of lap ``lap`` is visited: ``(k + 1, lap)``, or the first waypoint
+    of the next lap after the last one when another lap is due (``lap + 1 < laps``) or the tour
+    loops for ever; ``k == n_waypoints`` means the tour is over. Plain ints: the paper's mu, the
+    tracking arbiter and the bundle's TorchScript arbiter all step their tour with it."""
+    k += 1
+    if k >= n_waypoints and (loop or lap + 1 < laps):
+        return 0, lap + 1
+    return k, lap
 
 
 def lawnmower(width: float, length: float, spacing: float = 5.0, origin=(0.0, 0.0), heading: float = 0.0) -> np.ndarray:

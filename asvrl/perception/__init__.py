@@ -1,9 +1,9 @@
-"""Perception: camera model and water-plane projection (no RL here)."""
+"""Perception: camera model and water-plane projection, polarimetric extraction, the ONNX detector
+and the simulated perception (no RL here). Names load on first use (:mod:`asvrl._lazy`)."""
 
-from asvrl.perception.camera import AUTHORS_CALIBRATION, CameraModel
-from asvrl.perception.detection import Detection
-from asvrl.perception.detector import OnnxDetector
-from asvrl.perception.polarimetric import glare_suppressed
-from asvrl.perception.simulated import SimulatedPerception
+from asvrl._lazy import lazy_exports
 
-__all__ = ["CameraModel", "AUTHORS_CALIBRATION", "Detection", "OnnxDetector", "SimulatedPerception", "glare_suppressed"]
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    "CameraModel": "camera", "AUTHORS_CALIBRATION": "camera", "Detection": "detection", "OnnxDetector": "detector",
+    "SimulatedPerception": "simulated", "glare_suppressed": "polarimetric",
+})  # fmt: skip

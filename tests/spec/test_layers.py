@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parents[2] / "asvrl"
 #: lowest first; a unit (a subpackage or a top-level module of asvrl) imports only units of lower
 #: layers. ``testing`` holds fixtures above everything; no production unit imports it.
 LAYERS = (
-    {"asvrl", "spec", "geometry"},
+    {"asvrl", "_lazy", "spec", "geometry"},
     {"checkpoint", "nn"},
     {"envs", "perception"},
     {"transforms", "integration", "baselines", "sysid"},
