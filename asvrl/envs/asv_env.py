@@ -13,14 +13,16 @@ from asvrl.envs import dynamics as fd
 from asvrl.envs.autoreset import NativeAutoReset
 from asvrl.envs.capture import (
     REWARD_TERMS,
+    CapturePhysics,
+    CaptureState,
     capture_observation_from,
+    capture_step,
     goal_in_body,
     reward_bearing,
-    reward_terms,
 )
-from asvrl.spec import PARAM_KEYS, RewardWeights, TaskParams, VesselParams
+from asvrl.spec import PARAM_KEYS, TaskParams, VesselParams
 
-__all__ = ["ASVEnv", "PARAM_KEYS", "capture_step"]
+__all__ = ["ASVEnv", "PARAM_KEYS", "capture_step", "CaptureState", "CapturePhysics"]
 
 _INIT_KEYS: dict[str, int] = {"pose": 3, "velocity": 3, "goal": 2, "prev_action": 2}
 
@@ -406,11 +408,11 @@ class ASVEnv(NativeAutoReset, EnvBase):
         if not bool(ok):  # one host sync: a NaN would poison the state for good
             self._raise_not_finite(action, given)
         p = self._params
-        k = self._kernel(
-            action, self._eta, self._nu, self._goal, self._start, self._d_prev, self._cos_beta_prev,
-            self._steps, self._coef, p["thrust_gain"], p["external_wrench"], self._table, self._thruster_xy,
-            self._windage, self.task, flow["current"], flow["wind"], flow["goal_velocity"],
-        )  # fmt: skip
+        state = CaptureState(self._eta, self._nu, self._goal, self._start, self._d_prev, self._cos_beta_prev, self._steps)
+        physics = CapturePhysics(self._coef, p["thrust_gain"], p["external_wrench"], self._table, self._thruster_xy,
+                                 self._windage)  # fmt: skip
+        k = self._kernel(action, state, physics, self.task, current=flow["current"], wind=flow["wind"],
+                         goal_velocity=flow["goal_velocity"])  # fmt: skip
         # plain tensors, never registered as buffers: skip nn.Module.__setattr__ (~3 us each)
         self.__dict__.update(_eta=k["eta"], _nu=k["nu"], _goal=k["goal"], _prev_action=k["action"],
                              _steps=k["steps"], _d_prev=k["d"], _cos_beta_prev=k["cos_beta"])  # fmt: skip
@@ -420,55 +422,3 @@ class ASVEnv(NativeAutoReset, EnvBase):
         out.update(reward=k["reward"].unsqueeze(-1), terminated=terminated, truncated=truncated,
                    done=terminated | truncated)  # fmt: skip
         return self._td(out)
-
-
-def capture_step(
-    action: torch.Tensor,
-    eta: torch.Tensor,
-    nu: torch.Tensor,
-    goal: torch.Tensor,
-    start: torch.Tensor,
-    d_prev: torch.Tensor,
-    cos_beta_prev: torch.Tensor,
-    steps: torch.Tensor,
-    coef: fd.PlanarCoefficients,
-    thrust_gain: torch.Tensor,
-    external_wrench: torch.Tensor,
-    table: torch.Tensor,
-    thruster_xy: torch.Tensor,
-    windage: fd.WindageCoefficients,
-    task: TaskParams,
-    current: torch.Tensor | None = None,
-    wind: torch.Tensor | None = None,
-    goal_velocity: torch.Tensor | None = None,
-) -> dict[str, torch.Tensor]:
-    """One policy step of the capture task as a pure function of ``[N, ...]`` tensors.
-
-    Saturation, thrust table, wrench, ``task.decimation`` substeps of :func:`dynamics.integrate`,
-    the goal drift, the seven reward terms and their weighted sum, success / first-approach
-    termination and the time limit. Returns the new ``eta``, ``nu``, ``goal``, the saturated
-    ``action``, ``steps``, ``d``, ``beta_bow`` (the goal's bearing from the bow), ``cos_beta`` (of
-    the rewarded bearing), each term by name, ``reward``, ``terminated`` and ``truncated`` (``[N]``).
-    This is what ``ASVEnv(compile_step=True)`` hands to ``torch.compile`` as one graph.
-    """
-    action = action.clamp(-1.0, 1.0)
-    thrust = fd.thrust_from_command(action, table) * thrust_gain
-    tau = fd.thruster_wrench(thrust, thruster_xy) + external_wrench
-    eta, nu = fd.integrate(eta, nu, tau, coef, task.physics_dt, task.decimation,
-                           current=current, wind=wind, windage=windage)  # fmt: skip
-    if goal_velocity is not None:
-        goal = torch.add(goal, goal_velocity, alpha=task.control_dt)
-    steps = steps + 1
-    d, beta_bow = goal_in_body(eta, goal)
-    w: RewardWeights = task.rewards
-    beta = reward_bearing(beta_bow, nu, w.bearing_reference)
-    terms = reward_terms(w, action, nu[:, 0], d_prev, d, cos_beta_prev, beta, task.control_dt, task.success_distance)
-    reward = sum(getattr(w, name) * t for name, t in terms.items())
-    terminated = d < task.success_distance
-    if task.first_approach:  # past the line through the goal orthogonal to start -> goal
-        crossed = ((eta[:, :2] - goal) * (goal - start)).sum(-1) >= 0
-        terminated = terminated | crossed
-    truncated = (steps >= task.max_steps) & ~terminated
-    return {"eta": eta, "nu": nu, "goal": goal, "action": action, "steps": steps, "d": d, "beta_bow": beta_bow,
-            "cos_beta": torch.cos(beta), **terms, "reward": reward, "terminated": terminated,
-            "truncated": truncated}  # fmt: skip

@@ -7,11 +7,14 @@ never disagree on the formula. Reward terms follow the paper's table (`RewardWei
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import torch
 
 from asvrl import geometry
+from asvrl.envs import dynamics as fd
 from asvrl.geometry.tensor import wrap_angle as wrap_angle_tensor
-from asvrl.spec import RewardWeights
+from asvrl.spec import RewardWeights, TaskParams
 
 __all__ = [
     "goal_in_body",
@@ -25,6 +28,9 @@ __all__ = [
     "time_penalty",
     "success_bonus",
     "REWARD_TERMS",
+    "CaptureState",
+    "CapturePhysics",
+    "capture_step",
 ]
 
 
@@ -157,3 +163,67 @@ def reward_terms(
         "time": time_penalty(d),
         "success": success_bonus(d, success_distance),
     }
+
+
+class CaptureState(NamedTuple):
+    """The per-env state :func:`capture_step` advances, each ``[N, ...]``: ``eta`` (x, y, psi) and
+    ``nu`` (u, v, r) true, the ``goal`` and episode ``start`` (x, y), the previous step's goal
+    distance ``d_prev`` and ``cos_beta_prev``, and the policy ``steps`` taken."""
+
+    eta: torch.Tensor
+    nu: torch.Tensor
+    goal: torch.Tensor
+    start: torch.Tensor
+    d_prev: torch.Tensor
+    cos_beta_prev: torch.Tensor
+    steps: torch.Tensor
+
+
+class CapturePhysics(NamedTuple):
+    """The per-env physics of :func:`capture_step`: the planar model's coefficients, per-thruster
+    ``thrust_gain`` [N, 2], the ``external_wrench`` [N, 3], the bollard-pull ``table``, the thrusters'
+    body positions ``thruster_xy`` and the ``windage`` coefficients."""
+
+    coef: fd.PlanarCoefficients
+    thrust_gain: torch.Tensor
+    external_wrench: torch.Tensor
+    table: torch.Tensor
+    thruster_xy: torch.Tensor
+    windage: fd.WindageCoefficients
+
+
+def capture_step(action: torch.Tensor, state: CaptureState, physics: CapturePhysics, task: TaskParams, *,
+                 current: torch.Tensor | None = None, wind: torch.Tensor | None = None,
+                 goal_velocity: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+    """One policy step of the capture task as a pure function of ``[N, ...]`` tensors.
+
+    Saturation, thrust table, wrench, ``task.decimation`` substeps of :func:`~asvrl.envs.dynamics.integrate`,
+    the goal drift, the seven reward terms and their weighted sum, success / first-approach
+    termination and the time limit. Returns the new ``eta``, ``nu``, ``goal``, the saturated
+    ``action``, ``steps``, ``d``, ``beta_bow`` (the goal's bearing from the bow), ``cos_beta`` (of
+    the rewarded bearing), each term by name, ``reward``, ``terminated`` and ``truncated`` (``[N]``).
+    This is what ``ASVEnv(compile_step=True)`` hands to ``torch.compile`` as one graph.
+    """
+    eta, nu, goal, start, d_prev, cos_beta_prev, steps = state
+    ph = physics
+    action = action.clamp(-1.0, 1.0)
+    thrust = fd.thrust_from_command(action, ph.table) * ph.thrust_gain
+    tau = fd.thruster_wrench(thrust, ph.thruster_xy) + ph.external_wrench
+    eta, nu = fd.integrate(eta, nu, tau, ph.coef, task.physics_dt, task.decimation,
+                           current=current, wind=wind, windage=ph.windage)  # fmt: skip
+    if goal_velocity is not None:
+        goal = torch.add(goal, goal_velocity, alpha=task.control_dt)
+    steps = steps + 1
+    d, beta_bow = goal_in_body(eta, goal)
+    w: RewardWeights = task.rewards
+    beta = reward_bearing(beta_bow, nu, w.bearing_reference)
+    terms = reward_terms(w, action, nu[:, 0], d_prev, d, cos_beta_prev, beta, task.control_dt, task.success_distance)
+    reward = sum(getattr(w, name) * t for name, t in terms.items())
+    terminated = d < task.success_distance
+    if task.first_approach:  # past the line through the goal orthogonal to start -> goal
+        crossed = ((eta[:, :2] - goal) * (goal - start)).sum(-1) >= 0
+        terminated = terminated | crossed
+    truncated = (steps >= task.max_steps) & ~terminated
+    return {"eta": eta, "nu": nu, "goal": goal, "action": action, "steps": steps, "d": d, "beta_bow": beta_bow,
+            "cos_beta": torch.cos(beta), **terms, "reward": reward, "terminated": terminated,
+            "truncated": truncated}  # fmt: skip
