@@ -39,6 +39,44 @@ class Agent(nn.Module):
         return torch.distributions.Normal(self.actor(obs), self.log_std.exp())
 
 
+def gae_advantages(buf: dict, next_val: torch.Tensor, gamma: float, lam: float) -> torch.Tensor:
+    """GAE over the rollout ``[T, N]`` (done rows do not bootstrap; time-outs were folded into the reward)."""
+    t_len = buf["rew"].shape[0]
+    adv, gae = torch.zeros_like(buf["rew"]), torch.zeros_like(next_val)
+    for t in reversed(range(t_len)):
+        nv = next_val if t == t_len - 1 else buf["val"][t + 1]
+        nonterminal = 1.0 - buf["done"][t]
+        delta = buf["rew"][t] + gamma * nv * nonterminal - buf["val"][t]
+        gae = delta + gamma * lam * nonterminal * gae
+        adv[t] = gae
+    return adv
+
+
+def ppo_update(agent, opt, buf: dict, adv: torch.Tensor, ret: torch.Tensor, epochs: int, minibatches: int,
+               clip: float) -> None:  # fmt: skip
+    """Clipped PPO with a clipped value loss over ``epochs`` x ``minibatches`` of the flat rollout."""
+    size = adv.numel()
+    b = {k: v.reshape(size, *v.shape[2:]) for k, v in buf.items()}
+    b_adv, b_ret = adv.reshape(-1), ret.reshape(-1)
+    b_adv = (b_adv - b_adv.mean()) / (b_adv.std() + 1e-8)
+    mb = size // minibatches
+    for _ in range(epochs):
+        perm = torch.randperm(size)
+        for i in range(minibatches):
+            idx = perm[i * mb:(i + 1) * mb]
+            d = agent.dist(b["obs"][idx])
+            ratio = (d.log_prob(b["act"][idx]).sum(-1) - b["logp"][idx]).exp()
+            a = b_adv[idx]
+            pg = -torch.min(ratio * a, ratio.clamp(1 - clip, 1 + clip) * a).mean()
+            v = agent.critic(b["obs"][idx]).squeeze(-1)
+            v_clip = b["val"][idx] + (v - b["val"][idx]).clamp(-clip, clip)
+            vl = torch.max((v - b_ret[idx]) ** 2, (v_clip - b_ret[idx]) ** 2).mean()
+            opt.zero_grad()
+            (pg + vl).backward()
+            nn.utils.clip_grad_norm_(agent.parameters(), 1.0)
+            opt.step()
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="runs/gym_ppo")
@@ -82,35 +120,9 @@ def main(argv: list[str] | None = None) -> dict:
                 ended += int((term | trunc).sum())
                 won += int(info["success"].sum())
                 obs = torch.from_numpy(obs_np)
-            next_val = agent.critic(obs).squeeze(-1)
-            adv = torch.zeros(t_len, n)
-            gae = torch.zeros(n)
-            for t in reversed(range(t_len)):
-                nv = next_val if t == t_len - 1 else buf["val"][t + 1]
-                nonterminal = 1.0 - buf["done"][t]
-                delta = buf["rew"][t] + gamma * nv * nonterminal - buf["val"][t]
-                gae = delta + gamma * lam * nonterminal * gae
-                adv[t] = gae
+            adv = gae_advantages(buf, agent.critic(obs).squeeze(-1), gamma, lam)
             ret = adv + buf["val"]
-        b = {k: v.reshape(t_len * n, *v.shape[2:]) for k, v in buf.items()}
-        b_adv, b_ret = adv.reshape(-1), ret.reshape(-1)
-        b_adv = (b_adv - b_adv.mean()) / (b_adv.std() + 1e-8)
-        mb = t_len * n // args.minibatches
-        for _ in range(args.epochs):
-            perm = torch.randperm(t_len * n)
-            for i in range(args.minibatches):
-                idx = perm[i * mb:(i + 1) * mb]
-                d = agent.dist(b["obs"][idx])
-                ratio = (d.log_prob(b["act"][idx]).sum(-1) - b["logp"][idx]).exp()
-                a = b_adv[idx]
-                pg = -torch.min(ratio * a, ratio.clamp(1 - clip, 1 + clip) * a).mean()
-                v = agent.critic(b["obs"][idx]).squeeze(-1)
-                v_clip = b["val"][idx] + (v - b["val"][idx]).clamp(-clip, clip)
-                vl = torch.max((v - b_ret[idx]) ** 2, (v_clip - b_ret[idx]) ** 2).mean()
-                opt.zero_grad()
-                (pg + vl).backward()
-                nn.utils.clip_grad_norm_(agent.parameters(), 1.0)
-                opt.step()
+        ppo_update(agent, opt, buf, adv, ret, args.epochs, args.minibatches, clip)
         sr = won / ended if ended else float("nan")
         row = {"iteration": it, "env_steps": it * n * t_len, "wall_s": round(time.perf_counter() - t0, 2),
                "episodes": ended, "success_rate": sr}  # fmt: skip

@@ -380,6 +380,13 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
     rec = run_episode(twin, as_controller(controller), arbitrate, int(round(mission.time_limit_s / dt)),
                       before=capture, after=drift_and_distance)  # fmt: skip
     bar.close()
+    logs = (sources, det_log, frame_log, dist[0], time.perf_counter() - t_wall)
+    return _mission_result(mission, arbiter, label, twin, tg, book, rec, events, logs)
+
+
+def _mission_result(mission: Mission, arbiter, label: str, twin, tg: Targets, book: _Pursuits, rec, events: list,
+                    logs: tuple) -> MissionResult:  # fmt: skip
+    sources, det_log, frame_log, distance, wall_s = logs
     end = {"no_goal": "tour_done"}.get(rec.end, rec.end)
     captured = int(tg.captured.sum())
     fails = book.fails
@@ -388,8 +395,8 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
     eta = rec.array("eta").reshape(-1, 6)
     return MissionResult(
         mission.name, getattr(arbiter, "name", type(arbiter).__name__), label, len(tg.pos), captured, tg.capture_t,
-        float(twin.state.t), dist[0], rec.array("t"), np.ascontiguousarray(eta[:, [0, 1, 5]]), np.asarray(rec.samples["goal"]).reshape(-1, 2),
-        np.asarray(sources), [np.asarray(p).reshape(-1, 2) for p in tg.paths], events, fails,
-        np.asarray(det_log, dtype=float).reshape(-1, 4), np.asarray(frame_log, dtype=float).reshape(-1, 4), end,
-        time.perf_counter() - t_wall, extra={"nonfinite_commands": rec.nonfinite_commands},
+        float(twin.state.t), distance, rec.array("t"), np.ascontiguousarray(eta[:, [0, 1, 5]]),
+        np.asarray(rec.samples["goal"]).reshape(-1, 2), np.asarray(sources), [np.asarray(p).reshape(-1, 2) for p in tg.paths],
+        events, fails, np.asarray(det_log, dtype=float).reshape(-1, 4), np.asarray(frame_log, dtype=float).reshape(-1, 4),
+        end, wall_s, extra={"nonfinite_commands": rec.nonfinite_commands},
     )  # fmt: skip

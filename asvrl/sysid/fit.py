@@ -26,6 +26,7 @@ both gains (``ValueError``); fix one (the default fits the gains and keeps the m
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
@@ -201,6 +202,26 @@ def prediction_error(vessel: VesselParams, logs: Sequence[ManoeuvreLog], window_
             "yaw_rate_rms": float(e[..., 5].pow(2).mean().sqrt())}  # fmt: skip
 
 
+def _check_arguments(logs, fit: tuple[str, ...], window_steps: int, stride: int, slew_rate, tick_hz,
+                     physics_dt: float, decimation: int) -> None:  # fmt: skip
+    unknown = [n for n in fit if n not in PARAMETERS]
+    if unknown:
+        raise KeyError(f"unknown parameter(s) {unknown}; identifiable: {list(PARAMETERS)}")
+    if len(set(fit)) != len(fit) or not fit:
+        raise ValueError(f"fit must name each parameter once, got {fit}")
+    if "mass" in fit and {"gain_left", "gain_right"} <= set(fit):
+        raise ValueError("mass and both thrust gains scale every force together: fix one of them")
+    if window_steps < 2 or stride < 1:
+        raise ValueError(f"window_steps must be >= 2 and stride >= 1, got {window_steps}, {stride}")
+    for name, value in (("slew_rate", slew_rate), ("tick_hz", tick_hz)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                                  or not math.isfinite(value) or value <= 0):  # fmt: skip
+            raise ValueError(f"identify: {name} must be None or a positive finite number, got {value!r}")
+    for log in logs:
+        if abs(log.dt - physics_dt * decimation) > 1e-6:
+            raise ValueError(f"log period {log.dt} s != physics_dt * decimation = {physics_dt * decimation} s")
+
+
 def identify(
     logs: Sequence[ManoeuvreLog],
     prior: VesselParams | None = None,
@@ -229,18 +250,7 @@ def identify(
     """
     prior = prior or VesselParams()
     fit = tuple(fit)
-    unknown = [n for n in fit if n not in PARAMETERS]
-    if unknown:
-        raise KeyError(f"unknown parameter(s) {unknown}; identifiable: {list(PARAMETERS)}")
-    if len(set(fit)) != len(fit) or not fit:
-        raise ValueError(f"fit must name each parameter once, got {fit}")
-    if "mass" in fit and {"gain_left", "gain_right"} <= set(fit):
-        raise ValueError("mass and both thrust gains scale every force together: fix one of them")
-    if window_steps < 2 or stride < 1:
-        raise ValueError(f"window_steps must be >= 2 and stride >= 1, got {window_steps}, {stride}")
-    for log in logs:
-        if abs(log.dt - physics_dt * decimation) > 1e-6:
-            raise ValueError(f"log period {log.dt} s != physics_dt * decimation = {physics_dt * decimation} s")
+    _check_arguments(logs, fit, window_steps, stride, slew_rate, tick_hz, physics_dt, decimation)
     x0, cmds, target = _windows(logs, window_steps, stride, slew_rate, tick_hz, decimation)
     sc = torch.tensor(scales, dtype=torch.float64)
     base = vessel_values(prior)
@@ -283,8 +293,7 @@ def identify(
     fitted = {n: float(v) for n, v in values_of(th).items() if n in fit}
     std = {n: float(std_t[i]) * scale[n] for i, n in enumerate(fit)}
 
-    def rms(r: torch.Tensor) -> list[float]:
-        return (r.view(-1, 6).pow(2).mean(0).sqrt() * sc).tolist()
+    rms = lambda r: (r.view(-1, 6).pow(2).mean(0).sqrt() * sc).tolist()  # noqa: E731  per channel, in units
 
     return IdentificationResult(
         vessel=with_values(prior, fitted), values=fitted, std=std, prior={n: base[n] for n in fit},

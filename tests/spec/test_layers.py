@@ -84,3 +84,25 @@ def test_the_spec_layer_imports_nothing_of_torch():
             "print(sorted({m.split('.')[0] for m in sys.modules} & {'torch', 'torchrl', 'tensordict', 'scipy'}))")  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_modules_and_functions_stay_readable():
+    recipes = ROOT.parent / "recipes"
+    long_files = [f"{f.name}: {n}" for _, f in _modules() if (n := len(f.read_text().splitlines())) > 450]
+    assert not long_files, f"files over 450 lines: {long_files}"
+    long_functions = []
+    for f in [f for _, f in _modules()] + sorted(recipes.glob("*.py")):
+        for n in ast.walk(ast.parse(f.read_text())):
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) and n.end_lineno - n.lineno + 1 > 80:
+                long_functions.append(f"{f.name}:{n.lineno} {n.name}")
+    assert not long_functions, f"functions over 80 lines: {long_functions}"
+
+
+def test_angles_are_wrapped_in_one_place():
+    import re
+
+    inline = re.compile(r"atan2\(\s*(?:math\.|np\.|torch\.)?sin\(")
+    recipes = ROOT.parent / "recipes"
+    found = [f"{f}" for f in [f for m, f in _modules() if not m.startswith("asvrl.geometry")] + sorted(recipes.glob("*.py"))
+             if inline.search(f.read_text())]  # fmt: skip
+    assert not found, f"inline angle wraps (use asvrl.geometry.wrap_angle): {found}"

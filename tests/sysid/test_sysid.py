@@ -136,3 +136,12 @@ def test_vessel_yaml_round_trip_and_type_check(tmp_path):
     with pytest.raises(Exception, match="could not determine a constructor|ConstructorError"):
         VesselParams.from_yaml(p)
     assert math.isclose(VesselParams().thrust_gain[0], 1.0)
+
+
+@pytest.mark.parametrize("kw", [{"slew_rate": -1.0}, {"slew_rate": 0.0}, {"slew_rate": float("nan")},
+                                {"tick_hz": -20.0}, {"tick_hz": float("inf")}, {"tick_hz": True}])  # fmt: skip
+def test_identify_refuses_a_non_positive_or_non_finite_mcu_model(kw):
+    # before: tick_hz < 0 looped for ever, slew_rate = -1 turned a 1.0 command into -0.5 and fitted a zero gain
+    log = simulate_twin_log(duration_s=5.0, seed=0)
+    with pytest.raises(ValueError, match=f"identify: {next(iter(kw))} must be None or a positive finite number"):
+        identify([log], **kw)

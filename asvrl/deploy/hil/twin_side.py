@@ -1,76 +1,24 @@
-"""Hardware-in-the-loop: the onboard runtime in one process, the twin with its MCU in another,
-talking over loopback UDP (:mod:`asvrl.deploy.messages`), in real time or at a fixed speed-up.
-
-:func:`run_hil` starts both processes and returns the mission's outcome and the fault log. Both
-sides share a mission clock, ``(time.monotonic() - t0) * speedup`` with a common ``t0``: the twin
-steps its physics in step with it and stamps its messages with it; the runtime's injected clock
-reads it (so a frozen-clock fault freezes only the runtime's view). The twin sends POSE at the
-policy's 10 Hz and DETECTIONS (the simulated camera's pixels, 2 Hz, stamped with the image time,
-delivered after the processing delay) to whatever address its commands come from; the runtime
-sends COMMAND from its heartbeat at 40 Hz, and STOP once its tour is over. The twin's MCU applies the latest command of each
-control period and times out, as on the boat, when none arrived for 0.1 s.
-
-Faults (:class:`HILFaults`): random and burst pose drops, extra delay and reordering of the
-detection messages, NaN poses, a frozen runtime clock, and the runtime process killed and
-restarted mid-mission (it resumes its tour from its state file).
-"""
+"""The HIL twin process: physics, MCU, sensors, simulated camera and targets on the one stage-2 loop,
+with the UDP link to the runtime as its controller."""
 
 from __future__ import annotations
 
-import gc
 import json
 import math
-import multiprocessing as mp
-import os
 import socket
 import struct
 import sys
 import time
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from asvrl.deploy import messages as msg
+from asvrl.deploy.hil.timing import HILFaults, sleep_until
 
-__all__ = ["HILFaults", "run_hil", "twin_server", "runtime_client", "max_thrust"]
+__all__ = ["twin_server"]
 
 _SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
-
-
-@dataclass
-class HILFaults:
-    """Faults to inject (mission-clock seconds).
-
-    Attributes:
-        pose_drop: probability of dropping each POSE message.
-        pose_burst: (start, duration): every POSE in that window is dropped.
-        detection_delay: extra delay of every DETECTIONS message [s].
-        detection_reorder: deliver DETECTIONS messages in swapped pairs.
-        nan_poses: times at which a POSE with NaN position is sent instead of the real one.
-        frozen_clock: (start, duration): the runtime's clock stops for that long.
-        kill_at, restart_after: kill the runtime process at ``kill_at`` and start a new one
-            ``restart_after`` seconds later.
-    """
-
-    pose_drop: float = 0.0
-    pose_burst: tuple[float, float] | None = None
-    detection_delay: float = 0.0
-    detection_reorder: bool = False
-    nan_poses: tuple[float, ...] = ()
-    frozen_clock: tuple[float, float] | None = None
-    kill_at: float | None = None
-    restart_after: float = 3.0
-
-
-def _clock(t0: float, speedup: float):
-    return lambda: (time.monotonic() - t0) * speedup
-
-
-def _sleep_until(t0: float, speedup: float, t_sim: float) -> None:
-    dt = t0 + t_sim / speedup - time.monotonic()
-    if dt > 0:
-        time.sleep(dt)
 
 
 class _TwinLink:
@@ -265,7 +213,7 @@ def twin_server(ready_q, start_q, speedup: float, faults: dict, seed: int, resul
     dist, last_xy = [0.0], twin.state.eta[:2].copy()
 
     def before(k: int, t: float) -> str | None:  # in step with the mission clock; datagrams in; captures
-        _sleep_until(t0, speedup, k * dt)
+        sleep_until(t0, speedup, k * dt)
         link.receive()
         e = twin.state.eta
         dist[0] += float(np.hypot(*(e[:2] - last_xy)))
@@ -302,192 +250,3 @@ def twin_server(ready_q, start_q, speedup: float, faults: dict, seed: int, resul
     else:
         res.update({"captured": int(tg.captured.sum()), "targets": len(tg.pos), "capture_times": tg.capture_t.tolist()})
     Path(result_path).write_text(json.dumps(res))
-
-
-def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: float, faults: dict, waypoints: list,
-                   laps: int, state_path: str, log_path: str) -> None:  # fmt: skip
-    """The runtime process: UDP in, :class:`OnboardController` + :class:`Heartbeat`, UDP out.
-
-    Puts ``("runtime", pid)`` on ``ready_q`` once the bundle is loaded, then waits for ``t0``."""
-    import torch
-
-    from asvrl.deploy.runtime import Heartbeat, OnboardController
-
-    torch.set_num_threads(1)
-    f = HILFaults(**faults)
-    from asvrl.deploy.bundle import load_bundle
-
-    bundle = load_bundle(bundle_dir)
-    # keep the start-up heap (torch, numpy, the bundle) out of the garbage collector's full passes
-    gc.collect()
-    gc.freeze()
-    ready_q.put(("runtime", os.getpid()))
-    t0 = start_q.get()
-    base = _clock(t0, speedup)
-
-    def clock() -> float:
-        t = base()
-        if f.frozen_clock is not None and f.frozen_clock[0] <= t < sum(f.frozen_clock):
-            return f.frozen_clock[0]
-        return t
-
-    rt = OnboardController(bundle, waypoints, laps=laps, clock=clock, state_path=state_path)
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(("127.0.0.1", 0))
-    sock.settimeout(0.002)
-    peer = ("127.0.0.1", twin_port)
-    sent: list[float] = []
-
-    def send(c, s):
-        sent.append(time.monotonic())
-        sock.sendto(msg.pack_command(s, clock(), c), peer)
-
-    hb = Heartbeat(send, period=0.025 / speedup,
-                   stale_s=0.25 / speedup).start()  # fmt: skip
-    period = 0.1
-    k = int(max(0.0, base()) / period) + 1
-    stop, told_done = False, False
-    ages: list[float] = []
-    n_rx, last_flush = 0, time.monotonic()
-    try:
-        while not stop:
-            _sleep_until(t0, speedup, (k + 0.5) * period)  # mid-period: the pose of this period is in
-            k += 1
-            while True:
-                try:
-                    data = sock.recv(65536)
-                except (TimeoutError, BlockingIOError):
-                    break
-                try:
-                    kind, _, stamp, payload = msg.unpack(data)
-                except ValueError as e:
-                    rt.rejections.append((clock(), f"malformed datagram: {e}"))
-                    continue
-                n_rx += 1
-                if kind == msg.POSE:
-                    rt.on_pose(stamp, *payload)
-                elif kind == msg.DETECTIONS:
-                    rt.on_detections(stamp, payload)
-                elif kind == msg.STOP:
-                    stop = True
-            hb.set(rt.tick())
-            if rt.last_pose_stamp is not None:
-                ages.append(clock() - rt.last_pose_stamp)
-            if rt.mission_done and not told_done:  # the tour is over: tell the twin
-                sock.sendto(msg.pack_stop(0, clock()), peer)
-                told_done = True
-            if time.monotonic() - last_flush > 0.5:  # the log survives a kill
-                _write_log(log_path, rt, n_rx, ages, sent)
-                last_flush = time.monotonic()
-    finally:
-        hb.stop()
-        sock.close()
-        _write_log(log_path, rt, n_rx, ages, sent)
-
-
-def _write_log(path: str, rt, n_rx: int, ages: list[float], sent: list[float]) -> None:
-    a = np.asarray(ages) if ages else np.full(1, np.nan)
-    g = np.diff(sent) if len(sent) > 2 else np.full(1, np.nan)
-    Path(path).write_text(json.dumps({"rejections": rt.rejections, "received": n_rx, "pid": os.getpid(),
-                                      "pose_age_at_tick_s": {"median": float(np.median(a)), "p99": float(np.quantile(a, 0.99))},
-                                      "send_gap_wall_s": {"max": float(g.max()), "p99": float(np.quantile(g, 0.99))}}))  # fmt: skip
-
-
-@dataclass
-class HILResult:
-    """Outcome of one HIL run (see :func:`run_hil`): captures (goals: successes), mission time and
-    distance, the commands the twin received (how many outside [-1, 1], the largest and 99th
-    percentile gap between them in mission seconds), the runtime's rejections, the twin's log."""
-
-    mission: str
-    faults: dict
-    captured: int
-    targets: int
-    time_s: float
-    distance_m: float
-    commands: int
-    out_of_range: int
-    max_command_gap_s: float
-    command_gap_p99_s: float
-    gaps_over_mcu_timeout: int
-    rejections: list = field(default_factory=list)
-    log: dict = field(default_factory=dict)
-    final_distance: list = field(default_factory=list)
-    wall_s: float = 0.0
-
-
-def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | None = None, speedup: float = 4.0,
-            seed: int = 0, mission: str = "E2-small", laps: int = 2, time_limit_s: float = 400.0) -> HILResult:  # fmt: skip
-    """Runs ``mission`` (``"E2-small"``, ``"E2-large"`` or ``"goals"``, see :func:`twin_server`) with
-    the runtime and the twin in two processes over loopback UDP; ``out_dir`` receives the
-    runtime's state and logs."""
-    from asvrl.integration.experiments import e2_mission
-
-    f = faults or HILFaults()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    state, result = out / "runtime_state.json", out / "twin_result.json"
-    for p in (state, result):
-        p.unlink(missing_ok=True)
-    # the goal protocol: one waypoint 6 m ahead of the start, within r_d = 5 m of every paper goal
-    wps = [[6.0, 0.0]] if mission == "goals" else e2_mission(mission.split("-")[1]).waypoints.tolist()
-    ctx = mp.get_context("spawn")
-    ready = ctx.Queue()
-    t_wall = time.monotonic()
-    twin_start = ctx.Queue()
-    twin = ctx.Process(target=twin_server, args=(ready, twin_start, speedup, asdict(f), seed, str(result), mission,
-                                                 laps, time_limit_s))  # fmt: skip
-    twin.start()
-    kind, port = ready.get(timeout=120)
-    if kind != "twin":
-        raise RuntimeError(f"unexpected start-up message {kind!r}")
-    t0_box: list[float] = []
-
-    def start_runtime(i: int):
-        start = ctx.Queue()
-        p = ctx.Process(target=runtime_client, args=(str(bundle_dir), port, ready, start, speedup, asdict(f), wps, laps,
-                                                     str(state), str(out / f"runtime_log_{i}.json")))  # fmt: skip
-        p.start()
-        if ready.get(timeout=120)[0] != "runtime":
-            raise RuntimeError("the runtime process did not start")
-        if not t0_box:  # the first start: the mission begins now, for both processes
-            t0_box.append(time.monotonic() + 0.5)
-            twin_start.put(t0_box[0])
-        start.put(t0_box[0])
-        return p
-
-    rt = start_runtime(0)
-    t0 = t0_box[0]
-    killed = f.kill_at is None
-    restarted = f.kill_at is None
-    while twin.is_alive():
-        t_sim = (time.monotonic() - t0) * speedup
-        if not killed and t_sim >= f.kill_at:
-            rt.kill()
-            rt.join()
-            killed = True
-        if killed and not restarted and t_sim >= f.kill_at + f.restart_after:
-            rt = start_runtime(1)
-            restarted = True
-        time.sleep(0.01)
-    twin.join()
-    rt.join(timeout=10)
-    if rt.is_alive():
-        rt.kill()
-    if not result.is_file():
-        raise RuntimeError("the twin process ended without a result (see its stderr)")
-    r = json.loads(result.read_text())
-    rej = []
-    for lp in sorted(out.glob("runtime_log_*.json")):
-        rej += json.loads(lp.read_text())["rejections"]
-    return HILResult(mission, asdict(f), r["captured"], r["targets"], r["time_s"], r["distance_m"], r["commands"],
-                     r["out_of_range"], r["max_command_gap_s"], r["command_gap_p99_s"], r["gaps_over_mcu_timeout"], rej, r["log"],
-                     r.get("final_distance", []), time.monotonic() - t_wall)  # fmt: skip
-
-
-def max_thrust(result: HILResult, t_from: float, t_to: float) -> float:
-    """The largest |MCU output| the twin ran on in [t_from, t_to] (mission seconds)."""
-    t = np.asarray(result.log.get("t", []))
-    th = np.asarray(result.log.get("thrust", []))
-    sel = (t >= t_from) & (t <= t_to)
-    return float(th[sel].max()) if sel.any() else math.nan

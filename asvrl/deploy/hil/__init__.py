@@ -1,0 +1,133 @@
+"""Hardware-in-the-loop: the onboard runtime in one process, the twin with its MCU in another,
+talking over loopback UDP (:mod:`asvrl.deploy.messages`), in real time or at a fixed speed-up.
+
+:func:`run_hil` starts both processes and returns the mission's outcome and the fault log. Both
+sides share a mission clock, ``(time.monotonic() - t0) * speedup`` with a common ``t0``: the twin
+steps its physics in step with it and stamps its messages with it; the runtime's injected clock
+reads it (so a frozen-clock fault freezes only the runtime's view). The twin sends POSE at the
+policy's 10 Hz and DETECTIONS (the simulated camera's pixels, 2 Hz, stamped with the image time,
+delivered after the processing delay) to whatever address its commands come from; the runtime
+sends COMMAND from its heartbeat at 40 Hz, and STOP once its tour is over. The twin's MCU applies the latest command of each
+control period and times out, as on the boat, when none arrived for 0.1 s.
+
+Faults (:class:`HILFaults`): random and burst pose drops, extra delay and reordering of the
+detection messages, NaN poses, a frozen runtime clock, and the runtime process killed and
+restarted mid-mission (it resumes its tour from its state file).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing as mp
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from asvrl.deploy.hil.runtime_side import runtime_client
+from asvrl.deploy.hil.timing import HILFaults
+from asvrl.deploy.hil.twin_side import twin_server
+
+__all__ = ["HILFaults", "HILResult", "run_hil", "twin_server", "runtime_client", "max_thrust"]
+
+
+@dataclass
+class HILResult:
+    """Outcome of one HIL run (see :func:`run_hil`): captures (goals: successes), mission time and
+    distance, the commands the twin received (how many outside [-1, 1], the largest and 99th
+    percentile gap between them in mission seconds), the runtime's rejections, the twin's log."""
+
+    mission: str
+    faults: dict
+    captured: int
+    targets: int
+    time_s: float
+    distance_m: float
+    commands: int
+    out_of_range: int
+    max_command_gap_s: float
+    command_gap_p99_s: float
+    gaps_over_mcu_timeout: int
+    rejections: list = field(default_factory=list)
+    log: dict = field(default_factory=dict)
+    final_distance: list = field(default_factory=list)
+    wall_s: float = 0.0
+
+
+def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | None = None, speedup: float = 4.0,
+            seed: int = 0, mission: str = "E2-small", laps: int = 2, time_limit_s: float = 400.0) -> HILResult:  # fmt: skip
+    """Runs ``mission`` (``"E2-small"``, ``"E2-large"`` or ``"goals"``, see :func:`twin_server`) with
+    the runtime and the twin in two processes over loopback UDP; ``out_dir`` receives the
+    runtime's state and logs."""
+    from asvrl.integration.experiments import e2_mission
+
+    f = faults or HILFaults()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    state, result = out / "runtime_state.json", out / "twin_result.json"
+    for p in (state, result):
+        p.unlink(missing_ok=True)
+    # the goal protocol: one waypoint 6 m ahead of the start, within r_d = 5 m of every paper goal
+    wps = [[6.0, 0.0]] if mission == "goals" else e2_mission(mission.split("-")[1]).waypoints.tolist()
+    ctx = mp.get_context("spawn")
+    ready = ctx.Queue()
+    t_wall = time.monotonic()
+    twin_start = ctx.Queue()
+    twin = ctx.Process(target=twin_server, args=(ready, twin_start, speedup, asdict(f), seed, str(result), mission,
+                                                 laps, time_limit_s))  # fmt: skip
+    twin.start()
+    kind, port = ready.get(timeout=120)
+    if kind != "twin":
+        raise RuntimeError(f"unexpected start-up message {kind!r}")
+    t0_box: list[float] = []
+
+    def start_runtime(i: int):
+        start = ctx.Queue()
+        p = ctx.Process(target=runtime_client, args=(str(bundle_dir), port, ready, start, speedup, asdict(f), wps, laps,
+                                                     str(state), str(out / f"runtime_log_{i}.json")))  # fmt: skip
+        p.start()
+        if ready.get(timeout=120)[0] != "runtime":
+            raise RuntimeError("the runtime process did not start")
+        if not t0_box:  # the first start: the mission begins now, for both processes
+            t0_box.append(time.monotonic() + 0.5)
+            twin_start.put(t0_box[0])
+        start.put(t0_box[0])
+        return p
+
+    rt = start_runtime(0)
+    t0 = t0_box[0]
+    killed = f.kill_at is None
+    restarted = f.kill_at is None
+    while twin.is_alive():
+        t_sim = (time.monotonic() - t0) * speedup
+        if not killed and t_sim >= f.kill_at:
+            rt.kill()
+            rt.join()
+            killed = True
+        if killed and not restarted and t_sim >= f.kill_at + f.restart_after:
+            rt = start_runtime(1)
+            restarted = True
+        time.sleep(0.01)
+    twin.join()
+    rt.join(timeout=10)
+    if rt.is_alive():
+        rt.kill()
+    if not result.is_file():
+        raise RuntimeError("the twin process ended without a result (see its stderr)")
+    r = json.loads(result.read_text())
+    rej = []
+    for lp in sorted(out.glob("runtime_log_*.json")):
+        rej += json.loads(lp.read_text())["rejections"]
+    return HILResult(mission, asdict(f), r["captured"], r["targets"], r["time_s"], r["distance_m"], r["commands"],
+                     r["out_of_range"], r["max_command_gap_s"], r["command_gap_p99_s"], r["gaps_over_mcu_timeout"], rej, r["log"],
+                     r.get("final_distance", []), time.monotonic() - t_wall)  # fmt: skip
+
+
+def max_thrust(result: HILResult, t_from: float, t_to: float) -> float:
+    """The largest |MCU output| the twin ran on in [t_from, t_to] (mission seconds)."""
+    t = np.asarray(result.log.get("t", []))
+    th = np.asarray(result.log.get("thrust", []))
+    sel = (t >= t_from) & (t <= t_to)
+    return float(th[sel].max()) if sel.any() else math.nan
