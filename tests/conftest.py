@@ -72,3 +72,14 @@ def run_recipe(script: str, *args: str, cwd) -> RecipeRun:
         sys.argv, sys.path[:] = old_argv, old_path
         os.chdir(old_cwd)
     return RecipeRun(code, out.getvalue(), err.getvalue())
+
+
+@pytest.fixture(scope="session")
+def heading_bundle_dir(tmp_path_factory) -> Path:
+    """One deployment bundle of the scripted :class:`HeadingController` (a stand-in for a trained
+    ``policy.pt``) for every test that needs a bundle but not a particular policy (runtime, HIL).
+    Read-only: a test that changes a bundle makes its own."""
+    from asvrl.deploy import export_bundle
+    from asvrl.testing.controllers import HeadingController
+
+    return Path(export_bundle(torch.jit.script(HeadingController()), tmp_path_factory.mktemp("session") / "bundle"))

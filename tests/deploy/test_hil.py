@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import torch
 
-from asvrl.deploy import export_bundle
 from asvrl.deploy import messages as msg
 from asvrl.deploy.hil import HILFaults, max_thrust, run_hil
 from asvrl.testing.controllers import HeadingController
@@ -31,8 +30,8 @@ def test_messages_round_trip_and_malformed_datagrams_are_named():
         msg.unpack(b"\x09" + msg.pack_stop()[1:])
 
 
-def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(tmp_path):
-    bundle = export_bundle(torch.jit.script(HeadingController()), tmp_path / "bundle")
+def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(tmp_path, heading_bundle_dir):
+    bundle = heading_bundle_dir
     faults = HILFaults(nan_poses=(10.0,), pose_burst=(20.0, 3.0), kill_at=35.0, restart_after=3.0)
     r = run_hil(bundle, tmp_path / "run", faults, speedup=5.0, mission="E2-small", laps=2)
     # the mission goes on through the faults (a bottle passed during the outage may be missed: the
@@ -52,7 +51,7 @@ def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(
     assert (tmp_path / "run" / "runtime_log_1.json").is_file()
 
 
-def test_the_same_mission_in_process_and_over_hil_agrees_where_the_protocol_allows(tmp_path):
+def test_the_same_mission_in_process_and_over_hil_agrees_where_the_protocol_allows(tmp_path, heading_bundle_dir):
     import json
 
     from asvrl.envs.twin import as_controller
@@ -61,7 +60,7 @@ def test_the_same_mission_in_process_and_over_hil_agrees_where_the_protocol_allo
 
     ctrl = torch.jit.script(HeadingController())
     inproc = run_mission(as_controller(ctrl), e2_mission("small"), NearestEligibleArbiter())
-    hil = run_hil(export_bundle(ctrl, tmp_path / "bundle"), tmp_path / "run", speedup=5.0, mission="E2-small",
+    hil = run_hil(heading_bundle_dir, tmp_path / "run", speedup=5.0, mission="E2-small",
                   time_limit_s=15.0)  # fmt: skip
     hil_times = np.asarray(json.loads((tmp_path / "run" / "twin_result.json").read_text())["capture_times"])
     # the first bottles (in process: two, at 7.5 s and 11.9 s) are caught over the link too, within a

@@ -6,11 +6,10 @@ import numpy as np
 import pytest
 import torch
 
-from asvrl.deploy import export_bundle, load_bundle
+from asvrl.deploy import load_bundle
 from asvrl.deploy.runtime import Heartbeat, OnboardController
 from asvrl.perception import CameraModel, Detection
 from asvrl.perception.pipeline import PerceptionPipeline, PoseHistory
-from asvrl.testing.controllers import HeadingController
 
 
 class Clock:
@@ -22,9 +21,8 @@ class Clock:
 
 
 @pytest.fixture(scope="module")
-def bundle(tmp_path_factory):
-    d = export_bundle(torch.jit.script(HeadingController()), tmp_path_factory.mktemp("b") / "bundle")
-    return load_bundle(d)
+def bundle(heading_bundle_dir):
+    return load_bundle(heading_bundle_dir)
 
 
 def runtime(bundle, clock, **kw):
