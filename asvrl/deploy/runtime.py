@@ -62,6 +62,13 @@ class OnboardController:
     def __init__(self, bundle, waypoints, laps: int = 1, clock: Callable[[], float] = time.monotonic,
                  pose_timeout: float = 1.0, goal_timeout: float = 60.0, max_detections: int = 16,
                  history_s: float = 5.0, state_path: str | Path | None = None):  # fmt: skip
+        for key, val in (("pose_timeout", pose_timeout), ("goal_timeout", goal_timeout), ("history_s", history_s)):
+            if isinstance(val, bool) or not isinstance(val, (int, float)) or not (math.isfinite(val) and val > 0):
+                raise ValueError(f"OnboardController: {key} must be positive and finite, got {val!r}")
+        if isinstance(max_detections, bool) or not isinstance(max_detections, int) or max_detections < 1:
+            raise ValueError(f"OnboardController: max_detections must be an integer >= 1, got {max_detections!r}")
+        if isinstance(laps, bool) or not isinstance(laps, int) or laps < 1:
+            raise ValueError(f"OnboardController: laps must be an integer >= 1, got {laps!r}")
         mods, manifest = load_bundle(bundle) if isinstance(bundle, (str, Path)) else bundle
         self.controller, self.perception, self.arbiter = mods["controller"], mods["perception"], mods["arbiter"]
         self.manifest = manifest
@@ -89,9 +96,25 @@ class OnboardController:
         self.ticks = 0
         self.warmup()
         if self.state_path is not None and self.state_path.is_file():
-            s = json.loads(self.state_path.read_text())
-            self._tour = torch.tensor([int(s["k"]), int(s["lap"])], dtype=torch.long)
-            LOG.info("resumed the tour at waypoint %d, lap %d", s["k"], s["lap"])
+            self._resume(self.state_path)
+
+    def _resume(self, path: Path) -> None:
+        """The tour position from a state file; a corrupt or impossible one is set aside (renamed
+        ``<name>.corrupt``) with a warning, and the mission starts from the first waypoint."""
+        try:
+            s = json.loads(path.read_text())
+            k, lap = s["k"], s["lap"]
+            ok = all(isinstance(v, int) and not isinstance(v, bool) for v in (k, lap))
+            if not (ok and 0 <= k <= len(self.waypoints) and 0 <= lap < self.laps):
+                raise ValueError(f"k = {k!r}, lap = {lap!r} is not a position of this tour")
+        except (ValueError, KeyError, TypeError) as e:
+            aside = path.with_name(path.name + ".corrupt")
+            path.replace(aside)
+            LOG.warning("state file %s unusable (%s): set aside as %s; starting from the first waypoint", path, e, aside)
+            self.rejections.append((self._now(), f"state file unusable: {e}"))
+            return
+        self._tour = torch.tensor([k, lap], dtype=torch.long)
+        LOG.info("resumed the tour at waypoint %d, lap %d", k, lap)
 
     def warmup(self, calls: int = 3) -> None:
         """Runs each module on dummy inputs so that TorchScript's profiling and optimisation
@@ -130,6 +153,9 @@ class OnboardController:
             return self._reject(f"malformed pose: {e}")
         if not (math.isfinite(stamp) and np.all(np.isfinite(v))):
             return self._reject(f"non-finite pose at stamp {stamp}")
+        now = self._now()
+        if math.isfinite(now) and stamp > now + self.pose_timeout:  # never the reference for ordering
+            return self._reject(f"pose stamp {stamp:.3f} ahead of the clock ({now:.3f})")
         last = self.last_pose_stamp
         if last is not None and stamp <= last:
             return self._reject(f"pose stamp {stamp:.3f} not after the last ({last:.3f})")

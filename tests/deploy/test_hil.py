@@ -52,6 +52,8 @@ def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(
 
 
 def test_the_same_mission_in_process_and_over_hil_agrees_where_the_protocol_allows(tmp_path, heading_bundle_dir):
+    """... and hostile traffic from a third socket changes nothing: 1000 random datagrams, 100 crafted
+    STOPs and 100 spoofed COMMANDs to each side, every one dropped and counted."""
     import json
 
     from asvrl.envs.twin import as_controller
@@ -60,8 +62,11 @@ def test_the_same_mission_in_process_and_over_hil_agrees_where_the_protocol_allo
 
     ctrl = torch.jit.script(HeadingController())
     inproc = run_mission(as_controller(ctrl), e2_mission("small"), NearestEligibleArbiter())
-    hil = run_hil(heading_bundle_dir, tmp_path / "run", speedup=5.0, mission="E2-small",
+    hil = run_hil(heading_bundle_dir, tmp_path / "run", HILFaults(hostile=100), speedup=5.0, mission="E2-small",
                   time_limit_s=15.0)  # fmt: skip
+    assert hil.hostile_sent == 1200
+    assert sum(hil.dropped["twin"].values()) == 1200 and sum(hil.dropped["runtime"].values()) == 1200
+    assert hil.dropped["runtime"]["wrong_peer"] == 1200  # the runtime knows its twin's address
     hil_times = np.asarray(json.loads((tmp_path / "run" / "twin_result.json").read_text())["capture_times"])
     # the first bottles (in process: two, at 7.5 s and 11.9 s) are caught over the link too, within a
     # period or two: there the command acts one period later and the detections cross it as pixels.

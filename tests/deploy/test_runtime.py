@@ -215,3 +215,33 @@ def test_the_runtime_clamps_commands_to_the_unit_interval_with_default_arguments
     rt.on_pose(0.0, (0.0, 0.0, 0.0), (0.3, 0.0, 0.0))
     clk.t = 0.1
     np.testing.assert_array_equal(rt.tick(), (1.0, -1.0))
+
+
+def test_one_pose_from_the_future_does_not_latch_zero_thrust(bundle):
+    clk = Clock(0.0)
+    rt = runtime(bundle, clk)
+    assert rt.on_pose(0.0, (0, 0, 0), (0.3, 0, 0))
+    assert not rt.on_pose(3600.0, (0, 0, 0), (0.3, 0, 0))  # before: accepted, then every good pose refused
+    assert "ahead of the clock" in rt.rejections[-1][1] and rt.last_pose_stamp == 0.0
+    for k in range(1, 101):  # 10 s of good poses at 10 Hz
+        clk.t = 0.1 * k
+        assert rt.on_pose(clk.t, (0.03 * k, 0, 0), (0.3, 0, 0))
+        cmd = rt.tick()
+    assert np.abs(cmd).sum() > 0
+
+
+@pytest.mark.parametrize("kw", [{"pose_timeout": float("nan")}, {"pose_timeout": 0.0}, {"goal_timeout": -1.0},
+                                {"history_s": float("inf")}, {"max_detections": 0}, {"laps": 0}])  # fmt: skip
+def test_non_positive_or_non_finite_limits_are_refused(bundle, kw):
+    # before: pose_timeout=nan switched the stale-pose rule off (a 600 s old pose gave [0.5, 0.5])
+    with pytest.raises(ValueError, match="OnboardController: " + next(iter(kw))):
+        runtime(bundle, Clock(0.0), **kw)
+
+
+@pytest.mark.parametrize("content", ["", '{"k": 1', '{"k": -3, "lap": 0}', '{"k": 1}', '{"k": "1", "lap": 0}'])
+def test_a_corrupt_state_file_is_set_aside_and_the_tour_starts_over(bundle, tmp_path, content):
+    state = tmp_path / "state.json"
+    state.write_text(content)
+    rt = runtime(bundle, Clock(0.0), state_path=state)  # before: JSONDecodeError, or k = -3 used as an index
+    assert int(rt._tour[0]) == 0 and not state.exists() and (tmp_path / "state.json.corrupt").read_text() == content
+    assert "state file unusable" in rt.rejections[-1][1]

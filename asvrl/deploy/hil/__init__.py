@@ -20,12 +20,14 @@ from __future__ import annotations
 import json
 import math
 import multiprocessing as mp
+import socket
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from asvrl.deploy import messages as msg
 from asvrl.deploy.hil.runtime_side import runtime_client
 from asvrl.deploy.hil.timing import HILFaults
 from asvrl.deploy.hil.twin_side import twin_server
@@ -37,7 +39,9 @@ __all__ = ["HILFaults", "HILResult", "run_hil", "twin_server", "runtime_client",
 class HILResult:
     """Outcome of one HIL run (see :func:`run_hil`): captures (goals: successes), mission time and
     distance, the commands the twin received (how many outside [-1, 1], the largest and 99th
-    percentile gap between them in mission seconds), the runtime's rejections, the twin's log."""
+    percentile gap between them in mission seconds), the runtime's rejections, the twin's log, and
+    the datagrams each side dropped unread, by reason (``dropped["twin"]``, ``dropped["runtime"]``:
+    bad tag, replayed, stale, wrong peer, ...)."""
 
     mission: str
     faults: dict
@@ -54,6 +58,8 @@ class HILResult:
     log: dict = field(default_factory=dict)
     final_distance: list = field(default_factory=list)
     wall_s: float = 0.0
+    dropped: dict = field(default_factory=dict)
+    hostile_sent: int = 0
 
 
 def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | None = None, speedup: float = 4.0,
@@ -66,9 +72,10 @@ def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | Non
     f = faults or HILFaults()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    state, result = out / "runtime_state.json", out / "twin_result.json"
-    for p in (state, result):
+    state, result, key = out / "runtime_state.json", out / "twin_result.json", out / "mission.key"
+    for p in (state, result, key):
         p.unlink(missing_ok=True)
+    msg.make_key(key)  # this run's shared key (0600), read by both processes, never in the bundle
     # the goal protocol: one waypoint 6 m ahead of the start, within r_d = 5 m of every paper goal
     wps = [[6.0, 0.0]] if mission == "goals" else e2_mission(mission.split("-")[1]).waypoints.tolist()
     ctx = mp.get_context("spawn")
@@ -76,20 +83,23 @@ def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | Non
     t_wall = time.monotonic()
     twin_start = ctx.Queue()
     twin = ctx.Process(target=twin_server, args=(ready, twin_start, speedup, asdict(f), seed, str(result), mission,
-                                                 laps, time_limit_s))  # fmt: skip
+                                                 laps, time_limit_s, str(key)))  # fmt: skip
     twin.start()
     kind, port = ready.get(timeout=120)
     if kind != "twin":
         raise RuntimeError(f"unexpected start-up message {kind!r}")
     t0_box: list[float] = []
+    hostile = _HostileSender(f, seed)
 
     def start_runtime(i: int):
         start = ctx.Queue()
         p = ctx.Process(target=runtime_client, args=(str(bundle_dir), port, ready, start, speedup, asdict(f), wps, laps,
-                                                     str(state), str(out / f"runtime_log_{i}.json")))  # fmt: skip
+                                                     str(state), str(out / f"runtime_log_{i}.json"), str(key)))  # fmt: skip
         p.start()
-        if ready.get(timeout=120)[0] != "runtime":
+        started = ready.get(timeout=120)
+        if started[0] != "runtime":
             raise RuntimeError("the runtime process did not start")
+        hostile.targets = [port, started[2]]
         if not t0_box:  # the first start: the mission begins now, for both processes
             t0_box.append(time.monotonic() + 0.5)
             twin_start.put(t0_box[0])
@@ -101,6 +111,7 @@ def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | Non
     killed = f.kill_at is None
     restarted = f.kill_at is None
     while twin.is_alive():
+        hostile.send_due((time.monotonic() - t0) * speedup)
         t_sim = (time.monotonic() - t0) * speedup
         if not killed and t_sim >= f.kill_at:
             rt.kill()
@@ -111,18 +122,53 @@ def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | Non
             restarted = True
         time.sleep(0.01)
     twin.join()
+    hostile.close()
     rt.join(timeout=10)
     if rt.is_alive():
         rt.kill()
     if not result.is_file():
         raise RuntimeError("the twin process ended without a result (see its stderr)")
     r = json.loads(result.read_text())
-    rej = []
+    rej, dropped = [], dict.fromkeys(msg.Verifier.REASONS, 0)
     for lp in sorted(out.glob("runtime_log_*.json")):
-        rej += json.loads(lp.read_text())["rejections"]
+        log = json.loads(lp.read_text())
+        rej += log["rejections"]
+        dropped = {k: dropped[k] + log["dropped"][k] for k in dropped}
     return HILResult(mission, asdict(f), r["captured"], r["targets"], r["time_s"], r["distance_m"], r["commands"],
                      r["out_of_range"], r["max_command_gap_s"], r["command_gap_p99_s"], r["gaps_over_mcu_timeout"], rej, r["log"],
-                     r.get("final_distance", []), time.monotonic() - t_wall)  # fmt: skip
+                     r.get("final_distance", []), time.monotonic() - t_wall, {"twin": r["dropped"], "runtime": dropped},
+                     hostile.sent // 2)  # fmt: skip
+
+
+class _HostileSender:
+    """The attacker on the boat's network (:attr:`HILFaults.hostile`): a third socket that sends
+    random datagrams, crafted STOPs and spoofed COMMANDs to both processes on a fixed schedule."""
+
+    def __init__(self, f: HILFaults, seed: int):
+        rng = np.random.default_rng(seed + 7919)
+        n, (a, b) = f.hostile, f.hostile_window
+        other = msg.Signer(bytes(rng.integers(0, 256, msg.KEY_BYTES, dtype=np.uint8)), link_id=2)
+        self.plan = sorted(
+            [(float(t), rng.integers(1, 5).item().to_bytes(1, "little") + rng.bytes(int(rng.integers(0, 120))))
+             for t in rng.uniform(a, b, 10 * n)]
+            + [(float(t), msg.pack_stop(0, float(t)) + rng.bytes(int(rng.integers(0, 40)))) for t in rng.uniform(a, b, n)]
+            + [(float(t), (msg.pack_command(1, float(t), (1.0, -1.0)) if i % 2 else other.sign(msg.pack_command(1, float(t), (1.0, -1.0)))))
+               for i, t in enumerate(rng.uniform(a, b, n))],
+            key=lambda p: p[0],
+        )  # fmt: skip
+        self.sent, self.targets = 0, []
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM) if n else None
+
+    def send_due(self, t: float) -> None:
+        while self.sock is not None and self.plan and self.plan[0][0] <= t and self.targets:
+            dgram = self.plan.pop(0)[1]
+            for port in self.targets:
+                self.sock.sendto(dgram, ("127.0.0.1", port))
+                self.sent += 1
+
+    def close(self) -> None:
+        if self.sock is not None:
+            self.sock.close()
 
 
 def max_thrust(result: HILResult, t_from: float, t_to: float) -> float:

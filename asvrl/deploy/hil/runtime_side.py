@@ -19,10 +19,12 @@ __all__ = ["runtime_client"]
 
 
 def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: float, faults: dict, waypoints: list,
-                   laps: int, state_path: str, log_path: str) -> None:  # fmt: skip
+                   laps: int, state_path: str, log_path: str, key_path: str = "") -> None:  # fmt: skip
     """The runtime process: UDP in, :class:`OnboardController` + :class:`Heartbeat`, UDP out.
 
-    Puts ``("runtime", pid)`` on ``ready_q`` once the bundle is loaded, then waits for ``t0``."""
+    Puts ``("runtime", pid)`` on ``ready_q`` once the bundle is loaded, then waits for ``t0``. Only
+    datagrams signed with the mission key (``key_path``) that come from the twin's address are
+    acted on (a STOP included); the others are counted by reason in the log."""
     import torch
 
     from asvrl.deploy.runtime import Heartbeat, OnboardController
@@ -35,7 +37,10 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
     # keep the start-up heap (torch, numpy, the bundle) out of the garbage collector's full passes
     gc.collect()
     gc.freeze()
-    ready_q.put(("runtime", os.getpid()))
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(0.002)
+    ready_q.put(("runtime", os.getpid(), sock.getsockname()[1]))
     t0 = start_q.get()
     base = mission_clock(t0, speedup)
 
@@ -46,15 +51,14 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
         return t
 
     rt = OnboardController(bundle, waypoints, laps=laps, clock=clock, state_path=state_path)
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(("127.0.0.1", 0))
-    sock.settimeout(0.002)
     peer = ("127.0.0.1", twin_port)
+    key = msg.load_key(key_path)
+    signer, verifier = msg.Signer(key, link_id=2), msg.Verifier(key, peer=peer)
     sent: list[float] = []
 
     def send(c, s):
         sent.append(time.monotonic())
-        sock.sendto(msg.pack_command(s, clock(), c), peer)
+        sock.sendto(signer.sign(msg.pack_command(s, clock(), c)), peer)
 
     hb = Heartbeat(send, period=0.025 / speedup,
                    stale_s=0.25 / speedup).start()  # fmt: skip
@@ -69,13 +73,12 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
             k += 1
             while True:
                 try:
-                    data = sock.recv(65536)
+                    data, sender = sock.recvfrom(65536)
                 except (TimeoutError, BlockingIOError):
                     break
                 try:
-                    kind, _, stamp, payload = msg.unpack(data)
-                except ValueError as e:
-                    rt.rejections.append((clock(), f"malformed datagram: {e}"))
+                    kind, _, stamp, payload = verifier.open(data, sender)
+                except msg.AuthError:  # counted by reason (the log's "dropped"); never acted on
                     continue
                 n_rx += 1
                 if kind == msg.POSE:
@@ -88,20 +91,21 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
             if rt.last_pose_stamp is not None:
                 ages.append(clock() - rt.last_pose_stamp)
             if rt.mission_done and not told_done:  # the tour is over: tell the twin
-                sock.sendto(msg.pack_stop(0, clock()), peer)
+                sock.sendto(signer.sign(msg.pack_stop(0, clock())), peer)
                 told_done = True
             if time.monotonic() - last_flush > 0.5:  # the log survives a kill
-                _write_log(log_path, rt, n_rx, ages, sent)
+                _write_log(log_path, rt, n_rx, ages, sent, verifier)
                 last_flush = time.monotonic()
     finally:
         hb.stop()
         sock.close()
-        _write_log(log_path, rt, n_rx, ages, sent)
+        _write_log(log_path, rt, n_rx, ages, sent, verifier)
 
 
-def _write_log(path: str, rt, n_rx: int, ages: list[float], sent: list[float]) -> None:
+def _write_log(path: str, rt, n_rx: int, ages: list[float], sent: list[float], verifier) -> None:
     a = np.asarray(ages) if ages else np.full(1, np.nan)
     g = np.diff(sent) if len(sent) > 2 else np.full(1, np.nan)
     Path(path).write_text(json.dumps({"rejections": rt.rejections, "received": n_rx, "pid": os.getpid(),
+                                      "dropped": dict(verifier.dropped),
                                       "pose_age_at_tick_s": {"median": float(np.median(a)), "p99": float(np.quantile(a, 0.99))},
                                       "send_gap_wall_s": {"max": float(g.max()), "p99": float(np.quantile(g, 0.99))}}))  # fmt: skip

@@ -21,6 +21,10 @@ class HILFaults:
         frozen_clock: (start, duration): the runtime's clock stops for that long.
         kill_at, restart_after: kill the runtime process at ``kill_at`` and start a new one
             ``restart_after`` seconds later.
+        hostile, hostile_window: from a third socket, send ``10 * hostile`` random datagrams,
+            ``hostile`` crafted STOPs and ``hostile`` spoofed COMMANDs (unsigned, signed with
+            another key, or a genuine-looking full-thrust command) to each side, spread over the
+            window; every one must be dropped and counted (:attr:`HILResult.dropped`).
     """
 
     pose_drop: float = 0.0
@@ -31,6 +35,8 @@ class HILFaults:
     frozen_clock: tuple[float, float] | None = None
     kill_at: float | None = None
     restart_after: float = 3.0
+    hostile: int = 0
+    hostile_window: tuple[float, float] = (1.0, 11.0)
 
 
 def mission_clock(t0: float, speedup: float):

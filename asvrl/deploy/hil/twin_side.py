@@ -25,7 +25,8 @@ class _TwinLink:
     """The twin side of the wire: commands in (validated, gaps timed), poses and detections out
     (with the injected faults), to the address the commands come from."""
 
-    def __init__(self, faults: HILFaults, seed: int, speedup: float):
+    def __init__(self, faults: HILFaults, seed: int, speedup: float, key: bytes):
+        self.signer, self.verifier = msg.Signer(key, link_id=1), msg.Verifier(key)
         self.f, self.rng, self.speedup = faults, np.random.default_rng(seed), speedup
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
@@ -39,7 +40,7 @@ class _TwinLink:
         self.peer = None
         self.seq = 0
         self.latest, self.fresh = np.zeros(2), False
-        self.n_cmd = self.out_of_range = self.malformed = 0
+        self.n_cmd = self.out_of_range = 0
         self.last_wall, self.gaps = None, []
         self.pending: list[tuple[float, bytes]] = []
         self.swap: bytes | None = None
@@ -57,9 +58,8 @@ class _TwinLink:
                     sec, nsec = struct.unpack("qq", cdata[:16])
                     arrival = sec + 1e-9 * nsec
             try:
-                kind, _, _, payload = msg.unpack(data)
-            except ValueError:
-                self.malformed += 1
+                kind, _, _, payload = self.verifier.open(data)
+            except msg.AuthError:  # counted by reason in the verifier: never acted on
                 continue
             if kind == msg.STOP:  # the runtime's mission is over
                 self.done = True
@@ -93,12 +93,13 @@ class _TwinLink:
         if any(abs(ts - tn) < dt / 2 for tn in f.nan_poses):
             p[0] = math.nan
         self.seq += 1
-        self.sock.sendto(msg.pack_pose(self.seq, mm["t"], p, mm["velocity"], mm["attitude"][:2]), self.peer)
+        self.sock.sendto(self.signer.sign(msg.pack_pose(self.seq, mm["t"], p, mm["velocity"], mm["attitude"][:2])), self.peer)
 
     def queue_detections(self, dets) -> None:
         for d in dets:
             self.seq += 1
-            self.pending.append((d.available + self.f.detection_delay, msg.pack_detections(self.seq, d.stamp, [d.pixel])))
+            dgram = self.signer.sign(msg.pack_detections(self.seq, d.stamp, [d.pixel]))
+            self.pending.append((d.available + self.f.detection_delay, dgram))
 
     def flush_detections(self, ts: float) -> None:
         due = [p for p in self.pending if p[0] <= ts + 1e-9]
@@ -119,11 +120,11 @@ class _TwinLink:
     def close(self) -> dict:
         try:
             if self.peer is not None:
-                self.sock.sendto(msg.pack_stop(), self.peer)
+                self.sock.sendto(self.signer.sign(msg.pack_stop()), self.peer)
         finally:
             self.sock.close()
         g = np.asarray(self.gaps) if self.gaps else np.zeros(1)
-        return {"commands": self.n_cmd, "out_of_range": self.out_of_range, "malformed": self.malformed,
+        return {"commands": self.n_cmd, "out_of_range": self.out_of_range, "dropped": dict(self.verifier.dropped),
                 "max_command_gap_s": float(g.max()), "command_gap_p99_s": float(np.quantile(g, 0.99)),
                 "gaps_over_mcu_timeout": int(np.sum(g > 0.1))}  # fmt: skip
 
@@ -180,7 +181,7 @@ class _GoalTrials:
 
 
 def twin_server(ready_q, start_q, speedup: float, faults: dict, seed: int, result_path: str, mission: str = "E2-small",
-                laps: int = 2, time_limit_s: float = 400.0) -> None:  # fmt: skip
+                laps: int = 2, time_limit_s: float = 400.0, key_path: str = "") -> None:  # fmt: skip
     """The twin process: physics, MCU, sensors, simulated camera, targets; UDP in and out.
 
     The mission's twin, perception, net capture and drift are :func:`~asvrl.integration.run_mission`'s
@@ -189,13 +190,15 @@ def twin_server(ready_q, start_q, speedup: float, faults: dict, seed: int, resul
 
     ``mission``: ``"E2-small"`` / ``"E2-large"`` (the programmed bottles, captured in the net
     opening), or ``"goals"`` (:class:`_GoalTrials`). Puts ``("twin", port)`` on ``ready_q`` once
-    bound, then waits for the mission epoch ``t0`` on ``start_q``."""
+    bound, then waits for the mission epoch ``t0`` on ``start_q``. Every datagram is signed and
+    checked with the mission key in ``key_path`` (:func:`~asvrl.deploy.messages.load_key`); the
+    poses go to the address of the latest authentic command."""
     from asvrl.envs.twin import KingfisherTwin, TwinConfig, WeatherConfig, run_episode
     from asvrl.integration.experiments import e2_mission
     from asvrl.integration.mission import Targets, mission_twin
     from asvrl.perception.simulated import SimulatedPerception, make_perception
 
-    link = _TwinLink(HILFaults(**faults), seed, speedup)
+    link = _TwinLink(HILFaults(**faults), seed, speedup, msg.load_key(key_path))
     goals = mission == "goals"
     if goals:
         twin = KingfisherTwin(TwinConfig(weather=WeatherConfig(enabled=False), seed=seed))
