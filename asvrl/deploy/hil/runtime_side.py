@@ -71,22 +71,8 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
         while not stop:
             sleep_until(t0, speedup, (k + 0.5) * period)  # mid-period: the pose of this period is in
             k += 1
-            while True:
-                try:
-                    data, sender = sock.recvfrom(65536)
-                except (TimeoutError, BlockingIOError):
-                    break
-                try:
-                    kind, _, stamp, payload = verifier.open(data, sender)
-                except msg.AuthError:  # counted by reason (the log's "dropped"); never acted on
-                    continue
-                n_rx += 1
-                if kind == msg.POSE:
-                    rt.on_pose(stamp, *payload)
-                elif kind == msg.DETECTIONS:
-                    rt.on_detections(stamp, payload)
-                elif kind == msg.STOP:
-                    stop = True
+            n, stop = _drain(sock, verifier, rt)
+            n_rx += n
             hb.set(rt.tick())
             if rt.last_pose_stamp is not None:
                 ages.append(clock() - rt.last_pose_stamp)
@@ -100,6 +86,28 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
         hb.stop()
         sock.close()
         _write_log(log_path, rt, n_rx, ages, sent, verifier)
+
+
+def _drain(sock, verifier, rt) -> tuple[int, bool]:
+    """Every datagram waiting on ``sock`` into the runtime; the authentic ones counted, and whether
+    an authentic STOP came (the others are counted by reason in ``verifier``, never acted on)."""
+    n, stop = 0, False
+    while True:
+        try:
+            data, sender = sock.recvfrom(65536)
+        except (TimeoutError, BlockingIOError):
+            return n, stop
+        try:
+            kind, _, stamp, payload = verifier.open(data, sender)
+        except msg.AuthError:
+            continue
+        n += 1
+        if kind == msg.POSE:
+            rt.on_pose(stamp, *payload)
+        elif kind == msg.DETECTIONS:
+            rt.on_detections(stamp, payload)
+        elif kind == msg.STOP:
+            stop = True
 
 
 def _write_log(path: str, rt, n_rx: int, ages: list[float], sent: list[float], verifier) -> None:
