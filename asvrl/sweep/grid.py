@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -13,6 +14,10 @@ from asvrl.spec.conditions import NO_RATE_LIMIT, PAPER_CONDITIONS, RATE_LIMITED,
 from asvrl.spec.io import from_dict, to_dict
 
 __all__ = ["TrainVariant", "Trial", "SweepConfig"]
+
+
+#: what a variant name may be (it becomes a folder name)
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
 
 
 @dataclass
@@ -28,6 +33,12 @@ class TrainVariant:
     name: str
     condition: str
     ppo: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        # the name becomes a folder under OUT/trials: letters, digits, "_", "-", "." only, no ".."
+        if not isinstance(self.name, str) or not _NAME.fullmatch(self.name) or ".." in self.name:
+            raise ValueError(f"TrainVariant name {self.name!r} must be letters, digits, '_', '-' or '.' "
+                             "(no path separators, no '..', not starting with '.')")  # fmt: skip
 
     @property
     def policy(self) -> str:

@@ -3,11 +3,14 @@ else sequentially in this process; the same outputs either way."""
 
 from __future__ import annotations
 
+import contextlib
 import inspect
 import json
+import os
 import shutil
 import time
 import traceback
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -94,6 +97,50 @@ def run_sweep(cfg: SweepConfig, out: str | Path, backend: str = "auto", address:
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    with _lock(out):
+        return _run_locked(cfg, out, backend, address, progress, reevaluate, trial_fn)
+
+
+@contextlib.contextmanager
+def _lock(out: Path):
+    """``out/.sweep.lock`` holds the pid of the sweep running there; a second sweep on the same
+    folder stops at once (a lock whose process is gone is taken over, with a warning)."""
+    path = out / ".sweep.lock"
+    for _ in range(2):
+        try:
+            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+            break
+        except FileExistsError:
+            try:
+                pid = int(path.read_text().strip() or "0")
+            except (OSError, ValueError):
+                pid = 0
+            if pid > 0 and _alive(pid):
+                raise RuntimeError(f"another sweep (pid {pid}) is running in {out}: wait for it or use another --out") from None
+            warnings.warn(f"{path}: stale lock of pid {pid} taken over", stacklevel=3)
+            path.unlink(missing_ok=True)
+    else:
+        raise RuntimeError(f"could not lock {path}")
+    with os.fdopen(fd, "w") as f:
+        f.write(str(os.getpid()))
+    try:
+        yield
+    finally:
+        path.unlink(missing_ok=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _run_locked(cfg: SweepConfig, out: Path, backend: str, address, progress: bool, reevaluate: bool,
+                trial_fn) -> dict:  # fmt: skip
     cfg.to_yaml(out / "sweep.yaml")
     trials = cfg.trials()
     todo = [t for t in trials if trial_done(out, t) == reevaluate]

@@ -20,8 +20,24 @@ __all__ = ["run_trial", "evaluate_trial", "trial_done"]
 
 
 def trial_done(out: Path, trial: Trial) -> bool:
-    """A trial is complete when its folder holds ``trial.json`` (written last, moved in whole)."""
-    return (Path(out) / "trials" / trial.id / "trial.json").exists()
+    """A trial is complete when its folder holds a valid ``trial.json`` (written last, the folder
+    moved in whole) naming this trial, beside its ``metrics.csv`` and ``policy.pt``."""
+    folder = _trial_folder(out, trial)
+    try:
+        info = json.loads((folder / "trial.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return (isinstance(info, dict) and info.get("id") == trial.id and (folder / "metrics.csv").is_file()
+            and (folder / "policy.pt").is_file())  # fmt: skip
+
+
+def _trial_folder(out: Path, trial: Trial) -> Path:
+    """``out/trials/<id>``, refused unless it resolves inside ``out/trials``."""
+    root = (Path(out) / "trials").resolve()
+    folder = (root / trial.id).resolve()
+    if folder.parent != root:
+        raise ValueError(f"trial id {trial.id!r} points outside {root}")
+    return folder
 
 
 def run_trial(trial: Trial, out: str | Path, after_training: Callable[[], None] | None = None) -> dict:
@@ -36,7 +52,7 @@ def run_trial(trial: Trial, out: str | Path, after_training: Callable[[], None] 
     from asvrl.training import PPOConfig, train
 
     out = Path(out)
-    final = out / "trials" / trial.id
+    final = _trial_folder(out, trial)
     (out / "trials").mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(dir=out / "trials", prefix=f".{trial.id}."))
     t0 = time.perf_counter()

@@ -118,3 +118,39 @@ def test_config_validation_and_yaml_round_trip(tmp_path):
         tiny(seeds=[1, 1])
     assert [t.id for t in SweepConfig(seeds=[0, 1]).trials()] == [
         "rate_limited-seed0", "rate_limited-seed1", "no_rate_limit-seed0", "no_rate_limit-seed1"]  # fmt: skip
+
+
+@pytest.mark.parametrize("name", ["./../../victim", "a/b", "..", ".hidden", "", "x" * 101])
+def test_a_variant_name_cannot_point_outside_the_output_folder(name):
+    with pytest.raises(ValueError, match="TrainVariant name"):
+        TrainVariant(name, "train")
+
+
+def test_a_second_sweep_on_the_same_folder_stops_and_a_stale_lock_is_taken_over(tmp_path):
+    import subprocess
+    import sys
+
+    (tmp_path / ".sweep.lock").write_text(str(os.getpid()))  # a live sweep holds the folder
+    with pytest.raises(RuntimeError, match=f"another sweep \\(pid {os.getpid()}\\) is running"):
+        run_sweep(tiny(), tmp_path, backend="sequential", progress=False, reevaluate=True)
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    (tmp_path / ".sweep.lock").write_text(dead.stdout.strip())
+    with pytest.warns(UserWarning, match="stale lock"):
+        run_sweep(tiny(), tmp_path, backend="sequential", progress=False, reevaluate=True)
+    assert not (tmp_path / ".sweep.lock").exists()
+
+
+def test_a_corrupt_trial_json_does_not_count_as_done(tmp_path):
+    from asvrl.sweep import trial_done
+
+    trial = tiny().trials()[0]
+    folder = tmp_path / "trials" / trial.id
+    folder.mkdir(parents=True)
+    for name in ("metrics.csv", "policy.pt"):
+        (folder / name).write_text("x")
+    (folder / "trial.json").write_text('{"id": "' + trial.id)  # truncated
+    assert not trial_done(tmp_path, trial)
+    (folder / "trial.json").write_text(json.dumps({"id": "another-seed0"}))
+    assert not trial_done(tmp_path, trial)
+    (folder / "trial.json").write_text(json.dumps({"id": trial.id}))
+    assert trial_done(tmp_path, trial)
