@@ -45,13 +45,22 @@ class BundleError(RuntimeError):
 
 
 class ControllerModule(nn.Module):
-    """Measured pose, velocity, world goal and previous command -> clamped thruster command."""
+    """Measured pose, velocity, world goal and previous command -> clamped thruster command.
+
+    Always finite in [-1, 1]: a non-finite input or policy output gives zero (``checked`` also says
+    which rows were zeroed for a non-finite policy output, so the runtime can log it)."""
 
     def __init__(self, policy: nn.Module):
         super().__init__()
         self.policy = policy
 
     def forward(self, pose: Tensor, velocity: Tensor, goal: Tensor, prev_command: Tensor) -> Tensor:
+        return self.checked(pose, velocity, goal, prev_command)[0]
+
+    @torch.jit.export
+    def checked(self, pose: Tensor, velocity: Tensor, goal: Tensor, prev_command: Tensor) -> tuple[Tensor, Tensor]:
+        """``(command, policy_failed)``: ``policy_failed`` [..., 1] is true where the policy's own
+        output was not finite (the command there is zero)."""
         pose, velocity, goal, prev = pose.float(), velocity.float(), goal.float(), prev_command.float()
         dx, dy = goal[..., 0] - pose[..., 0], goal[..., 1] - pose[..., 1]
         c, s = torch.cos(pose[..., 2]), torch.sin(pose[..., 2])
@@ -61,8 +70,10 @@ class ControllerModule(nn.Module):
         obs = torch.stack((prev[..., 0], prev[..., 1], velocity[..., 0], velocity[..., 1], velocity[..., 2],
                            torch.cos(beta), torch.sin(beta), d), -1)  # fmt: skip
         ok = torch.isfinite(obs).all(-1, keepdim=True)
-        out = self.policy(torch.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)).clamp(-1.0, 1.0)
-        return torch.where(ok, out, torch.zeros_like(out))
+        raw = self.policy(torch.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0))
+        failed = ok & ~torch.isfinite(raw).all(-1, keepdim=True)
+        out = torch.where(ok & ~failed, raw.clamp(-1.0, 1.0), torch.zeros_like(raw))
+        return out, failed
 
 
 class PerceptionModule(nn.Module):

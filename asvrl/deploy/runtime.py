@@ -294,9 +294,15 @@ class OnboardController:
             self.mission_done, self.goal = True, None
             return self._zero()
         self.goal = goal.numpy().copy()
+        args = (torch.from_numpy(pose[None, 0:3].copy()), torch.from_numpy(pose[None, 3:6].copy()), goal.view(1, 2),
+                torch.from_numpy(self.prev.reshape(1, 2).copy()))  # fmt: skip
         with torch.no_grad():
-            cmd = self.controller(torch.from_numpy(pose[None, 0:3].copy()), torch.from_numpy(pose[None, 3:6].copy()),
-                                  goal.view(1, 2), torch.from_numpy(self.prev.reshape(1, 2).copy()))  # fmt: skip
+            if hasattr(self.controller, "checked"):  # bundles since the policy output is checked inside
+                cmd, failed = self.controller.checked(*args)
+                if bool(failed.any()):
+                    return self._zero("the policy gave a non-finite command")
+            else:
+                cmd = self.controller(*args)
         cmd = cmd.view(2).double().numpy()
         if not np.all(np.isfinite(cmd)):
             return self._zero("the controller gave a non-finite command")

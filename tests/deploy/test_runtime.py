@@ -245,3 +245,24 @@ def test_a_corrupt_state_file_is_set_aside_and_the_tour_starts_over(bundle, tmp_
     rt = runtime(bundle, Clock(0.0), state_path=state)  # before: JSONDecodeError, or k = -3 used as an index
     assert int(rt._tour[0]) == 0 and not state.exists() and (tmp_path / "state.json.corrupt").read_text() == content
     assert "state file unusable" in rt.rejections[-1][1]
+
+
+class _InfPolicy(torch.nn.Module):
+    def forward(self, obs):
+        return torch.full_like(obs[..., :2], float("inf"))
+
+
+def test_a_non_finite_policy_output_is_zero_thrust_with_a_reason(bundle):
+    # before: +inf was clamped to full thrust by the bundle's controller
+    from asvrl.deploy.bundle import ControllerModule
+
+    mods, manifest = bundle
+    ctrl = torch.jit.script(ControllerModule(_InfPolicy()))
+    clk = Clock(0.0)
+    rt = OnboardController(({**mods, "controller": ctrl}, manifest), waypoints=[(10.0, 0.0)], clock=clk)
+    rt.on_pose(0.0, (0.0, 0.0, 0.0), (0.3, 0.0, 0.0))
+    clk.t = 0.1
+    np.testing.assert_array_equal(rt.tick(), (0.0, 0.0))
+    assert rt.rejections[-1][1] == "the policy gave a non-finite command"
+    z = torch.zeros(1, 3)
+    assert ctrl(z, z, torch.ones(1, 2), torch.zeros(1, 2)).tolist() == [[0.0, 0.0]]  # controller.pt alone: zero too
