@@ -96,6 +96,8 @@ class Mission:
             raise ValueError(f"Mission {self.name!r}: needs at least one waypoint")
         if self.max_active is not None and self.max_active < 1:
             raise ValueError(f"Mission {self.name!r}: max_active must be >= 1 or None, got {self.max_active}")
+        if len(self.leeway) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in self.leeway):
+            raise ValueError(f"Mission {self.name!r}: leeway must be two finite numbers (x, y) [m/s], got {self.leeway}")
         if not (math.isfinite(self.windage) and self.windage >= 0):
             raise ValueError(f"Mission {self.name!r}: windage must be finite and >= 0, got {self.windage}")
         if not (math.isfinite(self.time_limit_s) and self.time_limit_s > 0):

@@ -109,6 +109,9 @@ class TargetTracker:
                          ("max_position_std", max_position_std), ("max_range", max_range), ("frame_rate", frame_rate)):  # fmt: skip
             if not (math.isfinite(val) and val > 0):
                 raise ValueError(f"TargetTracker: {key} must be positive and finite, got {val}")
+        for key, val in (("floor", floor), ("sigma_pitch_deg", sigma_pitch_deg)):
+            if not (math.isfinite(val) and val >= 0):
+                raise ValueError(f"TargetTracker: {key} must be finite and >= 0, got {val}")
         if confirm_hits < 1:
             raise ValueError(f"TargetTracker: confirm_hits must be >= 1, got {confirm_hits}")
         self.camera = camera if camera is not None else CameraModel()

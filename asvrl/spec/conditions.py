@@ -110,6 +110,14 @@ class Condition:
             raise ValueError(f"{self.name}: rate_limit must be > 0 (or None), got {self.rate_limit}")
         if self.delay_s < 0:
             raise ValueError(f"{self.name}: delay_s must be >= 0, got {self.delay_s}")
+        task = self.task if self.task is not None else TaskParams()
+        if self.delay_s > task.episode_length_s:  # a buffer sized from it is allocated per env
+            raise ValueError(f"{self.name}: delay_s {self.delay_s} s is longer than the episode "
+                             f"({task.episode_length_s} s)")  # fmt: skip
+        periods = self.delay_s / task.control_dt
+        if abs(periods - round(periods)) > 1e-9:  # both stages delay by whole policy periods
+            raise ValueError(f"{self.name}: delay_s {self.delay_s} s must be a whole number of policy periods "
+                             f"({task.control_dt:g} s)")  # fmt: skip
         check_dynamics(self.dynamics)
 
     def to_dict(self) -> dict[str, Any]:
@@ -128,6 +136,7 @@ class Condition:
 
 
 CONDITIONS: dict[str, Condition] = {}
+_PROTECTED: frozenset[str] = frozenset()  # filled once the library's own are registered (end of module)
 
 
 def register_condition(cond: Condition, overwrite: bool = False) -> Condition:
@@ -136,6 +145,9 @@ def register_condition(cond: Condition, overwrite: bool = False) -> Condition:
         raise TypeError(f"expected a Condition, got {type(cond).__name__}")
     if cond.name in CONDITIONS and not overwrite:
         raise KeyError(f"condition {cond.name!r} already registered")
+    if cond.name in _PROTECTED and CONDITIONS.get(cond.name) != cond:
+        raise KeyError(f"condition {cond.name!r} is one of the library's own (the paper's 14, the flow and training "
+                       "conditions) and cannot be replaced: register yours under another name")  # fmt: skip
     CONDITIONS[cond.name] = cond
     return cond
 
@@ -153,7 +165,23 @@ def load_conditions(path: str | Path, overwrite: bool = False) -> list[Condition
     """Registers every condition of a YAML file (a list of condition mappings, or one)."""
     data = yaml.safe_load(Path(path).read_text())
     items = data if isinstance(data, list) else [data]
-    conds = [Condition.from_dict(d) for d in items]
+    conds = []
+    for i, d in enumerate(items):  # every condition checked before any is registered: all or nothing
+        if not isinstance(d, dict):
+            raise ValueError(f"{path}: entry {i} must be a condition mapping, got {type(d).__name__}")
+        try:
+            conds.append(Condition.from_dict(d))
+        except (TypeError, ValueError, KeyError) as e:
+            raise ValueError(f"{path}: condition {d.get('name', i)!r}: {e}") from e
+    names = [c.name for c in conds]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"{path}: condition names appear twice: {dup}")
+    for c in conds:
+        if c.name in CONDITIONS and not overwrite:
+            raise KeyError(f"{path}: condition {c.name!r} already registered")
+        if c.name in _PROTECTED and CONDITIONS.get(c.name) != c:
+            raise KeyError(f"{path}: condition {c.name!r} is one of the library's own and cannot be replaced")
     return [register_condition(c, overwrite=overwrite) for c in conds]
 
 
@@ -261,3 +289,6 @@ for _name, _task, _desc in (
         Condition(_name, "train", _desc, RATE_LIMITED, rate_limit=1.0, randomization=DomainRandomizationConfig.authors_code(),
                   flow=TRAIN_FLOW, task=_task)  # fmt: skip
     )
+
+#: the library's own conditions: registered above, never replaced (``overwrite`` covers users' own)
+_PROTECTED = frozenset(CONDITIONS)

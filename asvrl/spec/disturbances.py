@@ -215,6 +215,10 @@ def check_dynamics(dyn: dict[str, Any]) -> None:
             raise KeyError(f"unknown dynamics override {key!r}; known: {list(PARAM_KEYS)}")
         shape = PARAM_KEYS[key]
         entries = [val] if shape == () else list(val) if isinstance(val, (list, tuple)) else None
+        for i, x in enumerate(entries or []):  # numbers only: a YAML true or "41.25" is not a number
+            if x is not None and (isinstance(x, bool) or not isinstance(x, (int, float))):
+                where = f"{key!r}" if shape == () else f"{key!r}[{i}]"
+                raise ValueError(f"dynamics override {where} must be a number, got {type(x).__name__} {x!r}")
         if entries is None or len(entries) != (shape[0] if shape else 1) or (shape == () and val is None):
             raise ValueError(f"dynamics override {key!r} needs {'a number' if not shape else f'{shape[0]} entries (null keeps the nominal)'}, got {val!r}")  # fmt: skip
         check_finite(f"dynamics override {key!r}", *entries)

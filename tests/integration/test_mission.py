@@ -113,3 +113,11 @@ def test_a_bottle_half_a_metre_ahead_is_inside_the_net_and_captured_in_a_mission
     m = Mission("net", (-5.0, -5.0, 5.0, 5.0), [(4.0, 4.0)], [(0.5, 0.0), (0.0, 0.5)], time_limit_s=1.0)
     r = run_mission(Still(), m, NearestEligibleArbiter())
     assert r.capture_times[0] == 0.0 and np.isnan(r.capture_times[1]) and r.captured == 1
+
+
+@pytest.mark.parametrize("leeway", [(float("nan"), 0.0), (0.0, float("inf"))])
+def test_a_non_finite_leeway_is_refused(leeway):
+    # before: accepted, and every bottle then counted as recovered by hand
+    area, wps = small_area()
+    with pytest.raises(ValueError, match="leeway must be two finite numbers"):
+        Mission("bad", area, wps, [(3.0, 2.0)], leeway=leeway)

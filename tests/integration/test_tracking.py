@@ -187,3 +187,10 @@ def test_a_tentative_track_at_3_m_is_deleted_at_its_second_expected_miss():
     assert len(trk.tracks) == 1 and trk.tracks[0].misses == pytest.approx(p)
     trk.age(1.5, pose)  # second: 2 p = 1.71 >= 1.5 (a tentative track's limit)
     assert not trk.tracks and trk.deleted[-1][2] == "unseen in view"
+
+
+@pytest.mark.parametrize("kw", [{"floor": float("inf")}, {"floor": float("nan")}, {"sigma_pitch_deg": float("nan")}])
+def test_a_non_finite_noise_floor_is_refused(kw):
+    # before: one new track per detection (an infinite covariance gates nothing)
+    with pytest.raises(ValueError, match=f"TargetTracker: {next(iter(kw))} must be finite"):
+        TargetTracker(**kw)

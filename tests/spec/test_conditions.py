@@ -133,3 +133,42 @@ def test_flow_spec_is_validated(kwargs, match):
 
     with pytest.raises(ValueError, match=match):
         FlowSpec(**kwargs)
+
+
+@pytest.mark.parametrize("dyn, match", [
+    ({"mass": True}, "'mass' must be a number, got bool True"),  # before: a 1 kg boat in both stages
+    ({"mass": "41.25"}, "'mass' must be a number, got str '41.25'"),  # before: coerced
+    ({"cog": [None, "abc"]}, "'cog'\\[1\\] must be a number, got str 'abc'"),  # before: named no field
+])  # fmt: skip
+def test_dynamics_overrides_are_numbers_and_errors_name_the_field(dyn, match):
+    with pytest.raises(ValueError, match=match):
+        Condition("strict", dynamics=dyn)
+
+
+@pytest.mark.parametrize("delay, match", [(0.15, "whole number of policy periods"), (1e9, "longer than the episode")])
+def test_a_delay_is_whole_periods_and_bounded_in_both_stages(delay, match):
+    # before: the twin ran 0.15 s as 0.2 s where stage 1 refused it; 1e9 s allocated 240 GB at reset
+    with pytest.raises(ValueError, match=match):
+        Condition("late", delay_s=delay)
+
+
+def test_load_conditions_registers_all_or_nothing(tmp_path):
+    path = tmp_path / "mine.yaml"
+    path.write_text("- {name: atomic-a, delay_s: 0.1}\n- {name: atomic-b}\n- {name: atomic-a}\n")
+    with pytest.raises(ValueError, match="appear twice: \\['atomic-a'\\]"):
+        load_conditions(path)
+    assert "atomic-a" not in CONDITIONS and "atomic-b" not in CONDITIONS  # before: the first stayed registered
+    path.write_text("- {name: atomic-c}\n- {name: atomic-d, dynamics: {mass: true}}\n")
+    with pytest.raises(ValueError, match=f"{path}: condition 'atomic-d'"):
+        load_conditions(path)
+    assert "atomic-c" not in CONDITIONS
+
+
+def test_the_papers_conditions_cannot_be_replaced_even_with_overwrite():
+    from dataclasses import replace
+
+    with pytest.raises(KeyError, match="one of the library's own"):
+        register_condition(replace(CONDITIONS["01-Ideal"], delay_s=0.1), overwrite=True)
+    assert CONDITIONS["01-Ideal"].delay_s == 0.0
+    mine = register_condition(Condition("mine-overwritable"))
+    assert register_condition(replace(mine, delay_s=0.1), overwrite=True).delay_s == 0.1  # users' own: fine
