@@ -27,6 +27,7 @@ both gains (``ValueError``); fix one (the default fits the gains and keeps the m
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
@@ -151,6 +152,9 @@ def _gauss_newton_std(residual, th: torch.Tensor, r1: torch.Tensor, fit: Sequenc
     at_bound = [n in _NONNEG and float(th[i]) <= 0.0 for i, n in enumerate(fit)]
     free = [i for i, b in enumerate(at_bound) if not b]
     std_t = torch.full((len(fit),), float("nan"), dtype=torch.float64)
+    # a parameter the residuals do not depend on (no excitation in the logs) has no std: NaN, not 0
+    norms = jac.norm(dim=0)
+    free = [i for i in free if float(norms[i]) > 1e-9 * max(float(norms.max()), 1.0)]
     if free:
         j = jac[:, free]
         cov = s2 * torch.linalg.pinv(j.T @ j, hermitian=True)
@@ -292,6 +296,10 @@ def identify(
     std_t, at_bound = _gauss_newton_std(residual, th, r1, fit)
     fitted = {n: float(v) for n, v in values_of(th).items() if n in fit}
     std = {n: float(std_t[i]) * scale[n] for i, n in enumerate(fit)}
+    unresolved = [n for n, b in zip(fit, at_bound) if not b and not math.isfinite(std[n])]
+    if unresolved:
+        warnings.warn(f"identify: {unresolved} not determined by these logs (no standard deviation: the logs do not "
+                      "excite them; add manoeuvres)", stacklevel=2)  # fmt: skip
 
     rms = lambda r: (r.view(-1, 6).pow(2).mean(0).sqrt() * sc).tolist()  # noqa: E731  per channel, in units
 

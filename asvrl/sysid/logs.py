@@ -78,9 +78,10 @@ class ManoeuvreLog:
 
 def read_log_csv(path: str | Path) -> ManoeuvreLog:
     """Reads a log in the format above."""
-    with open(path, newline="") as f:
+    with open(path, newline="", encoding="utf-8-sig") as f:  # a spreadsheet's byte-order mark is not a name
         reader = csv.DictReader(f)
-        missing = [c for c in LOG_COLUMNS if c not in (reader.fieldnames or [])]
+        reader.fieldnames = [n.strip() for n in (reader.fieldnames or [])]  # "t, x" spreadsheets write spaces
+        missing = [c for c in LOG_COLUMNS if c not in reader.fieldnames]
         if missing:
             raise ValueError(f"{Path(path).name}: missing column(s) {missing}; a log needs {list(LOG_COLUMNS)}")
         rows = []

@@ -145,3 +145,23 @@ def test_identify_refuses_a_non_positive_or_non_finite_mcu_model(kw):
     log = simulate_twin_log(duration_s=5.0, seed=0)
     with pytest.raises(ValueError, match=f"identify: {next(iter(kw))} must be None or a positive finite number"):
         identify([log], **kw)
+
+
+def test_a_spreadsheet_header_with_a_byte_order_mark_and_spaces_is_read(tmp_path):
+    path = tmp_path / "log.csv"
+    write_log_csv(simulate_twin_log(duration_s=3.0, seed=0), path)
+    lines = path.read_text().splitlines()
+    (tmp_path / "excel.csv").write_text("\ufeff" + ", ".join(lines[0].split(",")) + "\n" + "\n".join(lines[1:]) + "\n",
+                                        encoding="utf-8")  # fmt: skip
+    a, b = read_log_csv(path), read_log_csv(tmp_path / "excel.csv")  # before: "missing column(s) ['t']"
+    np.testing.assert_array_equal(a.pose, b.pose)
+
+
+def test_a_log_without_manoeuvres_warns_that_nothing_is_determined():
+    from asvrl.sysid import ManoeuvreLog
+
+    n = 60
+    still = ManoeuvreLog(t=np.arange(n) * 0.1, command=np.zeros((n, 2)), pose=np.zeros((n, 3)), velocity=np.zeros((n, 3)))
+    with pytest.warns(UserWarning, match="not determined by these logs"):
+        fit = identify([still], fit=("d_quad_u", "gain_left"))
+    assert all(math.isnan(v) for v in fit.std.values())  # before: NaN (or 0) without a word
