@@ -287,17 +287,26 @@ def load_bundle(bundle_dir: str | Path, map_location: str = "cpu") -> tuple[dict
     mpath = d / "manifest.yaml"
     if not mpath.is_file():
         raise BundleError(f"{d}: no manifest.yaml (not a bundle directory)")
-    manifest = yaml.safe_load(mpath.read_text())
+    try:
+        manifest = yaml.safe_load(mpath.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError, OSError) as e:
+        raise BundleError(f"{mpath}: not readable YAML ({type(e).__name__}: {e})") from e
     if not isinstance(manifest, dict) or manifest.get("format") != 1:
         raise BundleError(f"{mpath}: unknown bundle format {manifest.get('format') if isinstance(manifest, dict) else None!r}")
+    files = manifest.get("files")
+    if not isinstance(files, dict):
+        raise BundleError(f"{mpath}: 'files' must map each bundle file to its SHA-256, got {type(files).__name__}")
     mods = {}
     for name in BUNDLE_FILES:
         p = d / name
         if not p.is_file():
             raise BundleError(f"{d}: {name} is missing")
-        want = manifest.get("files", {}).get(name)
+        want = files.get(name)
         got = _sha256(p)
         if want != got:
             raise BundleError(f"{p}: SHA-256 {got[:12]}... does not match the manifest ({str(want)[:12]}...)")
-        mods[name[:-3]] = torch.jit.load(str(p), map_location=map_location)
+        try:
+            mods[name[:-3]] = torch.jit.load(str(p), map_location=map_location)
+        except Exception as e:  # noqa: BLE001 - whatever TorchScript raises, the file is named
+            raise BundleError(f"{p}: not a loadable TorchScript module ({type(e).__name__}: {e})") from e
     return mods, manifest

@@ -153,3 +153,26 @@ def test_every_file_loads_in_a_process_without_asvrl(bundle):
     assert out.returncode == 0, out.stderr[-2000:]
     vals = out.stdout.split()
     assert vals[1] == "True" and vals[-1] == "0"
+
+
+def test_a_broken_manifest_or_module_is_a_bundle_error_naming_the_file(bundle, tmp_path):
+    import shutil
+    from pathlib import Path
+
+    broken = tmp_path / "broken"
+    shutil.copytree(Path(bundle[0]), broken)
+    (broken / "manifest.yaml").write_text("format: 1\nfiles: [unclosed\n")
+    with pytest.raises(BundleError, match="manifest.yaml: not readable YAML"):  # before: yaml's own error
+        load_bundle(broken)
+    (broken / "manifest.yaml").write_text("format: 1\nfiles: 3\n")
+    with pytest.raises(BundleError, match="'files' must map"):  # before: AttributeError
+        load_bundle(broken)
+    from asvrl.deploy.bundle import _sha256
+
+    (broken / "controller.pt").write_bytes(b"not a zip archive")
+    files = {n: _sha256(broken / n) for n in ("controller.pt", "perception.pt", "arbiter.pt")}
+    import yaml
+
+    (broken / "manifest.yaml").write_text(yaml.safe_dump({"format": 1, "files": files}))
+    with pytest.raises(BundleError, match="controller.pt: not a loadable TorchScript module"):  # before: torch's error
+        load_bundle(broken)
