@@ -26,8 +26,12 @@ def load_trial_rows(out: str | Path) -> list[dict]:
     for path in sorted(Path(out).glob("trials/*/metrics.csv")):
         if not (path.parent / "trial.json").exists():
             continue
-        for r in csv.DictReader(path.open()):
-            rows.append({k: (v if k in ("condition", "variant") else float(v)) for k, v in r.items()})
+        with path.open(newline="") as f:
+            for i, r in enumerate(csv.DictReader(f)):
+                try:
+                    rows.append({k: (v if k in ("condition", "variant") else float(v)) for k, v in r.items()})
+                except (TypeError, ValueError) as e:  # a truncated or edited file: say which
+                    raise ValueError(f"{path}: data row {i + 1}: {e}") from e
     return rows
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -110,6 +111,11 @@ class SweepConfig:
             get_condition(c)  # KeyError naming an unknown condition
         if not self.stages or any(s not in (1, 2) for s in self.stages):
             raise ValueError(f"stages must be 1 and/or 2, got {self.stages}")
+        for i, g in enumerate(self.goals or []):  # checked here, not after the training
+            ok = isinstance(g, (list, tuple)) and len(g) == 2 and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in g)
+            if not ok or g[0] <= 0:
+                raise ValueError(f"goals[{i}] must be (range > 0 [m], bearing [deg]), got {g!r}")
         if self.threads < 1 or self.max_retries < 0 or not 0.0 <= self.gpu_fraction <= 1.0:
             raise ValueError("threads >= 1, max_retries >= 0 and gpu_fraction in [0, 1] are required")
         served = {v.policy for v in self.variants}

@@ -154,3 +154,20 @@ def test_a_corrupt_trial_json_does_not_count_as_done(tmp_path):
     assert not trial_done(tmp_path, trial)
     (folder / "trial.json").write_text(json.dumps({"id": trial.id}))
     assert trial_done(tmp_path, trial)
+
+
+@pytest.mark.parametrize("goals", [[[3.0]], [[0.0, 10.0]], [[3.0, float("nan")]], [["3", 0.0]]])
+def test_bad_goals_fail_at_configuration_not_after_training(goals):
+    with pytest.raises(ValueError, match="goals\\[0\\] must be"):
+        tiny(goals=goals)
+
+
+def test_a_corrupt_metrics_csv_names_its_file(tmp_path):
+    from asvrl.sweep import load_trial_rows
+
+    folder = tmp_path / "trials" / "rate_limited-seed0"
+    folder.mkdir(parents=True)
+    (folder / "trial.json").write_text("{}")
+    (folder / "metrics.csv").write_text("stage,condition,NT\n1,01-Ideal,1.5\n1,01-Ideal,1.\n2,01-Id")
+    with pytest.raises(ValueError, match=r"rate_limited-seed0/metrics.csv: data row 3"):
+        load_trial_rows(tmp_path)
