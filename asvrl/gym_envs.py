@@ -287,7 +287,11 @@ class CaptureVectorEnv(VectorEnv):
 
         if seed is None:
             seed = int(np.random.SeedSequence().generate_state(1)[0] % (2**31 - 1))
-        self._env = make_env(self.condition, self.num_envs, seed=seed, **self._kw)
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        if seed >= 2**63:  # any seed gymnasium's single env takes; torch's generators stop at 2**63
+            seed = int(np.random.SeedSequence(int(seed)).generate_state(1, np.uint64)[0] % 2**63)
+        self._env = make_env(self.condition, self.num_envs, seed=int(seed), **self._kw)
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
         if isinstance(seed, (list, tuple)):

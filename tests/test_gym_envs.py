@@ -123,3 +123,14 @@ def test_vector_env_equals_the_torch_stack_it_wraps():
         full, td = env.step_and_maybe_reset(td)
         np.testing.assert_array_equal(o, td["observation"].numpy())
         np.testing.assert_array_equal(r, full["next", "reward"].squeeze(-1).numpy())
+
+
+def test_the_vector_env_takes_every_seed_the_single_env_takes():
+    import gymnasium as gym
+
+    v = gym.make_vec("asvrl/KingfisherCapture-v0", num_envs=2)
+    a, _ = v.reset(seed=2**64)  # before: "Overflow when unpacking long long"
+    b, _ = v.reset(seed=2**64)
+    np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="non-negative integer"):
+        v.reset(seed=-1)
