@@ -176,3 +176,11 @@ def test_a_broken_manifest_or_module_is_a_bundle_error_naming_the_file(bundle, t
     (broken / "manifest.yaml").write_text(yaml.safe_dump({"format": 1, "files": files}))
     with pytest.raises(BundleError, match="controller.pt: not a loadable TorchScript module"):  # before: torch's error
         load_bundle(broken)
+
+
+@pytest.mark.parametrize("shape", [(5, 6), (4, 6), (2, 2), (0, 0), (8,)])
+def test_the_bundles_glare_suppression_names_a_bad_mosaic(bundle, shape):
+    # before: internal torch errors (reflect padding, shape mismatches) on odd or tiny mosaics
+    _, mods, _, _ = bundle
+    with pytest.raises(Exception, match="raw mosaic must be 2-D with sides divisible by 4"):
+        mods["perception"].glare_suppressed(torch.zeros(shape, dtype=torch.uint8))
