@@ -206,6 +206,18 @@ def prediction_error(vessel: VesselParams, logs: Sequence[ManoeuvreLog], window_
             "yaw_rate_rms": float(e[..., 5].pow(2).mean().sqrt())}  # fmt: skip
 
 
+def _parameter_scales(base: dict[str, float], fit) -> dict[str, float]:
+    """The optimiser works on parameters / scale, each of order one."""
+    return {n: (max(abs(base[n]), 1.0) if n.startswith("d_") else 0.05 if n.startswith("cog") else
+                abs(base[n]) if n in _POSITIVE else 1.0) for n in fit}  # fmt: skip
+
+
+def _warn_undetermined(names: list[str]) -> None:
+    if names:
+        warnings.warn(f"identify: {names} not determined by these logs (no standard deviation: the logs do not "
+                      "excite them; add manoeuvres)", stacklevel=3)  # fmt: skip
+
+
 def _check_arguments(logs, fit: tuple[str, ...], window_steps: int, stride: int, slew_rate, tick_hz,
                      physics_dt: float, decimation: int) -> None:  # fmt: skip
     unknown = [n for n in fit if n not in PARAMETERS]
@@ -258,8 +270,7 @@ def identify(
     x0, cmds, target = _windows(logs, window_steps, stride, slew_rate, tick_hz, decimation)
     sc = torch.tensor(scales, dtype=torch.float64)
     base = vessel_values(prior)
-    scale = {n: (max(abs(base[n]), 1.0) if n.startswith("d_") else 0.05 if n.startswith("cog") else
-                 abs(base[n]) if n in _POSITIVE else 1.0) for n in fit}  # fmt: skip
+    scale = _parameter_scales(base, fit)
     theta = torch.tensor([base[n] / scale[n] for n in fit], dtype=torch.float64, requires_grad=True)
 
     def values_of(th: torch.Tensor) -> dict[str, torch.Tensor]:
@@ -296,10 +307,7 @@ def identify(
     std_t, at_bound = _gauss_newton_std(residual, th, r1, fit)
     fitted = {n: float(v) for n, v in values_of(th).items() if n in fit}
     std = {n: float(std_t[i]) * scale[n] for i, n in enumerate(fit)}
-    unresolved = [n for n, b in zip(fit, at_bound) if not b and not math.isfinite(std[n])]
-    if unresolved:
-        warnings.warn(f"identify: {unresolved} not determined by these logs (no standard deviation: the logs do not "
-                      "excite them; add manoeuvres)", stacklevel=2)  # fmt: skip
+    _warn_undetermined([n for n, b in zip(fit, at_bound) if not b and not math.isfinite(std[n])])
 
     rms = lambda r: (r.view(-1, 6).pow(2).mean(0).sqrt() * sc).tolist()  # noqa: E731  per channel, in units
 
