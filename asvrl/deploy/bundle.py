@@ -92,7 +92,7 @@ class PerceptionModule(nn.Module):
     def glare_suppressed(self, raw: Tensor) -> Tensor:
         """I_min [H, W, 3] (BGR, float in the raw's grey levels, clipped to >= 0) of a raw mosaic."""
         if raw.dim() != 2 or raw.shape[0] < 4 or raw.shape[1] < 4 or raw.shape[0] % 4 != 0 or raw.shape[1] % 4 != 0:
-            raise ValueError("raw mosaic must be 2-D with sides divisible by 4 (and at least 4), got {}".format(raw.shape))
+            raise ValueError(f"raw mosaic must be 2-D with sides divisible by 4 (and at least 4), got {raw.shape}")
         i90, i45 = raw[0::2, 0::2].float(), raw[0::2, 1::2].float()
         i135, i0 = raw[1::2, 0::2].float(), raw[1::2, 1::2].float()
         m = (0.25 * (i0 + i45 + i90 + i135) - 0.5 * torch.hypot(i0 - i90, i45 - i135)).clamp(min=0.0)  # RGGB
