@@ -15,6 +15,7 @@ command runs with nothing to bring.
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 import torch
@@ -52,6 +53,9 @@ def main(argv=None) -> Path:
             args.slew_rate, args.tick_hz = 1.0, 20.0  # the twin's MCU
     if not paths:
         ap.error("give at least one log (or --demo DIR)")
+    for flag, value in (("--slew-rate", args.slew_rate), ("--tick-hz", args.tick_hz)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            ap.error(f"{flag} must be a positive number, got {value}")  # before: -20 looped for ever
     logs = [read_log_csv(p) for p in paths]
     prior = VesselParams.from_yaml(args.prior) if args.prior else VesselParams()
     res = identify(logs, prior=prior, fit=args.fit, window_steps=args.window, stride=args.stride,
