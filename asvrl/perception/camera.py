@@ -205,8 +205,24 @@ class CameraModel:
 
     # NumPy views
     def project_np(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        px, vis = self.project(torch.from_numpy(np.asarray(points, dtype=np.float64)))
-        return px.numpy(), vis.numpy()
+        """:meth:`project` in NumPy (the same operations; no torch dispatch for a few points)."""
+        pts = np.asarray(points, dtype=np.float64)
+        if pts.shape[-1] == 2:
+            pts = np.concatenate((pts, np.zeros_like(pts[..., :1])), -1)
+        if pts.shape[-1] != 3:
+            raise ValueError(f"points must be [..., 2] or [..., 3], got {pts.shape}")
+        pc = pts @ np.asarray(self.R, dtype=np.float64).T + np.asarray(self.t, dtype=np.float64)
+        z = pc[..., 2]
+        in_front = z > 1e-9
+        zs = np.where(in_front, z, 1.0)
+        k1, k2, p1, p2, k3 = self.dist
+        x, y = pc[..., 0] / zs, pc[..., 1] / zs
+        r2 = x * x + y * y
+        radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        u = self.fx * (x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)) + self.cx
+        v = self.fy * (y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y) + self.cy
+        inside = (u >= 0) & (u < self.width) & (v >= 0) & (v < self.height)
+        return np.stack((u, v), -1), in_front & inside
 
     def backproject_np(self, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """NumPy back-projection (the fast path for a few detections on the CPU): OpenCV's

@@ -194,3 +194,72 @@ def test_a_non_finite_noise_floor_is_refused(kw):
     # before: one new track per detection (an infinite covariance gates nothing)
     with pytest.raises(ValueError, match=f"TargetTracker: {next(iter(kw))} must be finite"):
         TargetTracker(**kw)
+
+
+def test_the_vectorised_filters_match_filterpy_track_by_track():
+    """A second implementation: filterpy's KalmanFilter per track (its predict with
+    Q_discrete_white_noise, its Joseph-form update) on the same detections, to 1e-12."""
+    from filterpy.common import Q_discrete_white_noise
+    from filterpy.kalman import KalmanFilter
+
+    rng = np.random.default_rng(3)
+    trk = TargetTracker(sigma_px=3.0)
+    p0 = np.array([[4.0, 1.0], [7.0, -1.5], [9.0, 2.0]])
+    v = np.array([[0.05, 0.0], [0.0, -0.04], [-0.02, 0.03]])
+    pose = (0.0, 0.0, 0.1)
+    ref: dict[int, KalmanFilter] = {}
+    t_ref: dict[int, float] = {}
+    for k in range(40):
+        t = 0.5 * k
+        idx = [i for i in range(3) if rng.random() < 0.8]  # some images miss some targets
+        dets = [seen(p0[i] + v[i] * t, pose, t, rng, 3.0, target=i) for i in idx]
+        if not dets:
+            continue
+        r, _ = trk.measurement_covariance(dets, pose)
+        ids = trk.update(dets, pose)
+        for tid in ref:  # every existing filter is predicted to the image's stamp
+            dt = t - t_ref[tid]
+            if dt > 0:
+                ref[tid].F = np.array([[1.0, dt, 0, 0], [0, 1.0, 0, 0], [0, 0, 1.0, dt], [0, 0, 0, 1.0]])
+                ref[tid].Q = Q_discrete_white_noise(2, dt, 0.01**2, block_size=2)
+                ref[tid].predict()
+                t_ref[tid] = t
+        for d, tid, rr in zip(dets, ids, r):
+            if tid in ref:
+                ref[tid].update(np.reshape(d.world, (2, 1)), R=rr)
+            else:
+                kf = KalmanFilter(dim_x=4, dim_z=2)
+                kf.x = np.array([[d.world[0]], [0.0], [d.world[1]], [0.0]])
+                kf.P = np.zeros((4, 4))
+                kf.P[np.ix_([0, 2], [0, 2])] = rr
+                kf.P[1, 1] = kf.P[3, 3] = 0.1**2
+                kf.H = np.array([[1.0, 0, 0, 0], [0, 0, 1.0, 0]])
+                ref[tid], t_ref[tid] = kf, t
+    assert len(trk.tracks) == 3
+    for tr in trk.tracks:
+        np.testing.assert_allclose(tr.x, ref[tr.id].x[:, 0], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(tr.P, ref[tr.id].P, rtol=0, atol=1e-12)
+
+
+def test_a_near_miss_revives_the_track_within_the_collection_window():
+    pose = (0.0, 0.0, 0.0)
+    for window in (0.0, 3.0):
+        trk = TargetTracker(collect_window=window)
+        for t in (0.0, 0.5):
+            trk.update([seen((3.0, 0.0), pose, t, target=7)], pose)
+        assert trk.collect(0.5, (3.0, 0.0, 0.0), radius=0.3) == [0]  # taken for collected
+        assert trk.confirmed == []  # not offered to the arbiters meanwhile
+        ids = trk.update([seen((3.0, 0.0), pose, 2.0, target=7)], pose)  # ... but seen again: a near miss
+        # window 0: a new tentative track; otherwise the old one, confirmed again
+        assert ids == ([1] if window == 0 else [0])
+        assert [tr.confirmed for tr in trk.tracks] == [window > 0]
+        assert trk.revived == (1 if window else 0)
+    trk = TargetTracker(collect_window=3.0)
+    for t in (0.0, 0.5):
+        trk.update([seen((3.0, 0.0), pose, t)], pose)
+    trk.collect(0.5, (3.0, 0.0, 0.0), radius=0.3)
+    trk.age(0.5, (0.0, 0.0, math.pi))
+    trk.age(3.4, (0.0, 0.0, math.pi))
+    assert len(trk.tracks) == 1
+    trk.age(3.5, (0.0, 0.0, math.pi))  # the window is over: deleted as collected
+    assert trk.tracks == [] and trk.deleted[-1][2] == "collected"

@@ -28,6 +28,12 @@ def test_projection_equals_cv2(cam):
     ref, _ = cv2.projectPoints(pts, np.array(cam.rvec), np.array(cam.tvec), cam.K, np.array(cam.dist))
     assert np.abs(px[vis] - ref[:, 0][vis]).max() < 1e-6
     assert vis.sum() > 100
+    # the NumPy path and the torch path: the same pixels and the same visibility, 2-D points too
+    pt, vt = cam.project(torch.from_numpy(pts))
+    np.testing.assert_allclose(px, pt.numpy(), rtol=0, atol=1e-9)
+    assert (vis == vt.numpy()).all()
+    p2, v2 = cam.project_np(pts[:, :2])
+    assert (p2 == px).all() and (v2 == vis).all()
 
 
 def test_backprojection_agrees_with_cv2_undistort(cam):
