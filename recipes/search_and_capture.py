@@ -1,12 +1,14 @@
-"""Search and capture on the twin: the paper's integration experiments, both arbiters side by side.
+"""Search and capture on the twin: the paper's integration experiments, the arbiters side by side.
 
     python recipes/search_and_capture.py --policy runs/main/rate_limited/policy.pt \
-        --experiment E2 --arbiter paper tracking --out runs/search_and_capture
+        --experiment E2 --arbiter paper tracking tour --out runs/search_and_capture
 
 Experiments: ``E1`` (100 random targets in Large, calm), ``E2`` (5 programmed targets in Small and
 in Large, simulated perception), ``E3`` (rendered camera frames through extraction, the ONNX
 detector and projection; up to 5 drifting bottles at a time, redeployed after capture), ``drift``
-(several bottles in view at once, drifting across the lanes). Writes ``runs.csv`` (the paper's
+(several bottles in view at once, drifting across the lanes), ``cluster`` (3-5 dense clusters of
+8 bottles in Large, calm). Arbiters: ``paper`` (the paper's mu), ``tracking`` (greedy over the
+tracker's confirmed tracks), ``tour`` (a re-planned tour over them). Writes ``runs.csv`` (the paper's
 integration-table columns plus the arbiter, seed and failure modes), ``summary.csv``,
 ``report.md`` (mean ± std over seeds beside the paper's figures), ``config.yaml``, one trajectory
 PNG per experiment and area (seed 0, the arbiters side by side), ``events/*.json`` (each run's
@@ -25,13 +27,13 @@ import torch
 from tqdm.auto import tqdm
 
 from asvrl.envs.twin import torchscript_controller
-from asvrl.integration import NearestEligibleArbiter, TrackingArbiter, run_mission
+from asvrl.integration import NearestEligibleArbiter, TourArbiter, TrackingArbiter, run_mission
 from asvrl.integration.experiments import EXPERIMENTS, experiment_missions
 from asvrl.integration.plots import plot_missions
 from asvrl.integration.report import perception_stats, plot_perception, runs_table, summarize_runs, write_runs_csv
 from asvrl.spec.io import save_yaml
 
-ARBITERS = ("paper", "tracking")
+ARBITERS = ("paper", "tracking", "tour")
 
 
 def make_arbiter(name: str, loop: bool):
@@ -39,6 +41,8 @@ def make_arbiter(name: str, loop: bool):
         return NearestEligibleArbiter(loop=loop)
     if name == "tracking":
         return TrackingArbiter(loop=loop)
+    if name == "tour":
+        return TourArbiter(loop=loop)
     raise ValueError(f"arbiter must be one of {ARBITERS}, got {name!r}")
 
 
@@ -47,7 +51,7 @@ def main(argv: list[str] | None = None) -> Path:
     ap.add_argument("--policy", required=True, nargs="+",
                     help="TorchScript policy.pt file(s) (observation [8] -> command [2]); several: one per training seed")  # fmt: skip
     ap.add_argument("--experiment", nargs="+", choices=EXPERIMENTS, default=["E2"])
-    ap.add_argument("--arbiter", nargs="+", choices=ARBITERS, default=list(ARBITERS))
+    ap.add_argument("--arbiter", nargs="+", choices=ARBITERS, default=["paper", "tracking"])
     ap.add_argument("--area", choices=("small", "large"), default=None, help="one area (default: both)")
     ap.add_argument("--seeds", type=int, default=1, help="seeds 0 .. N-1 (weather, sensors, perception, E1/E3 layouts)")
     ap.add_argument("--perception", choices=("simulated", "rendered"), default=None,

@@ -1,4 +1,5 @@
-"""The paper's integration experiments (E1, E2, E3) and a drift scenario, as :class:`Mission` s.
+"""The paper's integration experiments (E1, E2, E3), a drift scenario and a dense-cluster
+scenario, as :class:`Mission` s.
 
 Target layouts: E2 Large uses the five programmed positions of the authors' Large grid
 (``kingfisher_experiments/config/grid_large.yaml``); E2 Small the three of their Small grid plus two
@@ -16,8 +17,8 @@ import numpy as np
 from asvrl.envs.twin import WeatherConfig
 from asvrl.integration.mission import Mission, large_area, small_area
 
-__all__ = ["EXPERIMENTS", "e1_mission", "e2_mission", "e3_mission", "drift_mission", "experiment_missions",
-           "START_POSE"]  # fmt: skip
+__all__ = ["EXPERIMENTS", "e1_mission", "e2_mission", "e3_mission", "drift_mission", "cluster_mission",
+           "experiment_missions", "START_POSE"]  # fmt: skip
 
 #: The boat starts 2 m before the first waypoint, heading along the first lane.
 START_POSE = (-2.0, 0.0, 0.0)
@@ -27,7 +28,7 @@ E2_TARGETS = {
     "large": [(2.5, 1.5), (7.1, 0.1), (17.9, 2.2), (12.3, 7.8), (25.0, 14.5)],
 }
 
-EXPERIMENTS = ("E1", "E2", "E3", "drift")
+EXPERIMENTS = ("E1", "E2", "E3", "drift", "cluster")
 
 
 def _area(name: str):
@@ -90,6 +91,21 @@ def drift_mission(seed: int = 0, leeway: tuple[float, float] = (0.0, 0.08)) -> M
                    time_limit_s=600.0)  # fmt: skip
 
 
+def cluster_mission(seed: int = 0, per_cluster: int = 8, spread: float = 1.0) -> Mission:
+    """Dense clusters: 3 to 5 clusters (drawn per seed) of ``per_cluster`` bottles each, normally
+    spread (``spread`` [m] std) around centres uniform in the Large area, calm water; the tour
+    repeats until every bottle is caught (as E1). Where several bottles are in view at once the
+    collection order matters most: a greedy order leaves stragglers behind and comes back."""
+    area, wps = _area("large")
+    rng = np.random.default_rng(3000 + seed)
+    x0, y0, x1, y1 = area
+    k = int(rng.integers(3, 6))
+    centres = np.column_stack([rng.uniform(x0 + 3, x1 - 3, k), rng.uniform(y0 + 3, y1 - 3, k)])
+    tg = (centres[:, None] + rng.normal(0.0, spread, (k, per_cluster, 2))).reshape(-1, 2)
+    tg = np.clip(tg, [x0 + 0.5, y0 + 0.5], [x1 - 0.5, y1 - 0.5])
+    return Mission("cluster", area, wps, tg, start_pose=START_POSE, time_limit_s=1800.0, stop_when_all_captured=True)
+
+
 def experiment_missions(experiment: str, area: str | None = None, seed: int = 0) -> list[Mission]:
     """The missions of one experiment (``area`` None: both areas where the experiment has two)."""
     areas = [area] if area else ["small", "large"]
@@ -101,4 +117,6 @@ def experiment_missions(experiment: str, area: str | None = None, seed: int = 0)
         return [e3_mission(a, seed) for a in areas]
     if experiment == "drift":
         return [drift_mission(seed)]
+    if experiment == "cluster":
+        return [cluster_mission(seed)]
     raise ValueError(f"experiment must be one of {EXPERIMENTS}, got {experiment!r}")

@@ -26,14 +26,20 @@ from asvrl.perception.simulated import make_perception
 from asvrl.spec.conditions import get_condition
 
 __all__ = ["NET_OPENING", "in_net", "Mission", "MissionResult", "run_mission", "small_area", "large_area",
-           "FAILURE_MODES", "Targets", "mission_twin"]  # fmt: skip
+           "FAILURE_MODES", "NEAR_MISS_M", "Targets", "mission_twin"]  # fmt: skip
 
 #: failure modes counted per mission: a pursuit that ended without a capture while the target was
 #: in view and another target was chosen (goal switch), while it was out of view (lost at the
 #: field-of-view edge), or in view but no longer chosen (it left the eligible region); targets
 #: recovered by hand after drifting out of the area; targets never captured autonomously (the
-#: paper's manual captures: those recovered plus those left at the end).
-FAILURE_MODES = ("goal_switches", "lost_at_fov_edge", "left_eligible_region", "left_area", "never_captured")
+#: paper's manual captures: those recovered plus those left at the end); and near misses, pursuits
+#: abandoned without a capture after the boat's centre came within :data:`NEAR_MISS_M` of the
+#: target (each is also one of the first three).
+FAILURE_MODES = ("goal_switches", "lost_at_fov_edge", "left_eligible_region", "left_area", "never_captured",
+                 "near_misses")  # fmt: skip
+
+#: a pursuit that came this close [m] to its target and ended without a capture is a near miss
+NEAR_MISS_M = 1.0
 
 
 @dataclass
@@ -174,7 +180,7 @@ class MissionResult:
                 "bottles": self.targets_total, "captured_autonomous": self.captured,
                 "captured_manual": self.never_captured, "time_autonomous_s": round(self.time_s, 1),
                 "total_distance_m": round(self.distance_m, 1), **{k: self.failures[k] for k in FAILURE_MODES},
-                "end": self.end}  # fmt: skip
+                "end": self.end, **{k: round(v, 4) for k, v in self.extra.items() if k.startswith("replan")}}  # fmt: skip
 
 
 class Targets:
@@ -256,6 +262,7 @@ class _Pursuits:
 
     def __init__(self):
         self.pursuit, self.k = -1, 0
+        self.closest = math.inf  # the boat's closest approach to the pursued target [m]
         self.fails = dict.fromkeys(FAILURE_MODES, 0)
 
     def update(self, t: float, choice, tg: Targets, perc, true_pose: np.ndarray, events: list) -> None:
@@ -263,6 +270,8 @@ class _Pursuits:
         if choice.waypoint_index != self.k:
             events.append({"t": t, "kind": "waypoint", "index": int(choice.waypoint_index)})
             self.k = choice.waypoint_index
+        if self.pursuit >= 0:
+            self.closest = min(self.closest, math.hypot(*(tg.pos[self.pursuit] - true_pose[:2])))
         if new == self.pursuit:
             return
         events.append({"t": t, "kind": "goal", "source": choice.source, "target": int(new),
@@ -272,8 +281,11 @@ class _Pursuits:
             seen = bool(_in_view(perc.camera, true_pose, tg.pos[old : old + 1], perc.max_range)[0])
             kind = ("goal_switches" if new >= 0 else "left_eligible_region") if seen else "lost_at_fov_edge"
             self.fails[kind] += 1
-            events.append({"t": t, "kind": "switch", "mode": kind, "target": int(old), "to": int(new)})
-        self.pursuit = new
+            near = self.closest <= NEAR_MISS_M
+            self.fails["near_misses"] += int(near)
+            events.append({"t": t, "kind": "switch", "mode": kind, "target": int(old), "to": int(new),
+                           "closest_m": round(self.closest, 3), "near_miss": near})  # fmt: skip
+        self.pursuit, self.closest = new, math.inf
 
 
 def _make_perception(perception, spec, seed: int):
@@ -386,6 +398,16 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
     return _mission_result(mission, arbiter, label, twin, tg, book, rec, events, logs)
 
 
+def _planner_stats(arbiter) -> dict:
+    """Re-plans and their mean / largest wall time [ms] of an arbiter that plans (``plan_times``)."""
+    times = getattr(arbiter, "plan_times", None)
+    if times is None:
+        return {}
+    ms = np.asarray(times, dtype=float) * 1e3
+    return {"replans": len(ms), "replan_ms_mean": float(ms.mean()) if len(ms) else 0.0,
+            "replan_ms_max": float(ms.max()) if len(ms) else 0.0}  # fmt: skip
+
+
 def _mission_result(mission: Mission, arbiter, label: str, twin, tg: Targets, book: _Pursuits, rec, events: list,
                     logs: tuple) -> MissionResult:  # fmt: skip
     sources, det_log, frame_log, distance, wall_s = logs
@@ -400,5 +422,5 @@ def _mission_result(mission: Mission, arbiter, label: str, twin, tg: Targets, bo
         float(twin.state.t), distance, rec.array("t"), np.ascontiguousarray(eta[:, [0, 1, 5]]),
         np.asarray(rec.samples["goal"]).reshape(-1, 2), np.asarray(sources), [np.asarray(p).reshape(-1, 2) for p in tg.paths],
         events, fails, np.asarray(det_log, dtype=float).reshape(-1, 4), np.asarray(frame_log, dtype=float).reshape(-1, 4),
-        end, wall_s, extra={"nonfinite_commands": rec.nonfinite_commands},
+        end, wall_s, extra={"nonfinite_commands": rec.nonfinite_commands, **_planner_stats(arbiter)},
     )  # fmt: skip

@@ -16,7 +16,8 @@ __all__ = ["PAPER_INTEGRATION_PATH", "load_paper_integration", "summarize_runs",
 
 PAPER_INTEGRATION_PATH = Path(__file__).with_name("data") / "paper_integration_runs.csv"
 
-_NUM = ("bottles", "captured_autonomous", "captured_manual", "time_autonomous_s", "total_distance_m", *FAILURE_MODES)
+_NUM = ("bottles", "captured_autonomous", "captured_manual", "time_autonomous_s", "total_distance_m", *FAILURE_MODES,
+        "replans", "replan_ms_mean", "replan_ms_max", "wall_s")  # fmt: skip
 
 
 def load_paper_integration() -> list[dict]:
@@ -82,8 +83,8 @@ def runs_table(summary: list[dict]) -> str:
         return f"{m:{fmt}}" if s["runs"] == 1 else f"{m:{fmt}} ± {sd:{fmt}}"
 
     head = ("| experiment | arbiter | perception | runs | captured / bottles | time [s] | distance [m] | goal switches "
-            "| lost at FOV edge | left eligible region | left area | never captured | paper |")  # fmt: skip
-    lines = [head, "|" + "---|" * 13]
+            "| lost at FOV edge | left eligible region | left area | never captured | near misses | paper |")  # fmt: skip
+    lines = [head, "|" + "---|" * 14]
     for s in summary:
         lines.append(
             f"| {s['group']} | {s['arbiter']} | {s['perception']} | {s['runs']} | "

@@ -11,6 +11,7 @@ from asvrl.integration import (
     NET_OPENING,
     Mission,
     NearestEligibleArbiter,
+    TourArbiter,
     TrackingArbiter,
     in_net,
     run_mission,
@@ -63,7 +64,8 @@ def test_targets_leaving_the_area_are_recovered_by_hand_and_the_next_is_deployed
     assert r.end == "no_targets_left"
 
 
-@pytest.mark.parametrize("arbiter", [NearestEligibleArbiter(), TrackingArbiter()], ids=["paper", "tracking"])
+@pytest.mark.parametrize("arbiter", [NearestEligibleArbiter(), TrackingArbiter(), TourArbiter()],
+                         ids=["paper", "tracking", "tour"])  # fmt: skip
 def test_a_short_mission_captures_targets_on_the_lane(arbiter):
     area, _ = small_area()
     wps = [(0.0, 0.0), (12.0, 0.0)]
@@ -121,3 +123,34 @@ def test_a_non_finite_leeway_is_refused(leeway):
     area, wps = small_area()
     with pytest.raises(ValueError, match="leeway must be two finite numbers"):
         Mission("bad", area, wps, [(3.0, 2.0)], leeway=leeway)
+
+
+def test_a_near_miss_is_a_pursuit_that_came_within_a_metre_and_ended_without_a_capture():
+    from asvrl.integration.mission import NEAR_MISS_M, Targets, _Pursuits
+    from asvrl.integration.arbiter import GoalChoice
+
+    assert NEAR_MISS_M == 1.0
+    area, _ = small_area()
+    m = Mission("nm", area, [(9.0, 0.0)], [(3.0, 0.0), (6.0, 0.0)])
+    tg = Targets(m)
+    tg.deploy(0.0, [])
+
+    class Blind:  # a camera that sees nothing: every abandoned pursuit is "lost at the FOV edge"
+        camera, max_range = None, 0.0
+
+    import asvrl.integration.mission as mission_mod
+
+    book, events = _Pursuits(), []
+    seen_nothing = mission_mod._in_view
+    mission_mod._in_view = lambda cam, pose, xy, rng: np.zeros(len(xy), bool)
+    try:
+        book.update(0.0, GoalChoice(np.array([3.0, 0.0]), "track", 0, 0, 0), tg, Blind, np.array([0.0, 0.0, 0.0]), events)
+        book.update(1.0, GoalChoice(np.array([3.0, 0.0]), "track", 0, 0, 0), tg, Blind, np.array([2.05, 0.0, 0.0]), events)
+        book.update(2.0, GoalChoice(np.array([6.0, 0.0]), "track", 0, 1, 1), tg, Blind, np.array([3.0, 1.5, 0.0]), events)
+        assert book.fails["near_misses"] == 1  # came to 0.95 m of target 0, then went for target 1
+        book.update(3.0, GoalChoice(np.array([6.0, 0.0]), "track", 0, 1, 1), tg, Blind, np.array([4.0, 1.1, 0.0]), events)
+        book.update(4.0, GoalChoice(np.array([9.0, 0.0]), "waypoint", 0, 0), tg, Blind, np.array([4.0, 1.1, 0.0]), events)
+        assert book.fails["near_misses"] == 1  # 2.3 m at the closest: not near
+    finally:
+        mission_mod._in_view = seen_nothing
+    assert [e["near_miss"] for e in events if e["kind"] == "switch"] == [True, False]
