@@ -51,18 +51,19 @@ def test_search_and_capture_recipe_writes_the_tables_and_figures(tmp_path):
     bad = _run("search_and_capture.py", "--policy", "missing.pt", cwd=tmp_path)
     assert bad.returncode == 2 and "policy not found: missing.pt" in bad.stderr
     out = _run("search_and_capture.py", "--policy", "ctrl.pt", "--experiment", "E2", "--area", "small",
-               "--out", "sc", "--no-progress", cwd=tmp_path)  # fmt: skip
+               "--arbiter", "paper", "tracking", "tour", "--out", "sc", "--no-progress", cwd=tmp_path)  # fmt: skip
     assert out.returncode == 0, out.stderr[-2000:]
     rows = list(csv.DictReader(open(tmp_path / "sc" / "runs.csv")))
-    assert [r["arbiter"] for r in rows] == ["paper", "tracking"] and {r["group"] for r in rows} == {"E2-small"}
+    assert [r["arbiter"] for r in rows] == ["paper", "tracking", "tour"] and {r["group"] for r in rows} == {"E2-small"}
     for col in ("bottles", "captured_autonomous", "captured_manual", "time_autonomous_s", "total_distance_m",
-                "goal_switches", "lost_at_fov_edge", "left_eligible_region", "never_captured", "seed"):  # fmt: skip
+                "goal_switches", "lost_at_fov_edge", "left_eligible_region", "never_captured", "near_misses", "seed"):  # fmt: skip
         assert col in rows[0]
+    assert rows[0]["replans"] == "" and int(rows[2]["replans"]) > 0 and float(rows[2]["replan_ms_mean"]) > 0
     assert all(int(r["bottles"]) == 5 for r in rows)
     report = (tmp_path / "sc" / "report.md").read_text()
     assert "Gazebo: 5/5, 140 s, 73 m" in report  # the paper's figures beside ours
     assert (tmp_path / "sc" / "trajectories_E2-small.png").stat().st_size > 10_000
-    assert (tmp_path / "sc" / "config.yaml").is_file() and len(list((tmp_path / "sc" / "events").glob("*.json"))) == 2
+    assert (tmp_path / "sc" / "config.yaml").is_file() and len(list((tmp_path / "sc" / "events").glob("*.json"))) == 3
 
 
 def test_flow_study_recipe_runs_both_stages_and_writes_the_polar_plot(tmp_path):

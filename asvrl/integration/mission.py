@@ -26,7 +26,7 @@ from asvrl.perception.simulated import make_perception
 from asvrl.spec.conditions import get_condition
 
 __all__ = ["NET_OPENING", "in_net", "Mission", "MissionResult", "run_mission", "small_area", "large_area",
-           "FAILURE_MODES", "NEAR_MISS_M", "Targets", "mission_twin"]  # fmt: skip
+           "FAILURE_MODES", "NEAR_MISS_M", "PURSUIT_GRACE_S", "Targets", "mission_twin"]  # fmt: skip
 
 #: failure modes counted per mission: a pursuit that ended without a capture while the target was
 #: in view and another target was chosen (goal switch), while it was out of view (lost at the
@@ -40,6 +40,8 @@ FAILURE_MODES = ("goal_switches", "lost_at_fov_edge", "left_eligible_region", "l
 
 #: a pursuit that came this close [m] to its target and ended without a capture is a near miss
 NEAR_MISS_M = 1.0
+#: an ended pursuit counts as a failure only when its target is not captured within this time [s]
+PURSUIT_GRACE_S = 3.0
 
 
 @dataclass
@@ -258,12 +260,17 @@ class Targets:
 
 class _Pursuits:
     """The evaluator's bookkeeping of what the arbiter pursues (ground truth the arbiter never
-    sees): goal and waypoint events, and the failure modes of abandoned pursuits."""
+    sees): goal and waypoint events, and the failure modes of abandoned pursuits.
+
+    A pursuit that ends is judged :data:`PURSUIT_GRACE_S` later: a tracker takes a bottle for
+    collected when its estimate enters the net, a moment before the bottle itself does, so a
+    pursuit whose target is captured within that time ended in a capture, not a failure."""
 
     def __init__(self):
         self.pursuit, self.k = -1, 0
         self.closest = math.inf  # the boat's closest approach to the pursued target [m]
         self.fails = dict.fromkeys(FAILURE_MODES, 0)
+        self.pending: list[dict] = []  # ended pursuits not judged yet
 
     def update(self, t: float, choice, tg: Targets, perc, true_pose: np.ndarray, events: list) -> None:
         new = choice.target if choice.source in ("detection", "track") else -1
@@ -272,6 +279,7 @@ class _Pursuits:
             self.k = choice.waypoint_index
         if self.pursuit >= 0:
             self.closest = min(self.closest, math.hypot(*(tg.pos[self.pursuit] - true_pose[:2])))
+        self.judge(t, tg, events)
         if new == self.pursuit:
             return
         events.append({"t": t, "kind": "goal", "source": choice.source, "target": int(new),
@@ -280,12 +288,20 @@ class _Pursuits:
         if old >= 0 and not tg.captured[old] and not tg.recovered[old]:
             seen = bool(_in_view(perc.camera, true_pose, tg.pos[old : old + 1], perc.max_range)[0])
             kind = ("goal_switches" if new >= 0 else "left_eligible_region") if seen else "lost_at_fov_edge"
-            self.fails[kind] += 1
-            near = self.closest <= NEAR_MISS_M
-            self.fails["near_misses"] += int(near)
-            events.append({"t": t, "kind": "switch", "mode": kind, "target": int(old), "to": int(new),
-                           "closest_m": round(self.closest, 3), "near_miss": near})  # fmt: skip
+            self.pending.append({"t": t, "kind": "switch", "mode": kind, "target": int(old), "to": int(new),
+                                 "closest_m": round(self.closest, 3), "near_miss": self.closest <= NEAR_MISS_M})  # fmt: skip
         self.pursuit, self.closest = new, math.inf
+
+    def judge(self, t: float, tg: Targets, events: list) -> None:
+        """Counts the ended pursuits older than the grace time (all of them at ``t = inf``) whose
+        target was not captured within it; logs each as a ``"switch"`` event."""
+        while self.pending and t - self.pending[0]["t"] >= PURSUIT_GRACE_S:
+            e = self.pending.pop(0)
+            if tg.captured[e["target"]] and tg.capture_t[e["target"]] <= e["t"] + PURSUIT_GRACE_S:
+                continue
+            self.fails[e["mode"]] += 1
+            self.fails["near_misses"] += int(e["near_miss"])
+            events.append(e)
 
 
 def _make_perception(perception, spec, seed: int):
@@ -394,6 +410,7 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
     rec = run_episode(twin, as_controller(controller), arbitrate, int(round(mission.time_limit_s / dt)),
                       before=capture, after=drift_and_distance)  # fmt: skip
     bar.close()
+    book.judge(math.inf, tg, events)
     logs = (sources, det_log, frame_log, dist[0], time.perf_counter() - t_wall)
     return _mission_result(mission, arbiter, label, twin, tg, book, rec, events, logs)
 

@@ -25,7 +25,6 @@ import time
 
 import numpy as np
 
-from asvrl.geometry import wrap_angle
 from asvrl.integration.arbiter import GoalChoice
 from asvrl.integration.tracking import TargetTracker
 from asvrl.integration.tracking_arbiter import TrackingArbiter
@@ -42,8 +41,9 @@ class TourCosts:
 
     Node indices: the points 0..n-1, the start n, the end n + 1, and two pads (n + 2 before the
     start, n + 3 after the end) so that every node of a path has neighbours. ``a`` [n + 4, n + 4]
-    holds the legs, ``turn`` [n + 4, n + 4, n + 4] the node costs (``turn[i, j, k]`` at j on
-    i -> j -> k; symmetric in i and k, so reversing a stretch leaves its inner turns unchanged).
+    holds the legs; :meth:`turn` the node costs (``turn(i, j, k)`` at j on i -> j -> k, computed
+    on demand from the legs' headings; symmetric in i and k, so reversing a stretch leaves its
+    inner turns unchanged).
     """
 
     def __init__(self, start, heading: float, points, end=None, turn_radius: float = 1.5):
@@ -53,19 +53,32 @@ class TourCosts:
         e = s if end is None else np.asarray(end, dtype=float)[:2]
         pos = np.concatenate([q, s[None], e[None]])
         a = np.full((n + 4, n + 4), np.inf)
-        a[: n + 2, : n + 2] = np.hypot(*(pos[:, None] - pos[None]).transpose(2, 0, 1))
+        d = pos[None] - pos[:, None]  # d[i, j]: from i to j
+        a[: n + 2, : n + 2] = np.hypot(d[..., 0], d[..., 1])
         a[n, n + 1] = 0.0  # the empty path
         a[n + 2, n] = a[n + 1, n + 3] = 0.0
         if end is None:
             a[:n, n + 1] = 0.0
-        ang = np.arctan2(*(pos[None] - pos[:, None]).transpose(2, 0, 1)[::-1])  # ang[i, j]: heading of i -> j
-        turn = np.zeros((n + 4, n + 4, n + 4))
-        turn[: n + 2, : n + 2, : n + 2] = turn_radius * np.abs(wrap_angle(ang[None, :, :] - ang[:, :, None]))
-        turn[n + 2, n, :n] = turn_radius * np.abs(wrap_angle(ang[n, :n] - heading))  # the boat's heading
-        if end is None:
-            turn[:, :, n + 1] = 0.0
-        turn[:, n + 1, n + 3] = 0.0
-        self.a, self.turn = a, turn
+        ang = np.zeros((n + 4, n + 4))
+        ang[: n + 2, : n + 2] = np.arctan2(d[..., 1], d[..., 0])  # heading of the leg i -> j
+        ang[n + 2, n] = heading  # the boat's own heading "arrives" at the start
+        self.a, self.turn_radius, self.open = a, float(turn_radius), end is None
+        self._cos, self._sin = np.cos(ang), np.sin(ang)
+        self._table = None
+        if n <= 24:  # small: tabulate every triple once ((n + 4)^3 <= 21952 entries)
+            r = np.arange(n + 4)
+            self._table = self.turn(r[:, None, None], r[None, :, None], r[None, None, :])
+
+    def turn(self, i, j, k) -> np.ndarray:
+        """The cost of the heading change at j on i -> j -> k (index arrays broadcast)."""
+        if self._table is not None:
+            return self._table[i, j, k]
+        i, j, k = np.asarray(i), np.asarray(j), np.asarray(k)
+        n = self.n
+        c1, s1, c2, s2 = self._cos[i, j], self._sin[i, j], self._cos[j, k], self._sin[j, k]
+        cost = self.turn_radius * np.abs(np.arctan2(c1 * s2 - s1 * c2, c1 * c2 + s1 * s2))
+        none = (k == n + 3) | ((k == n + 1) & self.open)  # nothing after the end; no turn towards an open end
+        return np.where(none, 0.0, cost)
 
     def path(self, order) -> np.ndarray:
         """The padded path of an order of the points."""
@@ -77,7 +90,7 @@ class TourCosts:
         return self.path_cost(self.path(order))
 
     def path_cost(self, p: np.ndarray) -> float:
-        return float(self.a[p[:-1], p[1:]].sum() + self.turn[p[:-2], p[1:-1], p[2:]].sum())
+        return float(self.a[p[:-1], p[1:]].sum() + self.turn(p[:-2], p[1:-1], p[2:]).sum())
 
 
 def tour_costs(start, heading: float, points, end=None, turn_radius: float = 1.5) -> TourCosts:
@@ -106,26 +119,27 @@ def held_karp(costs: TourCosts) -> tuple[np.ndarray, float]:
     n = costs.n
     if n == 0:
         return np.zeros(0, np.int64), 0.0
-    a, turn = costs.a, costs.turn
+    a = costs.a
+    prev = np.arange(n + 1)  # previous-point indices (the start is n)
+    turn = costs.turn(prev[:, None, None], np.arange(n)[None, :, None], np.arange(n + 2)[None, None, :])  # [prev, last, next]
     full = (1 << n) - 1
     dp = np.full((1 << n, n + 1, n), np.inf)  # [subset, previous (n: the start), last]
     parent = np.full((1 << n, n + 1, n), -1, dtype=np.int64)
     idx = np.arange(n)
-    dp[1 << idx, n, idx] = a[n, :n] + turn[n + 2, n, :n]
-    prev = np.arange(n + 1)  # previous-point indices into a / turn (the start is n)
+    dp[1 << idx, n, idx] = a[n, :n] + costs.turn(n + 2, n, idx)
     for masks in _layers(n)[1:n]:
         d = dp[masks]  # [m, n + 1, n]
         for k in range(n):
             sel = ((masks >> k) & 1) == 0
             if not sel.any():
                 continue
-            via = d[sel] + turn[prev][:, :n, k][None]  # [m, prev, last]: the turn at last towards k
+            via = d[sel] + turn[:, :, k][None]  # [m, prev, last]: the turn at last towards k
             best = via.argmin(1)  # [m, last]
             val = np.take_along_axis(via, best[:, None], 1)[:, 0] + a[:n, k][None]
             new = masks[sel] | (1 << k)
             dp[new, :n, k] = val
             parent[new, :n, k] = best
-    fin = dp[full] + turn[prev][:, :n, n + 1] + a[:n, n + 1][None]  # [prev, last]
+    fin = dp[full] + turn[:, :, n + 1] + a[:n, n + 1][None]  # [prev, last]
     j, last = np.unravel_index(int(np.argmin(fin)), fin.shape)
     total = float(fin[j, last])
     order, mask, j, last = [int(last)], full, int(j), int(last)
@@ -145,8 +159,8 @@ def _insertion(costs: TourCosts, p: np.ndarray, todo: list[int]) -> np.ndarray:
         x = np.asarray(todo)[None]
         e = np.arange(1, len(p) - 2)[:, None]  # insert between p[e] and p[e + 1]
         pe0, pe, pe1, pe2 = p[e - 1], p[e], p[e + 1], p[e + 2]
-        delta = (a[pe, x] + a[x, pe1] - a[pe, pe1] + turn[pe0, pe, x] - turn[pe0, pe, pe1] + turn[pe, x, pe1]
-                 + turn[x, pe1, pe2] - turn[pe, pe1, pe2])  # fmt: skip
+        delta = (a[pe, x] + a[x, pe1] - a[pe, pe1] + turn(pe0, pe, x) - turn(pe0, pe, pe1) + turn(pe, x, pe1)
+                 + turn(x, pe1, pe2) - turn(pe, pe1, pe2))  # fmt: skip
         ei, xi = np.unravel_index(int(np.argmin(delta)), delta.shape)
         p = np.insert(p, int(e[ei, 0]) + 1, todo.pop(int(xi)))
     return p
@@ -156,21 +170,38 @@ def _two_opt_deltas(costs: TourCosts, p: np.ndarray, i: np.ndarray, j: np.ndarra
     """The change of cost when p[i..j] is reversed, for every pair (turns included)."""
     a, t = costs.a, costs.turn
     return (a[p[i - 1], p[j]] + a[p[i], p[j + 1]] - a[p[i - 1], p[i]] - a[p[j], p[j + 1]]
-            + t[p[i - 2], p[i - 1], p[j]] + t[p[i - 1], p[j], p[j - 1]] + t[p[i + 1], p[i], p[j + 1]]
-            + t[p[i], p[j + 1], p[j + 2]] - t[p[i - 2], p[i - 1], p[i]] - t[p[i - 1], p[i], p[i + 1]]
-            - t[p[j - 1], p[j], p[j + 1]] - t[p[j], p[j + 1], p[j + 2]])  # fmt: skip
+            + t(p[i - 2], p[i - 1], p[j]) + t(p[i - 1], p[j], p[j - 1]) + t(p[i + 1], p[i], p[j + 1])
+            + t(p[i], p[j + 1], p[j + 2]) - t(p[i - 2], p[i - 1], p[i]) - t(p[i - 1], p[i], p[i + 1])
+            - t(p[j - 1], p[j], p[j + 1]) - t(p[j], p[j + 1], p[j + 2]))  # fmt: skip
+
+
+def _relocation_deltas(costs: TourCosts, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The change of cost when the point at position k moves to edge e (between p[e] and
+    p[e + 1]), for every k and every edge not touching k's neighbourhood (those moves are
+    2-opt moves): ``(delta [k, e], k, e)``."""
+    a, t = costs.a, costs.turn
+    k = np.arange(2, len(p) - 2)[:, None]
+    e = np.arange(1, len(p) - 2)[None]
+    x = p[k]
+    removal = (a[p[k - 1], p[k + 1]] - a[p[k - 1], x] - a[x, p[k + 1]] + t(p[k - 2], p[k - 1], p[k + 1])
+               - t(p[k - 2], p[k - 1], x) + t(p[k - 1], p[k + 1], p[k + 2]) - t(x, p[k + 1], p[k + 2])
+               - t(p[k - 1], x, p[k + 1]))  # fmt: skip
+    insert = (a[p[e], x] + a[x, p[e + 1]] - a[p[e], p[e + 1]] + t(p[e - 1], p[e], x) - t(p[e - 1], p[e], p[e + 1])
+              + t(p[e], x, p[e + 1]) + t(x, p[e + 1], p[e + 2]) - t(p[e], p[e + 1], p[e + 2]))  # fmt: skip
+    near = (e >= k - 3) & (e <= k + 2)
+    return np.where(near, np.inf, removal + insert), k[:, 0], e[0]
 
 
 def improve_tour(costs: TourCosts, p: np.ndarray, deadline: float = math.inf, max_moves: int | None = None) -> np.ndarray:
-    """2-opt and relocation (one point moved to its cheapest place) on the padded path ``p``
-    until no move improves, ``max_moves`` moves were made (default 10 per point) or ``deadline``
-    (``time.perf_counter``) passes."""
+    """2-opt and relocation (one point moved to another edge) on the padded path ``p``, the
+    best move first, until no move improves, ``max_moves`` moves were made (default 3 per
+    point) or ``deadline`` (``time.perf_counter``) passes."""
     m = len(p) - 4
     if m < 2:
         return p
     i2, j2 = np.triu_indices(m, 1)
     i2, j2 = i2 + 2, j2 + 2  # reverse p[i..j], 2 <= i < j <= m + 1
-    for _ in range(10 * m if max_moves is None else max_moves):
+    for _ in range(3 * m if max_moves is None else max_moves):
         if time.perf_counter() >= deadline:
             break
         two = _two_opt_deltas(costs, p, i2, j2)
@@ -180,15 +211,13 @@ def improve_tour(costs: TourCosts, p: np.ndarray, deadline: float = math.inf, ma
             p = p.copy()
             p[i : j + 1] = p[i : j + 1][::-1]
             continue
-        moved = False
-        base = costs.path_cost(p)
-        for k in range(2, m + 2):
-            q = _insertion(costs, np.delete(p, k), [int(p[k])])
-            if costs.path_cost(q) < base - 1e-9:
-                p, moved = q, True
-                break
-        if not moved:
+        rel, ks, es = _relocation_deltas(costs, p)
+        ki, ei = np.unravel_index(int(np.argmin(rel)), rel.shape)
+        if not rel[ki, ei] < -1e-9:
             break
+        k, e = int(ks[ki]), int(es[ei])
+        q = np.delete(p, k)
+        p = np.insert(q, e + 1 if e < k else e, p[k])
     return p
 
 
@@ -270,8 +299,16 @@ class TourArbiter(TrackingArbiter):
         # the current plan, the new tracks inserted where cheapest; the heuristic starts from it
         current = _insertion(costs, costs.path(kept), [i for i in range(len(ids)) if i not in set(kept)])[2:-2]
         order, cost = plan_tour(costs, self.exact_max, self.time_budget_s, initial=current)
-        if kept and int(order[0]) != kept[0] and cost > costs.cost(current) - self.switch_margin:
-            order = current  # keep the current first target
+        if kept and int(order[0]) != kept[0]:
+            # the best plan that keeps the current first target: a new first one must beat it by the margin
+            first = kept[0]
+            rest = np.asarray([i for i in range(len(ids)) if i != first], dtype=np.int64)
+            sub = TourCosts(q[first], math.atan2(*(q[first] - p[:2])[::-1]), q[rest], end, self.turn_radius)
+            sub_order, sub_cost = plan_tour(sub, self.exact_max, self.time_budget_s,
+                                            initial=[int(np.flatnonzero(rest == i)[0]) for i in current if i != first])  # fmt: skip
+            keep_cost = costs.a[costs.n, first] + float(costs.turn(costs.n + 2, costs.n, first)) + sub_cost
+            if cost > keep_cost - self.switch_margin:
+                order = np.concatenate([[first], rest[sub_order]]).astype(np.int64)
         self.plan = [ids[int(i)] for i in order]
         self._plan_k, self._t_plan = self.k, t
         self.plan_times.append(time.perf_counter() - t0)

@@ -115,7 +115,8 @@ class TargetTracker:
         detection_probability: p_D(range) of the detector (default: 1 - the authors' miss model).
         collect_window: a track taken for collected stays this long [s], hidden from the arbiters;
             a detection associated with it meanwhile revives it (counted in ``revived``: the boat
-            passed the bottle without catching it). 0: deleted at once.
+            passed the bottle without catching it, and it is pursued again at once instead of
+            after a new confirmation). 0: deleted at once (the behaviour before issue 28).
 
     ``tracks`` gives :class:`Track` snapshots; the arrays behind them are private.
     """
@@ -125,7 +126,7 @@ class TargetTracker:
                  confirm_hits: int = 2, max_misses: float = 3.0, tentative_misses: float = 1.5,
                  max_position_std: float = 5.0, max_range: float = 15.0, frame_rate: float = 2.0,
                  detection_probability: Callable[[np.ndarray], np.ndarray] | None = None,
-                 collect_window: float = 0.0):  # fmt: skip
+                 collect_window: float = 3.0):  # fmt: skip
         for key, val in (("sigma_px", sigma_px), ("accel_std", accel_std), ("velocity_std", velocity_std),
                          ("gate", gate), ("max_misses", max_misses), ("tentative_misses", tentative_misses),
                          ("max_position_std", max_position_std), ("max_range", max_range), ("frame_rate", frame_rate)):  # fmt: skip

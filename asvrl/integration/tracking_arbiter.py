@@ -13,7 +13,7 @@ import numpy as np
 
 from asvrl.geometry import wrap_angle
 from asvrl.integration.arbiter import GoalChoice, _check_pose
-from asvrl.integration.tracking import Track, TargetTracker
+from asvrl.integration.tracking import TargetTracker, Track
 from asvrl.integration.waypoints import next_waypoint
 from asvrl.perception.detection import Detection
 

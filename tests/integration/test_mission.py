@@ -126,31 +126,43 @@ def test_a_non_finite_leeway_is_refused(leeway):
 
 
 def test_a_near_miss_is_a_pursuit_that_came_within_a_metre_and_ended_without_a_capture():
-    from asvrl.integration.mission import NEAR_MISS_M, Targets, _Pursuits
+    import asvrl.integration.mission as mission_mod
     from asvrl.integration.arbiter import GoalChoice
+    from asvrl.integration.mission import NEAR_MISS_M, PURSUIT_GRACE_S, Targets, _Pursuits
 
-    assert NEAR_MISS_M == 1.0
+    assert NEAR_MISS_M == 1.0 and PURSUIT_GRACE_S == 3.0
     area, _ = small_area()
-    m = Mission("nm", area, [(9.0, 0.0)], [(3.0, 0.0), (6.0, 0.0)])
+    m = Mission("nm", area, [(9.0, 0.0)], [(3.0, 0.0), (6.0, 0.0), (8.0, 0.0)])
     tg = Targets(m)
     tg.deploy(0.0, [])
 
     class Blind:  # a camera that sees nothing: every abandoned pursuit is "lost at the FOV edge"
         camera, max_range = None, 0.0
 
-    import asvrl.integration.mission as mission_mod
+    def step(t, target, xy, source="track"):
+        goal = GoalChoice(np.array([9.0, 0.0]), source, 0, max(target, 0), target)
+        book.update(t, goal, tg, Blind, np.array([*xy, 0.0]), events)
 
     book, events = _Pursuits(), []
-    seen_nothing = mission_mod._in_view
+    in_view = mission_mod._in_view
     mission_mod._in_view = lambda cam, pose, xy, rng: np.zeros(len(xy), bool)
     try:
-        book.update(0.0, GoalChoice(np.array([3.0, 0.0]), "track", 0, 0, 0), tg, Blind, np.array([0.0, 0.0, 0.0]), events)
-        book.update(1.0, GoalChoice(np.array([3.0, 0.0]), "track", 0, 0, 0), tg, Blind, np.array([2.05, 0.0, 0.0]), events)
-        book.update(2.0, GoalChoice(np.array([6.0, 0.0]), "track", 0, 1, 1), tg, Blind, np.array([3.0, 1.5, 0.0]), events)
-        assert book.fails["near_misses"] == 1  # came to 0.95 m of target 0, then went for target 1
-        book.update(3.0, GoalChoice(np.array([6.0, 0.0]), "track", 0, 1, 1), tg, Blind, np.array([4.0, 1.1, 0.0]), events)
-        book.update(4.0, GoalChoice(np.array([9.0, 0.0]), "waypoint", 0, 0), tg, Blind, np.array([4.0, 1.1, 0.0]), events)
-        assert book.fails["near_misses"] == 1  # 2.3 m at the closest: not near
+        step(0.0, 0, (0.0, 0.0))
+        step(1.0, 0, (2.05, 0.0))  # 0.95 m from target 0
+        step(2.0, 1, (3.0, 1.5))  # ... then off to target 1: judged 3 s later
+        assert book.fails["near_misses"] == 0 and book.pending
+        step(4.9, 1, (4.0, 1.1))
+        assert book.fails["near_misses"] == 0
+        step(5.0, 1, (4.0, 1.1))
+        assert book.fails["near_misses"] == 1 and book.fails["lost_at_fov_edge"] == 1
+        step(6.0, -1, (4.0, 1.1), "waypoint")  # target 1: 2.3 m at the closest, not near
+        tg.captured[2], tg.capture_t[2] = False, np.nan
+        step(7.0, 2, (7.5, 0.0))
+        step(8.0, -1, (7.9, 0.0), "waypoint")  # target 2 left for the tour a moment before its capture ...
+        tg.captured[2], tg.capture_t[2] = True, 8.5
+        book.judge(math.inf, tg, events)
     finally:
-        mission_mod._in_view = seen_nothing
-    assert [e["near_miss"] for e in events if e["kind"] == "switch"] == [True, False]
+        mission_mod._in_view = in_view
+    # ... is no failure; target 1 (abandoned, never captured) is one, but not a near miss
+    assert [(e["target"], e["near_miss"]) for e in events if e["kind"] == "switch"] == [(0, True), (1, False)]
+    assert book.fails["near_misses"] == 1 and book.fails["lost_at_fov_edge"] == 2

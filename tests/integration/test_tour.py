@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from asvrl.integration import TourArbiter
-from asvrl.integration.tour import TourCosts, _two_opt_deltas, held_karp, improve_tour, plan_tour
+from asvrl.integration.tour import TourCosts, _relocation_deltas, _two_opt_deltas, held_karp, improve_tour, plan_tour
 from tests.integration.test_tracking import seen
 
 
@@ -47,6 +47,21 @@ def test_two_opt_deltas_equal_the_change_of_the_full_cost():
         q = p.copy()
         q[a : b + 1] = q[a : b + 1][::-1]
         assert cs.path_cost(q) - cs.path_cost(p) == pytest.approx(delta, abs=1e-9)
+
+
+def test_relocation_deltas_equal_the_change_of_the_full_cost():
+    rng = np.random.default_rng(6)
+    cs = TourCosts((0.0, 0.0), -0.3, rng.uniform(0, 20, (10, 2)), None, 1.5)
+    p = cs.path(rng.permutation(10))
+    d, ks, es = _relocation_deltas(cs, p)
+    checked = 0
+    for a, k in enumerate(ks):
+        for b, e in enumerate(es):
+            if np.isfinite(d[a, b]):
+                q = np.insert(np.delete(p, k), e + 1 if e < k else e, p[k])
+                assert cs.path_cost(q) - cs.path_cost(p) == pytest.approx(d[a, b], abs=1e-9)
+                checked += 1
+    assert checked > 50
 
 
 def test_the_heuristic_is_near_optimal_deterministic_and_improves_on_insertion():
@@ -104,3 +119,22 @@ def test_bad_tour_arbiter_parameters_raise():
         TourArbiter(exact_max=20)
     with pytest.raises(ValueError, match="replan_period"):
         TourArbiter(replan_period=math.nan)
+
+
+def test_the_dense_cluster_scenario():
+    from asvrl.integration.experiments import cluster_mission, experiment_missions
+
+    sizes = set()
+    for seed in range(8):
+        m = cluster_mission(seed)
+        x0, y0, x1, y1 = m.area
+        assert (x0, y0, x1, y1) == (0.0, 0.0, 30.0, 15.0) and m.weather is None and m.stop_when_all_captured
+        k = len(m.targets) // 8
+        sizes.add(k)
+        assert len(m.targets) == 8 * k and 3 <= k <= 5
+        assert (m.targets >= [0.5, 0.5]).all() and (m.targets <= [29.5, 14.5]).all()
+        groups = m.targets.reshape(k, 8, 2)  # each cluster is tight: its bottles within ~3 sigma of their mean
+        assert (np.hypot(*(groups - groups.mean(1, keepdims=True)).transpose(2, 0, 1)) < 3.5).all()
+    assert sizes == {3, 4, 5}
+    assert [mm.name for mm in experiment_missions("cluster", seed=2)] == ["cluster"]
+    np.testing.assert_array_equal(cluster_mission(2).targets, cluster_mission(2).targets)

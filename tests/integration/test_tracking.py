@@ -95,7 +95,7 @@ def test_a_single_false_detection_never_confirms():
 
 
 def test_collection_deletes_tracks_in_the_net():
-    trk = TargetTracker()
+    trk = TargetTracker(collect_window=0.0)
     pose = (0.0, 0.0, 0.0)
     for t in (0.0, 0.5):
         trk.update([seen((3.0, 0.0), pose, t)], pose)
