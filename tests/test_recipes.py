@@ -3,6 +3,8 @@
 import csv
 import json
 
+import pytest
+
 from tests.conftest import run_recipe
 
 
@@ -136,3 +138,33 @@ def test_twin_study_recipe_tables_per_group_and_variant(tmp_path):
         "stage 1, rate limit ramped per 0.02 s substep (authors' code)", "stage 2, no sensor errors"}
     table = (tmp_path / "study" / "table.md").read_text()
     assert "| los (2) | stage 2, no sensor errors | 01-Ideal |" in table and "± 0.00" in table  # same policy twice
+
+
+def test_tour_bound_orders_and_times_by_hand(tmp_path):
+    import math
+    import sys
+
+    import numpy as np
+
+    sys.path.insert(0, "recipes")
+    try:
+        import tour_bound
+    finally:
+        sys.path.remove("recipes")
+    from asvrl.integration.experiments import cluster_mission
+
+    # a row ahead and one bottle just behind the start: greedy takes the row first, the one behind last
+    pts = np.array([[2.0, 0.0], [4.0, 0.0], [6.0, 0.0], [-0.5, 0.0]])
+    assert tour_bound.greedy_order(pts, (0.0, 0.0), 0.0, 1.5) == [0, 1, 2, 3]
+    assert tour_bound.greedy_order(pts, (0.0, 0.0), 0.0, 0.0) == [3, 0, 1, 2]  # no turn cost: nearest first
+    fit = {"s_per_m": 1.25, "s_per_rad": 4.0, "s_per_leg": 1.0}
+    rows = tour_bound.bound_rows([(0, cluster_mission(0))], fit)
+    r = rows[0]
+    assert r["tour_s"] <= min(r["greedy_s"], r["greedy_fitted_turn_s"]) + 1e-9 and r["bottles"] == len(cluster_mission(0).targets)
+    # the model by hand for the row: legs 2 + 2 + 2 + 6.5 m at 0.8 m/s, one 180 deg turn (4 s/rad), 1 s per leg
+    from asvrl.integration.tour import TourCosts
+
+    m = TourCosts((0.0, 0.0), 0.0, pts, None, 4.0 / 1.25)
+    assert m.cost([0, 1, 2, 3]) / 0.8 + 4 == pytest.approx(12.5 / 0.8 + 4 * math.pi + 4)
+    bad = _run("tour_bound.py", "--policy", "missing.pt", cwd=tmp_path)
+    assert bad.returncode == 2 and "policy not found: missing.pt" in bad.stderr

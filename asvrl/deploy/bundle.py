@@ -211,35 +211,21 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+#: the optional ONNX policy of a bundle (the authors' ROS 2 agent contract)
+ONNX_FILE = "policy.onnx"
+
+
 def _policy_module(policy) -> nn.Module:
-    """A policy.pt path, a loaded ScriptModule, a checkpoint.pt or an actor -> a scriptable module."""
-    from asvrl.deploy.export import DeployedPolicy, mean_network_from_spec
+    from asvrl.deploy.export import policy_module
 
-    if isinstance(policy, torch.jit.ScriptModule):
-        return policy
-    if isinstance(policy, (str, Path)):
-        path = Path(policy)
-        if not path.is_file():
-            raise FileNotFoundError(f"policy not found: {path}")
-        try:
-            return torch.jit.load(str(path))
-        except RuntimeError:
-            from asvrl.checkpoint import load_checkpoint
-
-            ck = load_checkpoint(path)
-            if "actor_spec" not in ck:
-                raise ValueError(f"{path} is neither a TorchScript policy nor a training checkpoint") from None
-            return DeployedPolicy(mean_network_from_spec(ck["actor_spec"], ck["actor"])).eval()
-    if hasattr(policy, "mean_network"):
-        return DeployedPolicy(policy.mean_network().cpu().float()).eval()
-    if isinstance(policy, nn.Module):
-        return policy
-    raise TypeError(f"cannot bundle a {type(policy).__name__} as the policy")
+    return policy_module(policy)
 
 
 def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None, arbiter=None,
-                  training_config: dict[str, Any] | None = None, capacity: int = 64) -> Path:  # fmt: skip
-    """Writes ``controller.pt``, ``perception.pt``, ``arbiter.pt`` and ``manifest.yaml``.
+                  training_config: dict[str, Any] | None = None, capacity: int = 64, onnx: bool = False) -> Path:  # fmt: skip
+    """Writes ``controller.pt``, ``perception.pt``, ``arbiter.pt`` and ``manifest.yaml`` (and, with
+    ``onnx``, ``policy.onnx``: the policy as the authors' ROS 2 agent loads it, see
+    :func:`asvrl.deploy.export_onnx`; checksummed in the manifest like the rest).
 
     Args:
         policy: a ``policy.pt`` / ``checkpoint.pt`` path, a loaded TorchScript policy or an actor.
@@ -266,6 +252,12 @@ def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None
     }
     for name, mod in modules.items():
         torch.jit.script(mod).save(str(out / name))
+    names = list(modules)
+    if onnx:
+        from asvrl.deploy.export import export_onnx
+
+        export_onnx(policy, out / ONNX_FILE)
+        names.append(ONNX_FILE)
     manifest = {
         "format": 1,
         "asvrl_version": asvrl.__version__ if hasattr(asvrl, "__version__") else "unknown",
@@ -274,7 +266,7 @@ def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None
         "calibration": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "dist": list(cam.dist),
                         "rvec": list(cam.rvec), "tvec": list(cam.tvec), "width": cam.width, "height": cam.height},
         "arbiter": {**params, "capacity": int(capacity)},
-        "files": {name: _sha256(out / name) for name in modules},
+        "files": {name: _sha256(out / name) for name in names},
     }  # fmt: skip
     atomic_write_text(out / "manifest.yaml", yaml.safe_dump(manifest, sort_keys=False))
     return out
@@ -311,4 +303,8 @@ def load_bundle(bundle_dir: str | Path, map_location: str = "cpu") -> tuple[dict
             mods[name[:-3]] = torch.jit.load(str(p), map_location=map_location)
         except Exception as e:  # noqa: BLE001 - whatever TorchScript raises, the file is named
             raise BundleError(f"{p}: not a loadable TorchScript module ({type(e).__name__}: {e})") from e
+    if ONNX_FILE in files:  # optional: verified when the manifest lists it
+        p = d / ONNX_FILE
+        if not p.is_file() or _sha256(p) != files[ONNX_FILE]:
+            raise BundleError(f"{p}: missing or its SHA-256 does not match the manifest")
     return mods, manifest

@@ -1,8 +1,11 @@
-"""TorchScript export of the trained controller: observation -> clamped mean action.
+"""Export of the trained controller: observation -> clamped mean action.
 
-The exported module is plain torch (Linear and the actor's own activation, a clip of the distance
-input, a clamp of the output, a zero command for a non-finite observation), loadable with
-``torch.jit.load`` in a process that never imports asvrl.
+:func:`export_controller` writes TorchScript (``policy.pt``): plain torch (Linear and the actor's
+own activation, a clip of the distance input, a clamp of the output, a zero command for a
+non-finite observation), loadable with ``torch.jit.load`` in a process that never imports asvrl.
+:func:`export_onnx` writes the same function as the ONNX model the authors' ROS 2 agent
+(``kingfisher_rl``) runs with onnxruntime: input ``obs`` float32 ``[1, 8]`` = (previous left and
+right command, u, v, r, cos beta, sin beta, d), output ``action`` ``[1, 2]`` = (left, right).
 """
 
 from __future__ import annotations
@@ -17,7 +20,11 @@ from torch import nn
 from asvrl.checkpoint import load_checkpoint
 from asvrl.nn import policy_mlp
 
-__all__ = ["DeployedPolicy", "export_controller", "mean_network_from_spec"]
+__all__ = ["DeployedPolicy", "export_controller", "export_onnx", "mean_network_from_spec", "policy_module",
+           "ONNX_INPUT", "ONNX_OUTPUT"]  # fmt: skip
+
+#: the authors' agent contract: one input of this name, float32 [1, 8]; the first output [1, 2]
+ONNX_INPUT, ONNX_OUTPUT = "obs", "action"
 
 
 class DeployedPolicy(nn.Module):
@@ -84,3 +91,77 @@ def export_controller(
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     scripted.save(str(path))
     return scripted
+
+
+class _BranchFree(nn.Module):
+    """:class:`DeployedPolicy` without its data-dependent branch (a plain ONNX graph): non-finite
+    entries are zeroed before the network and a row with any gives the zero command."""
+
+    def __init__(self, deployed: DeployedPolicy):
+        super().__init__()
+        self.net = deployed.net
+        self.register_buffer("limit", deployed.limit.clone())
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        finite = torch.isfinite(obs)
+        out = self.net(torch.minimum(torch.where(finite, obs, torch.zeros_like(obs)), self.limit)).clamp(-1.0, 1.0)
+        return torch.where(finite.all(-1, keepdim=True), out, torch.zeros_like(out))
+
+
+def policy_module(policy) -> nn.Module:
+    """A ``policy.pt`` path, a loaded ScriptModule, a ``checkpoint.pt`` or an actor -> the deployed
+    policy module (TorchScript as loaded, else a :class:`DeployedPolicy`)."""
+    if isinstance(policy, torch.jit.ScriptModule):
+        return policy
+    if isinstance(policy, (str, Path)):
+        path = Path(policy)
+        if not path.is_file():
+            raise FileNotFoundError(f"policy not found: {path}")
+        try:
+            return torch.jit.load(str(path))
+        except RuntimeError:
+            ck = load_checkpoint(path)
+            if "actor_spec" not in ck:
+                raise ValueError(f"{path} is neither a TorchScript policy nor a training checkpoint") from None
+            return DeployedPolicy(mean_network_from_spec(ck["actor_spec"], ck["actor"])).eval()
+    if hasattr(policy, "mean_network"):
+        return DeployedPolicy(policy.mean_network().cpu().float()).eval()
+    if isinstance(policy, nn.Module):
+        return policy
+    raise TypeError(f"cannot export a {type(policy).__name__} as the policy")
+
+
+def export_onnx(policy, path: str | Path, opset: int = 17) -> Path:
+    """Writes ``policy`` (anything :func:`policy_module` takes) as the ONNX model of the authors'
+    ROS 2 agent: input :data:`ONNX_INPUT` float32 ``[1, 8]``, output :data:`ONNX_OUTPUT`
+    ``[1, 2]``, the distance input clipped at the policy's 9 m and the output clamped to [-1, 1]
+    as their agent does (both idempotent, so their clipping and ours agree). The file is checked
+    with ``onnx.checker`` before it is kept (``onnx`` needed: ``pip install asvrl[onnx]``)."""
+    try:
+        import onnx
+    except ImportError as e:  # pragma: no cover - the extra is installed by make test
+        raise ImportError("export_onnx needs the onnx package: pip install 'asvrl[onnx]'") from e
+    import warnings
+
+    mod = policy_module(policy)
+    if isinstance(mod, DeployedPolicy):
+        mod = _BranchFree(mod).eval()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the legacy exporter's deprecation notice; it is the one for ScriptModules
+        torch.onnx.export(mod, (torch.zeros(1, 8),), str(tmp), dynamo=False, opset_version=opset,
+                          input_names=[ONNX_INPUT], output_names=[ONNX_OUTPUT])  # fmt: skip
+    model = onnx.load(str(tmp))
+    onnx.checker.check_model(model, full_check=True)
+    (inp,), out = model.graph.input, model.graph.output
+    dims = [d.dim_value for d in inp.type.tensor_type.shape.dim]
+    if inp.name != ONNX_INPUT or dims != [1, 8] or inp.type.tensor_type.elem_type != onnx.TensorProto.FLOAT:
+        tmp.unlink()
+        raise ValueError(f"export_onnx: the model's input is {inp.name!r} {dims}, not the agent's 'obs' [1, 8] float32")
+    if [d.dim_value for d in out[0].type.tensor_type.shape.dim] != [1, 2]:
+        tmp.unlink()
+        raise ValueError("export_onnx: the model's first output is not [1, 2] (left, right)")
+    tmp.replace(path)
+    return path
