@@ -1,7 +1,13 @@
-"""Identify a vessel's ``VesselParams`` from manoeuvre logs (CSV, format in ``asvrl.sysid.logs``).
+"""Identify a vessel's ``VesselParams`` from manoeuvre logs: CSV (format in ``asvrl.sysid.logs``),
+ROS 1 bags (``.bag``) or ROS 2 bags (a bag directory, sqlite3 or MCAP; needs ``asvrl[ros]``).
 
     python recipes/identify.py log1.csv [log2.csv ...] --out vessel.yaml [--slew-rate 1.0 --tick-hz 20]
         [--fit d_lin_u d_quad_u ...] [--prior prior.yaml] [--window 30] [--stride 10]
+    python recipes/identify.py field_run_1 field_run_2.bag --odom-topic /local_odom \
+        --drive-topic /control_agent/cmd_drive --out vessel.yaml
+
+A bag's ``nav_msgs/Odometry`` and drive command (``heron_msgs/Drive``: left, right) are sampled
+at the control period (``--period``, default the drive commands' median interval).
 
 Writes ``vessel.yaml`` (load it with ``VesselParams.from_yaml``) and, beside it,
 ``vessel.identification.yaml``: the fitted values with their Gauss-Newton standard deviations,
@@ -25,9 +31,20 @@ from asvrl.spec.io import save_yaml
 from asvrl.sysid import DEFAULT_FIT, PARAMETERS, identify, read_log_csv, simulate_twin_log, write_log_csv
 
 
+def _read_bag(path: Path, args):
+    from asvrl.logs import BagTopics, read_bag
+
+    return read_bag(path, BagTopics(odometry=args.odom_topic, drive=args.drive_topic), period=args.period)
+
+
 def main(argv=None) -> Path:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("logs", nargs="*", help="CSV logs")
+    ap.add_argument("logs", nargs="*", help="CSV logs, ROS 1 bags (.bag) or ROS 2 bag directories / .mcap files")
+    ap.add_argument("--odom-topic", default="/local_odom", help="nav_msgs/Odometry topic of a bag")
+    ap.add_argument("--drive-topic", default="/control_agent/cmd_drive",
+                    help="drive command topic of a bag (heron_msgs/Drive: left, right)")  # fmt: skip
+    ap.add_argument("--period", type=float, default=None,
+                    help="a bag's control period [s] (default: the median interval of its drive commands)")  # fmt: skip
     ap.add_argument("--out", default="vessel.yaml", help="identified VesselParams (YAML)")
     ap.add_argument("--fit", nargs="+", default=list(DEFAULT_FIT), choices=PARAMETERS, metavar="NAME",
                     help=f"parameters to fit (of {', '.join(PARAMETERS)})")  # fmt: skip
@@ -56,7 +73,10 @@ def main(argv=None) -> Path:
     for flag, value in (("--slew-rate", args.slew_rate), ("--tick-hz", args.tick_hz)):
         if value is not None and not (math.isfinite(value) and value > 0):
             ap.error(f"{flag} must be a positive number, got {value}")  # before: -20 looped for ever
-    logs = [read_log_csv(p) for p in paths]
+    try:
+        logs = [read_log_csv(p) if p.suffix.lower() == ".csv" else _read_bag(p, args) for p in paths]
+    except (ValueError, OSError) as e:  # a log is outside input: its problem is named, not traced back
+        ap.error(str(e))
     prior = VesselParams.from_yaml(args.prior) if args.prior else VesselParams()
     res = identify(logs, prior=prior, fit=args.fit, window_steps=args.window, stride=args.stride,
                    slew_rate=args.slew_rate, tick_hz=args.tick_hz)  # fmt: skip

@@ -36,11 +36,12 @@ def fit_leg_times(policy_path: str) -> dict:
     from asvrl.evaluation import run_stage2
     from asvrl.evaluation.goals import goal_set
 
-    rs = [r for r in GOAL_RANGES for _ in GOAL_BEARINGS]
-    bs = [b for _ in GOAL_RANGES for b in GOAL_BEARINGS]
-    res = run_stage2(torch.jit.load(policy_path), "01-Ideal", goals=goal_set(rs, bs), time_limit_s=60.0)
+    goals = goal_set(GOAL_RANGES, GOAL_BEARINGS)  # the grid, range-major
+    res = run_stage2(torch.jit.load(policy_path), "01-Ideal", goals=goals, time_limit_s=60.0)
+    if len(res.trials) != len(goals):
+        raise RuntimeError(f"run_stage2 gave {len(res.trials)} trials for {len(goals)} goals")
     x, y = [], []
-    for trial, d, b in zip(res.trials, rs, bs):
+    for trial, d, b in zip(res.trials, goals.ranges, goals.bearings_deg):
         pose = np.asarray(trial["pose"]).reshape(-1, 3)
         hit = np.flatnonzero(np.hypot(*(pose[:, :2] - np.asarray(trial["goal"]).reshape(2)).T) <= 0.3)
         if len(hit):
@@ -49,7 +50,7 @@ def fit_leg_times(policy_path: str) -> dict:
     x, y = np.asarray(x), np.asarray(y)
     coef, *_ = np.linalg.lstsq(x, y, rcond=None)
     rms = float(np.sqrt(np.mean((x @ coef - y) ** 2)))
-    return {"policy": policy_path, "legs": len(y), "of": len(rs), "s_per_m": float(coef[0]),
+    return {"policy": policy_path, "legs": len(y), "of": len(goals), "s_per_m": float(coef[0]),
             "s_per_rad": float(coef[1]), "s_per_leg": float(coef[2]), "rms_s": rms}  # fmt: skip
 
 

@@ -144,7 +144,8 @@ class MissionResult:
         events: the event log, dicts with ``t`` and ``kind`` (``"detection"``, ``"goal"``,
             ``"capture"``, ``"deploy"``, ``"waypoint"``, ``"switch"``, ``"recovered"``).
         failures: counts of :data:`FAILURE_MODES`.
-        detections: per detection (t, target, true range [m], error [m]) [n, 4] (target -1: none).
+        detections: per detection (t, target, true range [m], error [m], world x, y [m]) [n, 6]
+            (target -1: none).
         frames: per frame and target in the camera's view (t, target, range, detected) [n, 4].
         end: why it stopped (``"no_targets_left"``: every target captured or recovered, with
             ``stop_when_all_captured``; ``"tour_done"``, ``"time_limit"``, or a hull failure).
@@ -391,7 +392,7 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
             j = d.target
             rng = math.hypot(*(tg.pos[j] - pose[:2])) if j >= 0 else math.nan
             err = math.hypot(d.world[0] - tg.pos[j][0], d.world[1] - tg.pos[j][1]) if j >= 0 else math.nan
-            det_log.append((d.stamp, j, rng, err))
+            det_log.append((d.stamp, j, rng, err, d.world[0], d.world[1]))
         frame_log.extend(getattr(perc, "frame_log", lambda: [])())
         choice = arbiter.update(t, m["pose"], dets)
         book.update(t, choice, tg, perc, pose, events)
@@ -438,6 +439,6 @@ def _mission_result(mission: Mission, arbiter, label: str, twin, tg: Targets, bo
         mission.name, getattr(arbiter, "name", type(arbiter).__name__), label, len(tg.pos), captured, tg.capture_t,
         float(twin.state.t), distance, rec.array("t"), np.ascontiguousarray(eta[:, [0, 1, 5]]),
         np.asarray(rec.samples["goal"]).reshape(-1, 2), np.asarray(sources), [np.asarray(p).reshape(-1, 2) for p in tg.paths],
-        events, fails, np.asarray(det_log, dtype=float).reshape(-1, 4), np.asarray(frame_log, dtype=float).reshape(-1, 4),
+        events, fails, np.asarray(det_log, dtype=float).reshape(-1, 6), np.asarray(frame_log, dtype=float).reshape(-1, 4),
         end, wall_s, extra={"nonfinite_commands": rec.nonfinite_commands, **_planner_stats(arbiter)},
     )  # fmt: skip

@@ -98,7 +98,7 @@ def runs_table(summary: list[dict]) -> str:
 def perception_stats(results, bins=(0, 2, 4, 6, 8, 10, 12, 15)) -> list[dict]:
     """Detection rate (per target inside the image) and projection error against range bins."""
     frames = np.concatenate([r.frames for r in results if len(r.frames)] or [np.zeros((0, 4))])
-    dets = np.concatenate([r.detections for r in results if len(r.detections)] or [np.zeros((0, 4))])
+    dets = np.concatenate([r.detections for r in results if len(r.detections)] or [np.zeros((0, 6))])
     out = []
     for lo, hi in zip(bins[:-1], bins[1:]):
         f = frames[(frames[:, 2] >= lo) & (frames[:, 2] < hi)]

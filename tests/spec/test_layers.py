@@ -14,7 +14,7 @@ LAYERS = (
     {"checkpoint", "nn"},
     {"envs", "perception"},
     {"transforms", "integration", "baselines", "sysid"},
-    {"evaluation", "training", "gym_envs", "deploy"},
+    {"evaluation", "training", "gym_envs", "deploy", "logs"},
     {"sweep"},
     {"testing"},
 )
