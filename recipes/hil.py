@@ -23,6 +23,7 @@ from pathlib import Path
 import torch
 
 from asvrl.deploy import export_bundle
+from asvrl.deploy.contract import timing_summary
 from asvrl.deploy.hil import HILFaults, max_thrust, run_hil
 
 #: (name, faults, window where zero thrust is expected or None, what should happen)
@@ -84,6 +85,7 @@ def main() -> None:
                "gaps_over_0.1s": r.gaps_over_mcu_timeout,
                "rejections": len(r.rejections), "reasons": "; ".join(reasons), "expected": expect,
                "wall_s": round(r.wall_s, 1)}  # fmt: skip
+        row.update(timing_summary(r.timing))  # the bundle's timing contract against what was measured
         if window is not None:
             row["max_thrust_in_window"] = round(max_thrust(r, *window), 3)
             row["window_s"] = f"{window[0]}-{window[1]}"
@@ -102,6 +104,14 @@ def main() -> None:
     lines = ["# Hardware in the loop", "", f"Speed-up {args.speedup} x; policy `{args.policy}`.", "",
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]  # fmt: skip
     lines += ["| " + " | ".join(str(r.get(c, "")) for c in cols) + " |" for r in rows]
+    tcols = ["scenario", "declared_period_s", "tick_period_p99_s", "declared_max_pose_age_s", "pose_age_p99_s",
+             "pose_age_max_s", "declared_detection_latency_s", "detection_age_p99_s", "violations_tick_period",
+             "violations_pose_age", "violations_detection_latency", "violations_actuator_slew"]  # fmt: skip
+    timed = [r for r in rows if "declared_period_s" in r]
+    if timed:
+        lines += ["", "## Timing: the bundle's contract (declared) against measured, mission seconds", "",
+                  "| " + " | ".join(tcols) + " |", "|" + "---|" * len(tcols)]  # fmt: skip
+        lines += ["| " + " | ".join(str(r.get(c, "")) for c in tcols) + " |" for r in timed]
     (out / "report.md").write_text("\n".join(lines) + "\n")
     print(f"report: {out / 'report.md'}")
 

@@ -221,8 +221,23 @@ def _policy_module(policy) -> nn.Module:
     return policy_module(policy)
 
 
+def _timing(timing, training_config):
+    from asvrl.deploy.contract import TimingContract
+
+    if timing is not None:
+        return timing if isinstance(timing, TimingContract) else TimingContract.from_dict(timing)
+    cond = (training_config or {}).get("condition")
+    if isinstance(cond, dict):
+        from asvrl.spec.conditions import Condition
+        from asvrl.spec.io import from_dict
+
+        return TimingContract.from_condition(from_dict(Condition, cond))
+    return TimingContract()
+
+
 def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None, arbiter=None,
-                  training_config: dict[str, Any] | None = None, capacity: int = 64, onnx: bool = False) -> Path:  # fmt: skip
+                  training_config: dict[str, Any] | None = None, capacity: int = 64, onnx: bool = False,
+                  timing=None) -> Path:  # fmt: skip
     """Writes ``controller.pt``, ``perception.pt``, ``arbiter.pt`` and ``manifest.yaml`` (and, with
     ``onnx``, ``policy.onnx``: the policy as the authors' ROS 2 agent loads it, see
     :func:`asvrl.deploy.export_onnx`; checksummed in the manifest like the rest).
@@ -235,6 +250,10 @@ def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None
             (default: the paper's defaults).
         training_config: recorded in the manifest (e.g. the run's ``config.yaml`` as a dict).
         capacity: the arbiter's detection memory size.
+        timing: the :class:`~asvrl.deploy.contract.TimingContract` the policy was trained and
+            evaluated with (default: from ``training_config``'s condition when it has one, else
+            the rate-limited paper policy's: 10 Hz, poses at most 1 s old, no localization delay,
+            0.25 s detection latency, slew 1 /s), written to the manifest's ``timing``.
     """
     import asvrl
     from asvrl.integration import NearestEligibleArbiter
@@ -266,6 +285,7 @@ def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None
         "calibration": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "dist": list(cam.dist),
                         "rvec": list(cam.rvec), "tvec": list(cam.tvec), "width": cam.width, "height": cam.height},
         "arbiter": {**params, "capacity": int(capacity)},
+        "timing": _timing(timing, training_config).to_dict(),
         "files": {name: _sha256(out / name) for name in names},
     }  # fmt: skip
     atomic_write_text(out / "manifest.yaml", yaml.safe_dump(manifest, sort_keys=False))
@@ -303,6 +323,13 @@ def load_bundle(bundle_dir: str | Path, map_location: str = "cpu") -> tuple[dict
             mods[name[:-3]] = torch.jit.load(str(p), map_location=map_location)
         except Exception as e:  # noqa: BLE001 - whatever TorchScript raises, the file is named
             raise BundleError(f"{p}: not a loadable TorchScript module ({type(e).__name__}: {e})") from e
+    if "timing" in manifest:  # bundles since the timing contract: it must be one
+        from asvrl.deploy.contract import TimingContract
+
+        try:
+            TimingContract.from_dict(manifest["timing"])
+        except (TypeError, ValueError) as e:
+            raise BundleError(f"{mpath}: timing: {e}") from e
     if ONNX_FILE in files:  # optional: verified when the manifest lists it
         p = d / ONNX_FILE
         if not p.is_file() or _sha256(p) != files[ONNX_FILE]:

@@ -37,6 +37,7 @@ import numpy as np
 import torch
 
 from asvrl.deploy.bundle import SOURCE_DETECTION, SOURCE_DONE, load_bundle
+from asvrl.deploy.contract import TimingContract, TimingMonitor
 from asvrl.perception.pipeline import PoseHistory
 
 __all__ = ["OnboardController", "Heartbeat"]
@@ -57,11 +58,17 @@ class OnboardController:
         max_detections: detections per arbitration cycle (the arbiter's padded input size).
         history_s: pose history kept for latency compensation [s].
         state_path: where the tour position is saved and resumed from (``None``: not saved).
+        control_period: how often the host calls :meth:`tick` [s]; pose_rate_hz: how often the
+            localization publishes (``None``: not stated). Held to the bundle's timing contract
+            (:class:`~asvrl.deploy.contract.TimingContract`, the manifest's ``timing``): a host that
+            cannot meet it is refused at start (``ValueError`` naming each reason); at run time
+            ``timing`` (a :class:`~asvrl.deploy.contract.TimingMonitor`) counts what breaks it.
     """
 
     def __init__(self, bundle, waypoints, laps: int = 1, clock: Callable[[], float] = time.monotonic,
                  pose_timeout: float = 1.0, goal_timeout: float = 60.0, max_detections: int = 16,
-                 history_s: float = 5.0, state_path: str | Path | None = None):  # fmt: skip
+                 history_s: float = 5.0, state_path: str | Path | None = None, control_period: float = 0.1,
+                 pose_rate_hz: float | None = None):  # fmt: skip
         for key, val in (("pose_timeout", pose_timeout), ("goal_timeout", goal_timeout), ("history_s", history_s)):
             if isinstance(val, bool) or not isinstance(val, (int, float)) or not (math.isfinite(val) and val > 0):
                 raise ValueError(f"OnboardController: {key} must be positive and finite, got {val!r}")
@@ -69,7 +76,15 @@ class OnboardController:
             raise ValueError(f"OnboardController: max_detections must be an integer >= 1, got {max_detections!r}")
         if isinstance(laps, bool) or not isinstance(laps, int) or laps < 1:
             raise ValueError(f"OnboardController: laps must be an integer >= 1, got {laps!r}")
+        for key, val in (("control_period", control_period), ("pose_rate_hz", pose_rate_hz)):
+            if val is not None and (isinstance(val, bool) or not isinstance(val, (int, float)) or not (math.isfinite(val) and val > 0)):
+                raise ValueError(f"OnboardController: {key} must be positive and finite, got {val!r}")
         mods, manifest = load_bundle(bundle) if isinstance(bundle, (str, Path)) else bundle
+        contract = TimingContract.from_dict(manifest["timing"]) if "timing" in manifest else TimingContract()
+        unmet = contract.check_host(float(control_period), float(pose_timeout), pose_rate_hz)
+        if unmet:
+            raise ValueError("OnboardController: this host cannot meet the bundle's timing contract: " + "; ".join(unmet))
+        self.timing = TimingMonitor(contract)
         self.controller, self.perception, self.arbiter = mods["controller"], mods["perception"], mods["arbiter"]
         self.manifest = manifest
         w = np.asarray(waypoints, dtype=np.float64).reshape(-1, 2)
@@ -188,6 +203,9 @@ class OnboardController:
             return self._reject(f"non-finite detections at stamp {stamp}")
         if not len(px):
             return True
+        now = self._now()
+        if math.isfinite(now):
+            self.timing.detection(now - stamp)
         last = self.last_pose_stamp
         if last is not None and last < stamp <= last + self.pose_timeout:
             self._waiting.append((stamp, px))  # the pose of the image time has not arrived yet
@@ -274,6 +292,7 @@ class OnboardController:
         now = self._now()
         if not math.isfinite(now):
             return self._zero("the clock gives no finite time")
+        self.timing.tick(now)
         for st, _ in [w for w in self._waiting if now - w[0] > self.pose_timeout]:
             self._reject(f"no pose after the image time {st:.3f} within {self.pose_timeout} s")
         self._waiting = [w for w in self._waiting if now - w[0] <= self.pose_timeout]
@@ -281,6 +300,7 @@ class OnboardController:
         if last is None:
             return self._zero("no pose yet")
         age = now - last
+        self.timing.pose_age(age)
         if age > self.pose_timeout:
             return self._zero(f"pose {age:.2f} s old")
         if age < -self.pose_timeout:
@@ -307,6 +327,7 @@ class OnboardController:
         if not np.all(np.isfinite(cmd)):
             return self._zero("the controller gave a non-finite command")
         self.command = np.clip(cmd, -1.0, 1.0)
+        self.timing.command(self.command - self.prev)
         self.prev = self.command.copy()
         return self.command.copy()
 

@@ -49,6 +49,14 @@ def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(
     assert max_thrust(r, 36.5, 38.0) == 0.0
     assert max_thrust(r, 40.0, 60.0) > 0.1  # and it went on after the restart
     assert (tmp_path / "run" / "runtime_log_1.json").is_file()
+    # measured against the bundle's timing contract, per runtime process: the stale poses of the
+    # burst broke the declared 1 s pose age, and the run says so
+    from asvrl.deploy.contract import timing_summary
+
+    assert len(r.timing) == 2 and r.timing[0]["declared"]["control_period_s"] == 0.1
+    t = timing_summary(r.timing)
+    assert t["declared_max_pose_age_s"] == 1.0 and t["pose_age_max_s"] > 1.0 and t["violations_pose_age"] > 0
+    assert 0.09 < t["tick_period_p99_s"] < 0.2
 
 
 def test_the_same_mission_in_process_and_over_hil_agrees_where_the_protocol_allows(tmp_path, heading_bundle_dir):

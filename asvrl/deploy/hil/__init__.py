@@ -60,6 +60,7 @@ class HILResult:
     wall_s: float = 0.0
     dropped: dict = field(default_factory=dict)
     hostile_sent: int = 0
+    timing: list = field(default_factory=list)  # per runtime process: the bundle's timing contract against measured
 
 
 def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | None = None, speedup: float = 4.0,
@@ -129,15 +130,16 @@ def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | Non
     if not result.is_file():
         raise RuntimeError("the twin process ended without a result (see its stderr)")
     r = json.loads(result.read_text())
-    rej, dropped = [], dict.fromkeys(msg.Verifier.REASONS, 0)
+    rej, dropped, timing = [], dict.fromkeys(msg.Verifier.REASONS, 0), []
     for lp in sorted(out.glob("runtime_log_*.json")):
         log = json.loads(lp.read_text())
         rej += log["rejections"]
+        timing.append(log.get("timing", {}))
         dropped = {k: dropped[k] + log["dropped"][k] for k in dropped}
     return HILResult(mission, asdict(f), r["captured"], r["targets"], r["time_s"], r["distance_m"], r["commands"],
                      r["out_of_range"], r["max_command_gap_s"], r["command_gap_p99_s"], r["gaps_over_mcu_timeout"], rej, r["log"],
                      r.get("final_distance", []), time.monotonic() - t_wall, {"twin": r["dropped"], "runtime": dropped},
-                     hostile.sent // 2)  # fmt: skip
+                     hostile.sent // 2, timing)  # fmt: skip
 
 
 class _HostileSender:

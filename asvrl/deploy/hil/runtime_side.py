@@ -116,4 +116,5 @@ def _write_log(path: str, rt, n_rx: int, ages: list[float], sent: list[float], v
     Path(path).write_text(json.dumps({"rejections": rt.rejections, "received": n_rx, "pid": os.getpid(),
                                       "dropped": dict(verifier.dropped),
                                       "pose_age_at_tick_s": {"median": float(np.median(a)), "p99": float(np.quantile(a, 0.99))},
-                                      "send_gap_wall_s": {"max": float(g.max()), "p99": float(np.quantile(g, 0.99))}}))  # fmt: skip
+                                      "send_gap_wall_s": {"max": float(g.max()), "p99": float(np.quantile(g, 0.99))},
+                                      "timing": rt.timing.report()}))  # fmt: skip
