@@ -7,7 +7,9 @@ ROS 1 bags (``.bag``) or ROS 2 bags (a bag directory, sqlite3 or MCAP; needs ``a
         --drive-topic /control_agent/cmd_drive --out vessel.yaml
 
 A bag's ``nav_msgs/Odometry`` and drive command (``heron_msgs/Drive``: left, right) are sampled
-at the control period (``--period``, default the drive commands' median interval).
+at the control period (``--period``, default the drive commands' median interval); an ArduPilot
+Rover's DataFlash ``.bin`` (needs ``asvrl[mavlink]``) gives its EKF state (``XKF1``), gyro
+(``IMU``) and skid-steer outputs (``RCOU`` C1 / C3), turned from NED into this library's frames.
 
 Writes ``vessel.yaml`` (load it with ``VesselParams.from_yaml``) and, beside it,
 ``vessel.identification.yaml``: the fitted values with their Gauss-Newton standard deviations,
@@ -31,7 +33,14 @@ from asvrl.spec.io import save_yaml
 from asvrl.sysid import DEFAULT_FIT, PARAMETERS, identify, read_log_csv, simulate_twin_log, write_log_csv
 
 
-def _read_bag(path: Path, args):
+def _read_any(path: Path, args):
+    """A CSV log, a DataFlash .bin (pymavlink) or a ROS bag (rosbags), by its name."""
+    if path.suffix.lower() == ".csv":
+        return read_log_csv(path)
+    if path.suffix.lower() == ".bin":
+        from asvrl.logs import read_dataflash
+
+        return read_dataflash(path, period=args.period)
     from asvrl.logs import BagTopics, read_bag
 
     return read_bag(path, BagTopics(odometry=args.odom_topic, drive=args.drive_topic), period=args.period)
@@ -39,7 +48,8 @@ def _read_bag(path: Path, args):
 
 def main(argv=None) -> Path:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("logs", nargs="*", help="CSV logs, ROS 1 bags (.bag) or ROS 2 bag directories / .mcap files")
+    ap.add_argument("logs", nargs="*",
+                    help="CSV logs, ROS 1 bags (.bag), ROS 2 bag directories / .mcap files or ArduPilot DataFlash .bin")  # fmt: skip
     ap.add_argument("--odom-topic", default="/local_odom", help="nav_msgs/Odometry topic of a bag")
     ap.add_argument("--drive-topic", default="/control_agent/cmd_drive",
                     help="drive command topic of a bag (heron_msgs/Drive: left, right)")  # fmt: skip
@@ -74,7 +84,7 @@ def main(argv=None) -> Path:
         if value is not None and not (math.isfinite(value) and value > 0):
             ap.error(f"{flag} must be a positive number, got {value}")  # before: -20 looped for ever
     try:
-        logs = [read_log_csv(p) if p.suffix.lower() == ".csv" else _read_bag(p, args) for p in paths]
+        logs = [_read_any(p, args) for p in paths]
     except (ValueError, OSError) as e:  # a log is outside input: its problem is named, not traced back
         ap.error(str(e))
     prior = VesselParams.from_yaml(args.prior) if args.prior else VesselParams()

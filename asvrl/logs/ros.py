@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from asvrl.logs.sample import to_manoeuvre_log
 from asvrl.sysid.logs import ManoeuvreLog
 
 __all__ = ["BagTopics", "DRIVE_MSGDEF", "read_bag", "write_bag", "write_mission_bag"]
@@ -144,23 +145,7 @@ def read_bag(path: str | Path, topics: BagTopics = BagTopics(), period: float | 
     if not path.exists():
         raise FileNotFoundError(f"bag not found: {path}")
     odo, cmd = _read_topics(path, topics)
-    for name, a in (("odometry", odo), ("drive", cmd)):
-        if len(a) < 2:
-            raise ValueError(f"{path.name}: {len(a)} {name} message(s); a log needs at least 2 of each")
-        bad = ~np.isfinite(a).all(1)
-        if bad.any():
-            raise ValueError(f"{path.name}: {int(bad.sum())} {name} message(s) hold a non-finite value")
-    odo, cmd = odo[np.argsort(odo[:, 0], kind="stable")], cmd[np.argsort(cmd[:, 0], kind="stable")]
-    dt = float(np.median(np.diff(cmd[:, 0]))) if period is None else float(period)
-    if not (math.isfinite(dt) and dt > 0):
-        raise ValueError(f"{path.name}: the control period must be positive, got {dt}")
-    t0, t1 = max(odo[0, 0], cmd[0, 0]), odo[-1, 0]
-    n = int(math.floor((t1 - t0) / dt + 1e-3)) + 1  # stamps jitter by nanoseconds
-    t = t0 + dt * np.arange(n)
-    yaw = np.unwrap(odo[:, 3])
-    cols = [np.interp(t, odo[:, 0], c) for c in (odo[:, 1], odo[:, 2], yaw, odo[:, 4], odo[:, 5], odo[:, 6])]
-    held = np.searchsorted(cmd[:, 0], t + 1e-9, side="right") - 1  # the last command sent at or before t
-    return ManoeuvreLog(t=t - t0, command=cmd[held, 1:], pose=np.column_stack(cols[:3]), velocity=np.column_stack(cols[3:]))
+    return to_manoeuvre_log(path.name, odo, cmd, period)
 
 
 def _odometry(ts, t: float, pose, velocity, frame: str = "map", child: str = "base_link"):
