@@ -30,7 +30,14 @@ from asvrl.envs.twin import torchscript_controller
 from asvrl.integration import NearestEligibleArbiter, TourArbiter, TrackingArbiter, run_mission
 from asvrl.integration.experiments import EXPERIMENTS, experiment_missions
 from asvrl.integration.plots import plot_missions
-from asvrl.integration.report import perception_stats, plot_perception, runs_table, summarize_runs, write_runs_csv
+from asvrl.integration.report import (
+    perception_stats,
+    plot_perception,
+    runs_table,
+    speed_table,
+    summarize_runs,
+    write_runs_csv,
+)
 from asvrl.spec.io import save_yaml
 
 ARBITERS = ("paper", "tracking", "tour")
@@ -46,10 +53,26 @@ def make_arbiter(name: str, loop: bool):
     raise ValueError(f"arbiter must be one of {ARBITERS}, got {name!r}")
 
 
+def _render(csvs: list[str], out: Path) -> Path:
+    """The summary and the table of stored runs (the tables of RESULTS.md come from here)."""
+    import csv
+
+    rows = [r for p in csvs for r in csv.DictReader(open(p, newline=""))]
+    out.mkdir(parents=True, exist_ok=True)
+    summary = summarize_runs(rows)
+    write_runs_csv(summary, out / "summary.csv")
+    text = runs_table(summary) + "\n\n" + speed_table(summary) + "\n"
+    (out / "table.md").write_text(text)
+    print(text)
+    return out
+
+
 def main(argv: list[str] | None = None) -> Path:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--policy", required=True, nargs="+",
+    ap.add_argument("--policy", nargs="+",
                     help="TorchScript policy.pt file(s) (observation [8] -> command [2]); several: one per training seed")  # fmt: skip
+    ap.add_argument("--render", nargs="+", metavar="RUNS_CSV",
+                    help="no missions: merge these runs.csv files and write OUT/summary.csv and OUT/table.md")  # fmt: skip
     ap.add_argument("--experiment", nargs="+", choices=EXPERIMENTS, default=["E2"])
     ap.add_argument("--arbiter", nargs="+", choices=ARBITERS, default=["paper", "tracking"])
     ap.add_argument("--area", choices=("small", "large"), default=None, help="one area (default: both)")
@@ -59,6 +82,10 @@ def main(argv: list[str] | None = None) -> Path:
     ap.add_argument("--out", default="runs/search_and_capture")
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
+    if args.render:
+        return _render(args.render, Path(args.out))
+    if not args.policy:
+        ap.error("give --policy (or --render runs.csv ...)")
     paths = [Path(p) for p in args.policy]
     for p in paths:
         if not p.is_file():

@@ -66,6 +66,12 @@ def test_search_and_capture_recipe_writes_the_tables_and_figures(tmp_path):
     assert "Gazebo: 5/5, 140 s, 73 m" in report  # the paper's figures beside ours
     assert (tmp_path / "sc" / "trajectories_E2-small.png").stat().st_size > 10_000
     assert (tmp_path / "sc" / "config.yaml").is_file() and len(list((tmp_path / "sc" / "events").glob("*.json"))) == 3
+    # stored runs re-rendered without running anything: the same summary
+    again = _run("search_and_capture.py", "--render", "sc/runs.csv", "--out", "rendered", cwd=tmp_path)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert (tmp_path / "rendered" / "summary.csv").read_text() == (tmp_path / "sc" / "summary.csv").read_text()
+    table = (tmp_path / "rendered" / "table.md").read_text()
+    assert "near misses" in table and "ms per re-plan" in table and "| E2-small | tour | 1 |" in table
 
 
 def test_flow_study_recipe_runs_both_stages_and_writes_the_polar_plot(tmp_path):

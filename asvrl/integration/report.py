@@ -11,7 +11,7 @@ import numpy as np
 
 from asvrl.integration.mission import FAILURE_MODES
 
-__all__ = ["PAPER_INTEGRATION_PATH", "load_paper_integration", "summarize_runs", "write_runs_csv", "runs_table",
+__all__ = ["PAPER_INTEGRATION_PATH", "load_paper_integration", "summarize_runs", "write_runs_csv", "runs_table", "speed_table",
            "plot_perception", "perception_stats"]  # fmt: skip
 
 PAPER_INTEGRATION_PATH = Path(__file__).with_name("data") / "paper_integration_runs.csv"
@@ -46,7 +46,7 @@ def summarize_runs(rows: list[dict]) -> list[dict]:
     for (g, a, p), rs in groups.items():
         s = {"group": g, "arbiter": a, "perception": p, "runs": len(rs)}
         for k in _NUM:
-            vals = np.array([float(r[k]) for r in rs if k in r], dtype=float)
+            vals = np.array([float(r[k]) for r in rs if r.get(k) not in (None, "")], dtype=float)
             if len(vals):
                 s[k] = float(vals.mean())
                 s[k + "_std"] = float(vals.std(ddof=1)) if len(vals) > 1 else 0.0
@@ -92,6 +92,21 @@ def runs_table(summary: list[dict]) -> str:
             f"{ms(s, 'total_distance_m', '.0f')} | " + " | ".join(ms(s, k, ".1f") for k in FAILURE_MODES) +
             f" | {_paper_ref(s['group'])} |"
         )  # fmt: skip
+    return "\n".join(lines)
+
+
+def speed_table(summary: list[dict]) -> str:
+    """A markdown table of the runs' wall time and the planner's time per re-plan (where it plans)."""
+
+    def ms(s, k, fmt):
+        return "–" if k not in s else f"{s[k]:{fmt}} ± {s.get(k + '_std', 0.0):{fmt}}"
+
+    lines = ["| experiment | arbiter | runs | mission time [s] | wall time [s] | re-plans | ms per re-plan (mean) | ms per re-plan (largest) |",
+             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for s in summary:
+        lines.append(f"| {s['group']} | {s['arbiter']} | {s['runs']} | {ms(s, 'time_autonomous_s', '.0f')} | "
+                     f"{ms(s, 'wall_s', '.1f')} | {ms(s, 'replans', '.0f')} | {ms(s, 'replan_ms_mean', '.2f')} | "
+                     f"{ms(s, 'replan_ms_max', '.1f')} |")  # fmt: skip
     return "\n".join(lines)
 
 
