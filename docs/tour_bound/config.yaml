@@ -1,0 +1,20 @@
+policy:
+- runs/sweep_results/trials/rate_limited-seed0/policy.pt
+- runs/sweep_results/trials/rate_limited-seed1/policy.pt
+- runs/sweep_results/trials/rate_limited-seed2/policy.pt
+- runs/sweep_results/trials/rate_limited-seed3/policy.pt
+- runs/sweep_results/trials/rate_limited-seed4/policy.pt
+seeds: 5
+goal_ranges:
+- 2.0
+- 4.0
+- 7.0
+goal_bearings_deg:
+- 0.0
+- 45.0
+- 90.0
+- 135.0
+- 170.0
+- -45.0
+- -90.0
+greedy_turn_radius: 1.5
