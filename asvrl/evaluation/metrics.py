@@ -12,7 +12,8 @@ T = (j - 1 + lambda) dt. With d_1 the initial distance and d_N = |p* - goal|:
 NT        T / d_1 [s/m]
 NE        sum over the commands sent at samples 0 .. j-1 (before the line) of
           (|u_L| + |u_R|), / d_1 [1/m]; ``NE_20Hz`` is the same sum over the authors' 20 Hz
-          command stream (each 10 Hz command counted at both ticks), for the paper's table
+          command stream (each command held for dt counted at dt / 0.05 s ticks: 2 x NE at the
+          policy's 10 Hz, NE itself at 20 Hz), for the paper's table
 ER        sum |wrap(psi_t - psi_{t-1})| up to the crossing (its last step by lambda) - |delta_1|
           [rad], delta_1 the initial bearing
 FD        d_N [m]
@@ -36,6 +37,9 @@ import torch
 from asvrl.geometry.tensor import wrap_angle
 
 __all__ = ["METRICS", "first_crossing", "crossing", "episode_metrics", "sim_to_real_gap"]
+
+#: the authors' command stream runs at 20 Hz (their MCU bridge), the period NE_20Hz counts in [s]
+AUTHORS_COMMAND_PERIOD_S = 0.05
 
 METRICS = ("NT", "NE", "ER", "FD", "PD", "SR")
 
@@ -153,7 +157,7 @@ def episode_metrics(
     pd_path = path - (d1 - dN)
     sr = ((dN <= success_radius) & crossed).to(pose.dtype)
     return {
-        "NT": nt, "NE": ne, "NE_20Hz": 2.0 * ne, "ER": er, "FD": dN, "PD": pd, "PD_path": pd_path, "SR": sr,
+        "NT": nt, "NE": ne, "NE_20Hz": ne * (dt / AUTHORS_COMMAND_PERIOD_S), "ER": er, "FD": dN, "PD": pd, "PD_path": pd_path, "SR": sr,
         "crossed": crossed, "steps": j + 1,
     }  # fmt: skip
 

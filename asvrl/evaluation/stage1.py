@@ -11,6 +11,7 @@ from asvrl.evaluation.goals import GoalSet, paper_goals
 from asvrl.evaluation.metrics import episode_metrics, first_crossing
 from asvrl.evaluation.result import StageResult, as_batch_controller
 from asvrl.spec.conditions import Condition, get_condition
+from asvrl.spec.vessel import VesselParams
 
 __all__ = ["run_stage1"]
 
@@ -41,6 +42,7 @@ def run_stage1(
     start_speed: float = 0.5,
     success_radius: float = 0.15,
     device: str = "cpu",
+    vessel: VesselParams | None = None,
 ) -> StageResult:
     """Runs ``controller`` on every goal of ``goals`` under ``condition`` (stage 1, one batched env).
 
@@ -57,6 +59,8 @@ def run_stage1(
     Each trial holds ``pose`` true [1, T, 3], ``goal`` true [1, 2], ``perceived_goal`` [1, T, 2],
     ``command`` the policy's saturated commands [1, T, 2], ``applied_command`` what the thrusters
     got, ``measured_distance`` [1, T], ``dt`` and its ``metrics`` (NE on the policy's commands).
+    ``vessel``: the boat's parameters (default: the Kingfisher; e.g. identified by
+    :mod:`asvrl.sysid`); the condition's dynamics overrides still apply on top.
     """
     from asvrl.transforms import make_env
 
@@ -64,7 +68,9 @@ def run_stage1(
     cond = get_condition(condition)
     goals = goals or paper_goals()
     g = len(goals)
-    env = make_env(cond, num_envs=g, device=device, seed=seed)
+    if vessel is not None and not isinstance(vessel, VesselParams):
+        raise TypeError(f"vessel must be a VesselParams, got {type(vessel).__name__}")
+    env = make_env(cond, num_envs=g, device=device, seed=seed, vessel=vessel)
     base = env.base_env
     dt = base.task.control_dt
     goal_xy = goals.positions().to(device)

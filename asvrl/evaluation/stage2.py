@@ -23,6 +23,7 @@ from asvrl.evaluation.result import StageResult, as_single_controller
 from asvrl.geometry import wrap_angle
 from asvrl.perception.simulated import make_perception
 from asvrl.spec.conditions import Condition, get_condition
+from asvrl.spec.vessel import VesselParams
 
 __all__ = ["run_stage2_trial", "run_stage2"]
 
@@ -114,10 +115,17 @@ def run_stage2(
     start_speed: float = 0.5,
     success_radius: float = 0.15,
     base_config: TwinConfig | None = None,
+    vessel: VesselParams | None = None,
 ) -> StageResult:
     """All goals of ``goals`` under ``condition`` on the twin, one trial each (trial ``i`` seeded
     ``seed * 1000 + i``). Same arguments and result as :func:`asvrl.evaluation.run_stage1`;
-    ``controller`` is a torch module on ``[1, 8]`` observations or a NumPy callable ``[8] -> [2]``."""
+    ``controller`` is a torch module on ``[1, 8]`` observations or a NumPy callable ``[8] -> [2]``.
+    ``vessel``: the boat's parameters (e.g. identified by :mod:`asvrl.sysid`), replacing
+    ``base_config``'s; the condition's dynamics overrides still apply on top."""
+    if vessel is not None:
+        if not isinstance(vessel, VesselParams):
+            raise TypeError(f"vessel must be a VesselParams, got {type(vessel).__name__}")
+        base_config = replace(base_config if base_config is not None else TwinConfig(), vessel=vessel)
     policy = as_single_controller(controller)
     cond = get_condition(condition)
     goals = goals or paper_goals()

@@ -25,6 +25,10 @@ def test_straight_line():
     assert m["NE"].item() == pytest.approx(6 * 1.0 / 3.0)
     assert m["NE_20Hz"].item() == pytest.approx(2 * 6 / 3.0)
     assert m["PD_path"].item() == pytest.approx(0.0)
+    # the same commands at 20 Hz are already the authors' stream; at 5 Hz each counts four ticks
+    for dt, factor in ((0.05, 1.0), (0.2, 4.0)):
+        md = episode_metrics(traj([[x, 0.0] for x in xs], [0.0] * 9, [3.0, 0.0], dt=dt))
+        assert md["NE_20Hz"].item() == pytest.approx(factor * md["NE"].item())
     assert m["ER"].item() == pytest.approx(0.0)
     assert m["FD"].item() == pytest.approx(0.0)
     assert m["PD"].item() == pytest.approx(0.0)
