@@ -7,5 +7,5 @@ from asvrl._lazy import lazy_exports
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     "DeployedPolicy": "export", "export_controller": "export", "mean_network_from_spec": "export", "export_onnx": "export",
     "export_bundle": "bundle", "load_bundle": "bundle", "BundleError": "bundle", "OnboardController": "runtime",
-    "Heartbeat": "runtime",
+    "Heartbeat": "runtime", "OnnxController": "adapters", "ObservationMap": "adapters",
 })  # fmt: skip

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -12,7 +13,7 @@ import torch
 from asvrl.envs.twin.episode import as_controller
 from asvrl.evaluation.goals import GoalSet
 
-__all__ = ["StageResult", "as_batch_controller", "as_single_controller"]
+__all__ = ["StageResult", "as_batch_controller", "as_single_controller", "reset_trial"]
 
 
 @dataclass
@@ -46,15 +47,33 @@ def _is_torch(controller) -> bool:
     return isinstance(controller, (torch.nn.Module, torch.jit.ScriptModule))
 
 
+def reset_trial(controller, trial: int) -> None:
+    """The controller protocol's per-trial hook: a controller with a ``reset(trial)`` method (a
+    stateful one: its own observation history, previous action or filter) is reset before each
+    trial of :func:`run_stage1`, :func:`run_stage2` and :func:`asvrl.integration.run_mission`."""
+    reset = getattr(controller, "reset", None)
+    if callable(reset):
+        reset(int(trial))
+
+
 def as_batch_controller(controller: Callable) -> Callable[[torch.Tensor], torch.Tensor]:
     """``obs [B, 8] -> command [B, 2]`` (torch) from a torch module (TorchScript too, called as
-    is) or a callable on one NumPy observation ``[8] -> [2]`` (called row by row)."""
+    is) or a callable on one NumPy observation ``[8] -> [2]`` (called row by row). A NumPy
+    controller with ``reset(trial)`` gets one copy per row (each row is a trial of its own),
+    each copy reset with its row's index, so its state never mixes trials."""
     if _is_torch(controller):
         return controller
+    copies: list = []
 
     def batched(obs: torch.Tensor) -> torch.Tensor:
-        rows = [np.asarray(controller(o), dtype=np.float32).reshape(2) for o in obs.detach().cpu().numpy()]
-        return torch.from_numpy(np.stack(rows)).to(obs.device)
+        rows = obs.detach().cpu().numpy()
+        if callable(getattr(controller, "reset", None)) and len(copies) != len(rows):
+            copies[:] = [copy.deepcopy(controller) for _ in rows]
+            for i, c in enumerate(copies):
+                c.reset(i)
+        calls = copies or [controller] * len(rows)
+        out = [np.asarray(c(o), dtype=np.float32).reshape(2) for c, o in zip(calls, rows)]
+        return torch.from_numpy(np.stack(out)).to(obs.device)
 
     return batched
 

@@ -19,7 +19,7 @@ from asvrl.envs.dynamics import steady_command
 from asvrl.envs.twin import KingfisherTwin, TwinConfig, run_episode, twin_setup
 from asvrl.evaluation.goals import GoalSet, paper_goals
 from asvrl.evaluation.metrics import episode_metrics
-from asvrl.evaluation.result import StageResult, as_single_controller
+from asvrl.evaluation.result import StageResult, as_single_controller, reset_trial
 from asvrl.geometry import wrap_angle
 from asvrl.perception.simulated import make_perception
 from asvrl.spec.conditions import Condition, get_condition
@@ -131,6 +131,7 @@ def run_stage2(
     goals = goals or paper_goals()
     trials = []
     for i in range(len(goals)):
+        reset_trial(controller, i)
         traj = run_stage2_trial(policy, cond, goals.ranges[i], goals.bearings_deg[i], seed=seed * 1000 + i,
                                 time_limit_s=time_limit_s, start_speed=start_speed, base_config=base_config)  # fmt: skip
         traj["metrics"] = episode_metrics(traj, success_radius=success_radius)

@@ -362,6 +362,8 @@ def run_mission(controller: Callable[[np.ndarray], np.ndarray], mission: Mission
     from tqdm.auto import tqdm
 
     t_wall = time.perf_counter()
+    if callable(getattr(controller, "reset", None)):  # the controller protocol: a stateful one starts fresh
+        controller.reset(0)
     twin, spec = mission_twin(mission, seed, twin_config)
     perc, label = _make_perception(perception, spec, seed)
     perc.reset(0.0)

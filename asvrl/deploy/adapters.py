@@ -1,0 +1,127 @@
+"""Bring your own policy: a model trained elsewhere as a controller of this library.
+
+A controller here maps this library's observation (8 numbers, :data:`OBS_FIELDS`) to the two
+thruster commands. A policy trained elsewhere may read other inputs in another order, scaled and
+normalised by its own running mean and std, and write its outputs in its own order and range.
+:class:`ObservationMap` says all that as data (YAML-able: names, scales, mean / std, clip), and
+:class:`OnnxController` runs an ONNX model (onnxruntime) behind it, so the model goes through
+:func:`asvrl.evaluation.run_stage1`, :func:`~asvrl.evaluation.run_stage2` and
+:func:`asvrl.integration.run_mission` like a policy of this library.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["OBS_FIELDS", "DERIVED_FIELDS", "ObservationMap", "OnnxController"]
+
+#: this library's observation, in order (commands in [-1, 1], body velocity [m/s], yaw rate
+#: [rad/s], the goal's bearing as cos / sin, its distance [m])
+OBS_FIELDS = ("prev_left", "prev_right", "u", "v", "r", "cos_beta", "sin_beta", "d")
+#: what a map may also ask for: the bearing itself [rad], the goal in the body frame [m], and constants
+DERIVED_FIELDS = ("beta", "goal_x", "goal_y", "one", "zero")
+
+
+def _field(obs: np.ndarray, name: str) -> float:
+    if name in OBS_FIELDS:
+        return float(obs[OBS_FIELDS.index(name)])
+    c, s, d = float(obs[5]), float(obs[6]), float(obs[7])
+    return {"beta": math.atan2(s, c), "goal_x": d * c, "goal_y": d * s, "one": 1.0, "zero": 0.0}[name]
+
+
+@dataclass(frozen=True)
+class ObservationMap:
+    """How a foreign policy's input is made from this library's observation, and its output read.
+
+    Attributes:
+        inputs: the model's input, element by element: a name of :data:`OBS_FIELDS` or
+            :data:`DERIVED_FIELDS`.
+        scale: per input, a factor applied first (default 1).
+        mean, std: the policy's observation normaliser, (x - mean) / std after scaling (default
+            none); clip: then clipped to [-clip, clip] (rl_games and rsl_rl clip at 5 or 10).
+        outputs: which model outputs are (left, right); output_scale: their factor (a model whose
+            actions are in [-2, 2] for a [-1, 1] thruster: 0.5). The command is clipped to [-1, 1].
+    """
+
+    inputs: tuple[str, ...] = OBS_FIELDS
+    scale: tuple[float, ...] | None = None
+    mean: tuple[float, ...] | None = None
+    std: tuple[float, ...] | None = None
+    clip: float | None = None
+    outputs: tuple[int, int] = (0, 1)
+    output_scale: float = 1.0
+    _arrays: dict = field(default_factory=dict, init=False, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        n = len(self.inputs)
+        bad = [x for x in self.inputs if x not in OBS_FIELDS + DERIVED_FIELDS]
+        if not n or bad:
+            raise ValueError(f"ObservationMap: unknown input(s) {bad}; use {list(OBS_FIELDS + DERIVED_FIELDS)}")
+        for key in ("scale", "mean", "std"):
+            v = getattr(self, key)
+            if v is None:
+                continue
+            a = np.asarray(v, dtype=np.float64)
+            if a.shape != (n,) or not np.isfinite(a).all():
+                raise ValueError(f"ObservationMap: {key} must be {n} finite numbers, got {v!r}")
+            if key == "std" and (a <= 0).any():
+                raise ValueError("ObservationMap: std must be positive")
+            self._arrays[key] = a
+        if self.clip is not None and not (math.isfinite(self.clip) and self.clip > 0):
+            raise ValueError(f"ObservationMap: clip must be positive, got {self.clip}")
+        if len(self.outputs) != 2 or not (math.isfinite(self.output_scale) and self.output_scale > 0):
+            raise ValueError("ObservationMap: outputs must be two indices and output_scale positive")
+
+    def model_input(self, obs) -> np.ndarray:
+        """The model's input ``[n]`` (float32) from this library's observation ``[8]``."""
+        o = np.asarray(obs, dtype=np.float64).reshape(8)
+        x = np.array([_field(o, name) for name in self.inputs])
+        a = self._arrays
+        if "scale" in a:
+            x = x * a["scale"]
+        if "mean" in a:
+            x = x - a["mean"]
+        if "std" in a:
+            x = x / a["std"]
+        if self.clip is not None:
+            x = np.clip(x, -self.clip, self.clip)
+        return x.astype(np.float32)
+
+    def command(self, output) -> np.ndarray:
+        """(left, right) in [-1, 1] from the model's output (a non-finite one: zero)."""
+        y = np.asarray(output, dtype=np.float64).reshape(-1)
+        c = np.array([y[self.outputs[0]], y[self.outputs[1]]]) * self.output_scale
+        return np.clip(c, -1.0, 1.0) if np.isfinite(c).all() else np.zeros(2)
+
+
+class OnnxController:
+    """An ONNX policy (onnxruntime, CPU) as a controller: ``obs [8] -> command [2]`` through
+    ``obs_map`` (default: this library's own observation, as :func:`asvrl.deploy.export_onnx`
+    writes). The model's first input and first output are used; its batch must be 1."""
+
+    def __init__(self, path: str | Path, obs_map: ObservationMap | None = None):
+        try:
+            import onnxruntime as ort
+        except ImportError as e:  # pragma: no cover - the extra is installed by make test
+            raise ImportError("OnnxController needs onnxruntime: pip install 'asvrl[onnx]'") from e
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"ONNX model not found: {path}")
+        self.map = obs_map if obs_map is not None else ObservationMap()
+        try:
+            self.session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+        except Exception as e:  # noqa: BLE001 - whatever onnxruntime raises, the file is named
+            raise ValueError(f"{path.name}: not a loadable ONNX model ({type(e).__name__}: {e})") from e
+        inp = self.session.get_inputs()[0]
+        width = inp.shape[-1] if isinstance(inp.shape[-1], int) else None
+        if width is not None and width != len(self.map.inputs):
+            raise ValueError(f"{path.name}: the model reads {width} inputs, the map gives {len(self.map.inputs)}")
+        self.input_name = inp.name
+
+    def __call__(self, obs) -> np.ndarray:
+        out = self.session.run(None, {self.input_name: self.map.model_input(obs)[None]})[0]
+        return self.map.command(out)

@@ -1,0 +1,95 @@
+"""Bring your own policy: an ONNX model with its own input order, normaliser and output order,
+made at test time, as a controller of both stages and a mission."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+
+from asvrl.deploy import ObservationMap, OnnxController
+from asvrl.evaluation import run_stage1, run_stage2
+from asvrl.evaluation.goals import goal_set
+from asvrl.spec.vessel import VesselParams
+
+# a foreign policy's 11-D input: ours reordered, the bearing itself and the goal in the body frame
+FOREIGN = ("d", "cos_beta", "sin_beta", "u", "v", "r", "prev_left", "prev_right", "beta", "goal_x", "goal_y")
+MEAN = np.array([4.0, 0.5, 0.0, 0.3, 0.0, 0.0, 0.2, 0.2, 0.0, 2.0, 0.0])
+STD = np.array([3.0, 0.5, 0.7, 0.3, 0.1, 0.3, 0.4, 0.4, 1.5, 3.0, 3.0])
+
+
+def _foreign_model(path):
+    """tanh(W x + b) * 2 with outputs (right, left): actions in [-2, 2] as some trainers write them."""
+    torch.manual_seed(11)
+    net = torch.nn.Sequential(torch.nn.Linear(11, 2), torch.nn.Tanh())
+    with torch.no_grad():
+        net[0].weight.mul_(0.5)
+
+    class Scaled(torch.nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.net = net
+
+        def forward(self, x):
+            return 2.0 * self.net(x)
+
+    torch.onnx.export(Scaled().eval(), (torch.zeros(1, 11),), str(path), dynamo=False, input_names=["states"],
+                      output_names=["mu"])  # fmt: skip
+    w, b = net[0].weight.detach().double().numpy(), net[0].bias.detach().double().numpy()
+    return w, b
+
+
+def _by_hand(obs, w, b):
+    """The same policy computed from our observation directly."""
+    o = np.asarray(obs, dtype=np.float64)
+    beta = math.atan2(o[6], o[5])
+    x = np.array([o[7], o[5], o[6], o[2], o[3], o[4], o[0], o[1], beta, o[7] * o[5], o[7] * o[6]])
+    x = np.clip((x - MEAN) / STD, -5.0, 5.0)
+    right, left = 2.0 * np.tanh(w @ x + b)
+    return np.clip([0.5 * left, 0.5 * right], -1, 1)
+
+
+def test_an_onnx_policy_with_its_own_observation_runs_as_a_controller(tmp_path):
+    w, b = _foreign_model(tmp_path / "foreign.onnx")
+    omap = ObservationMap(inputs=FOREIGN, mean=tuple(MEAN), std=tuple(STD), clip=5.0, outputs=(1, 0), output_scale=0.5)
+    ctrl = OnnxController(tmp_path / "foreign.onnx", omap)
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        beta = rng.uniform(-math.pi, math.pi)
+        obs = np.array([*rng.uniform(-1, 1, 2), *rng.normal(0, 0.4, 3), math.cos(beta), math.sin(beta), rng.uniform(0, 12)])
+        np.testing.assert_allclose(ctrl(obs), _by_hand(obs, w, b), atol=1e-5)
+    # through both stages, on a chosen vessel (a boat with a weaker right thruster)
+    boat = replace(VesselParams(), thrust_gain=(1.0, 0.8))
+    goals = goal_set((3.0,), (0.0, 30.0))
+    for run in (run_stage1, run_stage2):
+        res = run(ctrl, "01-Ideal", goals=goals, time_limit_s=10.0, vessel=boat)
+        assert len(res.trials) == 2 and all(np.isfinite(res.metrics["NT"].numpy()))
+
+
+def test_a_wrong_map_or_model_is_named(tmp_path):
+    _foreign_model(tmp_path / "foreign.onnx")
+    with pytest.raises(ValueError, match="the model reads 11 inputs, the map gives 8"):
+        OnnxController(tmp_path / "foreign.onnx")
+    with pytest.raises(ValueError, match=r"unknown input\(s\) \['heading'\]"):
+        ObservationMap(inputs=("heading",))
+    with pytest.raises(ValueError, match="std must be positive"):
+        ObservationMap(inputs=("d",), std=(0.0,))
+    (tmp_path / "junk.onnx").write_bytes(b"not a model")
+    with pytest.raises(ValueError, match="junk.onnx: not a loadable ONNX model"):
+        OnnxController(tmp_path / "junk.onnx")
+    with pytest.raises(FileNotFoundError, match="ONNX model not found"):
+        OnnxController(tmp_path / "none.onnx")
+    assert (ObservationMap().command([np.nan, 0.0]) == 0).all()
+
+
+def test_our_own_onnx_export_round_trips_through_the_adapter(tmp_path):
+    from asvrl.deploy import export_controller, export_onnx
+    from asvrl.training import GaussianActor
+
+    torch.manual_seed(4)
+    actor = GaussianActor()
+    policy = export_controller(actor, tmp_path / "policy.pt")
+    ctrl = OnnxController(export_onnx(actor, tmp_path / "p.onnx"))
+    obs = np.array([0.2, 0.3, 0.5, 0.0, 0.1, 0.8, 0.6, 5.0])
+    np.testing.assert_allclose(ctrl(obs), policy(torch.tensor(obs, dtype=torch.float32)[None])[0].detach().numpy(), atol=1e-5)
