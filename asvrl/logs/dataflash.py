@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from asvrl.geometry import frames
 from asvrl.logs.sample import to_manoeuvre_log
 from asvrl.sysid.logs import ManoeuvreLog
 
@@ -44,13 +45,9 @@ class DataFlashFields:
 
 
 def ned_to_world(north, east, yaw_deg, v_north, v_east, yaw_rate_frd):
-    """NED position / velocity, heading [deg, clockwise from north] and FRD yaw rate -> this
-    library's (x, y, psi) and body (u, v, r)."""
-    north, east, vn, ve = (np.asarray(a, dtype=float) for a in (north, east, v_north, v_east))
-    psi = math.pi / 2 - np.radians(np.asarray(yaw_deg, dtype=float))
-    c, s = np.cos(psi), np.sin(psi)
-    u, v = c * ve + s * vn, -s * ve + c * vn  # world (east, north) velocity into the body (forward, left)
-    return east, north, psi, u, v, -np.asarray(yaw_rate_frd, dtype=float)
+    """NED position / velocity, heading [deg, clockwise from north, as DataFlash logs it] and FRD
+    yaw rate -> this library's (x, y, psi) and body (u, v, r) (:func:`asvrl.geometry.frames.ned_to_world`)."""
+    return frames.ned_to_world(north, east, np.radians(np.asarray(yaw_deg, dtype=float)), v_north, v_east, yaw_rate_frd)
 
 
 def _mavlink():
