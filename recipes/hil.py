@@ -49,6 +49,8 @@ def main() -> None:
     ap.add_argument("--speedup", type=float, default=4.0, help="mission seconds per wall second (1: real time)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--scenarios", nargs="+", default=None, help="names (default: all) or 'goals'")
+    ap.add_argument("--transport", choices=("udp", "mavlink"), default="udp",
+                    help="udp: this library's messages; mavlink: the twin speaks as an ArduPilot Rover autopilot")  # fmt: skip
     args = ap.parse_args()
     if not Path(args.policy).is_file():
         ap.error(f"policy not found: {args.policy}")
@@ -76,7 +78,7 @@ def main() -> None:
     if args.scenarios:
         todo = [s for s in todo if s[0] in args.scenarios or (s[4] == "goals" and "goals" in args.scenarios)]
     for name, faults, window, expect, mission, speed in todo:
-        r = run_hil(bundle, out / "runs" / name.replace(" ", "_").replace(",", ""), faults, speedup=speed,
+        r = run_hil(bundle, out / "runs" / name.replace(" ", "_").replace(",", ""), faults, speedup=speed, transport=args.transport,
                     seed=args.seed, mission=mission)  # fmt: skip
         reasons = sorted({re.sub(r"-?\d+(\.\d+)?", "#", why.split(" (")[0]) for _, why in r.rejections})
         row = {"scenario": name, "mission": mission, "speedup": speed, "success": f"{r.captured}/{r.targets}", "time_s": round(r.time_s, 1),

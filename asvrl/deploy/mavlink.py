@@ -128,7 +128,7 @@ class _Codec:
         while True:
             try:
                 data, addr = self.sock.recvfrom(4096)
-            except (BlockingIOError, TimeoutError, socket.timeout):
+            except (BlockingIOError, TimeoutError):
                 return out
             if accept is not None and addr != accept:
                 self.dropped["malformed"] += 1

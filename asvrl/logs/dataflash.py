@@ -16,7 +16,6 @@ records, then messages) byte by byte and read it back through ``DFReader``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 

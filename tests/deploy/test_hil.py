@@ -88,3 +88,26 @@ def test_the_same_mission_in_process_and_over_hil_agrees_where_the_protocol_allo
     n = int(np.sum(t <= inproc.capture_times[first].max()))
     np.testing.assert_array_equal(t[:n], inproc.t[:n])
     assert np.hypot(x[:n] - inproc.pose[:n, 0], y[:n] - inproc.pose[:n, 1]).max() < 0.3
+
+
+def test_e2_small_over_mavlink_with_the_fault_injection(tmp_path, heading_bundle_dir):
+    """The twin as an ArduPilot Rover autopilot (signed MAVLink: ATTITUDE and LOCAL_POSITION_NED
+    out, RC_CHANNELS_OVERRIDE in), NaN poses, a pose burst and a killed runtime: the mission still
+    completes; the stale poses give zero thrust; with the runtime dead the autopilot holds the last
+    override for its 0.5 s override timeout, then its failsafe zeroes the throttle (the MCU slews
+    to zero at 1 /s)."""
+    faults = HILFaults(nan_poses=(10.0,), pose_burst=(20.0, 3.0), kill_at=35.0, restart_after=3.0)
+    r = run_hil(heading_bundle_dir, tmp_path / "run", faults, speedup=5.0, mission="E2-small", laps=2, transport="mavlink")
+    assert r.targets == 5 and r.captured >= 4 and r.out_of_range == 0 and r.commands > 500
+    reasons = [why for _, why in r.rejections]
+    assert any("non-finite pose" in w for w in reasons)
+    assert any(re.fullmatch(r"pose \d+\.\d+ s old", w) for w in reasons)
+    assert max_thrust(r, 22.5, 23.0) == 0.0
+    assert max_thrust(r, 37.6, 38.0) == 0.0  # 0.5 s held + at most 1 s of slew + the wake-up margin
+    assert max_thrust(r, 40.0, 60.0) > 0.1
+    import json
+
+    twin = json.loads((tmp_path / "run" / "twin_result.json").read_text())
+    assert twin["mavlink"]["failsafes"] >= 1 and twin["mavlink"]["dropped"] == {"bad_signature": 0, "malformed": 0}
+    with pytest.raises(ValueError, match="transport must be"):
+        run_hil(heading_bundle_dir, tmp_path / "x", transport="serial")

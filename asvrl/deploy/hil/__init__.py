@@ -64,12 +64,18 @@ class HILResult:
 
 
 def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | None = None, speedup: float = 4.0,
-            seed: int = 0, mission: str = "E2-small", laps: int = 2, time_limit_s: float = 400.0) -> HILResult:  # fmt: skip
+            seed: int = 0, mission: str = "E2-small", laps: int = 2, time_limit_s: float = 400.0,
+            transport: str = "udp") -> HILResult:  # fmt: skip
     """Runs ``mission`` (``"E2-small"``, ``"E2-large"`` or ``"goals"``, see :func:`twin_server`) with
     the runtime and the twin in two processes over loopback UDP; ``out_dir`` receives the
-    runtime's state and logs."""
+    runtime's state and logs. ``transport``: ``"udp"`` (this library's messages both ways) or
+    ``"mavlink"`` (the twin is an ArduPilot Rover autopilot: poses as MAVLink ATTITUDE and
+    LOCAL_POSITION_NED, commands as RC_CHANNELS_OVERRIDE, both signed with the mission key; the
+    camera's detections stay on the library's link, as a camera on the companion computer)."""
     from asvrl.integration.experiments import e2_mission
 
+    if transport not in ("udp", "mavlink"):
+        raise ValueError(f"transport must be 'udp' or 'mavlink', got {transport!r}")
     f = faults or HILFaults()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -84,9 +90,9 @@ def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | Non
     t_wall = time.monotonic()
     twin_start = ctx.Queue()
     twin = ctx.Process(target=twin_server, args=(ready, twin_start, speedup, asdict(f), seed, str(result), mission,
-                                                 laps, time_limit_s, str(key)))  # fmt: skip
+                                                 laps, time_limit_s, str(key), transport))  # fmt: skip
     twin.start()
-    kind, port = ready.get(timeout=120)
+    kind, port, mav_port = ready.get(timeout=120)
     if kind != "twin":
         raise RuntimeError(f"unexpected start-up message {kind!r}")
     t0_box: list[float] = []
@@ -95,7 +101,8 @@ def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | Non
     def start_runtime(i: int):
         start = ctx.Queue()
         p = ctx.Process(target=runtime_client, args=(str(bundle_dir), port, ready, start, speedup, asdict(f), wps, laps,
-                                                     str(state), str(out / f"runtime_log_{i}.json"), str(key)))  # fmt: skip
+                                                     str(state), str(out / f"runtime_log_{i}.json"), str(key),
+                                                     mav_port))  # fmt: skip
         p.start()
         started = ready.get(timeout=120)
         if started[0] != "runtime":

@@ -19,7 +19,7 @@ __all__ = ["runtime_client"]
 
 
 def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: float, faults: dict, waypoints: list,
-                   laps: int, state_path: str, log_path: str, key_path: str = "") -> None:  # fmt: skip
+                   laps: int, state_path: str, log_path: str, key_path: str = "", mav_port: int | None = None) -> None:  # fmt: skip
     """The runtime process: UDP in, :class:`OnboardController` + :class:`Heartbeat`, UDP out.
 
     Puts ``("runtime", pid)`` on ``ready_q`` once the bundle is loaded, then waits for ``t0``. Only
@@ -56,9 +56,20 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
     signer, verifier = msg.Signer(key, link_id=2), msg.Verifier(key, peer=peer)
     sent: list[float] = []
 
+    mav = None
+    if mav_port is not None:  # the boat's autopilot speaks MAVLink: poses from it, commands as RC overrides
+        from asvrl.deploy.mavlink import MavlinkLink
+
+        mav = MavlinkLink(("127.0.0.1", mav_port), key=key)
+
     def send(c, s):
         sent.append(time.monotonic())
-        sock.sendto(signer.sign(msg.pack_command(s, clock(), c)), peer)
+        if mav is not None:
+            mav.send_command(c)
+            if s % 40 == 1:  # the camera hello: where the detections should go (its payload is ignored)
+                sock.sendto(signer.sign(msg.pack_command(s, clock(), np.zeros(2))), peer)
+        else:
+            sock.sendto(signer.sign(msg.pack_command(s, clock(), c)), peer)
 
     hb = Heartbeat(send, period=0.025 / speedup,
                    stale_s=0.25 / speedup).start()  # fmt: skip
@@ -72,7 +83,7 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
             sleep_until(t0, speedup, (k + 0.5) * period)  # mid-period: the pose of this period is in
             k += 1
             n, stop = _drain(sock, verifier, rt)
-            n_rx += n
+            n_rx += n + (mav.poll(rt) if mav is not None else 0)
             hb.set(rt.tick())
             if rt.last_pose_stamp is not None:
                 ages.append(clock() - rt.last_pose_stamp)
@@ -85,6 +96,8 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
     finally:
         hb.stop()
         sock.close()
+        if mav is not None:
+            mav.close()
         _write_log(log_path, rt, n_rx, ages, sent, verifier)
 
 

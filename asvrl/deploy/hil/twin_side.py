@@ -129,6 +129,51 @@ class _TwinLink:
                 "gaps_over_mcu_timeout": int(np.sum(g > 0.1))}  # fmt: skip
 
 
+class _MavlinkTwinLink(_TwinLink):
+    """The twin as an ArduPilot Rover autopilot (:class:`~asvrl.deploy.mavlink.AutopilotSide`):
+    poses out as MAVLink, RC overrides in (held as the autopilot holds them, zero after its
+    override timeout); the library's link carries only the camera's detections and the STOP, to
+    the address of the runtime's camera hello (a signed COMMAND datagram whose payload is ignored)."""
+
+    def __init__(self, faults: HILFaults, seed: int, speedup: float, key: bytes):
+        from asvrl.deploy.mavlink import AutopilotSide
+
+        super().__init__(faults, seed, speedup, key)
+        self.ap = AutopilotSide(key=key, override_timeout=0.5)
+        self.mav_port, self.t_now, self._k = self.ap.port, 0.0, 0
+        self._seen = 0
+
+    def receive(self) -> None:
+        latest = self.latest.copy()
+        super().receive()  # STOP, and the camera hello: its address, never a command
+        self.latest, self.fresh = latest, False
+        cmd = self.ap.receive(self.t_now)
+        if self.ap.overrides > self._seen:  # gaps between the periods that brought overrides
+            now = time.time()
+            if self.last_wall is not None:
+                self.gaps.append((now - self.last_wall) * self.speedup)
+            self.last_wall, self._seen = now, self.ap.overrides
+            self.n_cmd = self.ap.overrides
+        if cmd is not None:
+            self.latest, self.fresh = np.asarray(cmd, dtype=float), True
+
+    def send_pose(self, ts: float, mm: dict, dt: float) -> None:
+        f = self.f
+        self._k += 1
+        if self.rng.random() < f.pose_drop or (f.pose_burst is not None and f.pose_burst[0] <= ts < sum(f.pose_burst)):
+            return
+        p = mm["pose"].copy()
+        if any(abs(ts - tn) < dt / 2 for tn in f.nan_poses):
+            p[0] = math.nan
+        self.ap.send_state(mm["t"], p, mm["velocity"], mm["attitude"][:2], heartbeat=self._k % 10 == 1)
+
+    def close(self) -> dict:
+        out = super().close()
+        self.ap.close()
+        return {**out, "mavlink": {"overrides": self.ap.overrides, "failsafes": self.ap.failsafes,
+                                   "dropped": dict(self.ap.codec.dropped)}}  # fmt: skip
+
+
 class _GoalTrials:
     """The 15 paper goals one after the other from a standing start at 0.5 m/s, each a bottle to
     pass over: success when the first crossing of the line through the goal orthogonal to the
@@ -181,7 +226,7 @@ class _GoalTrials:
 
 
 def twin_server(ready_q, start_q, speedup: float, faults: dict, seed: int, result_path: str, mission: str = "E2-small",
-                laps: int = 2, time_limit_s: float = 400.0, key_path: str = "") -> None:  # fmt: skip
+                laps: int = 2, time_limit_s: float = 400.0, key_path: str = "", transport: str = "udp") -> None:  # fmt: skip
     """The twin process: physics, MCU, sensors, simulated camera, targets; UDP in and out.
 
     The mission's twin, perception, net capture and drift are :func:`~asvrl.integration.run_mission`'s
@@ -198,7 +243,8 @@ def twin_server(ready_q, start_q, speedup: float, faults: dict, seed: int, resul
     from asvrl.integration.mission import Targets, mission_twin
     from asvrl.perception.simulated import SimulatedPerception, make_perception
 
-    link = _TwinLink(HILFaults(**faults), seed, speedup, msg.load_key(key_path))
+    make = _MavlinkTwinLink if transport == "mavlink" else _TwinLink
+    link = make(HILFaults(**faults), seed, speedup, msg.load_key(key_path))
     goals = mission == "goals"
     if goals:
         twin = KingfisherTwin(TwinConfig(weather=WeatherConfig(enabled=False), seed=seed))
@@ -209,7 +255,7 @@ def twin_server(ready_q, start_q, speedup: float, faults: dict, seed: int, resul
         tg, perc, events = Targets(m), make_perception(spec, seed), []
         tg.deploy(0.0, events)
     perc.reset(0.0)
-    ready_q.put(("twin", link.port))
+    ready_q.put(("twin", link.port, getattr(link, "mav_port", None)))
     t0 = start_q.get()
     dt = twin.cfg.control_dt
     log = {"t": [], "x": [], "y": [], "speed": [], "thrust": [], "cmd": []}
@@ -217,6 +263,7 @@ def twin_server(ready_q, start_q, speedup: float, faults: dict, seed: int, resul
 
     def before(k: int, t: float) -> str | None:  # in step with the mission clock; datagrams in; captures
         sleep_until(t0, speedup, k * dt)
+        link.t_now = t
         link.receive()
         e = twin.state.eta
         dist[0] += float(np.hypot(*(e[:2] - last_xy)))
