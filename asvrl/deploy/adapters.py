@@ -4,7 +4,8 @@ A controller here maps this library's observation (8 numbers, :data:`OBS_FIELDS`
 thruster commands. A policy trained elsewhere may read other inputs in another order, scaled and
 normalised by its own running mean and std, and write its outputs in its own order and range.
 :class:`ObservationMap` says all that as data (YAML-able: names, scales, mean / std, clip), and
-:class:`OnnxController` runs an ONNX model (onnxruntime) behind it, so the model goes through
+:class:`OnnxController` runs an ONNX model (onnxruntime) behind it and :class:`SB3Controller` a
+Stable-Baselines3 ``PPO`` zip (read without unpickling anything), so the model goes through
 :func:`asvrl.evaluation.run_stage1`, :func:`~asvrl.evaluation.run_stage2` and
 :func:`asvrl.integration.run_mission` like a policy of this library.
 """
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["OBS_FIELDS", "DERIVED_FIELDS", "ObservationMap", "OnnxController"]
+__all__ = ["OBS_FIELDS", "DERIVED_FIELDS", "ObservationMap", "OnnxController", "SB3Controller"]
 
 #: this library's observation, in order (commands in [-1, 1], body velocity [m/s], yaw rate
 #: [rad/s], the goal's bearing as cos / sin, its distance [m])
@@ -125,3 +126,79 @@ class OnnxController:
     def __call__(self, obs) -> np.ndarray:
         out = self.session.run(None, {self.input_name: self.map.model_input(obs)[None]})[0]
         return self.map.command(out)
+
+
+class SB3Controller:
+    """A Stable-Baselines3 ``PPO`` ``MlpPolicy`` zip as a controller (``obs_map`` as for
+    :class:`OnnxController`; the deterministic action, clipped to the zip's action bounds).
+
+    Loading never executes code: only the zip's ``data`` JSON (plain fields; the pickled ones
+    are never read) and ``policy.pth`` (``torch.load(weights_only=True)``) are opened, and the
+    policy network is rebuilt from the weights' names and shapes. The activation is pickled in
+    the zip when it is not SB3's default, so it is given here (``"Tanh"``: the default)."""
+
+    MEMBERS = ("data", "policy.pth")
+
+    def __init__(self, path: str | Path, obs_map: ObservationMap | None = None, activation: str = "Tanh"):
+        import io
+        import json
+        import zipfile
+
+        import torch
+
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"SB3 model not found: {path}")
+        try:
+            with zipfile.ZipFile(path) as z:
+                missing = [m for m in self.MEMBERS if m not in z.namelist()]
+                if missing:
+                    raise ValueError(f"{path.name}: not a Stable-Baselines3 zip (no {missing})")
+                data = json.loads(z.read("data"))
+                state = torch.load(io.BytesIO(z.read("policy.pth")), map_location="cpu", weights_only=True)
+        except (zipfile.BadZipFile, json.JSONDecodeError, RuntimeError) as e:
+            raise ValueError(f"{path.name}: not a readable Stable-Baselines3 zip ({type(e).__name__}: {e})") from e
+        if not hasattr(torch.nn, activation):
+            raise ValueError(f"SB3Controller: unknown activation {activation!r} (a torch.nn class name, e.g. 'Tanh')")
+        self.map = obs_map if obs_map is not None else ObservationMap()
+        self.net = self._policy_net(path.name, state, getattr(torch.nn, activation))
+        space = data.get("action_space", {})
+        def bound(v):  # SB3 writes the bounds as a list or as NumPy's repr, "[-1. -1.]"
+            if isinstance(v, str):
+                v = v.replace("[", " ").replace("]", " ").split()
+            return np.asarray(v, dtype=np.float64).reshape(-1)
+
+        try:
+            self.low, self.high = bound(space["low"]), bound(space["high"])
+        except (KeyError, TypeError, ValueError) as e:
+            raise ValueError(f"{path.name}: no plain action-space bounds in its data ({e})") from None
+        width = self.net[0].in_features
+        if width != len(self.map.inputs):
+            raise ValueError(f"{path.name}: the policy reads {width} inputs, the map gives {len(self.map.inputs)}")
+
+    @staticmethod
+    def _policy_net(name: str, state: dict, act):
+        import torch
+
+        if any(k.startswith(("features_extractor.", "pi_features_extractor.")) and "flatten" not in k for k in state):
+            raise ValueError(f"{name}: a features extractor with weights (not MlpPolicy's flatten) is not supported")
+        hidden = sorted({int(k.split(".")[2]) for k in state if k.startswith("mlp_extractor.policy_net.")})
+        layers = []
+        for i in hidden:
+            w, b = state[f"mlp_extractor.policy_net.{i}.weight"], state[f"mlp_extractor.policy_net.{i}.bias"]
+            lin = torch.nn.Linear(w.shape[1], w.shape[0])
+            lin.weight.data.copy_(w), lin.bias.data.copy_(b)
+            layers += [lin, act()]
+        if "action_net.weight" not in state:
+            raise ValueError(f"{name}: no action_net in policy.pth")
+        w, b = state["action_net.weight"], state["action_net.bias"]
+        out = torch.nn.Linear(w.shape[1], w.shape[0])
+        out.weight.data.copy_(w), out.bias.data.copy_(b)
+        return torch.nn.Sequential(*layers, out).eval()
+
+    def __call__(self, obs) -> np.ndarray:
+        import torch
+
+        with torch.no_grad():
+            y = self.net(torch.from_numpy(self.map.model_input(obs)[None])).double().numpy()[0]
+        return self.map.command(np.clip(y, self.low, self.high))

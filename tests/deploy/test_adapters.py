@@ -93,3 +93,50 @@ def test_our_own_onnx_export_round_trips_through_the_adapter(tmp_path):
     ctrl = OnnxController(export_onnx(actor, tmp_path / "p.onnx"))
     obs = np.array([0.2, 0.3, 0.5, 0.0, 0.1, 0.8, 0.6, 5.0])
     np.testing.assert_allclose(ctrl(obs), policy(torch.tensor(obs, dtype=torch.float32)[None])[0].detach().numpy(), atol=1e-5)
+
+
+def _sb3_model(path):
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    class Boat(gym.Env):  # the observation and action spaces of this library's policy
+        observation_space = gym.spaces.Box(-np.inf, np.inf, (8,), np.float32)
+        action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+        def reset(self, seed=None, options=None):
+            return np.zeros(8, np.float32), {}
+
+        def step(self, action):
+            return np.zeros(8, np.float32), 0.0, False, False, {}
+
+    model = PPO("MlpPolicy", Boat(), seed=0, device="cpu")
+    with torch.no_grad():  # larger weights than the init, so the clip to the action bounds matters too
+        for p_ in model.policy.action_net.parameters():
+            p_.mul_(500.0)
+    model.save(str(path))
+    return model
+
+
+def test_an_sb3_zip_runs_as_a_controller_without_unpickling(tmp_path):
+    from asvrl.deploy import SB3Controller
+
+    model = _sb3_model(tmp_path / "ppo_boat.zip")
+    ctrl = SB3Controller(tmp_path / "ppo_boat.zip")
+    rng = np.random.default_rng(3)
+    obs = rng.normal(0, 1, (500, 8)).astype(np.float32)
+    want, _ = model.predict(obs, deterministic=True)  # the library's own answer
+    got = np.stack([ctrl(o) for o in obs])
+    np.testing.assert_allclose(got, want, atol=1e-5)
+    assert (np.abs(got) == 1.0).any()  # some actions hit the bounds
+    boat = replace(VesselParams(), thrust_gain=(0.9, 1.0))
+    for run in (run_stage1, run_stage2):
+        res = run(ctrl, "01-Ideal", goals=goal_set((3.0,), (0.0,)), time_limit_s=5.0, vessel=boat)
+        assert len(res.trials) == 1
+    import zipfile
+
+    with zipfile.ZipFile(tmp_path / "bad.zip", "w") as z:
+        z.writestr("data", "{}")
+    with pytest.raises(ValueError, match=r"not a Stable-Baselines3 zip \(no \['policy.pth'\]\)"):
+        SB3Controller(tmp_path / "bad.zip")
+    with pytest.raises(ValueError, match="unknown activation"):
+        SB3Controller(tmp_path / "ppo_boat.zip", activation="Nope")
