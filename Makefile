@@ -9,7 +9,7 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m venv $(VENV)
 	$(VENV)/bin/pip install -q --upgrade pip
 	$(VENV)/bin/pip install -q -c constraints.txt torch==2.13.0
-	$(VENV)/bin/pip install -q -c constraints.txt -e ".[dev,distributed,onnx,ros,mavlink,sb3]"
+	$(VENV)/bin/pip install -q -c constraints.txt -e ".[dev,distributed,onnx,ros,mavlink,sb3,bench]"
 	touch $(STAMP)
 
 demo: $(STAMP)

@@ -4,8 +4,9 @@ A controller here maps this library's observation (8 numbers, :data:`OBS_FIELDS`
 thruster commands. A policy trained elsewhere may read other inputs in another order, scaled and
 normalised by its own running mean and std, and write its outputs in its own order and range.
 :class:`ObservationMap` says all that as data (YAML-able: names, scales, mean / std, clip), and
-:class:`OnnxController` runs an ONNX model (onnxruntime) behind it and :class:`SB3Controller` a
-Stable-Baselines3 ``PPO`` zip (read without unpickling anything), so the model goes through
+:class:`OnnxController` runs an ONNX model (onnxruntime) behind it, :class:`SB3Controller` a
+Stable-Baselines3 ``PPO`` zip and :class:`RslRlController` an rsl_rl checkpoint (both read without
+unpickling anything), so the model goes through
 :func:`asvrl.evaluation.run_stage1`, :func:`~asvrl.evaluation.run_stage2` and
 :func:`asvrl.integration.run_mission` like a policy of this library.
 """
@@ -18,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["OBS_FIELDS", "DERIVED_FIELDS", "ObservationMap", "OnnxController", "SB3Controller"]
+__all__ = ["OBS_FIELDS", "DERIVED_FIELDS", "ObservationMap", "OnnxController", "SB3Controller", "RslRlController"]
 
 #: this library's observation, in order (commands in [-1, 1], body velocity [m/s], yaw rate
 #: [rad/s], the goal's bearing as cos / sin, its distance [m])
@@ -202,3 +203,58 @@ class SB3Controller:
         with torch.no_grad():
             y = self.net(torch.from_numpy(self.map.model_input(obs)[None])).double().numpy()[0]
         return self.map.command(np.clip(y, self.low, self.high))
+
+
+class RslRlController:
+    """An rsl_rl ``OnPolicyRunner`` checkpoint (``model_<it>.pt``: ``actor_state_dict`` of an
+    ``MLPModel``) as a controller: its empirical observation normaliser ((x - mean) / (std + eps),
+    eps 1e-2 as rsl_rl's ``EmpiricalNormalization``), its MLP and the Gaussian's deterministic
+    output (the mean), through ``obs_map`` (which should not normalise again).
+
+    Read with ``torch.load(weights_only=True)``: tensors and plain values only, never code (rsl_rl's
+    own loader unpickles). The activation is not in the checkpoint: give the one it was trained
+    with (``"ELU"``, rsl_rl's and this library's default)."""
+
+    def __init__(self, path: str | Path, obs_map: ObservationMap | None = None, activation: str = "ELU",
+                 eps: float = 1e-2):  # fmt: skip
+        import torch
+
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"rsl_rl checkpoint not found: {path}")
+        try:
+            ck = torch.load(str(path), map_location="cpu", weights_only=True)
+        except Exception as e:  # noqa: BLE001 - a pickle with code in it, or no checkpoint at all
+            raise ValueError(f"{path.name}: not a plain rsl_rl checkpoint ({type(e).__name__}: {e})") from e
+        if not isinstance(ck, dict) or not isinstance(ck.get("actor_state_dict"), dict):
+            raise ValueError(f"{path.name}: no actor_state_dict (an rsl_rl OnPolicyRunner checkpoint has one)")
+        if not hasattr(torch.nn, activation):
+            raise ValueError(f"RslRlController: unknown activation {activation!r} (a torch.nn class name, e.g. 'ELU')")
+        sd = ck["actor_state_dict"]
+        idx = sorted({int(k.split(".")[1]) for k in sd if k.startswith("mlp.") and k.endswith(".weight")})
+        if not idx:
+            raise ValueError(f"{path.name}: the actor has no mlp.* layers")
+        layers = []
+        for n, i in enumerate(idx):
+            w, b = sd[f"mlp.{i}.weight"], sd[f"mlp.{i}.bias"]
+            lin = torch.nn.Linear(w.shape[1], w.shape[0])
+            lin.weight.data.copy_(w), lin.bias.data.copy_(b)
+            layers += [lin] if n == len(idx) - 1 else [lin, getattr(torch.nn, activation)()]
+        self.net = torch.nn.Sequential(*layers).eval()
+        self.mean = sd["obs_normalizer._mean"].double().reshape(-1).numpy() if "obs_normalizer._mean" in sd else None
+        self.std = sd["obs_normalizer._std"].double().reshape(-1).numpy() if "obs_normalizer._std" in sd else None
+        self.eps, self.iteration = float(eps), ck.get("iter")
+        self.map = obs_map if obs_map is not None else ObservationMap()
+        width = self.net[0].in_features
+        if width != len(self.map.inputs):
+            raise ValueError(f"{path.name}: the actor reads {width} inputs, the map gives {len(self.map.inputs)}")
+
+    def __call__(self, obs) -> np.ndarray:
+        import torch
+
+        x = self.map.model_input(obs).astype(np.float64)
+        if self.mean is not None:
+            x = (x - self.mean) / (self.std + self.eps)
+        with torch.no_grad():
+            y = self.net(torch.from_numpy(x.astype(np.float32))[None]).double().numpy()[0]
+        return self.map.command(y)

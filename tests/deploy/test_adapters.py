@@ -140,3 +140,39 @@ def test_an_sb3_zip_runs_as_a_controller_without_unpickling(tmp_path):
         SB3Controller(tmp_path / "bad.zip")
     with pytest.raises(ValueError, match="unknown activation"):
         SB3Controller(tmp_path / "ppo_boat.zip", activation="Nope")
+
+
+def test_an_rsl_rl_checkpoint_runs_as_a_controller_without_unpickling(tmp_path):
+    from rsl_rl.models import MLPModel
+    from tensordict import TensorDict
+
+    from asvrl.deploy import RslRlController
+
+    torch.manual_seed(5)
+    obs0 = TensorDict({"policy": torch.zeros(1, 8)}, batch_size=[1])
+    actor = MLPModel(obs0, {"actor": ["policy"]}, "actor", 2, [32, 32], "elu", True,
+                     {"class_name": "rsl_rl.modules.GaussianDistribution", "init_std": 1.0, "std_type": "log"})  # fmt: skip
+    actor.train()
+    for _ in range(20):  # the empirical normaliser learns a mean and a std, as in training
+        actor.obs_normalizer.update(torch.randn(256, 8) * torch.tensor([0.5, 0.5, 0.3, 0.1, 0.4, 0.7, 0.7, 3.0]) + 1.0)
+    actor.eval()
+    # what OnPolicyRunner.save writes: PPO.save()'s dicts, the iteration and the infos
+    torch.save({"actor_state_dict": actor.state_dict(), "critic_state_dict": {}, "optimizer_state_dict": {},
+                "iter": 7, "infos": None}, tmp_path / "model_7.pt")  # fmt: skip
+    ctrl = RslRlController(tmp_path / "model_7.pt")
+    assert ctrl.iteration == 7
+    obs = np.random.default_rng(4).normal(0, 1, (300, 8)).astype(np.float32)
+    with torch.no_grad():  # the library's own deterministic output
+        want = actor(TensorDict({"policy": torch.from_numpy(obs)}, batch_size=[300])).clamp(-1, 1).numpy()
+    np.testing.assert_allclose(np.stack([ctrl(o) for o in obs]), want, atol=1e-5)
+    boat = replace(VesselParams(), thrust_gain=(1.0, 0.95))
+    for run in (run_stage1, run_stage2):
+        assert len(run(ctrl, "01-Ideal", goals=goal_set((3.0,), (0.0,)), time_limit_s=5.0, vessel=boat).trials) == 1
+
+    class Evil:
+        def __reduce__(self):
+            return (print, ("this must never run",))
+
+    torch.save({"actor_state_dict": {}, "x": Evil()}, tmp_path / "evil.pt")
+    with pytest.raises(ValueError, match="evil.pt: not a plain rsl_rl checkpoint"):
+        RslRlController(tmp_path / "evil.pt")
