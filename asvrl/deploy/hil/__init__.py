@@ -136,6 +136,11 @@ def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | Non
         rt.kill()
     if not result.is_file():
         raise RuntimeError("the twin process ended without a result (see its stderr)")
+    return _collect(mission, f, result, out, time.monotonic() - t_wall, hostile.sent // 2)
+
+
+def _collect(mission: str, f: HILFaults, result: Path, out: Path, wall_s: float, hostile_sent: int) -> HILResult:
+    """The run's outcome from the twin's result file and every runtime process's log."""
     r = json.loads(result.read_text())
     rej, dropped, timing = [], dict.fromkeys(msg.Verifier.REASONS, 0), []
     for lp in sorted(out.glob("runtime_log_*.json")):
@@ -145,8 +150,8 @@ def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | Non
         dropped = {k: dropped[k] + log["dropped"][k] for k in dropped}
     return HILResult(mission, asdict(f), r["captured"], r["targets"], r["time_s"], r["distance_m"], r["commands"],
                      r["out_of_range"], r["max_command_gap_s"], r["command_gap_p99_s"], r["gaps_over_mcu_timeout"], rej, r["log"],
-                     r.get("final_distance", []), time.monotonic() - t_wall, {"twin": r["dropped"], "runtime": dropped},
-                     hostile.sent // 2, timing)  # fmt: skip
+                     r.get("final_distance", []), wall_s, {"twin": r["dropped"], "runtime": dropped},
+                     hostile_sent, timing)  # fmt: skip
 
 
 class _HostileSender:

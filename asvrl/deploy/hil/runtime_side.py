@@ -61,15 +61,7 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
         from asvrl.deploy.mavlink import MavlinkLink
 
         mav = MavlinkLink(("127.0.0.1", mav_port), key=key)
-
-    def send(c, s):
-        sent.append(time.monotonic())
-        if mav is not None:
-            mav.send_command(c)
-            if s % 40 == 1:  # the camera hello: where the detections should go (its payload is ignored)
-                sock.sendto(signer.sign(msg.pack_command(s, clock(), np.zeros(2))), peer)
-        else:
-            sock.sendto(signer.sign(msg.pack_command(s, clock(), c)), peer)
+    send = _sender(sock, signer, peer, clock, mav, sent)
 
     hb = Heartbeat(send, period=0.025 / speedup,
                    stale_s=0.25 / speedup).start()  # fmt: skip
@@ -99,6 +91,22 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
         if mav is not None:
             mav.close()
         _write_log(log_path, rt, n_rx, ages, sent, verifier)
+
+
+def _sender(sock, signer, peer, clock, mav, sent: list):
+    """The heartbeat's transport: COMMAND datagrams, or RC overrides over MAVLink plus, once a
+    second, the camera hello (a signed COMMAND whose payload the twin ignores: where the detections go)."""
+
+    def send(c, s):
+        sent.append(time.monotonic())
+        if mav is not None:
+            mav.send_command(c)
+            if s % 40 == 1:
+                sock.sendto(signer.sign(msg.pack_command(s, clock(), np.zeros(2))), peer)
+        else:
+            sock.sendto(signer.sign(msg.pack_command(s, clock(), c)), peer)
+
+    return send
 
 
 def _drain(sock, verifier, rt) -> tuple[int, bool]:
