@@ -136,3 +136,19 @@ def test_the_identify_recipe_reads_a_bag(tmp_path):
     assert (tmp_path / "vessel.yaml").is_file() and "d_quad_u" in out.stdout
     bad = run_recipe("identify.py", "run", "--out", "v.yaml", cwd=tmp_path)
     assert bad.returncode == 2 and "no topic '/local_odom'" in bad.stderr
+
+
+def test_a_twin_run_identified_from_its_bags_as_from_its_csv(tmp_path):
+    """Twin runs (the stage-2 twin, sensors on) written as a ROS 2 MCAP bag and a ROS 1 bag give
+    the CSV path's identification: the same parameters to 1e-3."""
+    from asvrl.envs.twin import TwinConfig
+
+    cfg = TwinConfig.planar_reference(vessel=TRUE)
+    log = simulate_twin_log(cfg, 30.0, seed=7)
+    write_log_csv(log, tmp_path / "run.csv")
+    fit = ("d_quad_u", "gain_left", "gain_right")
+    ref = identify([read_log_csv(tmp_path / "run.csv")], fit=fit)
+    for ver, name in ((2, "ros2"), (1, "ros1.bag")):
+        res = identify([read_bag(write_bag(log, tmp_path / name, ver))], fit=fit)
+        for n in fit:
+            assert res.values[n] == pytest.approx(ref.values[n], rel=1e-3), (name, n)
