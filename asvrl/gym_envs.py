@@ -62,7 +62,7 @@ class _ScalarCapture:
 
     def __init__(self, vessel: VesselParams, task: TaskParams, rate_limit: float | None):
         v, self.task = vessel, task
-        self.table = [float(t) for t in v.thrusters.table]
+        self.tables = [[float(t) for t in side] for side in v.thrusters.tables]
         self.ys = [float(p[1]) for p in v.thrusters.positions]
         self.gain = [float(g) for g in v.thrust_gain]
         self.m, xg, yg = float(v.mass), float(v.cog[0]), float(v.cog[1])
@@ -102,11 +102,12 @@ class _ScalarCapture:
         b = beta - s * math.atan2(v, max(u, 1e-6))
         return wrap_angle(b)
 
-    def _thrust(self, cmd: float) -> float:
-        n = len(self.table) - 1
+    def _thrust(self, cmd: float, side: int = 0) -> float:
+        table = self.tables[side]
+        n = len(table) - 1
         x = (min(max(cmd, -1.0), 1.0) + 1.0) * (n / 2.0)
         i = min(max(math.floor(x), 0), n - 1)
-        return self.table[i] + (x - i) * (self.table[i + 1] - self.table[i])
+        return table[i] + (x - i) * (table[i + 1] - table[i])
 
     def observation(self) -> np.ndarray:
         d, beta = self._goal_in_body()
@@ -122,7 +123,7 @@ class _ScalarCapture:
             cmd = [p + min(max(a - p, -k), k) for a, p in zip(target, self.applied)]
         self.applied, self.policy_prev = cmd, target
         cmd = [min(max(c, -1.0), 1.0) for c in cmd]
-        thrust = [self._thrust(c) * g for c, g in zip(cmd, self.gain)]
+        thrust = [self._thrust(c, side) * g for side, (c, g) in enumerate(zip(cmd, self.gain))]
         tx, tn = thrust[0] + thrust[1], -(thrust[0] * self.ys[0] + thrust[1] * self.ys[1])
         (m00, m01, m02, m11, m12, m22), m, xg, yg = self.minv, self.m, self.xg, self.yg
         (dlu, dlv, dlr), (dqu, dqv, dqr) = self.dl, self.dq

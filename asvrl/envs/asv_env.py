@@ -113,7 +113,7 @@ class ASVEnv(NativeAutoReset, EnvBase):
         self.num_envs = num_envs
         n, dev = num_envs, self.device
         f32 = dict(dtype=torch.float32, device=dev)
-        self._table = torch.tensor(self.vessel.thrusters.table, **f32)
+        self._table = torch.tensor(self.vessel.thrusters.table_array(), **f32)
         self._thruster_xy = torch.tensor(self.vessel.thrusters.positions, **f32)
         self._windage = fd.windage_coefficients(self.vessel.windage)
         self._nominal = self._nominal_params()

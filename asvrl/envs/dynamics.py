@@ -64,11 +64,14 @@ def thrust_from_command(command: torch.Tensor, table: torch.Tensor) -> torch.Ten
     Args:
         command: thruster commands in [-1, 1], shape ``[..., k]``; values outside are saturated
             at the table ends (the ESC cannot exceed full scale).
-        table: thrust [N] at ``len(table)`` equally spaced commands from -1 to +1.
+        table: thrust [N] at ``len(table)`` equally spaced commands from -1 to +1, shared by the
+            thrusters ``[n]``, or one per thruster ``[k, n]``.
 
     Returns:
         Thrust of the same shape as ``command``; exact at the table points.
     """
+    if table.dim() == 2:  # a table per thruster (the last axis of command)
+        return torch.stack([thrust_from_command(command[..., i], table[i]) for i in range(table.shape[0])], -1)
     n = table.shape[-1] - 1
     x = (command.clamp(-1.0, 1.0) + 1.0) * (n / 2.0)
     idx = x.floor().clamp(0, n - 1)
@@ -83,7 +86,7 @@ def steady_command(speed: float, vessel: VesselParams | None = None) -> float:
     """The equal command on both thrusters that holds surge ``speed`` [m/s] in calm water."""
     v = vessel or VesselParams()
     thrust = (v.planar_linear_damping[0] * speed + v.planar_quadratic_damping[0] * speed * speed) / 2.0
-    table = np.asarray(v.thrusters.table)
+    table = np.asarray(v.thrusters.tables).mean(0)  # per-thruster tables: the command of their mean
     cmds = np.linspace(-1.0, 1.0, len(table))
     rising = slice(int(np.argmax(table > 0)) - 1, int(np.argmax(table)) + 1)  # dead band end .. saturation
     if not table[rising][0] <= thrust <= table[rising][-1]:

@@ -47,8 +47,11 @@ class ThrusterParams:
     """The two fixed thrusters of the Kingfisher.
 
     Attributes:
-        table: thrust [N] at equally spaced commands from -1 to +1 (linear interpolation).
+        table: thrust [N] at equally spaced commands from -1 to +1 (linear interpolation); the left
+            thruster's, and the right one's too unless ``table_right`` is given.
         positions: (x, y) [m] of the left and right thruster in the body frame.
+        table_right: the right thruster's own table (same length; e.g. identified separately by
+            :mod:`asvrl.sysid`). ``None``: both thrusters share ``table``.
     """
 
     table: tuple[float, ...] = BOLLARD_PULL_TABLE
@@ -56,10 +59,30 @@ class ThrusterParams:
         (-0.53, 0.377654),
         (-0.53, -0.377654),
     )
+    table_right: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if len(self.table) < 2:
             raise ValueError(f"thrust table needs at least 2 points, got {len(self.table)}")
+        for name, t in (("table", self.table), ("table_right", self.table_right)):
+            if t is None:
+                continue
+            a = [float(x) for x in t]
+            if not all(math.isfinite(x) for x in a) or any(b < x for x, b in zip(a, a[1:])):
+                raise ValueError(f"thrust {name} must be finite and non-decreasing in the command, got {t}")
+        if self.table_right is not None and len(self.table_right) != len(self.table):
+            raise ValueError(f"table_right needs the {len(self.table)} points of table, got {len(self.table_right)}")
+
+    @property
+    def tables(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(left, right) thrust tables."""
+        return self.table, (self.table if self.table_right is None else self.table_right)
+
+    def table_array(self):
+        """The table as stage 1 and the twin take it: ``[n]`` shared, or ``[2, n]`` (left, right)."""
+        import numpy as np
+
+        return np.asarray(self.table if self.table_right is None else (self.table, self.table_right), dtype=float)
         if len(self.positions) != 2 or any(len(p) != 2 for p in self.positions):
             raise ValueError("positions must be ((x_left, y_left), (x_right, y_right))")
 

@@ -18,7 +18,10 @@ Method (prediction-error identification over short windows, a form of multiple s
 
 Parameters by name (:data:`PARAMETERS`): ``d_lin_u``, ``d_lin_v``, ``d_lin_r``, ``d_quad_u``,
 ``d_quad_v``, ``d_quad_r`` (diagonal damping), ``gain_left``, ``gain_right`` (thrust gains),
-``cog_x``, ``cog_y`` (centre of gravity), ``mass``, ``izz`` (rigid-body inertia; in a model
+``rev_left``, ``rev_right`` (each thruster's reverse thrust, a factor on its table at negative
+commands relative to the prior's: fitted apart, they give each thruster its own table,
+``ThrusterParams.table`` / ``table_right``), ``cog_x``, ``cog_y`` (centre of gravity), ``mass``,
+``izz`` (rigid-body inertia; in a model
 without added mass these absorb it: fitted, they are the effective surge-sway mass and yaw
 inertia). Masses and thrust gains scale every force together, so ``mass`` cannot be fitted with
 both gains (``ValueError``); fix one (the default fits the gains and keeps the mass).
@@ -44,10 +47,11 @@ __all__ = ["PARAMETERS", "DEFAULT_FIT", "IdentificationResult", "identify", "sim
 
 #: every identifiable parameter, by name
 PARAMETERS = ("d_lin_u", "d_lin_v", "d_lin_r", "d_quad_u", "d_quad_v", "d_quad_r", "gain_left", "gain_right",
-              "cog_x", "cog_y", "mass", "izz")  # fmt: skip
+              "cog_x", "cog_y", "mass", "izz", "rev_left", "rev_right")  # fmt: skip
 #: what :func:`identify` fits unless told otherwise
 DEFAULT_FIT = ("d_lin_u", "d_lin_v", "d_lin_r", "d_quad_u", "d_quad_v", "d_quad_r", "gain_left", "gain_right", "cog_y")
-_NONNEG = {"d_lin_u", "d_lin_v", "d_lin_r", "d_quad_u", "d_quad_v", "d_quad_r", "gain_left", "gain_right"}
+_NONNEG = {"d_lin_u", "d_lin_v", "d_lin_r", "d_quad_u", "d_quad_v", "d_quad_r", "gain_left", "gain_right", "rev_left",
+           "rev_right"}  # fmt: skip
 _POSITIVE = {"mass", "izz"}
 
 
@@ -56,7 +60,7 @@ def vessel_values(v: VesselParams) -> dict[str, float]:
     dl, dq = v.planar_linear_damping, v.planar_quadratic_damping
     return {"d_lin_u": dl[0], "d_lin_v": dl[1], "d_lin_r": dl[2], "d_quad_u": dq[0], "d_quad_v": dq[1],
             "d_quad_r": dq[2], "gain_left": v.thrust_gain[0], "gain_right": v.thrust_gain[1], "cog_x": v.cog[0],
-            "cog_y": v.cog[1], "mass": v.mass, "izz": v.izz}  # fmt: skip
+            "cog_y": v.cog[1], "mass": v.mass, "izz": v.izz, "rev_left": 1.0, "rev_right": 1.0}  # fmt: skip
 
 
 def with_values(v: VesselParams, values: dict[str, float]) -> VesselParams:
@@ -65,8 +69,15 @@ def with_values(v: VesselParams, values: dict[str, float]) -> VesselParams:
     dl, dq = list(v.linear_damping), list(v.quadratic_damping)
     dl[0], dl[1], dl[5] = p["d_lin_u"], p["d_lin_v"], p["d_lin_r"]
     dq[0], dq[1], dq[5] = p["d_quad_u"], p["d_quad_v"], p["d_quad_r"]
-    return replace(v, mass=p["mass"], izz=p["izz"], cog=(p["cog_x"], p["cog_y"], v.cog[2]), linear_damping=tuple(dl),
-                   quadratic_damping=tuple(dq), thrust_gain=(p["gain_left"], p["gain_right"]))  # fmt: skip
+    out = replace(v, mass=p["mass"], izz=p["izz"], cog=(p["cog_x"], p["cog_y"], v.cog[2]), linear_damping=tuple(dl),
+                  quadratic_damping=tuple(dq), thrust_gain=(p["gain_left"], p["gain_right"]))  # fmt: skip
+    if p["rev_left"] == 1.0 and p["rev_right"] == 1.0:
+        return out
+    left, right = (np.asarray(t, dtype=float) for t in v.thrusters.tables)
+    neg = np.linspace(-1.0, 1.0, len(left)) < 0  # the reverse half of each table, scaled by its factor
+    tl = tuple(float(x) for x in np.where(neg, left * p["rev_left"], left))
+    tr = tuple(float(x) for x in np.where(neg, right * p["rev_right"], right))
+    return replace(out, thrusters=replace(v.thrusters, table=tl, table_right=tr))
 
 
 def applied_commands(cmd: np.ndarray, dt: float, decimation: int, slew_rate: float | None = None,
@@ -124,12 +135,15 @@ def simulate_windows(values: dict[str, torch.Tensor], x0: torch.Tensor, commands
                                   torch.stack((col["d_lin_u"], col["d_lin_v"], col["d_lin_r"]), -1),
                                   torch.stack((col["d_quad_u"], col["d_quad_v"], col["d_quad_r"]), -1),
                                   )._replace(coupled=True)  # fmt: skip (the CG terms stay in the graph at CG = CO)
-    table = torch.tensor(vessel.thrusters.table, dtype=f)
+    table = torch.tensor(vessel.thrusters.table_array(), dtype=f)
     xy = torch.tensor(vessel.thrusters.positions, dtype=f)
     gain = torch.stack((col["gain_left"], col["gain_right"]), -1)
     eta, nu = x0[:, :3], x0[:, 3:]
     out = []
     thrust = fd.thrust_from_command(commands, table) * gain.view(w, 1, 1, 2)
+    if "rev_left" in col:  # each side's reverse thrust (the tables are 0 at command 0: the same as scaling its entries)
+        rev = torch.stack((col["rev_left"], col["rev_right"]), -1).view(w, 1, 1, 2)
+        thrust = torch.where(commands < 0, thrust * rev, thrust)
     tau = fd.thruster_wrench(thrust, xy)  # [W, K, decimation, 3]
     for k in range(commands.shape[1]):
         for i in range(decimation):

@@ -17,7 +17,9 @@ __all__ = ["ActuatorRateLimit", "ThrusterLoE", "command_from_thrust"]
 def command_from_thrust(thrust: torch.Tensor, table: torch.Tensor) -> torch.Tensor:
     """A command whose table thrust (:func:`~asvrl.envs.dynamics.thrust_from_command`) is ``thrust``:
     the table inverted by linear interpolation (on a flat stretch, its first command); thrusts
-    beyond the table's ends give its end commands."""
+    beyond the table's ends give its end commands. ``table``: shared ``[n]`` or per thruster ``[k, n]``."""
+    if table.dim() == 2:
+        return torch.stack([command_from_thrust(thrust[..., i], table[i]) for i in range(table.shape[0])], -1)
     n = table.shape[-1] - 1
     grid = torch.linspace(-1.0, 1.0, n + 1, dtype=thrust.dtype, device=thrust.device)
     t = thrust.clamp(float(table[0]), float(table[-1]))
@@ -106,7 +108,7 @@ class ActuatorRateLimit(OwnGenerator, Timed, StatefulTransform):
         """(the command of the period's mean ramp thrust, the command after the last substep)."""
         base = self.parent.base_env
         task = base.task
-        table = torch.tensor(base.vessel.thrusters.table, dtype=prev.dtype, device=prev.device)
+        table = torch.tensor(base.vessel.thrusters.table_array(), dtype=prev.dtype, device=prev.device)
         k = self.rate * task.physics_dt
         total, p = torch.zeros_like(prev), prev
         for _ in range(task.decimation):

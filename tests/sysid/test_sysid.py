@@ -165,3 +165,53 @@ def test_a_log_without_manoeuvres_warns_that_nothing_is_determined():
     with pytest.warns(UserWarning, match="not determined by these logs"):
         fit = identify([still], fit=("d_quad_u", "gain_left"))
     assert all(math.isnan(v) for v in fit.std.values())  # before: NaN (or 0) without a word
+
+
+def _weak_reverse_right(v: VesselParams, factor: float) -> VesselParams:
+    """``v`` with the right thruster's reverse thrust scaled by ``factor`` (its own table)."""
+    t = np.asarray(v.thrusters.table)
+    right = tuple(float(x) for x in np.where(np.linspace(-1, 1, len(t)) < 0, t * factor, t))
+    return replace(v, thrusters=replace(v.thrusters, table_right=right))
+
+
+def test_each_thruster_its_own_table_in_both_stages_and_the_gym_path():
+    from asvrl.envs import dynamics as fd
+    from asvrl.spec.vessel import ThrusterParams
+
+    boat = _weak_reverse_right(VesselParams(), 0.5)
+    cmd = torch.tensor([[-0.8, -0.8], [0.7, 0.7], [-0.6, 0.9]], dtype=torch.float64)
+    table = torch.tensor(boat.thrusters.table_array())
+    assert tuple(table.shape) == (2, 21)
+    # by hand from the table: -0.8 is grid point 2 (-4 N), 0.7 grid point 17 (16 N)
+    # -0.6 is grid point 4 (-2 N); 0.9 is grid point 19 (19.5 N); the right side's reverse is halved
+    want = torch.tensor([[-4.0, -2.0], [16.0, 16.0], [-2.0, 19.5]], dtype=torch.float64)
+    torch.testing.assert_close(fd.thrust_from_command(cmd, table.double()), want)
+    twin = KingfisherTwin(TwinConfig(vessel=boat))
+    np.testing.assert_allclose(twin.thrust_from_command(cmd.numpy()), want.numpy())
+    with pytest.raises(ValueError, match="table_right needs the 21 points"):
+        ThrusterParams(table_right=(0.0, 1.0))
+    with pytest.raises(ValueError, match="non-decreasing"):
+        ThrusterParams(table_right=tuple(reversed(boat.thrusters.table)))
+    # the gymnasium env's plain-Python path and the torch stack agree on the asymmetric boat
+    from asvrl.gym_envs import _ScalarCapture
+
+    plain = _ScalarCapture(boat, TaskParams(), rate_limit=None)
+    assert [plain._thrust(-0.8, s) for s in (0, 1)] == [-4.0, -2.0]
+    # a YAML round trip keeps the right table
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d:
+        boat.to_yaml(Path(d) / "v.yaml")
+        assert VesselParams.from_yaml(Path(d) / "v.yaml").thrusters.table_right == boat.thrusters.table_right
+
+
+def test_each_thrusters_reverse_thrust_is_identified_apart():
+    truth = _weak_reverse_right(TRUE, 0.6)
+    logs = [stage1_log(truth, 40.0, s) for s in range(2)]
+    fit = ("d_quad_u", "d_quad_r", "gain_left", "gain_right", "rev_left", "rev_right")
+    res = identify(logs, prior=TRUE, fit=fit)  # the prior: one shared table (the right's reverse unknown)
+    assert res.values["rev_left"] == pytest.approx(1.0, abs=0.02)
+    assert res.values["rev_right"] == pytest.approx(0.6, abs=0.02)
+    np.testing.assert_allclose(res.vessel.thrusters.table_right, truth.thrusters.table_right, atol=0.1)
+    np.testing.assert_allclose(res.vessel.thrusters.table, truth.thrusters.table, atol=0.1)

@@ -56,6 +56,7 @@ class KingfisherTwin:
         self.keel_depth = v.mass / (h.water_density * h.waterplane_area)
         self.hull = HullGeometry(h.hull_length, h.hull_width, h.waterplane_area, h.max_draught)
         self._table = np.asarray(v.thrusters.table, dtype=float)
+        self._tables = None if v.thrusters.table_right is None else np.asarray(v.thrusters.tables, dtype=float)
         self._grid = np.linspace(-1.0, 1.0, len(self._table))
         self._thr_pos = np.array([[x, y, -c.thruster_depth] for x, y in v.thrusters.positions])
         self._n_sub = int(round(c.control_dt / c.physics_dt))
@@ -161,8 +162,13 @@ class KingfisherTwin:
 
     # ---------------------------------------------------------------- actuation
     def thrust_from_command(self, command: np.ndarray) -> np.ndarray:
-        """Bollard-pull table lookup (np.interp, saturating at the ends)."""
-        return np.interp(np.clip(command, -1.0, 1.0), self._grid, self._table)
+        """Bollard-pull table lookup (np.interp, saturating at the ends; each thruster its own table
+        when the vessel has two)."""
+        c = np.clip(command, -1.0, 1.0)
+        if self._tables is None:
+            return np.interp(c, self._grid, self._table)
+        c = np.asarray(c, dtype=float)
+        return np.stack([np.interp(c[..., i], self._grid, self._tables[i]) for i in range(2)], -1)
 
     @property
     def mcu_output(self) -> np.ndarray:
