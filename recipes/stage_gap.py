@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import csv
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -99,10 +100,13 @@ def largest_difference(cfg: TwinConfig, seed: int) -> tuple[float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    ap.add_argument("--out", default="docs/stage_gap.csv")
-    ap.add_argument("--steps", default="docs/step_responses.csv")
+    ap.add_argument("--out", default="runs/stage_gap/stage_gap.csv",
+                    help="the shipped table is docs/stage_gap.csv (give it to regenerate that)")  # fmt: skip
+    ap.add_argument("--steps", default="runs/stage_gap/step_responses.csv", help="shipped: docs/step_responses.csv")
     args = ap.parse_args()
     torch.set_num_threads(1)
+    for p in (args.out, args.steps):
+        Path(p).parent.mkdir(parents=True, exist_ok=True)
     steps = step_responses()
     for r in steps:
         print(r, flush=True)

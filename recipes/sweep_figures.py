@@ -125,7 +125,7 @@ def goal_check(sweep: Path) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("sweep", type=Path)
-    ap.add_argument("--out", type=Path, default=Path("docs/figures"))
+    ap.add_argument("--out", type=Path, default=Path("runs/sweep_figures"), help="the shipped figures: --out docs/figures")
     ap.add_argument("--summary", type=Path, help="summary CSV to plot (default SWEEP/summary.csv)")
     ap.add_argument("--gap-table", type=Path, help="write the gap table (Markdown) here")
     ap.add_argument("--trials", type=Path, help="write one row per trial (CSV) here")

@@ -60,7 +60,7 @@ def _figure(cfg: TwinConfig, fitted: VesselParams, path: Path) -> None:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", default="docs/sysid")
+    ap.add_argument("--out", default="runs/sysid_validation", help="the shipped results: --out docs/sysid")
     ap.add_argument("--sets", type=int, default=5)
     ap.add_argument("--logs", type=int, default=3)
     ap.add_argument("--seconds", type=float, default=120.0)

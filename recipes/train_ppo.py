@@ -112,7 +112,24 @@ def parse() -> tuple[argparse.Namespace, PPOConfig, Condition | None]:
         ap.error(str(e))
     if args.seeds is None:
         args.seeds = [cfg.seed]
+    _check_out(ap, args)
     return args, cfg, cond
+
+
+def _check_out(ap, args) -> None:
+    """--resume needs a run to continue; several seeds never write into a single-seed run (nor one
+    seed into a multi-seed folder)."""
+    out = Path(args.out)
+    dirs = [out] if len(args.seeds) == 1 else [out / f"seed{s}" for s in args.seeds]
+    if args.resume:
+        missing = [str(d / "checkpoint.pt") for d in dirs if not (d / "checkpoint.pt").is_file()]
+        if missing:
+            ap.error(f"--resume: nothing to continue, no {', '.join(missing)} (drop --resume to start a new run)")
+        return
+    if len(args.seeds) > 1 and (out / "checkpoint.pt").is_file():
+        ap.error(f"{out} holds a single-seed run; give --out a new folder for {len(args.seeds)} seeds")
+    if len(args.seeds) == 1 and any(out.glob("seed*/checkpoint.pt")):
+        ap.error(f"{out} holds a multi-seed run (seed*/); give --out a new folder")
 
 
 def plot_curve(log: list[dict], path: Path, title: str) -> None:
@@ -232,13 +249,19 @@ def main() -> None:
         for stat, fn in (("mean", statistics.mean), ("std", statistics.stdev)):
             w.writerow({k: (stat if k == "seed" else _stat(fn, [r[k] for r in rows])) for k in rows[0]})
     for k in ("final_return", "final_success", "goals_reached", "wall_s"):
-        print(f"{k}: {_stat(statistics.mean, [r[k] for r in rows])} +- {_stat(statistics.stdev, [r[k] for r in rows])}")
+        vals = [r[k] for r in rows if r[k] is not None]
+        mean, std = _stat(statistics.mean, vals), _stat(statistics.stdev, vals)
+        spread = f" +- {std}" if std is not None else f" (one seed of {len(rows)} has it)" if vals else ""
+        print(f"{k}: {mean if mean is not None else 'none'}{spread}")
 
 
 def _stat(fn, values: list):
-    """``fn`` over the values that exist (a seed that never reached all goals has None there)."""
+    """``fn`` over the values that exist (a seed that never reached all goals has None there): the
+    mean of one value is that value; a standard deviation needs two (else None, never the value)."""
     vals = [v for v in values if v is not None]
-    return round(fn(vals), 4) if len(vals) >= 2 else (vals[0] if vals else None)
+    if fn is statistics.stdev:
+        return round(fn(vals), 4) if len(vals) >= 2 else None
+    return round(fn(vals), 4) if vals else None
 
 
 if __name__ == "__main__":

@@ -77,7 +77,7 @@ def main(argv=None) -> None:
     ap.add_argument("--conditions", nargs="+", default=["03-NoRateLim", "04-LDandNRL"])
     ap.add_argument("--variants", nargs="+", default=list(variants()), choices=list(variants()), metavar="VARIANT")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default="docs/norate_study")
+    ap.add_argument("--out", default="runs/twin_study", help="the shipped study: --out docs/norate_study")
     args = ap.parse_args(argv)
     if args.merge:
         rows = [r for p in args.merge for r in csv.DictReader(p.open())]

@@ -42,6 +42,27 @@ def test_config_yaml_reproduces_the_run_and_the_summary_is_strict_json(tmp_path)
     summary = (tmp_path / "a" / "summary.json").read_text()
     json.loads(summary, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))  # no NaN tokens
     assert "NaN" not in summary
+    # issue 30, item 7: several seeds never write into this single-seed run; --resume needs a run
+    two = _run("train_ppo.py", *small, "--seeds", "0", "1", "--out", "a", cwd=tmp_path)
+    assert two.returncode == 2 and "a holds a single-seed run; give --out a new folder for 2 seeds" in two.stderr
+    fresh = _run("train_ppo.py", *small, "--out", "new", "--resume", cwd=tmp_path)
+    assert fresh.returncode == 2 and "--resume: nothing to continue, no new/checkpoint.pt" in fresh.stderr
+    assert "Traceback" not in fresh.stderr
+
+
+def test_a_standard_deviation_needs_two_seeds():
+    import statistics
+    import sys
+
+    sys.path.insert(0, "recipes")
+    try:
+        import train_ppo
+    finally:
+        sys.path.remove("recipes")
+    assert train_ppo._stat(statistics.stdev, [-19.1]) is None  # before: -19.1, the value itself
+    assert train_ppo._stat(statistics.mean, [-19.1, None]) == -19.1
+    assert train_ppo._stat(statistics.stdev, [1.0, 3.0]) == pytest.approx(1.4142, abs=1e-4)
+    assert train_ppo._stat(statistics.mean, [None]) is None
 
 
 def test_search_and_capture_recipe_writes_the_tables_and_figures(tmp_path):
@@ -174,3 +195,18 @@ def test_tour_bound_orders_and_times_by_hand(tmp_path):
     assert m.cost([0, 1, 2, 3]) / 0.8 + 4 == pytest.approx(12.5 / 0.8 + 4 * math.pi + 4)
     bad = _run("tour_bound.py", "--policy", "missing.pt", cwd=tmp_path)
     assert bad.returncode == 2 and "policy not found: missing.pt" in bad.stderr
+
+
+def test_no_recipe_writes_into_docs_by_default():
+    """Issue 30, item 8: a recipe run without --out never overwrites a shipped result under docs/."""
+    import ast
+    from pathlib import Path
+
+    bad = []
+    for path in sorted((Path(__file__).resolve().parents[1] / "recipes").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "add_argument":
+                for kw in node.keywords:
+                    if kw.arg == "default" and "docs/" in ast.unparse(kw.value):
+                        bad.append(f"{path.name}: {ast.unparse(node.args[0]) if node.args else '?'} = {ast.unparse(kw.value)}")
+    assert not bad, bad
