@@ -42,11 +42,26 @@ SCENARIOS = [
 ]  # fmt: skip
 
 
+def flag(row: dict, rows: list[dict]) -> str:
+    """A warning for a run that did worse than the same mission in process with no fault injected
+    (the machine could not keep up at this speed-up), or whose runtime saw stale poses without a
+    fault that drops them; empty otherwise."""
+    ref = next((r for r in rows if r["scenario"].startswith("in-process") and r["mission"] == row["mission"]), None)
+    got = int(str(row.get("success", "0/1")).split("/")[0])
+    faults_free = row["scenario"] in ("goals (nominal)", "nominal, real time")
+    if ref is not None and faults_free and got < int(str(ref["success"]).split("/")[0]):
+        return f"below the in-process {ref['success']}: too fast for this machine? try a lower --speedup"
+    if faults_free and "pose # s old" in str(row.get("reasons", "")):
+        return "stale poses without a fault: the runtime fell behind; try a lower --speedup"
+    return ""
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--policy", required=True, help="policy.pt or checkpoint.pt")
     ap.add_argument("--out", default="runs/hil")
-    ap.add_argument("--speedup", type=float, default=4.0, help="mission seconds per wall second (1: real time)")
+    ap.add_argument("--speedup", type=float, default=2.0,
+                    help="mission seconds per wall second (1: real time; on a busy 2-core machine 4 is too fast)")  # fmt: skip
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--scenarios", nargs="+", default=None, help="names (default: all) or 'goals'")
     ap.add_argument("--transport", choices=("udp", "mavlink"), default="udp",
@@ -93,6 +108,7 @@ def main() -> None:
             row["window_s"] = f"{window[0]}-{window[1]}"
         if mission == "goals":
             row["final_distances"] = " ".join(f"{x:.3f}" if x == x else "miss" for x in r.final_distance)
+        row["flag"] = flag(row, rows)
         rows.append(row)
         print(row, flush=True)
     keys = list(dict.fromkeys(k for r in rows for k in r))
@@ -102,7 +118,7 @@ def main() -> None:
         w.writerows(rows)
     cols = ["scenario", "speedup", "success", "time_s", "distance_m", "outside_[-1,1]", "max_gap_s", "gap_p99_s",
             "gaps_over_0.1s", "rejections",
-            "max_thrust_in_window", "expected"]  # fmt: skip
+            "max_thrust_in_window", "expected", "flag"]  # fmt: skip
     lines = ["# Hardware in the loop", "", f"Speed-up {args.speedup} x; policy `{args.policy}`.", "",
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]  # fmt: skip
     lines += ["| " + " | ".join(str(r.get(c, "")) for c in cols) + " |" for r in rows]

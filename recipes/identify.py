@@ -33,6 +33,12 @@ from asvrl.spec.io import save_yaml
 from asvrl.sysid import DEFAULT_FIT, PARAMETERS, identify, read_log_csv, simulate_twin_log, write_log_csv
 
 
+def format_std(res, name: str) -> str:
+    """A parameter's standard deviation for the table; ``at bound`` where the fit left it at its
+    bound (its std is undefined there; before, the table printed ``nan``)."""
+    return "at bound" if name in res.at_bound else f"{res.std[name]:8.4f}"
+
+
 def _read_any(path: Path, args):
     """A CSV log, a DataFlash .bin (pymavlink) or a ROS bag (rosbags), by its name."""
     if path.suffix.lower() == ".csv":
@@ -103,7 +109,7 @@ def main(argv=None) -> Path:
     save_yaml(report, out.with_suffix(".identification.yaml"))
     print(f"{'parameter':12s} {'prior':>9s} {'fit':>9s} {'std':>8s}")
     for n in res.values:
-        print(f"{n:12s} {res.prior[n]:9.4f} {res.values[n]:9.4f} {res.std[n]:8.4f}")
+        print(f"{n:12s} {res.prior[n]:9.4f} {res.values[n]:9.4f} {format_std(res, n):>8s}")
     print("RMS prediction error (x, y, psi, u, v, r): before", [f"{x:.4f}" for x in res.rms_before],
           "after", [f"{x:.4f}" for x in res.rms_after])  # fmt: skip
     print(f"wrote {out} and {out.with_suffix('.identification.yaml')}")

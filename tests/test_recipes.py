@@ -210,3 +210,54 @@ def test_no_recipe_writes_into_docs_by_default():
                     if kw.arg == "default" and "docs/" in ast.unparse(kw.value):
                         bad.append(f"{path.name}: {ast.unparse(node.args[0]) if node.args else '?'} = {ast.unparse(kw.value)}")
     assert not bad, bad
+
+
+def test_float64_observations_a_detached_bundle_command_and_at_bound_parameters(tmp_path):
+    """Issue 30, items 10 and 11: policy.pt takes float64 as controller.pt does; controller.pt's
+    command carries no autograd graph; identify.py prints 'at bound', not 'nan'."""
+    import math
+    import sys
+    from types import SimpleNamespace
+
+    import torch
+
+    from asvrl.deploy import export_bundle, export_controller, load_bundle
+    from asvrl.training import GaussianActor
+
+    torch.manual_seed(0)
+    actor = GaussianActor()
+    policy = export_controller(actor, tmp_path / "policy.pt")
+    obs = torch.randn(5, 8, dtype=torch.float64)
+    torch.testing.assert_close(policy(obs), policy(obs.float()))
+    mods, _ = load_bundle(export_bundle(actor, tmp_path / "b"))
+    z = torch.zeros(1, 3)
+    out = mods["controller"](z, z, torch.ones(1, 2), torch.zeros(1, 2))
+    assert out.grad_fn is None and not out.requires_grad
+    sys.path.insert(0, "recipes")
+    try:
+        import identify
+    finally:
+        sys.path.remove("recipes")
+    res = SimpleNamespace(at_bound=["d_lin_v"], std={"d_lin_v": math.nan, "d_quad_u": 0.25})
+    assert identify.format_std(res, "d_lin_v") == "at bound" and identify.format_std(res, "d_quad_u").strip() == "0.2500"
+
+
+def test_a_hil_run_below_its_in_process_reference_is_flagged():
+    """Issue 30, item 9: at too high a speed-up on a busy machine a fault-free HIL run catches less
+    than the same mission in process; the report says so instead of listing it silently."""
+    import sys
+
+    sys.path.insert(0, "recipes")
+    try:
+        import hil
+    finally:
+        sys.path.remove("recipes")
+    ref = [{"scenario": "in-process: 15 goals (stage 2, calm)", "mission": "goals", "success": "15/15"}]
+    slow = {"scenario": "goals (nominal)", "mission": "goals", "success": "8/15", "reasons": "pose # s old"}
+    assert "below the in-process 15/15" in hil.flag(slow, ref)
+    fine = {**slow, "success": "15/15", "reasons": ""}
+    assert hil.flag(fine, ref) == ""
+    behind = {**fine, "reasons": "pose # s old"}
+    assert "stale poses without a fault" in hil.flag(behind, ref)
+    faulted = {"scenario": "a pose burst", "mission": "E2-small", "success": "4/5", "reasons": "pose # s old"}
+    assert hil.flag(faulted, ref) == ""  # stale poses are what that fault is for

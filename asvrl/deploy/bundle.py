@@ -73,7 +73,7 @@ class ControllerModule(nn.Module):
         raw = self.policy(torch.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0))
         failed = ok & ~torch.isfinite(raw).all(-1, keepdim=True)
         out = torch.where(ok & ~failed, raw.clamp(-1.0, 1.0), torch.zeros_like(raw))
-        return out, failed
+        return out.detach(), failed
 
 
 class PerceptionModule(nn.Module):

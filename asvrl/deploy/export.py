@@ -28,9 +28,9 @@ ONNX_INPUT, ONNX_OUTPUT = "obs", "action"
 
 
 class DeployedPolicy(nn.Module):
-    """``obs [..., 8] -> action [..., 2]``: d clipped at ``max_distance`` (as on the boat), the
-    mean network, then a clamp to the command range [-1, 1]. An observation with a NaN or an
-    infinity gives the zero command (thrusters off), never NaN."""
+    """``obs [..., 8] -> action [..., 2]`` (float32; float64 input is cast): d clipped at
+    ``max_distance`` (as on the boat), the mean network, then a clamp to the command range
+    [-1, 1]. An observation with a NaN or an infinity gives the zero command (thrusters off), never NaN."""
 
     def __init__(self, net: nn.Sequential, max_distance: float = 9.0, distance_index: int = 7, obs_dim: int = 8):
         super().__init__()
@@ -41,6 +41,7 @@ class DeployedPolicy(nn.Module):
         self.register_buffer("limit", limit)  # one elementwise min clips d and nothing else
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        obs = obs.float()  # float64 observations too (a no-op for float32)
         if bool(torch.isfinite(obs).all()):  # the usual path: one check, then the network
             return self.net(torch.minimum(obs, self.limit)).clamp(-1.0, 1.0)
         safe = torch.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
