@@ -23,6 +23,7 @@ torch stack with N = 1.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -272,9 +273,14 @@ class CaptureVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 1, condition: str | Condition = DEFAULT_CONDITION, device: str = "cpu",
                  compile_step: bool = False, vessel: VesselParams | None = None,
-                 task: TaskParams | None = None):  # fmt: skip
+                 task: TaskParams | None = None, max_episode_steps: int | None = None):  # fmt: skip
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if max_episode_steps is not None:  # gymnasium's make_vec passes the registered limit: the episode length
+            if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, int) or max_episode_steps < 1:
+                raise ValueError(f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}")
+            base = task if task is not None else TaskParams()
+            task = replace(base, episode_length_s=max_episode_steps * base.control_dt)
         self.num_envs = num_envs
         self.condition = get_condition(condition)
         self.single_observation_space, self.single_action_space = _OBS, _ACT

@@ -134,3 +134,25 @@ def test_the_vector_env_takes_every_seed_the_single_env_takes():
     np.testing.assert_array_equal(a, b)
     with pytest.raises(ValueError, match="non-negative integer"):
         v.reset(seed=-1)
+
+
+def test_import_asvrl_alone_registers_the_ids_with_their_episode_length():
+    """Issue 30, item 4: ``import asvrl`` is enough for gym.make; spec.max_episode_steps is the
+    60 s episode; make_vec's max_episode_steps sets the vector env's episode length."""
+    import subprocess
+    import sys
+
+    code = ("import asvrl, gymnasium as gym\n"
+            "e = gym.make('asvrl/KingfisherCapture-v0')\n"
+            "print(e.spec.max_episode_steps, gym.spec('asvrl/KingfisherTwin-v0').max_episode_steps)\n")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["600", "600"]
+    import gymnasium as gym
+    import numpy as np
+
+    import asvrl  # noqa: F401
+
+    v = gym.make_vec("asvrl/KingfisherCapture-v0", num_envs=2, max_episode_steps=5)
+    v.reset(seed=0)
+    trunc = [v.step(np.zeros((2, 2), np.float32))[3] for _ in range(5)]
+    assert not any(t.any() for t in trunc[:4]) and trunc[4].all()

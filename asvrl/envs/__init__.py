@@ -52,19 +52,4 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'asvrl.envs' has no attribute {name!r}")
 
 
-def _register() -> None:
-    import gymnasium as gym
-
-    if "asvrl/KingfisherCapture-v0" not in gym.registry:
-        # entry points are import strings, loaded by make / make_vec: asvrl.gym_envs sits above
-        # asvrl.transforms (any condition), and nothing of it loads here
-        gym.register(
-            id="asvrl/KingfisherCapture-v0",
-            entry_point="asvrl.gym_envs:CaptureGymEnv",
-            vector_entry_point="asvrl.gym_envs:CaptureVectorEnv",
-        )
-    if "asvrl/KingfisherTwin-v0" not in gym.registry:
-        gym.register(id="asvrl/KingfisherTwin-v0", entry_point="asvrl.envs.twin.gym_env:KingfisherTwinEnv")
-
-
-_register()
+from asvrl import _register_gym_envs  # noqa: E402,F401 - registered on `import asvrl` (kept for `import asvrl.envs`)
