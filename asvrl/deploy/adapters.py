@@ -129,6 +129,16 @@ class OnnxController:
         return self.map.command(out)
 
 
+def _linear(weight, bias):
+    """A ``torch.nn.Linear`` holding these weights (the adapters rebuild networks from state dicts)."""
+    import torch
+
+    lin = torch.nn.Linear(weight.shape[1], weight.shape[0])
+    with torch.no_grad():
+        lin.weight.copy_(weight), lin.bias.copy_(bias)
+    return lin
+
+
 class SB3Controller:
     """A Stable-Baselines3 ``PPO`` ``MlpPolicy`` zip as a controller (``obs_map`` as for
     :class:`OnnxController`; the deterministic action, clipped to the zip's action bounds).
@@ -186,16 +196,10 @@ class SB3Controller:
         hidden = sorted({int(k.split(".")[2]) for k in state if k.startswith("mlp_extractor.policy_net.")})
         layers = []
         for i in hidden:
-            w, b = state[f"mlp_extractor.policy_net.{i}.weight"], state[f"mlp_extractor.policy_net.{i}.bias"]
-            lin = torch.nn.Linear(w.shape[1], w.shape[0])
-            lin.weight.data.copy_(w), lin.bias.data.copy_(b)
-            layers += [lin, act()]
+            layers += [_linear(state[f"mlp_extractor.policy_net.{i}.weight"], state[f"mlp_extractor.policy_net.{i}.bias"]), act()]
         if "action_net.weight" not in state:
             raise ValueError(f"{name}: no action_net in policy.pth")
-        w, b = state["action_net.weight"], state["action_net.bias"]
-        out = torch.nn.Linear(w.shape[1], w.shape[0])
-        out.weight.data.copy_(w), out.bias.data.copy_(b)
-        return torch.nn.Sequential(*layers, out).eval()
+        return torch.nn.Sequential(*layers, _linear(state["action_net.weight"], state["action_net.bias"])).eval()
 
     def __call__(self, obs) -> np.ndarray:
         import torch
@@ -236,9 +240,7 @@ class RslRlController:
             raise ValueError(f"{path.name}: the actor has no mlp.* layers")
         layers = []
         for n, i in enumerate(idx):
-            w, b = sd[f"mlp.{i}.weight"], sd[f"mlp.{i}.bias"]
-            lin = torch.nn.Linear(w.shape[1], w.shape[0])
-            lin.weight.data.copy_(w), lin.bias.data.copy_(b)
+            lin = _linear(sd[f"mlp.{i}.weight"], sd[f"mlp.{i}.bias"])
             layers += [lin] if n == len(idx) - 1 else [lin, getattr(torch.nn, activation)()]
         self.net = torch.nn.Sequential(*layers).eval()
         self.mean = sd["obs_normalizer._mean"].double().reshape(-1).numpy() if "obs_normalizer._mean" in sd else None

@@ -25,6 +25,9 @@ class _TwinLink:
     """The twin side of the wire: commands in (validated, gaps timed), poses and detections out
     (with the injected faults), to the address the commands come from."""
 
+    #: COMMAND datagrams drive the MCU (False: they only tell where the runtime is)
+    acts_on_commands = True
+
     def __init__(self, faults: HILFaults, seed: int, speedup: float, key: bytes):
         self.signer, self.verifier = msg.Signer(key, link_id=1), msg.Verifier(key)
         self.f, self.rng, self.speedup = faults, np.random.default_rng(seed), speedup
@@ -67,6 +70,8 @@ class _TwinLink:
             if kind != msg.COMMAND:
                 continue
             self.peer = addr
+            if not self.acts_on_commands:  # only where the runtime is (the MAVLink twin's camera hello)
+                continue
             now = arrival
             if self.last_wall is not None:
                 self.gaps.append((now - self.last_wall) * self.speedup)
@@ -143,10 +148,10 @@ class _MavlinkTwinLink(_TwinLink):
         self.mav_port, self.t_now, self._k = self.ap.port, 0.0, 0
         self._seen = 0
 
+    acts_on_commands = False
+
     def receive(self) -> None:
-        latest = self.latest.copy()
         super().receive()  # STOP, and the camera hello: its address, never a command
-        self.latest, self.fresh = latest, False
         cmd = self.ap.receive(self.t_now)
         if self.ap.overrides > self._seen:  # gaps between the periods that brought overrides
             now = time.time()
