@@ -24,6 +24,7 @@ import torch
 import asvrl.envs  # noqa: F401  (registers the gymnasium ids)
 from asvrl.envs import ASVEnv, VesselParams
 from asvrl.envs.gym_adapter import KingfisherCaptureGym
+from asvrl.spec.conditions import PAPER_CONDITIONS
 from asvrl.transforms import make_env
 
 V = VesselParams()
@@ -194,14 +195,36 @@ def main() -> None:
                     help="steer: a closed-loop pilot, episodes end at the goal and some envs reset at nearly "
                          "every step (as in training); random: fixed random commands, resets only at the 60 s "
                          "time limit (the raw loop never resets)")  # fmt: skip
+    ap.add_argument("--gym-conditions", nargs="+", default=[*PAPER_CONDITIONS, "train"],
+                    help="conditions of the single-env gymnasium rows (default: the paper's 14 and train)")
+    ap.add_argument("--gym-only", action="store_true", help="only the single-env gymnasium rows")
+    ap.add_argument("--csv", help="write the gymnasium rows to this CSV")
     args = ap.parse_args()
 
+    torch.set_num_threads(1)
     np_gym = max(gym_loop(NumpyCaptureEnv(), 3000) for _ in range(3))
-    single = max(gym_loop(gym.make("asvrl/KingfisherCapture-v0").unwrapped, 3000) for _ in range(3))
     adapter = gym_loop(KingfisherCaptureGym(), 500)
     print(f"single-env gymnasium, plain NumPy model          : {np_gym:10,.0f} steps/s")
-    print(f"gymnasium.make('asvrl/KingfisherCapture-v0')     : {single:10,.0f} steps/s  ({single / np_gym:.2f} x)")
-    print(f"  the same through the torch stack (N = 1)       : {adapter:10,.0f} steps/s  ({adapter / np_gym:.2f} x)")
+    print(f"  ASVEnv through the torch adapter (N = 1)       : {adapter:10,.0f} steps/s  ({adapter / np_gym:.2f} x)")
+    rows = []
+    for name in args.gym_conditions:
+        env = gym.make("asvrl/KingfisherCapture-v0", condition=name).unwrapped
+        rate = max(gym_loop(env, 3000) for _ in range(3))
+        ratio = rate / np_gym
+        path = "plain Python" if env.scalar else "torch stack"
+        rows.append({"condition": name, "path": path, "steps_per_s": round(rate), "numpy_steps_per_s": round(np_gym),
+                     "ratio": round(ratio, 3)})  # fmt: skip
+        print(f"gymnasium.make(..., condition={name!r:<17}): {rate:10,.0f} steps/s  ({ratio:.2f} x NumPy; {path})")
+    if args.csv:
+        import csv
+
+        with open(args.csv, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+    if args.gym_only:
+        return
+    torch.set_num_threads(args.threads[0])
     for th in args.threads:
         torch.set_num_threads(th)
         for n in args.sizes:

@@ -9,6 +9,7 @@ from gymnasium.utils.env_checker import check_env
 
 import asvrl.envs  # noqa: F401  (registers the ids)
 from asvrl.envs import TaskParams
+from asvrl.envs.capture import REWARD_TERMS
 from asvrl.gym_envs import CaptureGymEnv, CaptureVectorEnv, scalar_supported
 from asvrl.transforms import make_env
 
@@ -25,41 +26,69 @@ def test_make_passes_the_gymnasium_checker(condition):
 def test_default_condition_is_the_ideal_evaluation_condition_with_the_scalar_step():
     env = gym.make(ID).unwrapped
     assert env.condition.name == "01-Ideal" and env.condition.rate_limit == 1.0 and env.scalar
-    assert not gym.make(ID, condition="07-ThrLoE50").unwrapped.scalar
+    assert gym.make(ID, condition="07-ThrLoE50").unwrapped.scalar
+    assert not gym.make(ID, condition="16-Cur30Cross").unwrapped.scalar
     with pytest.raises(ValueError, match="torch stack"):
-        CaptureGymEnv("07-ThrLoE50", scalar=True)
+        CaptureGymEnv("16-Cur30Cross", scalar=True)
 
 
-@pytest.mark.parametrize("condition", ["01-Ideal", "03-NoRateLim"])
+def _same_run(a_env, b_env, episodes, rng, options=None, atol=3e-4):
+    """Steps both envs with the same actions; every output agrees (float32 stack vs float64 Python)."""
+    o1, i1 = a_env.reset(seed=3, options=options)
+    o2, i2 = b_env.reset(seed=3, options=options)
+    np.testing.assert_allclose(o1, o2, atol=1e-5)
+    ended = 0
+    for ep in range(episodes):
+        if ep:
+            o1, _ = a_env.reset(options=options)
+            o2, _ = b_env.reset(options=options)
+            np.testing.assert_allclose(o1, o2, atol=1e-5)
+        for i in range(600):
+            # a pilot that steers at the seen bearing, with random commands mixed in
+            a = rng.uniform(-1.2, 1.2, 2) if i % 4 == 0 else np.array([0.8, 0.8 - 0.6 * o1[6]])
+            r1, r2 = a_env.step(a.astype(np.float32)), b_env.step(a.astype(np.float32))
+            np.testing.assert_allclose(r1[0], r2[0], atol=atol, rtol=1e-4, err_msg=f"episode {ep} step {i}")
+            assert r1[1] == pytest.approx(r2[1], abs=atol)
+            assert r1[2:4] == r2[2:4], (ep, i)
+            for k in ("pose", "velocity", "goal"):
+                np.testing.assert_allclose(r1[4][k], r2[4][k], atol=atol, err_msg=k)
+            assert set(r1[4]) == set(r2[4]) == {"pose", "velocity", "goal", *(f"reward_{k}" for k in REWARD_TERMS)}
+            for k in REWARD_TERMS:
+                assert r1[4][f"reward_{k}"] == pytest.approx(r2[4][f"reward_{k}"], abs=atol), k
+            o1 = r1[0]
+            if r1[2] or r1[3]:
+                ended += 1
+                break
+    assert ended == episodes
+
+
+@pytest.mark.parametrize("condition", ["01-Ideal", "02-LocDelay", "04-LDandNRL", "07-ThrLoE50", "09-DynPertStr",
+                                       "12-PNoise50px", "14-CombPertStr", "train", "train-authors-norate"])  # fmt: skip
+def test_scalar_step_is_the_torch_stack_key_for_key(condition):
+    """Same seed, same actions, two episodes: the plain-Python step draws the stack's own random
+    numbers (start states, domain randomization, camera noise, the MCU's initial command)."""
+    fast, stack = CaptureGymEnv(condition), CaptureGymEnv(condition, scalar=False)
+    assert fast.scalar and not stack.scalar
+    _same_run(fast, stack, 2, np.random.default_rng(0))
+
+
 @pytest.mark.parametrize("reference", ["heading", "course"])
-def test_scalar_step_matches_the_torch_stack(condition, reference):
+def test_scalar_step_matches_the_torch_stack_from_a_given_start(reference):
     from asvrl.envs import RewardWeights
 
     task = TaskParams(rewards=RewardWeights(bearing_reference=reference), first_approach=reference == "course")
     start = {"pose": [0.5, -0.2, 0.3], "velocity": [0.2, 0.05, -0.1], "goal": [4.0, 2.5]}
-    scalar = CaptureGymEnv(condition, task=task)
-    stack = CaptureGymEnv(condition, task=task, scalar=False)
-    assert scalar.scalar and not stack.scalar
-    o1, _ = scalar.reset(seed=0, options=start)
-    o2, _ = stack.reset(seed=0, options=start)
-    np.testing.assert_allclose(o1, o2, atol=1e-5)
-    rng = np.random.default_rng(0)
-    for i in range(120):
-        a = rng.uniform(-1.2, 1.2, 2).astype(np.float32) if i % 3 else np.array([0.9, 0.7], np.float32)
-        r1, r2 = scalar.step(a), stack.step(a)
-        np.testing.assert_allclose(r1[0], r2[0], atol=2e-4, rtol=1e-4)
-        assert r1[1] == pytest.approx(r2[1], abs=2e-4)
-        assert r1[2:4] == r2[2:4]
-        for k, v in r1[4]["reward_terms"].items():
-            assert v == pytest.approx(r2[4]["reward_terms"][k], abs=2e-4), k
-        if r1[2] or r1[3]:
-            break
+    fast, stack = CaptureGymEnv("02-LocDelay", task=task), CaptureGymEnv("02-LocDelay", task=task, scalar=False)
+    _same_run(fast, stack, 2, np.random.default_rng(1), options=start)
 
 
-def test_scalar_supported_matches_the_conditions_without_disturbance():
+def test_scalar_supported_is_every_condition_without_flow():
     from asvrl.spec.conditions import CONDITIONS
 
-    assert {n for n, c in CONDITIONS.items() if scalar_supported(c)} == {"01-Ideal", "03-NoRateLim"}
+    fast = {n for n, c in CONDITIONS.items() if scalar_supported(c)}
+    assert {f"{i:02d}" for i in range(1, 15)} <= {n[:2] for n in fast}
+    assert {"train", "train-norate", "train-authors", "train-authors-norate"} <= fast
+    assert not fast & {"15-Cur20Cross", "20-CurWind", "train-current"}
 
 
 def test_bad_input_raises_naming_it():
@@ -156,3 +185,38 @@ def test_import_asvrl_alone_registers_the_ids_with_their_episode_length():
     v.reset(seed=0)
     trunc = [v.step(np.zeros((2, 2), np.float32))[3] for _ in range(5)]
     assert not any(t.any() for t in trunc[:4]) and trunc[4].all()
+
+
+def test_sync_make_vec_takes_wrappers_and_gymnasiums_next_step_wrappers():
+    """Per-env wrappers and NEXT_STEP autoreset: ``vectorization_mode="sync"`` over the fast single env."""
+    from gymnasium.vector import AutoresetMode
+    from gymnasium.wrappers.vector import NormalizeObservation
+
+    seen = []
+
+    def mark(env):
+        seen.append(env)
+        return gym.wrappers.ClipAction(env)
+
+    envs = gym.make_vec(ID, num_envs=3, vectorization_mode="sync", wrappers=[mark], condition="train")
+    assert len(seen) == 3 and envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    envs = NormalizeObservation(envs)
+    obs, _ = envs.reset(seed=0)
+    ends = 0
+    for _ in range(650):  # past the 600-step time limit: every env ends once and restarts
+        obs, _, term, trunc, info = envs.step(np.full((3, 2), 2.0, np.float32))  # clipped to 1 by the wrapper
+        ends += int((term | trunc).sum())
+        assert np.isfinite(obs).all()
+    assert ends >= 3
+    assert abs(float(obs.mean())) < 3.0  # normalised by the running statistics
+
+
+def test_torchrl_gymenv_runs_the_registered_id_with_several_envs():
+    from torchrl.envs import GymEnv
+
+    env = GymEnv(f"asvrl:{ID}", num_envs=2)  # "module:id": each worker process imports asvrl first
+    td = env.rollout(4)
+    assert td.batch_size == (2, 4)
+    assert td["next", "observation"].shape == (2, 4, 8)
+    assert ("next", "reward_success") in td.keys(True)
+    env.close()

@@ -14,15 +14,14 @@ a finished env's step returns the first observation of its next episode, and the
 finished episode is in ``info["final_obs"]`` (gymnasium's object array, with the mask
 ``info["_final_obs"]``) and, as one dense ``[N, 8]`` array, ``info["final_observation"]``.
 
-The single env runs a plain-Python copy of the stage-1 step for the conditions it covers
-(:func:`scalar_supported`: no disturbance but the rate limiter, the nominal vessel), because at
-N = 1 torch's per-op cost dominates; a test holds it to the torch stack. Other conditions use the
-torch stack with N = 1.
+The single env steps one boat of the torch stack in plain Python (:mod:`asvrl.gym_envs.scalar`: the
+stack resets it and lends its generators, so a seeded run is the stack's, key for key) in every
+condition but those with water current or wind (:func:`scalar_supported`), because at N = 1
+torch's per-op cost dominates; those run the torch stack with N = 1.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 from typing import Any
 
@@ -33,7 +32,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from asvrl.envs.capture import REWARD_TERMS
-from asvrl.geometry import wrap_angle
+from asvrl.gym_envs.scalar import ScalarCapture, scalar_supported
 from asvrl.spec import TaskParams, VesselParams
 from asvrl.spec.conditions import Condition, get_condition
 
@@ -46,126 +45,6 @@ _OBS = gym.spaces.Box(-np.inf, np.inf, shape=(8,), dtype=np.float32)
 _ACT = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
 
-def scalar_supported(condition: Condition) -> bool:
-    """Whether the single env's plain-Python step covers ``condition``: nothing but (optionally)
-    the rate limiter, the nominal task timing and goal distribution."""
-    c = condition
-    return (
-        not c.dynamics and c.perception is None and c.randomization is None and not c.delay_s
-        and (c.loe is None or c.loe.alpha == 0) and c.flow is None
-    )  # fmt: skip
-
-
-class _ScalarCapture:
-    """One boat of ``make_env(condition, 1)`` in plain Python floats (float64): the rate limiter, the
-    thrust table, ``decimation`` semi-implicit Euler substeps of the planar Fossen model, the seven
-    reward terms and the termination rules, in the order the torch stack applies them."""
-
-    def __init__(self, vessel: VesselParams, task: TaskParams, rate_limit: float | None):
-        v, self.task = vessel, task
-        self.tables = [[float(t) for t in side] for side in v.thrusters.tables]
-        self.ys = [float(p[1]) for p in v.thrusters.positions]
-        self.gain = [float(g) for g in v.thrust_gain]
-        self.m, xg, yg = float(v.mass), float(v.cog[0]), float(v.cog[1])
-        izg = float(v.izz)
-        iz = izg + self.m * (xg * xg + yg * yg)
-        self.xg, self.yg = xg, yg
-        self.minv = ((iz - self.m * xg * xg) / (self.m * izg), -xg * yg / izg, yg / izg,
-                     (iz - self.m * yg * yg) / (self.m * izg), -xg / izg, 1.0 / izg)  # fmt: skip
-        self.dl = [float(x) for x in v.planar_linear_damping]
-        self.dq = [float(x) for x in v.planar_quadratic_damping]
-        self.max_delta = None if rate_limit is None else rate_limit * task.control_dt
-
-    def reset(self, rng: np.random.Generator, pose=None, velocity=None, goal=None) -> None:
-        t = self.task
-        heading = rng.uniform(-math.pi, math.pi)
-        rng_, brg = rng.uniform(*t.goal_range), rng.uniform(*t.goal_bearing)
-        self.eta = [0.0, 0.0, heading] if pose is None else [float(x) for x in pose]
-        self.nu = [0.0, 0.0, 0.0] if velocity is None else [float(x) for x in velocity]
-        self.goal = ([rng_ * math.cos(heading + brg), rng_ * math.sin(heading + brg)] if goal is None
-                     else [float(x) for x in goal])  # fmt: skip
-        self.start = self.eta[:2]
-        self.applied, self.policy_prev, self.steps = [0.0, 0.0], [0.0, 0.0], 0
-        self.d_prev, beta = self._goal_in_body()
-        self.cos_prev = math.cos(self._reward_bearing(beta))
-
-    def _goal_in_body(self) -> tuple[float, float]:
-        dx, dy, psi = self.goal[0] - self.eta[0], self.goal[1] - self.eta[1], self.eta[2]
-        c, s = math.cos(psi), math.sin(psi)
-        xb, yb = c * dx + s * dy, -s * dx + c * dy
-        return math.hypot(xb, yb), math.atan2(yb, xb)
-
-    def _reward_bearing(self, beta: float) -> float:
-        if self.task.rewards.bearing_reference == "heading":
-            return beta
-        u, v = self.nu[0], self.nu[1]
-        s = min(max(u / 0.2, 0.0), 1.0)
-        b = beta - s * math.atan2(v, max(u, 1e-6))
-        return wrap_angle(b)
-
-    def _thrust(self, cmd: float, side: int = 0) -> float:
-        table = self.tables[side]
-        n = len(table) - 1
-        x = (min(max(cmd, -1.0), 1.0) + 1.0) * (n / 2.0)
-        i = min(max(math.floor(x), 0), n - 1)
-        return table[i] + (x - i) * (table[i + 1] - table[i])
-
-    def observation(self) -> np.ndarray:
-        d, beta = self._goal_in_body()
-        return np.array([*self.policy_prev, *self.nu, math.cos(beta), math.sin(beta), d], dtype=np.float32)
-
-    def step(self, action) -> tuple[float, bool, bool, dict[str, float]]:
-        t, w = self.task, self.task.rewards
-        target = [min(max(float(a), -1.0), 1.0) for a in action]
-        if self.max_delta is None:
-            cmd = target
-        else:
-            k = self.max_delta
-            cmd = [p + min(max(a - p, -k), k) for a, p in zip(target, self.applied)]
-        self.applied, self.policy_prev = cmd, target
-        cmd = [min(max(c, -1.0), 1.0) for c in cmd]
-        thrust = [self._thrust(c, side) * g for side, (c, g) in enumerate(zip(cmd, self.gain))]
-        tx, tn = thrust[0] + thrust[1], -(thrust[0] * self.ys[0] + thrust[1] * self.ys[1])
-        (m00, m01, m02, m11, m12, m22), m, xg, yg = self.minv, self.m, self.xg, self.yg
-        (dlu, dlv, dlr), (dqu, dqv, dqr) = self.dl, self.dq
-        x, y, psi = self.eta
-        u, v, r = self.nu
-        dt = t.physics_dt
-        for _ in range(t.decimation):
-            c, s = math.cos(psi), math.sin(psi)
-            a, b = m * (v + xg * r), m * (u - yg * r)
-            fu = tx + a * r - (dlu + dqu * abs(u)) * u
-            fv = -b * r - (dlv + dqv * abs(v)) * v
-            fr = tn - (a * u - b * v) - (dlr + dqr * abs(r)) * r
-            u, v, r = (u + dt * (m00 * fu + m01 * fv + m02 * fr), v + dt * (m01 * fu + m11 * fv + m12 * fr),
-                       r + dt * (m02 * fu + m12 * fv + m22 * fr))  # fmt: skip
-            x, y, psi = x + dt * (c * u - s * v), y + dt * (s * u + c * v), psi + dt * r
-        self.eta, self.nu = [x, y, wrap_angle(psi)], [u, v, r]
-        self.steps += 1
-        d, beta_bow = self._goal_in_body()
-        beta = self._reward_bearing(beta_bow)
-        cos_beta = math.cos(beta)
-        excess = max(u - w.speed_max, w.speed_min - u, 0.0)
-        terms = {
-            "distance_progress": self.d_prev - d,
-            "bearing_progress": cos_beta - self.cos_prev,
-            "bearing_bonus": max(0.0, 1.0 - (beta / w.bearing_threshold) ** 2),
-            "energy": (target[0] ** 2 + target[1] ** 2) * t.control_dt / w.energy_max,
-            "speed_window": math.expm1(w.speed_kappa * excess),
-            "time": 1.0,
-            "success": float(d < t.success_distance),
-        }
-        self.d_prev, self.cos_prev = d, cos_beta
-        reward = sum(getattr(w, k) * val for k, val in terms.items())
-        terminated = d < t.success_distance
-        if t.first_approach:
-            gx, gy = self.goal
-            crossed = (x - gx) * (gx - self.start[0]) + (y - gy) * (gy - self.start[1]) >= 0
-            terminated = terminated or crossed
-        truncated = self.steps >= t.max_steps and not terminated
-        return reward, bool(terminated), bool(truncated), terms
-
-
 class CaptureGymEnv(gym.Env):
     """One Kingfisher on the stage-1 capture task under a condition (see the module docstring).
 
@@ -175,8 +54,11 @@ class CaptureGymEnv(gym.Env):
         scalar: use the plain-Python step (default: wherever :func:`scalar_supported`); ``False``
             forces the torch stack, ``True`` raises where the condition needs it.
 
-    ``info`` carries the true ``pose``, ``velocity``, ``goal`` and the unweighted ``reward_terms``;
-    ``reset(options={"pose": ..., "velocity": ..., "goal": ...})`` sets the start state.
+    ``info`` carries the ``pose``, ``velocity`` and ``goal`` as the policy sees them (after the
+    condition's delay, noise and perception; the true ones where it has none) and each unweighted
+    reward term as ``reward_<term>`` (flat keys: gymnasium's vector envs and torchrl's ``GymEnv``
+    read them as they are); ``reset(options={"pose": ..., "velocity": ..., "goal": ...})`` sets the start
+    state. Episodes end at ``terminated`` or ``truncated``; the next ``reset()`` starts a new one.
     """
 
     metadata = {"render_modes": []}
@@ -190,11 +72,10 @@ class CaptureGymEnv(gym.Env):
             raise ValueError(f"condition {self.condition.name!r} needs the torch stack (scalar=False)")
         self.scalar = ok if scalar is None else bool(scalar)
         self._vessel, self._task = vessel or VesselParams(), task or self.condition.task or TaskParams()
-        self._core: _ScalarCapture | None = None
+        self._core: ScalarCapture | None = None
         self._env = None
         self._td = None
-        if self.scalar:
-            self._core = _ScalarCapture(self._vessel, self._task, self.condition.rate_limit)
+        self._stepped = False
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
@@ -208,14 +89,16 @@ class CaptureGymEnv(gym.Env):
                 if val.shape != (n,) or not np.isfinite(val).all():
                     raise ValueError(f"reset option {k!r} must be {n} finite numbers, got {options[k]!r}")
                 options[k] = val
-        if self._core is not None:
-            self._core.reset(self.np_random, **options)
-            return self._core.observation(), self._info_scalar({k: 0.0 for k in REWARD_TERMS})
         if self._env is None or seed is not None:
             from asvrl.transforms import make_env
 
             s = int(self.np_random.integers(0, 2**31 - 1))
             self._env = make_env(self.condition, 1, seed=s, vessel=self._vessel, task=self._task)
+            self._core = ScalarCapture(self._env, self._task) if self.scalar else None
+        if self._core is not None:
+            self._core.reset(options)
+            self._stepped = True
+            return self._core.obs.copy(), self._core.info({k: 0.0 for k in REWARD_TERMS})
         if options:
             self._env.base_env.set_reset_state(
                 **{k: torch.as_tensor(v, dtype=torch.float32).reshape(1, -1) for k, v in options.items()})
@@ -229,27 +112,22 @@ class CaptureGymEnv(gym.Env):
         if not np.isfinite(a).all():
             raise ValueError(f"action must be finite, got {a}")
         if self._core is not None:
-            if not hasattr(self._core, "eta"):
+            if not self._stepped:
                 raise RuntimeError("call reset() before step()")
             reward, term, trunc, terms = self._core.step(a)
-            return self._core.observation(), float(reward), term, trunc, self._info_scalar(terms)
+            return self._core.obs.copy(), float(reward), term, trunc, self._core.info(terms)
         if self._td is None:
             raise RuntimeError("call reset() before step()")
         self._td["action"] = torch.from_numpy(a).reshape(1, 2)
-        full, self._td = self._env.step_and_maybe_reset(self._td)
-        nxt = full["next"]
+        nxt = self._env.step(self._td)["next"]  # no auto-reset: reset() starts the next episode, as the fast path
+        self._td = nxt.exclude("reward", "done", "terminated", "truncated")
         return (nxt["observation"][0].numpy().copy(), float(nxt["reward"][0, 0]), bool(nxt["terminated"][0, 0]),
                 bool(nxt["truncated"][0, 0]), self._info_td(nxt))  # fmt: skip
-
-    def _info_scalar(self, terms: dict[str, float]) -> dict[str, Any]:
-        c = self._core
-        return {"pose": np.array(c.eta, np.float32), "velocity": np.array(c.nu, np.float32),
-                "goal": np.array(c.goal, np.float32), "reward_terms": dict(terms)}  # fmt: skip
 
     @staticmethod
     def _info_td(td) -> dict[str, Any]:
         info = {k: td[k][0].numpy().copy() for k in ("pose", "velocity", "goal")}
-        info["reward_terms"] = {k: float(v[0, 0]) for k, v in td["reward_terms"].items()}
+        info.update({f"reward_{k}": float(v[0, 0]) for k, v in td["reward_terms"].items()})
         return info
 
 
