@@ -16,4 +16,4 @@ def test_options_set_start_state_and_step_runs():
     np.testing.assert_allclose(obs, [0, 0, 0.5, 0, 0, 1, 0, 3], atol=1e-6)
     obs, reward, term, trunc, info = env.step(np.array([0.5, 0.5], dtype=np.float32))
     assert obs.shape == (8,) and obs[7] < 3.0 and not term and not trunc
-    assert set(info["reward_terms"]) >= {"energy", "success"}
+    assert {"reward_energy", "reward_success"} <= set(info)
