@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/python recipes/main.py
+	$(VENV)/bin/python -m asvrl reproduce
 
 test: $(STAMP)
 	$(VENV)/bin/python -m pytest -n 2

@@ -8,7 +8,7 @@ generic chain, and with ``compile_step=True``. Also the single-env gymnasium ada
 plain NumPy single-env loop of the same model. Targets (shared/performance.md): base env >= 0.85 x
 the raw loop at N = 4096, the training stack >= 0.7 x, the compiled step >= 2 x.
 
-    python benchmarks/env_throughput.py [--sizes 4096] [--steps 200] [--no-compile] [--device cpu]
+    python benchmarks/env_throughput.py [--num-envs 4096] [--steps 200] [--no-compile] [--device cpu]
 """
 
 from __future__ import annotations
@@ -186,7 +186,7 @@ def gym_loop(env: gym.Env, steps: int) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", type=int, nargs="+", default=[1024, 4096, 16384])
+    ap.add_argument("--num-envs", type=int, nargs="+", default=[1024, 4096, 16384], help="env counts N to time")
     ap.add_argument("--threads", type=int, nargs="+", default=[2])
     ap.add_argument("--steps", type=int, default=200, help="steps per variant, in interleaved blocks of 20")
     ap.add_argument("--device", default="cpu")
@@ -227,7 +227,7 @@ def main() -> None:
     torch.set_num_threads(args.threads[0])
     for th in args.threads:
         torch.set_num_threads(th)
-        for n in args.sizes:
+        for n in args.num_envs:
             dev = args.device
             pilot = args.actions
             variants = {

@@ -51,21 +51,21 @@ def _stack(name: str, n: int, steps: int) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--n", type=int, default=4096)
+    ap.add_argument("--num-envs", type=int, default=4096)
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=3, help="best of R per row")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     rows = [
-        ("base env, still water", lambda: _base(args.n, args.steps, False, False)),
-        ("base env, current", lambda: _base(args.n, args.steps, True, False)),
-        ("base env, current + wind", lambda: _base(args.n, args.steps, True, True)),
-        ("train-authors stack", lambda: _stack("train-authors", args.n, args.steps)),
-        ("train-current stack", lambda: _stack("train-current", args.n, args.steps)),
+        ("base env, still water", lambda: _base(args.num_envs, args.steps, False, False)),
+        ("base env, current", lambda: _base(args.num_envs, args.steps, True, False)),
+        ("base env, current + wind", lambda: _base(args.num_envs, args.steps, True, True)),
+        ("train-authors stack", lambda: _stack("train-authors", args.num_envs, args.steps)),
+        ("train-current stack", lambda: _stack("train-current", args.num_envs, args.steps)),
     ]
     res = {name: max(fn() for _ in range(args.repeats)) for name, fn in rows}
-    print(f"N = {args.n}, {args.threads} threads, best of {args.repeats}")
+    print(f"N = {args.num_envs}, {args.threads} threads, best of {args.repeats}")
     print("| row | steps/s | ratio |")
     print("|---|---|---|")
     for name, v in res.items():

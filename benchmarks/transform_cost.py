@@ -5,7 +5,7 @@ Each transform is measured in ``TransformedEnv(ASVEnv, Compose(T, CaptureObserva
 both driven by ``step_and_maybe_reset`` as a collector would. Targets (shared/performance.md):
 rate limit, LoE, delay, DR each <= 15 % of the base step; training stack >= 1.5 M steps/s.
 
-    python benchmarks/transform_cost.py [--num-envs 4096] [--steps 150]
+    python benchmarks/transform_cost.py [--num-envs 4096] [--steps-per-env 150]
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ def interleaved(runners: list[Runner], steps: int, rounds: int) -> list[float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--num-envs", type=int, default=4096)
-    ap.add_argument("--steps", type=int, default=300, help="steps per env (in blocks of 20)")
+    ap.add_argument("--steps-per-env", type=int, default=300, help="steps per env (in blocks of 20)")
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
@@ -74,7 +74,7 @@ def main() -> None:
     runners = {k: Runner(TransformedEnv(ASVEnv(num_envs=n, seed=0), Compose(f(), CaptureObservation())), n)
                for k, f in cases.items()}  # fmt: skip
     stacks = {k: Runner(make_env(k, num_envs=n, seed=0), n) for k in ("train", "14-CombPertStr")}
-    rounds = max(3, args.steps // 20)
+    rounds = max(3, args.steps_per_env // 20)
     interleaved([base, floor, *runners.values(), *stacks.values()], 20, rounds)
     b, f = base.best, floor.best
     print(f"base ASVEnv step: {1e6 * b:8.0f} us  ({n / b:,.0f} env-steps/s)   [best of {rounds} blocks of 20 steps]")

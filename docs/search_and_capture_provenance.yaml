@@ -9,12 +9,13 @@ policies:
   - 2
   - 3
   - 4
+# the commands in today's flag vocabulary (as run, --seeds N meant the seeds 0 .. N-1; the same runs)
 commands:
-- python recipes/search_and_capture.py --policy runs/sweep_results/trials/rate_limited-seed*/policy.pt --experiment E1 cluster drift --arbiter paper tracking tour --seeds 5 --out runs/sac/main --no-progress
-- python recipes/search_and_capture.py --policy runs/sweep_results/trials/rate_limited-seed*/policy.pt --experiment E2 --arbiter paper tracking tour --seeds 1 --out runs/sac/e2 --no-progress
-- python recipes/search_and_capture.py --policy runs/sweep_results/trials/rate_limited-seed*/policy.pt --experiment E3 --arbiter paper tracking tour --seeds 1 --out runs/sac/e3 --no-progress
+- python recipes/search_and_capture.py --policy runs/sweep_results/trials/rate_limited-seed*/policy.pt --experiment E1 cluster drift --arbiter paper tracking tour --seeds 0 1 2 3 4 --out runs/sac/main --no-progress
+- python recipes/search_and_capture.py --policy runs/sweep_results/trials/rate_limited-seed*/policy.pt --experiment E2 --arbiter paper tracking tour --seeds 0 --out runs/sac/e2 --no-progress
+- python recipes/search_and_capture.py --policy runs/sweep_results/trials/rate_limited-seed*/policy.pt --experiment E3 --arbiter paper tracking tour --seeds 0 --out runs/sac/e3 --no-progress
 - python recipes/search_and_capture.py --render docs/search_and_capture_runs.csv docs/search_and_capture_runs_E3.csv --out runs/sac/all
-- python recipes/tour_bound.py --policy runs/sweep_results/trials/rate_limited-seed*/policy.pt --seeds 5 --out runs/tour_bound
+- python recipes/tour_bound.py --policy runs/sweep_results/trials/rate_limited-seed*/policy.pt --seeds 0 1 2 3 4 --out runs/tour_bound
 - python benchmarks/mission_speed.py --policy runs/sweep_results/trials/rate_limited-seed0/policy.pt --skip-e3 --repeat 2
 data:
 - docs/search_and_capture_runs.csv

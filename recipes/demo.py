@@ -1,4 +1,5 @@
-"""Main job of the README: drive the stage-1 boat to goals with a scripted controller and plot it.
+"""A scripted start: drive the stage-1 boat to goals with a line-of-sight controller and plot it
+(the main job is `make demo`, `asvrl reproduce`).
 
 A line-of-sight controller (surge command from distance, differential from bearing) runs in a
 batched ``ASVEnv`` on a ring of goals; the trajectories go to ``runs/demo/trajectories.png``.

@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--out", default="runs/gym_ppo")
     ap.add_argument("--condition", default="01-Ideal")
     ap.add_argument("--num-envs", type=int, default=1024)
-    ap.add_argument("--steps", type=int, default=48, help="steps per env per iteration")
+    ap.add_argument("--steps-per-env", type=int, default=48, help="steps per env per iteration")
     ap.add_argument("--iterations", type=int, default=150)
     ap.add_argument("--epochs", type=int, default=5)
     ap.add_argument("--minibatches", type=int, default=4)
@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     save_yaml(vars(args), out / "config.yaml")
     torch.manual_seed(args.seed)
-    n, t_len, gamma, lam, clip = args.num_envs, args.steps, 0.99, 0.95, 0.2
+    n, t_len, gamma, lam, clip = args.num_envs, args.steps_per_env, 0.99, 0.95, 0.2
 
     envs = gym.make_vec("asvrl/KingfisherCapture-v0", num_envs=n, condition=args.condition)
     agent = Agent()

@@ -10,7 +10,7 @@ both thrusters at 0.8 (surge: steady speed, time to 63 % of it) and, from 0.5 m/
 (left 0.3, right 0.8: steady yaw rate, time to 63 %), for stage 1 (the identified model) and the
 twin's calm planar dynamics with and without the Otter added mass.
 
-    python recipes/stage_gap.py [--seeds 0 1 2] [--out docs/stage_gap.csv] [--steps docs/step_responses.csv]
+    python recipes/stage_gap.py [--seeds 0 1 2] [--out docs/stage_gap.csv] [--step-responses docs/step_responses.csv]
 """
 
 from __future__ import annotations
@@ -102,15 +102,15 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--out", default="runs/stage_gap/stage_gap.csv",
                     help="the shipped table is docs/stage_gap.csv (give it to regenerate that)")  # fmt: skip
-    ap.add_argument("--steps", default="runs/stage_gap/step_responses.csv", help="shipped: docs/step_responses.csv")
+    ap.add_argument("--step-responses", default="runs/stage_gap/step_responses.csv", help="shipped: docs/step_responses.csv")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    for p in (args.out, args.steps):
+    for p in (args.out, args.step_responses):
         Path(p).parent.mkdir(parents=True, exist_ok=True)
     steps = step_responses()
     for r in steps:
         print(r, flush=True)
-    with open(args.steps, "w", newline="") as f:
+    with open(args.step_responses, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(steps[0]))
         w.writeheader()
         w.writerows(steps)

@@ -1,12 +1,12 @@
 """What collection order alone can buy: greedy against a planned tour with full knowledge.
 
     python recipes/tour_bound.py --policy runs/sweep_results/trials/rate_limited-seed*/policy.pt \
-        --seeds 5 --out runs/tour_bound
+        --seeds 0 1 2 3 4 --out runs/tour_bound
 
 1. Fits the policies' time per leg on the twin (stage 2, 01-Ideal): from a steady 0.5 m/s, the
    time until the boat's centre is within 0.3 m of a goal at 2, 4 or 7 m and bearings from 0 to
    170 deg, least squares on ``t = d / v + beta |bearing| + c`` (per policy, and pooled).
-2. For every target layout of E1 and the dense-cluster scenario (mission seeds 0 .. N-1), with
+2. For every target layout of E1 and the dense-cluster scenario (the mission seeds of ``--seeds``), with
    every bottle known from the start (an oracle no arbiter has): the order the greedy tracking
    arbiter's rule gives (the cheapest next bottle by distance + 1.5 m/rad x turn), the same rule
    with the fitted turn weight, and the tour :func:`asvrl.integration.tour.plan_tour` plans with
@@ -104,11 +104,11 @@ def _write_csv(rows: list[dict], path: Path) -> None:
 def main(argv: list[str] | None = None) -> Path:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--policy", nargs="+", required=True, help="TorchScript policy.pt files (one per training seed)")
-    ap.add_argument("--seeds", type=int, default=5, help="target layouts 0 .. N-1 of E1 and of the cluster scenario")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="target layouts (mission seeds) of E1 and of the cluster scenario")
     ap.add_argument("--out", default="runs/tour_bound")
     args = ap.parse_args(argv)
-    if args.seeds < 1:
-        ap.error("--seeds must be >= 1")
+    if min(args.seeds) < 0:
+        ap.error("--seeds must be >= 0")
     for p in args.policy:
         if not Path(p).is_file():
             ap.error(f"policy not found: {p}")
@@ -126,7 +126,7 @@ def main(argv: list[str] | None = None) -> Path:
     pooled = {k: statistics.fmean(f[k] for f in fits) for k in ("s_per_m", "s_per_rad", "s_per_leg", "rms_s")}
     _write_csv(fits + [{"policy": "mean", "legs": sum(f["legs"] for f in fits), "of": sum(f["of"] for f in fits),
                         **pooled}], out / "fit.csv")  # fmt: skip
-    missions = [(seed, make(seed)) for seed in range(args.seeds) for make in (e1_mission, cluster_mission)]
+    missions = [(seed, make(seed)) for seed in args.seeds for make in (e1_mission, cluster_mission)]
     rows = bound_rows(missions, pooled)
     _write_csv(rows, out / "bound.csv")
     save_yaml({"policy": args.policy, "seeds": args.seeds, "goal_ranges": list(GOAL_RANGES),

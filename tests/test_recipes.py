@@ -52,13 +52,8 @@ def test_config_yaml_reproduces_the_run_and_the_summary_is_strict_json(tmp_path)
 
 def test_a_standard_deviation_needs_two_seeds():
     import statistics
-    import sys
 
-    sys.path.insert(0, "recipes")
-    try:
-        import train_ppo
-    finally:
-        sys.path.remove("recipes")
+    from asvrl.cli import train as train_ppo
     assert train_ppo._stat(statistics.stdev, [-19.1]) is None  # before: -19.1, the value itself
     assert train_ppo._stat(statistics.mean, [-19.1, None]) == -19.1
     assert train_ppo._stat(statistics.stdev, [1.0, 3.0]) == pytest.approx(1.4142, abs=1e-4)
@@ -203,7 +198,8 @@ def test_no_recipe_writes_into_docs_by_default():
     from pathlib import Path
 
     bad = []
-    for path in sorted((Path(__file__).resolve().parents[1] / "recipes").glob("*.py")):
+    root = Path(__file__).resolve().parents[1]
+    for path in sorted([*(root / "recipes").glob("*.py"), *(root / "asvrl" / "cli").glob("*.py")]):
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "add_argument":
                 for kw in node.keywords:
@@ -216,7 +212,6 @@ def test_float64_observations_a_detached_bundle_command_and_at_bound_parameters(
     """Issue 30, items 10 and 11: policy.pt takes float64 as controller.pt does; controller.pt's
     command carries no autograd graph; identify.py prints 'at bound', not 'nan'."""
     import math
-    import sys
     from types import SimpleNamespace
 
     import torch
@@ -233,11 +228,7 @@ def test_float64_observations_a_detached_bundle_command_and_at_bound_parameters(
     z = torch.zeros(1, 3)
     out = mods["controller"](z, z, torch.ones(1, 2), torch.zeros(1, 2))
     assert out.grad_fn is None and not out.requires_grad
-    sys.path.insert(0, "recipes")
-    try:
-        import identify
-    finally:
-        sys.path.remove("recipes")
+    from asvrl.cli import identify
     res = SimpleNamespace(at_bound=["d_lin_v"], std={"d_lin_v": math.nan, "d_quad_u": 0.25})
     assert identify.format_std(res, "d_lin_v") == "at bound" and identify.format_std(res, "d_quad_u").strip() == "0.2500"
 
@@ -245,13 +236,8 @@ def test_float64_observations_a_detached_bundle_command_and_at_bound_parameters(
 def test_a_hil_run_below_its_in_process_reference_is_flagged():
     """Issue 30, item 9: at too high a speed-up on a busy machine a fault-free HIL run catches less
     than the same mission in process; the report says so instead of listing it silently."""
-    import sys
 
-    sys.path.insert(0, "recipes")
-    try:
-        import hil
-    finally:
-        sys.path.remove("recipes")
+    from asvrl.cli import hil
     ref = [{"scenario": "in-process: 15 goals (stage 2, calm)", "mission": "goals", "success": "15/15"}]
     slow = {"scenario": "goals (nominal)", "mission": "goals", "success": "8/15", "reasons": "pose # s old"}
     assert "below the in-process 15/15" in hil.flag(slow, ref)

@@ -41,15 +41,11 @@ from asvrl.envs import dynamics as fd
 from asvrl.geometry.tensor import wrap_angle
 from asvrl.spec import VesselParams
 from asvrl.sysid.logs import ManoeuvreLog
+from asvrl.sysid.names import DEFAULT_FIT, PARAMETERS
 
 __all__ = ["PARAMETERS", "DEFAULT_FIT", "IdentificationResult", "identify", "simulate_windows", "vessel_values",
            "with_values", "prediction_error"]  # fmt: skip
 
-#: every identifiable parameter, by name
-PARAMETERS = ("d_lin_u", "d_lin_v", "d_lin_r", "d_quad_u", "d_quad_v", "d_quad_r", "gain_left", "gain_right",
-              "cog_x", "cog_y", "mass", "izz", "rev_left", "rev_right")  # fmt: skip
-#: what :func:`identify` fits unless told otherwise
-DEFAULT_FIT = ("d_lin_u", "d_lin_v", "d_lin_r", "d_quad_u", "d_quad_v", "d_quad_r", "gain_left", "gain_right", "cog_y")
 _NONNEG = {"d_lin_u", "d_lin_v", "d_lin_r", "d_quad_u", "d_quad_v", "d_quad_r", "gain_left", "gain_right", "rev_left",
            "rev_right"}  # fmt: skip
 _POSITIVE = {"mass", "izz"}

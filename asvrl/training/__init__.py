@@ -1,22 +1,10 @@
-"""PPO training of the capture policy (torchrl ClipPPOLoss + GAE, rsl_rl semantics)."""
+"""PPO training of the capture policy (torchrl ClipPPOLoss + GAE, rsl_rl semantics). Names load
+on first use (:mod:`asvrl._lazy`): ``PPOConfig`` alone (a command line's parser) imports no torch."""
 
-from asvrl.training.algorithm import PPO
-from asvrl.training.networks import Critic, GaussianActor, make_actor_critic, mlp
-from asvrl.training.ppo import LOG_COLUMNS, RESUMABLE_FIELDS, PPOConfig, TrainResult, load_run_config, train
-from asvrl.training.schedule import adaptive_lr, gaussian_kl
+from asvrl._lazy import lazy_exports
 
-__all__ = [
-    "PPO",
-    "PPOConfig",
-    "RESUMABLE_FIELDS",
-    "load_run_config",
-    "TrainResult",
-    "train",
-    "LOG_COLUMNS",
-    "GaussianActor",
-    "Critic",
-    "make_actor_critic",
-    "mlp",
-    "adaptive_lr",
-    "gaussian_kl",
-]
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    "PPO": "algorithm", "PPOConfig": "config", "RESUMABLE_FIELDS": "config", "load_run_config": "ppo",
+    "TrainResult": "ppo", "train": "ppo", "LOG_COLUMNS": "ppo", "GaussianActor": "networks", "Critic": "networks",
+    "make_actor_critic": "networks", "mlp": "networks", "adaptive_lr": "schedule", "gaussian_kl": "schedule",
+})  # fmt: skip

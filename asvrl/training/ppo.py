@@ -35,7 +35,8 @@ from asvrl.training.env_state import env_restore, env_snapshot
 __all__ = ["PPOConfig", "TrainResult", "train", "LOG_COLUMNS", "RESUMABLE_FIELDS", "load_run_config"]
 
 LOG_COLUMNS = [
-    "iteration", "env_steps", "wall_s", "mean_return", "mean_step_reward", "success_rate", "mean_episode_length",
+    "iteration", "env_steps", "wall_s", "mean_return", "mean_step_reward", "success_rate", "success_all",
+    "mean_episode_length",
     "lr", "kl", "clip_fraction", "explained_variance", "value_loss", "policy_loss", "action_std",
     "collect_s", "update_s",
     *[f"term_{k}" for k in REWARD_TERMS],
@@ -83,7 +84,7 @@ def _read_log(path: Path, upto: int) -> list[dict]:
     rows = []
     for row in csv.DictReader(io.StringIO(path.read_text())):
         try:
-            rec = {k: float(row[k]) for k in LOG_COLUMNS}
+            rec = {k: float(row[k] if k in row or k != "success_all" else "nan") for k in LOG_COLUMNS}  # older logs
         except (KeyError, TypeError, ValueError):
             continue  # truncated by a crash mid-write
         if rec["iteration"] <= upto:
@@ -100,16 +101,26 @@ def _write_log(path: Path, log: list[dict]) -> None:
 
 
 class _Episodes:
-    """Running returns and lengths per env; the finished episodes of the current iteration."""
+    """Running returns and lengths per env; the finished episodes of the current iteration.
 
-    def __init__(self, n: int, device):
+    Two success rates: ``success_rate`` over the episodes that ended in this iteration (early in
+    training only the quick successes have ended: it reads 1.0 before any episode has run its
+    course), and ``success_all`` over *every* episode that began in one window of ``horizon`` env
+    steps ending ``horizon`` steps ago: an episode lasts at most ``horizon`` steps, so each of them
+    has ended, in success or not, and none is left out (NaN until the first window has closed)."""
+
+    def __init__(self, n: int, device, horizon: int = 600):
         self.ret, self.len = torch.zeros(n, device=device), torch.zeros(n, device=device)
         self.term_sums = {k: torch.zeros((), device=device) for k in REWARD_TERMS}
         self.finished: list[tuple[torch.Tensor, torch.Tensor, torch.Tensor]] = []
+        self.horizon, self.step = int(horizon), 0
+        self.start = torch.zeros(n, device=device)  # the env step at which each env's episode began
+        self.begun: list[tuple[torch.Tensor, torch.Tensor]] = []  # (start step, success) of ended episodes
 
     def add(self, nxt) -> None:
         self.ret += nxt["reward"].squeeze(-1)
         self.len += 1
+        self.step += 1
         if "reward_terms" in nxt.keys():
             for k in REWARD_TERMS:
                 self.term_sums[k] = self.term_sums[k] + nxt["reward_terms", k].mean()
@@ -118,6 +129,8 @@ class _Episodes:
             # success: the success term fired (a first-approach miss also terminates, without it)
             won = nxt["reward_terms", "success"].squeeze(-1) > 0 if "reward_terms" in nxt.keys() else nxt["terminated"].squeeze(-1)
             self.finished.append((self.ret[d], self.len[d], won[d].float()))
+            self.begun.append((self.start[d], won[d].float()))
+            self.start = torch.where(d, torch.full_like(self.start, float(self.step)), self.start)
             self.ret = torch.where(d, torch.zeros_like(self.ret), self.ret)
             self.len = torch.where(d, torch.zeros_like(self.len), self.len)
 
@@ -128,9 +141,32 @@ class _Episodes:
                "mean_episode_length": float(cat[1].mean()) if cat else math.nan,
                "success_rate": float(cat[2].mean()) if cat else math.nan,
                **{f"term_{k}": float(v) / steps for k, v in self.term_sums.items()}}  # fmt: skip
+        out["success_all"] = self._success_all()
         self.term_sums = {k: torch.zeros_like(v) for k, v in self.term_sums.items()}
         self.finished = []
         return out
+
+    def _success_all(self) -> float:
+        hi = self.step - self.horizon  # every episode that began before this step has ended
+        lo = hi - self.horizon
+        if hi <= 0 or not self.begun:
+            return math.nan
+        start, won = (torch.cat(x) for x in zip(*self.begun))
+        keep = start >= lo
+        self.begun = [(start[keep], won[keep])]  # later windows start later
+        window = keep & (start < hi)
+        return float(won[window].mean()) if bool(window.any()) else math.nan
+
+    def state(self) -> dict:
+        start, won = (torch.cat(x) for x in zip(*self.begun)) if self.begun else (torch.zeros(0), torch.zeros(0))
+        return {"ep_ret": self.ret, "ep_len": self.len, "ep_start": self.start, "ep_step": self.step,
+                "ep_begun": (start, won)}  # fmt: skip
+
+    def load(self, ck: dict, device) -> None:
+        self.ret, self.len = ck["ep_ret"].to(device), ck["ep_len"].to(device)
+        if "ep_start" in ck:  # checkpoints from before success_all: its first window restarts
+            self.start, self.step = ck["ep_start"].to(device), int(ck["ep_step"])
+            self.begun = [tuple(x.to(device) for x in ck["ep_begun"])]
 
 
 def _start(run: Path | None, config: dict, resume: bool, algo: PPO, env: EnvBase, eps: _Episodes):
@@ -148,7 +184,7 @@ def _start(run: Path | None, config: dict, resume: bool, algo: PPO, env: EnvBase
     algo.load_state_dict(ck["algorithm"])
     env_restore(env, ck["env"])
     td = TensorDict.from_dict(ck["td"], batch_size=env.batch_size, device=algo.device)
-    eps.ret, eps.len = ck["ep_ret"].to(algo.device), ck["ep_len"].to(algo.device)
+    eps.load(ck, algo.device)
     torch.set_rng_state(ck["torch_rng"])
     save_yaml(config, run / "config.yaml")  # the resumed run's own iterations / threads
     log = _read_log(run / "train_log.csv", ck["iteration"])
@@ -159,7 +195,7 @@ def _start(run: Path | None, config: dict, resume: bool, algo: PPO, env: EnvBase
 def _checkpoint(run: Path, algo: PPO, it: int, wall: float, env, td, eps: _Episodes, config: dict) -> None:
     save_checkpoint({"algorithm": algo.state_dict(), "actor": algo.actor.state_dict(), "actor_spec": algo.actor.spec,
                      "iteration": it, "wall_s": wall, "env": env_snapshot(env), "td": td.to_dict(),
-                     "ep_ret": eps.ret, "ep_len": eps.len, "torch_rng": torch.get_rng_state(),
+                     **eps.state(), "torch_rng": torch.get_rng_state(),
                      "run_config": config}, run / "checkpoint.pt")  # fmt: skip
 
 
@@ -193,7 +229,8 @@ def train(
     torch.manual_seed(cfg.seed)
     cond = None if env is not None else (condition if condition is not None else get_condition(cfg.condition))
     env = env if env is not None else make_env(cond, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed)
-    algo, eps = PPO.from_config(cfg), _Episodes(env.batch_size[0], torch.device(cfg.device))
+    horizon = getattr(getattr(getattr(env, "base_env", env), "task", None), "max_steps", 600)
+    algo, eps = PPO.from_config(cfg), _Episodes(env.batch_size[0], torch.device(cfg.device), horizon)
     run, config = (Path(run_dir) if run_dir is not None else None), run_config(cfg, cond)
     start_it, wall0, log, td = _start(run, config, resume, algo, env, eps)
     t_start = time.perf_counter() - wall0
@@ -214,7 +251,7 @@ def train(
                "action_std": float(algo.actor.log_std.detach().exp().mean()), "collect_s": t_collect,
                "update_s": time.perf_counter() - t_iter - t_collect}  # fmt: skip
         log.append({k: row[k] for k in LOG_COLUMNS})
-        bar.set_postfix(ret=f"{row['mean_return']:.2f}", succ=f"{row['success_rate']:.2f}")
+        bar.set_postfix(ret=f"{row['mean_return']:.2f}", succ=f"{row['success_all']:.2f}")  # every episode
         if run is not None:
             _write_log(run / "train_log.csv", log)
             if (it + 1) % cfg.checkpoint_every == 0 or it + 1 == cfg.iterations:

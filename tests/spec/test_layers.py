@@ -16,6 +16,8 @@ LAYERS = (
     {"transforms", "integration", "baselines", "sysid"},
     {"evaluation", "training", "gym_envs", "deploy", "logs"},
     {"sweep"},
+    {"cli"},
+    {"__main__"},
     {"testing"},
 )
 

@@ -193,10 +193,11 @@ def test_each_thruster_its_own_table_in_both_stages_and_the_gym_path():
     with pytest.raises(ValueError, match="non-decreasing"):
         ThrusterParams(table_right=tuple(reversed(boat.thrusters.table)))
     # the gymnasium env's plain-Python path and the torch stack agree on the asymmetric boat
-    from asvrl.gym_envs import _ScalarCapture
+    from asvrl.gym_envs import CaptureGymEnv
 
-    plain = _ScalarCapture(boat, TaskParams(), rate_limit=None)
-    assert [plain._thrust(-0.8, s) for s in (0, 1)] == [-4.0, -2.0]
+    plain = CaptureGymEnv("03-NoRateLim", vessel=boat)
+    plain.reset(seed=0)
+    assert plain.scalar and [plain._core._thrust(-0.8, s) for s in (0, 1)] == [-4.0, -2.0]
     # a YAML round trip keeps the right table
     import tempfile
     from pathlib import Path

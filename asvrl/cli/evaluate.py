@@ -1,0 +1,93 @@
+"""Run a policy on goals under conditions, in stage 1 (the batched env) and/or stage 2 (the twin).
+
+    asvrl evaluate --policy runs/ppo/policy.pt                                  # the 15 paper goals, 01-Ideal, both stages
+    asvrl evaluate --policy runs/ppo/policy.pt --conditions 07-ThrLoE50 14-CombPertStr --stages 2
+    asvrl evaluate --policy runs/ppo/checkpoint.pt --ranges 3 6 --bearings -60 0 60 --vessel vessel.yaml
+
+The policy is a TorchScript ``policy.pt`` or a training ``checkpoint.pt`` (exported first).
+Writes ``OUT/metrics.csv`` (one row per stage, condition and goal: NT, NE, ER, FD, PD, PD_path,
+SR, ...), ``OUT/summary.csv`` (the means per stage and condition) and ``OUT/config.yaml``, and
+prints the summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from pathlib import Path
+
+from asvrl.cli._common import add_out, add_seed, add_threads, start
+from asvrl.spec.conditions import CONDITIONS, load_conditions
+
+#: the summary's columns (means over the goals)
+SUMMARY = ("NT", "NE", "ER", "FD", "PD", "PD_path", "SR")
+
+
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.add_argument("--policy", required=True, help="policy.pt (TorchScript) or a training checkpoint.pt")
+    ap.add_argument("--conditions", nargs="+", default=["01-Ideal"], metavar="CONDITION",
+                    help="condition names (default 01-Ideal); your own from --conditions-file too")  # fmt: skip
+    ap.add_argument("--conditions-file", help="a YAML list of conditions to register first")
+    ap.add_argument("--stages", nargs="+", type=int, choices=(1, 2), default=[1, 2])
+    ap.add_argument("--ranges", nargs="+", type=float, default=None, metavar="M",
+                    help="goal distances [m] (with --bearings; default: the paper's 15 goals)")  # fmt: skip
+    ap.add_argument("--bearings", nargs="+", type=float, default=None, metavar="DEG", help="goal bearings [deg]")
+    ap.add_argument("--vessel", help="a VesselParams YAML (e.g. from asvrl identify) for both stages")
+    add_seed(ap, 0, " of the evaluation's noise and weather")
+    add_out(ap, "runs/evaluate")
+    add_threads(ap, 1)
+
+
+def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
+    if args.conditions_file:
+        load_conditions(args.conditions_file)
+    unknown = [c for c in args.conditions if c not in CONDITIONS]
+    if unknown:
+        ap.error(f"unknown condition(s) {unknown}; known: {list(CONDITIONS)}")
+    if (args.ranges is None) != (args.bearings is None):
+        ap.error("give --ranges and --bearings together (or neither: the paper's 15 goals)")
+    policy_path = Path(args.policy)
+    if not policy_path.is_file():
+        ap.error(f"policy not found: {policy_path}")
+    start(args)
+    import torch
+
+    from asvrl.evaluation import goal_set, paper_goals, run_stage1, run_stage2
+    from asvrl.spec import VesselParams
+    from asvrl.spec.io import save_yaml
+
+    if policy_path.name.endswith("checkpoint.pt"):
+        from asvrl.deploy import export_controller
+
+        policy = export_controller(policy_path, Path(args.out) / "policy.pt")
+    else:
+        policy = torch.jit.load(str(policy_path))
+    goals = paper_goals() if args.ranges is None else goal_set(args.ranges, args.bearings)
+    vessel = VesselParams.from_yaml(args.vessel) if args.vessel else None
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows, summary = [], []
+    for stage in args.stages:
+        runner = run_stage1 if stage == 1 else run_stage2
+        for cond in args.conditions:
+            m = runner(policy, cond, goals, seed=args.seed, vessel=vessel).metrics
+            for i in range(len(goals)):
+                rows.append({"stage": stage, "condition": cond, "goal_range": goals.ranges[i],
+                             "goal_bearing_deg": goals.bearings_deg[i],
+                             **{k: round(float(v[i]), 6) for k, v in m.items()}})  # fmt: skip
+            summary.append({"stage": stage, "condition": cond, "goals": len(goals),
+                            **{k: round(float(m[k].double().mean()), 4) for k in SUMMARY if k in m}})  # fmt: skip
+    for name, table in (("metrics.csv", rows), ("summary.csv", summary)):
+        with (out / name).open("w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(table[0]))
+            w.writeheader()
+            w.writerows(table)
+    save_yaml({"policy": str(policy_path), "conditions": args.conditions, "stages": args.stages, "seed": args.seed,
+               "goals": {"ranges": list(goals.ranges), "bearings_deg": list(goals.bearings_deg)},
+               "vessel": args.vessel}, out / "config.yaml")  # fmt: skip
+    cols = ["stage", "condition", *[k for k in SUMMARY if k in summary[0]]]
+    print(" ".join(f"{c:>14s}" for c in cols))
+    for r in summary:
+        print(" ".join(f"{r[c]:>14}" for c in cols))
+    print(f"wrote {out / 'metrics.csv'} and {out / 'summary.csv'}")
+    return out

@@ -1,0 +1,112 @@
+"""The command line: every command parses before importing torch, one flag vocabulary, the
+commands run (train -> export -> evaluate), and a built wheel carries everything they need."""
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from asvrl.cli import COMMANDS, build_parser, main
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _subparsers() -> dict[str, argparse.ArgumentParser]:
+    ap = build_parser()
+    action = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(action.choices)
+
+
+def test_the_parsers_import_no_torch_and_every_command_has_help():
+    code = ("import sys; from asvrl.cli import build_parser; build_parser(); "
+            "heavy = [m for m in ('torch', 'tensordict', 'torchrl', 'ray', 'matplotlib') if m in sys.modules]; "
+            "assert not heavy, heavy")  # fmt: skip
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+    out = subprocess.run([sys.executable, "-m", "asvrl", "--help"], capture_output=True, text=True, check=True)
+    for name in COMMANDS:
+        assert name in out.stdout
+    script = Path(sys.executable).parent / "asvrl"  # the console script of the installed package
+    assert script.is_file()
+    out = subprocess.run([str(script), "train", "--help"], capture_output=True, text=True, check=True)
+    assert "--num-envs" in out.stdout and "--seeds" in out.stdout
+
+
+def test_one_flag_vocabulary_in_every_command():
+    for name, p in _subparsers().items():
+        opts = {o: a for a in p._actions for o in a.option_strings}
+        assert "--out" in opts and str(opts["--out"].default).startswith("runs/"), name
+        for bad in ("--n", "--sizes", "--num_envs", "--env-count", "--nseeds", "--cpus"):
+            assert bad not in opts, (name, bad)
+        if "--seeds" in opts:
+            assert opts["--seeds"].nargs == "+", f"{name}: --seeds is a list"
+        if "--seed" in opts:
+            assert opts["--seed"].nargs is None, f"{name}: --seed is one seed"
+        for flag in ("--threads", "--num-envs"):
+            if flag in opts:
+                assert opts[flag].nargs is None and opts[flag].type is not None, (name, flag)
+    train = _subparsers()["train"]
+    assert {"--seed", "--seeds", "--num-envs", "--threads", "--device", "--out"} <= {o for a in train._actions for o in a.option_strings}
+
+
+def test_mission_experiments_are_the_librarys():
+    from asvrl.cli.mission import EXPERIMENT_NAMES
+    from asvrl.integration.experiments import EXPERIMENTS
+
+    assert EXPERIMENT_NAMES == EXPERIMENTS
+
+
+def test_train_export_evaluate_from_the_command_line(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    main(["train", "--num-envs", "64", "--iterations", "2", "--steps-per-env", "8", "--minibatches", "2",
+          "--compile", "false", "--eval-every", "0", "--no-progress", "--out", "runs/t", "--seed", "3"])  # fmt: skip
+    assert (tmp_path / "runs/t/policy.pt").is_file() and "seed: 3" in (tmp_path / "runs/t/config.yaml").read_text()
+    main(["export", "runs/t/checkpoint.pt", "--out", "runs/x", "--onnx"])
+    for f in ("policy.pt", "kingfisher_capture.onnx", "bundle/manifest.yaml", "bundle/controller.pt"):
+        assert (tmp_path / "runs/x" / f).is_file(), f
+    main(["evaluate", "--policy", "runs/x/policy.pt", "--conditions", "01-Ideal", "02-LocDelay", "--stages", "1",
+          "--ranges", "3", "--bearings", "0", "30", "--out", "runs/e"])  # fmt: skip
+    import csv
+
+    rows = list(csv.DictReader(open(tmp_path / "runs/e/metrics.csv")))
+    assert [(r["condition"], float(r["goal_bearing_deg"])) for r in rows] == [
+        ("01-Ideal", 0.0), ("01-Ideal", 30.0), ("02-LocDelay", 0.0), ("02-LocDelay", 30.0)]
+    summary = list(csv.DictReader(open(tmp_path / "runs/e/summary.csv")))
+    assert len(summary) == 2 and {"NT", "NE", "ER", "SR"} <= set(summary[0])
+    with pytest.raises(SystemExit) as e:
+        main(["evaluate", "--policy", "runs/x/policy.pt", "--ranges", "3"])
+    assert e.value.code == 2 and "--ranges and --bearings together" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["train", "--seed", "1", "--seeds", "1", "2"])
+    assert "give --seed (one run) or --seeds (several), not both" in capsys.readouterr().err
+
+
+def test_a_built_wheel_installs_and_its_commands_run(tmp_path):
+    """The wheel alone (no recipes, no source tree): ``asvrl --help`` and a tiny ``asvrl train`` in a
+    fresh venv, the dependencies borrowed from this environment's site-packages."""
+    import site
+    import sysconfig
+
+    wheels = tmp_path / "wheels"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(wheels),
+                    str(ROOT)], check=True, capture_output=True)  # fmt: skip
+    (wheel,) = wheels.glob("asvrl-*.whl")
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    py = venv / "bin" / "python"
+    fresh_site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                                capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+    deps = [sysconfig.get_paths()["purelib"], *site.getsitepackages()]
+    Path(fresh_site, "borrowed_deps.pth").write_text("\n".join(dict.fromkeys(deps)) + "\n")
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "-q", str(wheel)],
+                   check=True, capture_output=True)  # fmt: skip
+    where = subprocess.run([str(py), "-c", "import asvrl; print(asvrl.__file__)"], capture_output=True, text=True,
+                           check=True, cwd=tmp_path).stdout  # fmt: skip
+    assert where.startswith(fresh_site), where  # the wheel's copy, not the source tree's
+    out = subprocess.run([str(venv / "bin" / "asvrl"), "--help"], capture_output=True, text=True, check=True, cwd=tmp_path)
+    assert "reproduce" in out.stdout
+    subprocess.run([str(venv / "bin" / "asvrl"), "train", "--num-envs", "32", "--iterations", "1", "--steps-per-env", "8",
+                    "--minibatches", "1", "--compile", "false", "--eval-every", "0", "--no-progress", "--threads", "1",
+                    "--out", "runs/w"], check=True, capture_output=True, cwd=tmp_path)  # fmt: skip
+    assert (tmp_path / "runs/w/policy.pt").is_file() and (tmp_path / "runs/w/goals.csv").is_file()
