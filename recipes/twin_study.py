@@ -64,7 +64,7 @@ def _job(args) -> dict:
         res = run_stage1(policy, replace(get_condition(condition), rate_limit_substeps=STAGE1[variant]))
     else:
         res = run_stage2(policy, condition, base_config=cfg)
-    means = {m: float(np.mean([float(tr["metrics"][m][0]) for tr in res.trials])) for m in METRICS}
+    means = {m: float(np.nanmean([float(tr["metrics"][m][0]) for tr in res.trials])) for m in METRICS}  # ER: crossings
     return {"group": group, "policy": path, "variant": variant, "condition": condition, **means}
 
 

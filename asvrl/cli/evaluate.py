@@ -76,7 +76,7 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
                              "goal_bearing_deg": goals.bearings_deg[i],
                              **{k: round(float(v[i]), 6) for k, v in m.items()}})  # fmt: skip
             summary.append({"stage": stage, "condition": cond, "goals": len(goals),
-                            **{k: round(float(m[k].double().mean()), 4) for k in SUMMARY if k in m}})  # fmt: skip
+                            **{k: round(float(m[k].double().nanmean()), 4) for k in SUMMARY if k in m}})  # ER: over crossings  # fmt: skip
     for name, table in (("metrics.csv", rows), ("summary.csv", summary)):
         with (out / name).open("w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(table[0]))

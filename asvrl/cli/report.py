@@ -146,7 +146,10 @@ def headline(summary: list[dict], paper: dict, counts: dict[int, dict], train: d
     if nr and ref3:
         er1, er2 = _f(nr.get("s1_ER")), _f(nr.get("s2_ER"))
         woven = er1 >= WEAVING_ER and (not math.isfinite(er2) or er2 >= WEAVING_ER)
-        verdict = "**reproduced**" if woven else "**not reproduced**"
+        solved = ideal is not None and _f(ideal.get("s1_SR")) >= 0.9  # the rate-limited policy solves the task
+        verdict = ("**not judged** (the rate-limited policy does not solve the task yet: 01-Ideal SR "
+                   f"{_num(_f(ideal.get('s1_SR')) if ideal else math.nan)}; a policy that has not learned weaves anyway)"
+                   if not solved else "**reproduced**" if woven else "**not reproduced**")  # fmt: skip
         lines.append(f"- The paper's central finding, a policy trained without the rate limiter weaving on the "
                      f"rate-limited boat (03-NoRateLim ER {ref3['sim_ER']} sim / {ref3['field_ER']} field), is {verdict} "
                      f"here: ER {_num(er1)} (stage 1) / {_num(er2)} (stage 2), NE₂₀ {_num(_f(nr.get('s1_NE_20Hz')), '.1f')} "
@@ -211,8 +214,9 @@ def write_main_report(out: Path, settings: str, command: str, started: str, wall
           "20 Hz equivalent of the authors' command stream; PD is the excess path length (`PD_path`), the "
           "variant the paper's values are compared with (the paper's own formula, zero for any monotone "
           "approach, is `PD` in `ablation/metrics.csv`). Means over the 15 paper goals.", "",
-          "### Stage 1 (batched env) against the paper's simulation", "", *tables[1], "",
-          "### Stage 2 (the twin) against the paper's field runs", "", *tables[2], "",
+          *[line for stage, title in ((1, "### Stage 1 (batched env) against the paper's simulation"),
+                                      (2, "### Stage 2 (the twin) against the paper's field runs"))
+            if counts[stage]["cells"] for line in (title, "", *tables[stage], "")],
           *_figures(out, [("ours against the paper's simulation and field, per condition", "ablation/metrics.png"),
                           ("trajectories, stage 1", "ablation/trajectories_stage1.png"),
                           ("trajectories, stage 2", "ablation/trajectories_stage2.png"),

@@ -77,6 +77,13 @@ def run_ablation(
     return rows
 
 
+def _mean(values: list[float]) -> float:
+    """The mean over the trials where the metric is defined (ER is NaN for a trial that never
+    crossed: it counts as a failure in SR and is left out of ER's mean); NaN when none is."""
+    v = np.asarray(values, dtype=float)
+    return float(v[np.isfinite(v)].mean()) if np.isfinite(v).any() else math.nan
+
+
 def summarize(rows: list[dict]) -> list[dict]:
     """Per condition: the stage means (``s1_*``, ``s2_*``) and the matched-trial gap ``gap_*``."""
     conds = list(dict.fromkeys(r["condition"] for r in rows))
@@ -87,11 +94,11 @@ def summarize(rows: list[dict]) -> list[dict]:
         row = {"experiment": c}
         for name, rs in (("s1", s1), ("s2", s2)):
             for k in (*METRICS, "NE_20Hz", "PD_path"):
-                row[f"{name}_{k}"] = float(np.mean([r[k] for r in rs])) if rs else math.nan
+                row[f"{name}_{k}"] = _mean([r[k] for r in rs])
         for k in (*METRICS, "NE_20Hz", "PD_path"):
             if s1 and s2:
                 pairs = {(r["goal_range"], r["goal_bearing_deg"]): r[k] for r in s2}
-                row[f"gap_{k}"] = float(np.mean([abs(r[k] - pairs[(r["goal_range"], r["goal_bearing_deg"])]) for r in s1]))
+                row[f"gap_{k}"] = _mean([abs(r[k] - pairs[(r["goal_range"], r["goal_bearing_deg"])]) for r in s1])
             else:
                 row[f"gap_{k}"] = math.nan
         out.append(row)

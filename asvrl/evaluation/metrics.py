@@ -25,7 +25,10 @@ SR        1 if the trial crosses and d_N <= success_radius, else 0
 ========  ============================================================================
 
 A trial that never crosses is a failure (SR 0) with its metrics computed over the whole record
-(every command summed, d_N the last sample's distance); it is never dropped.
+(every command summed, d_N the last sample's distance); it is never dropped. Its ER is NaN: with
+no approach there is no rotation of an approach to measure (the record's heading change minus
+|delta_1| went negative for a boat that barely turned), so summaries average ER over the trials
+that crossed (``crossed`` counts them) instead of mixing the two.
 """
 
 from __future__ import annotations
@@ -139,6 +142,7 @@ def episode_metrics(
         to_goal = goal - pos[:, 0]
         delta1 = _wrap(torch.atan2(to_goal[:, 1], to_goal[:, 0]) - pose[:, 0, 2])
     er = _up_to_crossing(_wrap(pose[:, 1:, 2] - pose[:, :-1, 2]).abs(), j, lam) - delta1.abs()
+    er = torch.where(crossed, er, torch.full_like(er, math.nan))  # no approach, no approach rotation
     if distance_key == "distance":
         d_pd = torch.linalg.norm(pos - goal.unsqueeze(1), dim=-1)
         d_pd_star = dN

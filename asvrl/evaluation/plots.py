@@ -77,7 +77,7 @@ def plot_worst_commands(rows: list[dict], path: Path) -> dict:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    worst = max(rows, key=lambda r: r["ER"])
+    worst = max(rows, key=lambda r: r["ER"] if math.isfinite(r["ER"]) else -math.inf)  # never-crossing: NaN
     tr = worst["_traj"]
     n = int(tr["metrics"]["steps"][0])
     t = np.arange(n) * tr["dt"]

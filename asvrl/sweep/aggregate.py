@@ -35,6 +35,13 @@ def load_trial_rows(out: str | Path) -> list[dict]:
     return rows
 
 
+def _defined_mean(values) -> float:
+    """A seed's mean over its trials where the metric is defined (ER is NaN for a trial that never
+    crossed; it is a failure in SR and stays out of ER's mean)."""
+    v = np.asarray(values, dtype=float)
+    return float(v[np.isfinite(v)].mean()) if np.isfinite(v).any() else math.nan
+
+
 def _cell(values: Sequence[float]) -> dict[str, float]:
     v = np.asarray(values, dtype=float)
     n = len(v)
@@ -62,10 +69,11 @@ def aggregate(rows: list[dict], metrics: Sequence[str] = SUMMARY_METRICS) -> lis
         for stage in (1, 2, "gap"):
             for m in metrics:
                 if stage == "gap":
-                    vals = [float(np.mean([abs(x[1] - x[2]) for x in pairs[(v, c, m, s)].values()])) for s in seeds
+                    vals = [_defined_mean([abs(x[1] - x[2]) for x in pairs[(v, c, m, s)].values()]) for s in seeds
                             if pairs.get((v, c, m, s)) and all(1 in x and 2 in x for x in pairs[(v, c, m, s)].values())]  # fmt: skip
                 else:
-                    vals = [float(np.mean(per_seed[(v, c, stage, m, s)])) for s in seeds if (v, c, stage, m, s) in per_seed]
+                    vals = [_defined_mean(per_seed[(v, c, stage, m, s)]) for s in seeds if (v, c, stage, m, s) in per_seed]
+                vals = [x for x in vals if math.isfinite(x)]  # a seed whose trials all left ER undefined
                 if vals:
                     out.append({"variant": v, "condition": c, "stage": stage, "metric": m, **_cell(vals)})
     return out

@@ -76,6 +76,16 @@ def test_never_crosses_is_a_failure_not_dropped():
     assert m["steps"].item() == 3 and m["FD"].item() == pytest.approx(2.0)
     assert m["NE"].item() == pytest.approx(3 * 1.0 / 3.0)  # every command of the record
     assert m["NT"].item() == pytest.approx(2 * 0.1 / 3.0)
+    assert math.isnan(m["ER"].item())  # before: 0 - |delta_1| could go negative and was averaged in
+    # a boat that turned away and never reached the line: its ER would have been -0.5 (0.5 of
+    # rotation less its 1.0 rad initial bearing); a summary leaves it out and keeps the crossing one
+    from asvrl.evaluation.ablation import summarize
+
+    rows = [{"condition": "c", "stage": 1, "goal_range": 3.0, "goal_bearing_deg": b, "ER": er, "SR": sr,
+             **{k: 0.0 for k in ("NT", "NE", "FD", "PD", "NE_20Hz", "PD_path")}}
+            for b, er, sr in ((0.0, 0.3, 1.0), (30.0, math.nan, 0.0))]  # fmt: skip
+    s = summarize(rows)[0]
+    assert s["s1_ER"] == pytest.approx(0.3) and s["s1_SR"] == pytest.approx(0.5)
 
 
 def test_first_crossing_truncation_ignores_what_follows():
