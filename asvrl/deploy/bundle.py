@@ -40,6 +40,36 @@ SOURCE_WAYPOINT, SOURCE_DETECTION, SOURCE_DONE = 0, 1, 2
 BUNDLE_FILES = ("controller.pt", "perception.pt", "arbiter.pt")
 
 
+#: each module's call, as data in the manifest (TorchScript keeps no docstrings): frames are this
+#: library's (world x, y in metres with psi counter-clockwise from x; body x forward, y left; z up)
+SIGNATURES = {
+    "controller.pt": {
+        "call": "forward(pose, velocity, goal, prev_command) -> command; checked(...) -> (command, policy_failed)",
+        "inputs": {"pose": "[..., 3] world x, y [m], psi [rad]", "velocity": "[..., 3] body u, v [m/s], r [rad/s]",
+                   "goal": "[..., 2] world x, y [m]", "prev_command": "[..., 2] left, right in [-1, 1] (the last sent)"},
+        "outputs": {"command": "[..., 2] float32 left, right in [-1, 1], zero where an input or the policy is not finite",
+                    "policy_failed": "[..., 1] bool (checked only): the policy's own output was not finite"},
+    },
+    "perception.pt": {
+        "call": "forward(pixels, roll, pitch) -> (xy, valid)",
+        "inputs": {"pixels": "[N, 2] image u (right), v (down) [px] of one image", "roll": "float hull roll [rad] at the image time",
+                   "pitch": "float hull pitch [rad] at the image time"},
+        "outputs": {"xy": "[N, 2] float64 water points in the level body frame (x forward, y left) [m]; NaN where not valid",
+                    "valid": "[N] bool: inside the image and below the horizon"},
+    },
+    "arbiter.pt": {
+        "call": "forward(t, pose, det_xy, det_stamp, det_valid, mem_xy, mem_stamp, mem_valid, tour, waypoints, laps) "
+                "-> (goal, source, mem_xy, mem_stamp, mem_valid, tour); initial_state() -> (mem_xy, mem_stamp, mem_valid, tour)",
+        "inputs": {"t": "float mission time [s]", "pose": "[3] world x, y [m], psi [rad]",
+                   "det_xy": "[M, 2] world detections [m]", "det_stamp": "[M] image times [s]", "det_valid": "[M] bool",
+                   "mem_xy, mem_stamp, mem_valid": "the memory the previous call returned (capacity C rows)",
+                   "tour": "[2] int64 waypoint index, lap", "waypoints": "[W, 2] world [m]", "laps": "int"},
+        "outputs": {"goal": "[2] float64 world [m], NaN when the tour is done",
+                    "source": "int: 0 waypoint, 1 detection, 2 done", "mem_*, tour": "the state for the next call"},
+    },
+}  # fmt: skip
+
+
 class BundleError(RuntimeError):
     """A bundle directory that is incomplete, altered or from an incompatible version."""
 
@@ -286,6 +316,7 @@ def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None
                         "rvec": list(cam.rvec), "tvec": list(cam.tvec), "width": cam.width, "height": cam.height},
         "arbiter": {**params, "capacity": int(capacity)},
         "timing": _timing(timing, training_config).to_dict(),
+        "signatures": {name: SIGNATURES[name] for name in BUNDLE_FILES},
         "files": {name: _sha256(out / name) for name in names},
     }  # fmt: skip
     atomic_write_text(out / "manifest.yaml", yaml.safe_dump(manifest, sort_keys=False))

@@ -184,3 +184,26 @@ def test_the_bundles_glare_suppression_names_a_bad_mosaic(bundle, shape):
     _, mods, _, _ = bundle
     with pytest.raises(Exception, match="raw mosaic must be 2-D with sides divisible by 4"):
         mods["perception"].glare_suppressed(torch.zeros(shape, dtype=torch.uint8))
+
+
+def test_the_manifest_declares_each_modules_signature_and_the_modules_keep_it(tmp_path):
+    """TorchScript drops docstrings: the manifest carries each module's call, shapes and frames,
+    and the loaded modules return what it declares."""
+    import torch
+
+    from asvrl.deploy import export_bundle, load_bundle
+    from asvrl.training import GaussianActor
+
+    mods, man = load_bundle(export_bundle(GaussianActor(), tmp_path / "b"))
+    sig = man["signatures"]
+    assert set(sig) == {"controller.pt", "perception.pt", "arbiter.pt"}
+    assert "prev_command" in sig["controller.pt"]["inputs"] and "body u, v" in sig["controller.pt"]["inputs"]["velocity"]
+    cmd = mods["controller"](torch.zeros(4, 3), torch.zeros(4, 3), torch.ones(4, 2), torch.zeros(4, 2))
+    assert cmd.shape == (4, 2) and cmd.dtype == torch.float32  # "[..., 2] float32"
+    xy, valid = mods["perception"](torch.tensor([[614.0, 300.0], [10.0, 5.0]]), 0.0, 0.0)
+    assert xy.shape == (2, 2) and xy.dtype == torch.float64 and valid.dtype == torch.bool
+    assert torch.isnan(xy[~valid]).all()  # "NaN where not valid"
+    state = mods["arbiter"].initial_state()
+    goal, source, *_ = mods["arbiter"](0.0, torch.zeros(3), torch.zeros(0, 2), torch.zeros(0), torch.zeros(0, dtype=torch.bool),
+                                       *state, torch.tensor([[5.0, 0.0]]), 1)  # fmt: skip
+    assert goal.shape == (2,) and source == 0  # no detection: the waypoint
