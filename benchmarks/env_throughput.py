@@ -5,7 +5,7 @@ dynamics and reward written plainly in raw torch (no TensorDict, no torchrl), me
 run in interleaved blocks (the best block counts; this machine is noisy): ``ASVEnv`` and the
 ``"train"`` stack through ``step_and_maybe_reset`` with the native auto-reset and with torchrl's
 generic chain, and with ``compile_step=True``. Also the single-env gymnasium adapter against a
-plain NumPy single-env loop of the same model. Targets (shared/performance.md): base env >= 0.85 x
+plain NumPy single-env loop of the same model. Targets (the project's performance notes): base env >= 0.85 x
 the raw loop at N = 4096, the training stack >= 0.7 x, the compiled step >= 2 x.
 
     python benchmarks/env_throughput.py [--num-envs 4096] [--steps 200] [--no-compile] [--device cpu]

@@ -1,6 +1,6 @@
 """Single-observation latency of the deployed TorchScript policy, one thread.
 
-Target (shared/performance.md): <= 15 us (the paper: ~50 us on a Jetson Xavier CPU). Baselines in
+Target (the project's performance notes): <= 15 us (the paper: ~50 us on a Jetson Xavier CPU). Baselines in
 the same run: the eager plain-torch network, and the TensorDict actor used in training.
 
     python benchmarks/policy_latency.py [--iters 20000]

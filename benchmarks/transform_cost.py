@@ -2,7 +2,7 @@
 
 Each transform is measured in ``TransformedEnv(ASVEnv, Compose(T, CaptureObservation()))`` against
 ``TransformedEnv(ASVEnv, CaptureObservation())`` (the observation rebuild is the common floor),
-both driven by ``step_and_maybe_reset`` as a collector would. Targets (shared/performance.md):
+both driven by ``step_and_maybe_reset`` as a collector would. Targets (the project's performance notes):
 rate limit, LoE, delay, DR each <= 15 % of the base step; training stack >= 1.5 M steps/s.
 
     python benchmarks/transform_cost.py [--num-envs 4096] [--steps-per-env 150]

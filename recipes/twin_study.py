@@ -11,7 +11,7 @@ model (Gauss-Markov, white, none), the MCU's tick phase against the command stre
 added mass. Per (group, variant, condition): the mean over the 15 paper goals per policy, then
 mean ± std over the group's policies.
 
-    python recipes/norate_study.py --group no_rate_limit runs/sweep_results/trials/no_rate_limit-seed*/policy.pt \\
+    python recipes/twin_study.py --group no_rate_limit runs/sweep_results/trials/no_rate_limit-seed*/policy.pt \\
         --group paper_dr runs/sweep_results/trials/no_rate_limit_paperdr-seed*/policy.pt --out docs/norate_study
 """
 

@@ -26,10 +26,15 @@ def test_make_passes_the_gymnasium_checker(condition):
 def test_default_condition_is_the_ideal_evaluation_condition_with_the_scalar_step():
     env = gym.make(ID).unwrapped
     assert env.condition.name == "01-Ideal" and env.condition.rate_limit == 1.0 and env.scalar
-    assert gym.make(ID, condition="07-ThrLoE50").unwrapped.scalar
-    assert not gym.make(ID, condition="16-Cur30Cross").unwrapped.scalar
+    assert gym.make(ID, condition="07-ThrLoE50").unwrapped.scalar and gym.make(ID, condition="20-CurWind").unwrapped.scalar
+    from dataclasses import replace
+
+    from asvrl.spec.conditions import CONDITIONS
+
+    ramp = replace(CONDITIONS["01-Ideal"], name="ramped", rate_limit_substeps=True)
+    assert not CaptureGymEnv(ramp).scalar
     with pytest.raises(ValueError, match="torch stack"):
-        CaptureGymEnv("16-Cur30Cross", scalar=True)
+        CaptureGymEnv(ramp, scalar=True)
 
 
 def _same_run(a_env, b_env, episodes, rng, options=None, atol=3e-4):
@@ -63,7 +68,8 @@ def _same_run(a_env, b_env, episodes, rng, options=None, atol=3e-4):
 
 
 @pytest.mark.parametrize("condition", ["01-Ideal", "02-LocDelay", "04-LDandNRL", "07-ThrLoE50", "09-DynPertStr",
-                                       "12-PNoise50px", "14-CombPertStr", "train", "train-authors-norate"])  # fmt: skip
+                                       "12-PNoise50px", "14-CombPertStr", "20-CurWind", "train", "train-authors-norate",
+                                       "train-current"])  # fmt: skip
 def test_scalar_step_is_the_torch_stack_key_for_key(condition):
     """Same seed, same actions, two episodes: the plain-Python step draws the stack's own random
     numbers (start states, domain randomization, camera noise, the MCU's initial command)."""
@@ -82,13 +88,10 @@ def test_scalar_step_matches_the_torch_stack_from_a_given_start(reference):
     _same_run(fast, stack, 2, np.random.default_rng(1), options=start)
 
 
-def test_scalar_supported_is_every_condition_without_flow():
+def test_scalar_supported_is_every_registered_condition():
     from asvrl.spec.conditions import CONDITIONS
 
-    fast = {n for n, c in CONDITIONS.items() if scalar_supported(c)}
-    assert {f"{i:02d}" for i in range(1, 15)} <= {n[:2] for n in fast}
-    assert {"train", "train-norate", "train-authors", "train-authors-norate"} <= fast
-    assert not fast & {"15-Cur20Cross", "20-CurWind", "train-current"}
+    assert all(scalar_supported(c) for c in CONDITIONS.values())  # none ramps its limiter per substep
 
 
 def test_bad_input_raises_naming_it():

@@ -1,7 +1,8 @@
 """The main job (``make demo``): train -> export -> evaluate -> report, on embedded defaults.
 
 1. trains the rate-limited policy and the policy without the rate limiter (PPO, 4096 envs;
-   120 iterations by default, ``--full`` for the paper's 200), each exported as TorchScript and
+   120 iterations of the paper preset by default, ``--full`` for the paper's 200, ``--preset fast`` for the
+   fast one), each exported as TorchScript and
    checked on the 15 paper goals in stage 1;
 2. runs the 14-condition ablation in stage 1 and stage 2 with both policies;
 3. runs the paper's E2 search-and-capture mission in the Small area on the twin (the rate-limited
@@ -40,22 +41,29 @@ def command(*args: str) -> None:
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     add_out(ap, "runs/main")
     ap.add_argument("--full", action="store_true", help="the paper's 200 iterations")
-    ap.add_argument("--iterations", type=int, default=120)
+    ap.add_argument("--iterations", type=int, default=None,
+                    help="PPO iterations of both runs (default 120 with the paper preset, the fast preset's own)")
     ap.add_argument("--dr", choices=("paper", "authors"), default="authors",
                     help="domain randomization: the authors' training code (default) or the paper's text")  # fmt: skip
     add_seed(ap, 0, " of both training runs")
-    ap.add_argument("--num-envs", type=int, default=None, help="PPO envs of both runs (default the paper's 4096)")
+    ap.add_argument("--num-envs", type=int, default=None, help="PPO envs of both runs (default the preset's)")
+    ap.add_argument("--preset", choices=("paper", "fast"), default="paper",
+                    help="the training configuration of both runs (asvrl.training.config.PRESETS; default paper)")
 
 
 def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
     from datetime import datetime, timezone
 
     out = Path(args.out)
-    iters = "200" if args.full else str(args.iterations)
-    common = ["--iterations", iters, "--dr", args.dr, "--seed", str(args.seed)]
+    from asvrl.training.config import PRESETS
+
+    iters = "200" if args.full else str(args.iterations if args.iterations is not None else
+                                         PRESETS[args.preset].get("iterations", 120))  # fmt: skip
+    common = ["--preset", args.preset, "--iterations", iters, "--dr", args.dr, "--seed", str(args.seed)]
     if args.num_envs is not None:
         common += ["--num-envs", str(args.num_envs)]
-    minutes = f"{max(1, round(int(iters) * 1.8 / 60))} min"  # ~1.5-2 s per iteration here
+    per_it = 1.8 if args.preset == "paper" else 0.3  # s per iteration on 2 cores (RESULTS.md)
+    minutes = f"{max(1, round(int(iters) * per_it / 60))} min"
     started = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     wall: dict[str, float] = {}
     print(f"asvrl main job -> {out}: train 2 policies, ablation, bundle, mission, report", flush=True)
@@ -81,8 +89,10 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
     from asvrl.cli.report import write_main_report
 
     dr = "the authors' training code" if args.dr == "authors" else "the paper's text"
-    settings = (f"Two policies, with and without the actuator rate limiter: PPO, {iters} iterations "
-                f"({args.num_envs or 4096} envs x 48 steps), domain randomization of {dr}, training seed {args.seed}. "
+    p = {"num_envs": 4096, "steps_per_env": 48, **PRESETS[args.preset]}  # the paper preset: the defaults
+    settings = (f"Two policies, with and without the actuator rate limiter: PPO, the `{args.preset}` preset, {iters} "
+                f"iterations ({args.num_envs or p['num_envs']} envs x {p['steps_per_env']} steps), domain randomization "
+                f"of {dr}, training seed {args.seed}. "
                 "**One training seed per policy**: the spreads here are over the 15 goals, not over seeds "
                 "(`asvrl sweep` gives five).")  # fmt: skip
     md, html = write_main_report(out, settings, "asvrl reproduce " + " ".join(sys.argv[2:] if sys.argv[1:2] == ["reproduce"]

@@ -61,6 +61,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
         else:
             ap.add_argument(flag, type=typ, default=None)
     ap.add_argument("--config", help="a run's config.yaml: reproduce that run (PPO config and condition)")
+    ap.add_argument("--preset", choices=("paper", "fast"), default=None,
+                    help="paper (default: the paper's 4096 envs x 48 x 200) or fast (a solving policy in a fraction "
+                         "of the time; asvrl.training.config.PRESETS); flags given override it")  # fmt: skip
     ap.add_argument("--seed", type=nonneg_int, default=None, help="one run with this seed (default 0)")
     add_seeds(ap, None, "one run per seed, each in OUT/seed<k>")
     ap.add_argument("--no-rate-limit", action="store_true", help="train without the actuator rate limiter")
@@ -90,8 +93,8 @@ def parse(ap: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[PPOCon
         given["hidden"] = tuple(given["hidden"])
     if args.config:
         base, cond = load_run_config(args.config)
-        if args.no_rate_limit or args.dr or args.current or args.condition:
-            ap.error("--config fixes the condition; drop --no-rate-limit / --dr / --current / --condition")
+        if args.no_rate_limit or args.dr or args.current or args.condition or args.preset:
+            ap.error("--config fixes the run; drop --no-rate-limit / --dr / --current / --condition / --preset")
     else:
         if (args.current or args.condition) and (args.no_rate_limit or args.dr):
             ap.error("--current / --condition name the whole training condition; drop --no-rate-limit / --dr")
@@ -102,7 +105,9 @@ def parse(ap: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[PPOCon
                                        "train" + dr + ("-norate" if args.no_rate_limit else ""))  # fmt: skip
         if condition not in CONDITIONS:
             ap.error(f"unknown condition {condition!r}; known: {sorted(CONDITIONS)}")
-        base, cond = PPOConfig(condition=condition), None
+        from asvrl.training.config import preset
+
+        base, cond = preset(args.preset or "paper", condition=condition), None
     try:
         cfg = dataclasses.replace(base, **given)
     except ValueError as e:

@@ -20,7 +20,7 @@ FD        d_N [m]
 PD        sum |d_t - d_{t-1}| + d_N - d_1 up to the crossing [m] (the paper's formula: zero for
           any monotone approach)
 PD_path   the excess path length sum |p_t - p_{t-1}| - (d_1 - d_N) up to the crossing [m]: what
-          the paper's PD values match (01-Ideal 0.115 vs 0.11), so compare those with this
+          the tables set beside the paper's PD (non-zero where its formula gives zero)
 SR        1 if the trial crosses and d_N <= success_radius, else 0
 ========  ============================================================================
 

@@ -16,8 +16,8 @@ finished episode is in ``info["final_obs"]`` (gymnasium's object array, with the
 
 The single env steps one boat of the torch stack in plain Python (:mod:`asvrl.gym_envs.scalar`: the
 stack resets it and lends its generators, so a seeded run is the stack's, key for key) in every
-condition but those with water current or wind (:func:`scalar_supported`), because at N = 1
-torch's per-op cost dominates; those run the torch stack with N = 1.
+condition without the per-substep limiter ramp (:func:`scalar_supported`), because at N = 1
+torch's per-op cost dominates; such a condition runs the torch stack with N = 1.
 """
 
 from __future__ import annotations

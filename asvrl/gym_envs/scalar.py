@@ -12,8 +12,10 @@ order of :func:`asvrl.transforms.condition_transforms`. Every random number is d
 stack's own generators with the shapes the transforms use, so a seeded run is the torch stack's
 run, key for key (a test holds them together in every condition it covers).
 
-Not covered (:func:`scalar_supported` is False; the torch stack runs): water current and wind (the
-flow transforms) and the per-substep rate-limiter ramp.
+Water current and wind are covered too: their Ornstein-Uhlenbeck state steps after the boat, the
+damping acts on the velocity through the water and the windage on the relative wind at every
+substep, a drifting goal moves with the current. Not covered (:func:`scalar_supported` is False;
+the torch stack runs): the per-substep rate-limiter ramp.
 """
 
 from __future__ import annotations
@@ -32,9 +34,9 @@ __all__ = ["ScalarCapture", "scalar_supported"]
 
 
 def scalar_supported(condition: Condition) -> bool:
-    """Whether the plain-Python step covers ``condition``: every condition without water current,
-    wind or the per-substep rate-limiter ramp (all 14 of the paper's and the training stacks)."""
-    return condition.flow is None and not condition.rate_limit_substeps
+    """Whether the plain-Python step covers ``condition``: every condition without the
+    per-substep rate-limiter ramp (the paper's 14, the current and wind ones, the training stacks)."""
+    return not condition.rate_limit_substeps
 
 
 def _row(t: torch.Tensor) -> list[float]:
@@ -56,6 +58,8 @@ class ScalarCapture:
             LocalizationDelay,
             PerceptionNoise,
             ThrusterLoE,
+            WaterCurrent,
+            Wind,
         )
 
         self.env, self.task, self.base = env, task, env.base_env
@@ -65,6 +69,9 @@ class ScalarCapture:
         self.dr = by_type.get(DomainRandomization)
         delay = by_type.get(LocalizationDelay)
         loe = by_type.get(ThrusterLoE)
+        self.flows = [f for f in (by_type.get(WaterCurrent), by_type.get(Wind)) if f is not None]
+        self.drift = by_type.get(WaterCurrent) is not None and by_type[WaterCurrent].goal_drift > 0
+        self.windage = self.base._windage
         self.loe = None if loe is None else _row(loe.scale)
         self.delay_steps = 0 if delay is None else delay.steps
         self.max_delta = None if self.limiter is None else self.limiter.max_delta
@@ -96,6 +103,8 @@ class ScalarCapture:
             self.buffer = deque((_row(r) for r in td["loc_delay_buffer"][0]), maxlen=self.delay_steps)
         self.seen_pose, self.seen_velocity = _row(td["pose"]), _row(td["velocity"])
         self.seen_goal = _row(td["goal"])
+        self.flow = {f.key: (_row(td[f.key]), _row(td[f"{f.key}_mean"])) for f in self.flows}
+        self.goal_drift = float(td["goal_drift"]) if self.drift else 0.0
         self.obs = td["observation"][0].numpy().copy()
 
     def _params(self, p) -> None:
@@ -153,19 +162,44 @@ class ScalarCapture:
         x, y, psi = self.eta
         u, v, r = self.nu
         dt = self.task.physics_dt
+        cx, cy = self.flow["current"][0] if "current" in self.flow else (0.0, 0.0)
+        wind = self.flow["wind"][0] if "wind" in self.flow else None
+        k = self.windage
         for _ in range(self.task.decimation):
             c, s = math.cos(psi), math.sin(psi)
+            ur, vr = u - (c * cx + s * cy), v - (c * cy - s * cx)  # through the water: nu - R^T v_c
+            fx, fy, fn = tx, ty, tn
+            if wind is not None:  # the relative-wind loads at this substep
+                uw, vw = u - (c * wind[0] + s * wind[1]), v - (c * wind[1] - s * wind[0])
+                speed = math.sqrt(uw * uw + vw * vw)
+                fy_w = -k.ky * speed * vw
+                fx, fy, fn = tx - k.kx * speed * uw, ty + fy_w, tn + k.x_cp * fy_w - k.kn * uw * vw
             a, b = m * (v + xg * r), m * (u - yg * r)
-            fu = tx + a * r - (dlu + dqu * abs(u)) * u
-            fv = ty - b * r - (dlv + dqv * abs(v)) * v
-            fr = tn - (a * u - b * v) - (dlr + dqr * abs(r)) * r
+            fu = fx + a * r - (dlu + dqu * abs(ur)) * ur
+            fv = fy - b * r - (dlv + dqv * abs(vr)) * vr
+            fr = fn - (a * u - b * v) - (dlr + dqr * abs(r)) * r
             u, v, r = (u + dt * (m00 * fu + m01 * fv + m02 * fr), v + dt * (m01 * fu + m11 * fv + m12 * fr),
                        r + dt * (m02 * fu + m12 * fv + m22 * fr))  # fmt: skip
             x, y, psi = x + dt * (c * u - s * v), y + dt * (s * u + c * v), psi + dt * r
         self.eta, self.nu = [x, y, wrap_angle(psi)], [u, v, r]
+        if self.goal_drift:  # the bottle floats with the current of this step
+            dt_c = self.task.control_dt
+            self.goal = [self.goal[0] + dt_c * cx * self.goal_drift, self.goal[1] + dt_c * cy * self.goal_drift]
+
+    def _flow_step(self) -> None:
+        """The current's and the wind's exact OU update after the step (their transforms' draws)."""
+        for f in self.flows:
+            x, mean = self.flow[f.key]
+            if f.std > 0:
+                a = math.exp(-self.task.control_dt / f.tau)
+                n = torch.randn((1, 2), generator=f._g("cpu")).reshape(-1).tolist()
+                g = f.std * math.sqrt(1.0 - a * a)
+                x = [mu + a * (xi - mu) + g * e for xi, mu, e in zip(x, mean, n)]
+            self.flow[f.key] = (x, mean)
 
     def _measure(self) -> None:
-        """The measurement chain after the step: camera frame, pose noise, localization delay."""
+        """The measurement chain after the step: the flow's update, camera frame, pose noise, delay."""
+        self._flow_step()
         if self.perception is not None:
             self.clock += 1
             if self.clock >= self.period:

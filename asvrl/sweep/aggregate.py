@@ -123,7 +123,7 @@ def write_sweep_report(cells: list[dict], path: str | Path, paper: dict | None =
     lines += ["", "s1: stage 1 (`ASVEnv`), s2: stage 2 (the twin with simulated perception); G: per seed the mean over",
               "matched goals of |s1 - s2|, then mean ± std over seeds (the paper's gap is |sim - field| of its",
               "condition means, so it is smaller by construction where trials scatter). NE₂₀: the 20 Hz equivalent",
-              "of the policy's command sum (the paper's rate). PD (path): the excess path length, the variant",
-              "the paper's PD values match (its formula, `PD` in summary.csv, is zero for a monotone approach).",
+              "of the policy's command sum (the paper's rate). PD (path): the excess path length, set beside the",
+              "paper's PD (its formula, `PD` in summary.csv, is zero for a monotone approach; its printed values are not).",
               "", *notes]  # fmt: skip
     Path(path).write_text("\n".join(lines) + "\n")

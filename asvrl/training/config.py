@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["PPOConfig", "RESUMABLE_FIELDS"]
+__all__ = ["PPOConfig", "RESUMABLE_FIELDS", "PRESETS", "preset"]
 
 #: the only PPOConfig fields a resumed run may change
 RESUMABLE_FIELDS = frozenset({"iterations", "checkpoint_every", "threads"})
@@ -117,3 +117,20 @@ class PPOConfig:
             raise ValueError("num_envs * steps_per_env must be divisible by minibatches")
         if (self.num_envs * self.steps_per_env // self.minibatches) % self.update_chunks:
             raise ValueError("the minibatch size must be divisible by update_chunks (>= 1)")
+
+
+#: named training configurations: ``paper`` (the paper's: the defaults, used for every reproduction)
+#: and ``fast`` (fewer envs and steps, a larger learning rate: a solving policy in a fraction of
+#: the time on a CPU; found by the search in RESULTS.md, ``benchmarks/time_to_policy.py``)
+PRESETS: dict[str, dict] = {
+    "paper": {},
+    "fast": {"num_envs": 512, "steps_per_env": 32, "epochs": 4, "minibatches": 2, "lr": 1e-3, "iterations": 300,
+             "compile": False},
+}
+
+
+def preset(name: str, **overrides) -> PPOConfig:
+    """The :data:`PRESETS` configuration ``name``, with ``overrides`` on top."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown PPO preset {name!r}; known: {sorted(PRESETS)}")
+    return PPOConfig(**{**PRESETS[name], **overrides})

@@ -219,7 +219,7 @@ def train(
         resume: continue exactly from ``run_dir/checkpoint.pt`` (the configuration must match).
         progress: show a tqdm bar with the live return and success rate.
         callback: called as ``callback(iteration, log_row, actor)`` after every iteration; its time is
-            excluded from the logged ``wall_s``.
+            excluded from the logged ``wall_s``; returning ``True`` ends the training there.
         condition: a :class:`Condition` object to train on instead of the registered ``cfg.condition``.
     """
     from asvrl.transforms import make_env  # training sits above transforms
@@ -258,7 +258,9 @@ def train(
                 _checkpoint(run, algo, it + 1, row["wall_s"], env, td, eps, config)
         if callback is not None:
             t_cb = time.perf_counter()
-            callback(it + 1, log[-1], algo.actor)
+            stop = callback(it + 1, log[-1], algo.actor)
             t_start += time.perf_counter() - t_cb  # evaluation callbacks do not count as training time
+            if stop is True:  # the callback ends the run here (e.g. a benchmark's policy is solved)
+                break
     bar.close()
     return TrainResult(algo.actor, algo.critic, log, time.perf_counter() - t_start)

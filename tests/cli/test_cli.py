@@ -110,3 +110,18 @@ def test_a_built_wheel_installs_and_its_commands_run(tmp_path):
                     "--minibatches", "1", "--compile", "false", "--eval-every", "0", "--no-progress", "--threads", "1",
                     "--out", "runs/w"], check=True, capture_output=True, cwd=tmp_path)  # fmt: skip
     assert (tmp_path / "runs/w/policy.pt").is_file() and (tmp_path / "runs/w/goals.csv").is_file()
+
+
+def test_the_fast_preset_and_flags_on_top_of_it(tmp_path, monkeypatch):
+    from asvrl.training.config import PRESETS, PPOConfig, preset
+
+    assert PRESETS["paper"] == {} and preset("paper") == PPOConfig()
+    fast = preset("fast")
+    assert fast.num_envs * fast.steps_per_env < PPOConfig().num_envs * PPOConfig().steps_per_env  # a smaller batch
+    with pytest.raises(ValueError, match="unknown PPO preset 'quick'"):
+        preset("quick")
+    monkeypatch.chdir(tmp_path)
+    main(["train", "--preset", "fast", "--num-envs", "32", "--iterations", "1", "--eval-every", "0", "--no-progress",
+          "--out", "runs/f"])  # fmt: skip
+    cfg = (tmp_path / "runs/f/config.yaml").read_text()
+    assert "num_envs: 32" in cfg and f"steps_per_env: {fast.steps_per_env}" in cfg and f"lr: {fast.lr}" in cfg

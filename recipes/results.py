@@ -1,0 +1,171 @@
+"""RESULTS.md's generated blocks: rendered from the data files under docs/, never typed.
+
+    python recipes/results.py --list            # the sections that have a renderer
+    python recipes/results.py --write           # re-render every block of RESULTS.md in place
+    python recipes/results.py --check           # exit 1 if a block differs from its data (a test runs this)
+
+A block sits between ``<!-- generated: NAME -->`` and ``<!-- end: NAME -->``. Each section names
+its data files and its ``provenance.yaml`` (commit, whether the tree was clean, command, date,
+seeds, versions, machine, wall time, and the code it depends on); the block ends with that
+provenance line and, computed from git, **stale** when a file under the section's dependencies
+changed after its commit. ``record_provenance`` writes a section's provenance beside its data.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime
+import os
+import platform
+import re
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "RESULTS.md"
+
+
+def _git(*args: str) -> str | None:
+    try:
+        return subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def record_provenance(path: Path, command: str, seeds, depends_on: list[str], files: list[str], wall_s: float,
+                      config: dict | None = None) -> Path:  # fmt: skip
+    """Writes a section's ``provenance.yaml``: what made its data, from which code, on what."""
+    from importlib import metadata
+
+    import yaml
+
+    versions = {}
+    for name in ("asvrl", "torch", "torchrl", "tensordict", "numpy", "gymnasium", "rsl-rl-lib"):
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            pass
+    cpu = platform.processor() or platform.machine()
+    try:
+        cpu = next(ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
+                   if ln.startswith("model name"))  # fmt: skip
+    except (OSError, StopIteration):
+        pass
+    rec = {"commit": _git("rev-parse", "--short", "HEAD") or "unknown",
+           "clean": not bool(_git("status", "--porcelain", "--untracked-files=no")),
+           "date": datetime.date.today().isoformat(), "command": command, "seeds": list(seeds), "config": config or {},
+           "depends_on": depends_on, "files": files, "wall_s": round(wall_s, 1), "versions": versions,
+           "machine": {"cores": os.cpu_count(), "cpu": cpu, "platform": platform.platform()}}  # fmt: skip
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(rec, sort_keys=False))
+    return path
+
+
+def _load(path: Path) -> dict:
+    import yaml
+
+    return yaml.safe_load(path.read_text())
+
+
+def provenance_line(prov: dict) -> str:
+    seeds = prov.get("seeds") or []
+    seeds_txt = f"seeds {', '.join(map(str, seeds))}" if seeds else "no seeds (deterministic)"
+    tree = "" if prov.get("clean", True) else " (uncommitted changes)"
+    return (f"*Data: commit `{prov['commit']}`{tree}, {prov['date']}, {seeds_txt}, {prov['wall_s']:g} s on "
+            f"{prov['machine']['cores']} cores; `{prov['command']}`.*")
+
+
+def stale(prov: dict) -> bool | None:
+    """Whether code the section depends on changed after its commit (None: no git history here)."""
+    if _git("cat-file", "-e", f"{prov['commit']}^{{commit}}") is None:
+        return None
+    changed = _git("diff", "--name-only", prov["commit"], "HEAD", "--", *prov["depends_on"])
+    return None if changed is None else bool(changed)
+
+
+def _rows(path: Path) -> list[dict]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+# ---------------------------------------------------------------------------------------- sections
+def gym_single_env(docs: Path) -> tuple[list[str], Path]:
+    rows = _rows(docs / "benchmarks" / "gym_single_env.csv")
+    lines = ["| condition | path | steps/s | × a plain NumPy loop |", "|---|---|---|---|"]
+    lines += [f"| {r['condition']} | {r['path']} | {int(r['steps_per_s']):,} | {float(r['ratio']):.2f} |" for r in rows]
+    worst = min(rows, key=lambda r: float(r["ratio"]))
+    lines += ["", f"The plain NumPy loop (the bare model, no disturbance) ran {int(rows[0]['numpy_steps_per_s']):,} steps/s "
+              f"in the same run; the slowest condition is {worst['condition']} at {float(worst['ratio']):.2f} ×."]  # fmt: skip
+    return lines, docs / "benchmarks" / "gym_single_env.provenance.yaml"
+
+
+def time_to_policy(docs: Path) -> tuple[list[str], Path]:
+    rows = _rows(docs / "time_to_policy" / "runs.csv")
+    groups = list(dict.fromkeys((r["trainer"], r["config"]) for r in rows))
+    lines = ["| trainer | configuration | seeds at 15/15 | time to 15/15 [s], median (min–max) | env steps to 15/15, "
+             "median | s per iteration | final stage 1 NT / NE₂₀ / ER / SR | final stage 2 NT / NE₂₀ / ER / SR |",
+             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for trainer, config in groups:
+        rs = [r for r in rows if (r["trainer"], r["config"]) == (trainer, config)]
+        solved = [r for r in rs if r["solve_train_s"]]
+        t = [float(r["solve_train_s"]) for r in solved]
+        steps = [int(r["solve_env_steps"]) for r in solved]
+
+        def m(k: str, rs=rs) -> str:
+            return f"{statistics.mean(float(r[k]) for r in rs):.2f}"
+
+        timing = f"{statistics.median(t):.1f} ({min(t):.1f}–{max(t):.1f})" if t else "never"
+        lines.append(f"| {trainer} | {config} | {len(solved)} of {len(rs)} | {timing} | "
+                     f"{f'{statistics.median(steps) / 1e6:.2f} M' if steps else '–'} | {m('s_per_iteration')} | "
+                     f"{m('s1_NT')} / {m('s1_NE_20Hz')} / {m('s1_ER')} / {m('s1_SR')} | "
+                     f"{m('s2_NT')} / {m('s2_NE_20Hz')} / {m('s2_ER')} / {m('s2_SR')} |")  # fmt: skip
+    return lines, docs / "time_to_policy" / "provenance.yaml"
+
+
+SECTIONS = {"gym-single-env": gym_single_env, "time-to-policy": time_to_policy}
+
+
+def render(name: str, docs: Path = ROOT / "docs", with_staleness: bool = True) -> str:
+    lines, prov_path = SECTIONS[name](docs)
+    prov = _load(prov_path)
+    lines += ["", provenance_line(prov)]
+    if with_staleness and stale(prov):
+        lines.append(f"**Stale: code it depends on ({', '.join(prov['depends_on'])}) changed since `{prov['commit']}`.**")
+    return "\n".join(lines)
+
+
+def _block(name: str) -> re.Pattern:
+    return re.compile(rf"(<!-- generated: {re.escape(name)} -->\n)(.*?)(\n<!-- end: {re.escape(name)} -->)", re.S)
+
+
+def blocks(text: str) -> dict[str, str]:
+    return {n: m.group(2) for n in SECTIONS if (m := _block(n).search(text))}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    g = ap.add_mutually_exclusive_group(required=True)
+    g.add_argument("--list", action="store_true")
+    g.add_argument("--write", action="store_true")
+    g.add_argument("--check", action="store_true")
+    args = ap.parse_args()
+    if args.list:
+        for name, fn in SECTIONS.items():
+            print(f"{name}: {fn.__name__} (in RESULTS.md: {'yes' if name in blocks(RESULTS.read_text()) else 'no'})")
+        return
+    text = RESULTS.read_text()
+    if args.write:
+        for name in blocks(text):
+            text = _block(name).sub(lambda m, n=name: m.group(1) + render(n) + m.group(3), text)
+        RESULTS.write_text(text)
+        return
+    bad = [n for n, body in blocks(text).items() if body != render(n)]
+    if bad:
+        sys.exit(f"RESULTS.md blocks differ from their data: {bad}; run python recipes/results.py --write")
+
+
+if __name__ == "__main__":
+    main()
