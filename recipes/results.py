@@ -138,7 +138,7 @@ def render(name: str, docs: Path = ROOT / "docs", with_staleness: bool = True) -
 
 
 def _block(name: str) -> re.Pattern:
-    return re.compile(rf"(<!-- generated: {re.escape(name)} -->\n)(.*?)(\n<!-- end: {re.escape(name)} -->)", re.S)
+    return re.compile(rf"(<!-- generated: {re.escape(name)} -->\n)(.*?)\n?(<!-- end: {re.escape(name)} -->)", re.S)
 
 
 def blocks(text: str) -> dict[str, str]:
@@ -159,7 +159,7 @@ def main() -> None:
     text = RESULTS.read_text()
     if args.write:
         for name in blocks(text):
-            text = _block(name).sub(lambda m, n=name: m.group(1) + render(n) + m.group(3), text)
+            text = _block(name).sub(lambda m, n=name: m.group(1) + render(n) + "\n" + m.group(3), text)
         RESULTS.write_text(text)
         return
     bad = [n for n, body in blocks(text).items() if body != render(n)]

@@ -1,5 +1,5 @@
-commit: dc7ac28
-clean: false
+commit: 408ac15
+clean: true
 date: '2026-12-18'
 command: python benchmarks/time_to_policy.py --trainer asvrl rsl_rl --preset paper
   --seeds 0 1 2 3 4 --eval-every 5 --threads 2; python benchmarks/time_to_policy.py
@@ -45,3 +45,5 @@ machine:
   cores: 2
   cpu: Intel(R) Xeon(R) Processor
   platform: Linux-6.18.44-fc-v3296-x86_64-with-glibc2.36
+note: run on the working tree that 408ac15 then committed (its files under depends_on
+  unchanged since the run)
