@@ -125,7 +125,23 @@ def time_to_policy(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "time_to_policy" / "provenance.yaml"
 
 
-SECTIONS = {"gym-single-env": gym_single_env, "time-to-policy": time_to_policy}
+def sb3_ppo(docs: Path) -> tuple[list[str], Path]:
+    import json
+
+    rows = _rows(docs / "sb3_ppo" / "progress.csv")
+    s = json.loads((docs / "sb3_ppo" / "summary.json").read_text())
+    lines = ["| env steps | training time [s] | success, episodes ended in training | success, 100 evaluation episodes |",
+             "|---|---|---|---|"]  # fmt: skip
+    lines += [f"| {int(r['env_steps']):,} | {float(r['train_s']):.0f} | {float(r['training_success']):.2f} | "
+              f"{float(r['eval_success']):.2f} |" for r in rows]  # fmt: skip
+    m = s["stage1_01_ideal"]
+    lines += ["", f"One seed ({s['seed']}), {s['num_envs']} envs, condition `{s['condition']}`. The final model through "
+              f"`SB3Controller` on the 15 paper goals in stage 1: {s['paper_goals_stage1']}/15, NT {m['NT']:.2f}, "
+              f"NE₂₀ {m['NE_20Hz']:.1f}, ER {m['ER']:.2f}, SR {m['SR']:.2f}."]  # fmt: skip
+    return lines, docs / "sb3_ppo" / "provenance.yaml"
+
+
+SECTIONS = {"gym-single-env": gym_single_env, "time-to-policy": time_to_policy, "sb3-ppo": sb3_ppo}
 
 
 def render(name: str, docs: Path = ROOT / "docs", with_staleness: bool = True) -> str:
