@@ -95,6 +95,6 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
                 f"of {dr}, training seed {args.seed}. "
                 "**One training seed per policy**: the spreads here are over the 15 goals, not over seeds "
                 "(`asvrl sweep` gives five).")  # fmt: skip
-    md, html = write_main_report(out, settings, "asvrl reproduce " + " ".join(sys.argv[2:] if sys.argv[1:2] == ["reproduce"]
-                                                                             else sys.argv[1:]), started, wall)  # fmt: skip
+    given = sys.argv[2:] if sys.argv[1:2] == ["reproduce"] else sys.argv[1:]
+    md, html = write_main_report(out, settings, " ".join(["asvrl reproduce", *given]), started, wall)
     print(f"report: {md} and {html} (done in {time.perf_counter() - T0:.0f} s)")
