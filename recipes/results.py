@@ -16,8 +16,6 @@ from __future__ import annotations
 import argparse
 import csv
 import datetime
-import os
-import platform
 import re
 import statistics
 import subprocess
@@ -38,27 +36,16 @@ def _git(*args: str) -> str | None:
 def record_provenance(path: Path, command: str, seeds, depends_on: list[str], files: list[str], wall_s: float,
                       config: dict | None = None) -> Path:  # fmt: skip
     """Writes a section's ``provenance.yaml``: what made its data, from which code, on what."""
-    from importlib import metadata
-
     import yaml
 
-    versions = {}
-    for name in ("asvrl", "torch", "torchrl", "tensordict", "numpy", "gymnasium", "rsl-rl-lib"):
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            pass
-    cpu = platform.processor() or platform.machine()
-    try:
-        cpu = next(ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
-                   if ln.startswith("model name"))  # fmt: skip
-    except (OSError, StopIteration):
-        pass
+    from asvrl.cli.report import library_versions, machine
+
+    versions = library_versions(("asvrl", "torch", "torchrl", "tensordict", "numpy", "gymnasium", "rsl-rl-lib"))
     rec = {"commit": _git("rev-parse", "--short", "HEAD") or "unknown",
            "clean": not bool(_git("status", "--porcelain", "--untracked-files=no")),
            "date": datetime.date.today().isoformat(), "command": command, "seeds": list(seeds), "config": config or {},
            "depends_on": depends_on, "files": files, "wall_s": round(wall_s, 1), "versions": versions,
-           "machine": {"cores": os.cpu_count(), "cpu": cpu, "platform": platform.platform()}}  # fmt: skip
+           "machine": machine()}  # fmt: skip
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(rec, sort_keys=False))
     return path

@@ -77,6 +77,28 @@ def compact_table(summary: list[dict], paper: dict, stage: int) -> tuple[list[st
     return lines, counts
 
 
+def library_versions(names=VERSIONS) -> dict[str, str]:
+    """The installed versions of ``names`` (those not installed are left out)."""
+    out = {}
+    for name in names:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    return out
+
+
+def machine() -> dict:
+    """Cores, the CPU model (``/proc/cpuinfo`` where there is one) and the platform."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        cpu = next(ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
+                   if ln.startswith("model name"))  # fmt: skip
+    except (OSError, StopIteration):
+        pass
+    return {"cores": os.cpu_count(), "cpu": cpu, "platform": platform.platform()}
+
+
 def provenance(started: str, wall: dict[str, float], command: str) -> list[str]:
     root = Path(__file__).resolve().parents[2]
     try:
@@ -87,22 +109,12 @@ def provenance(started: str, wall: dict[str, float], command: str) -> list[str]:
         commit += " (uncommitted changes)" if dirty else " (clean tree)"
     except (OSError, subprocess.CalledProcessError):
         commit = "not a git checkout (an installed package)"
-    versions = []
-    for name in VERSIONS:
-        try:
-            versions.append(f"{name} {metadata.version(name)}")
-        except metadata.PackageNotFoundError:
-            continue
-    cpu = platform.processor() or platform.machine()
-    try:
-        cpu = next(ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
-                   if ln.startswith("model name"))  # fmt: skip
-    except (OSError, StopIteration):
-        pass
+    versions = ", ".join(f"{k} {v}" for k, v in library_versions().items())
+    m = machine()
     stages = ", ".join(f"{k} {v:.0f} s" for k, v in wall.items())
     return [f"- Command: `{command}`; started {started}", f"- Commit: {commit}",
-            f"- Versions: Python {platform.python_version()}, {', '.join(versions)}",
-            f"- Machine: {os.cpu_count()} cores, {cpu}, {platform.platform()}",
+            f"- Versions: Python {platform.python_version()}, {versions}",
+            f"- Machine: {m['cores']} cores, {m['cpu']}, {m['platform']}",
             f"- Wall time: {sum(wall.values()):.0f} s in all ({stages})"]  # fmt: skip
 
 
