@@ -128,7 +128,22 @@ def sb3_ppo(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "sb3_ppo" / "provenance.yaml"
 
 
-SECTIONS = {"gym-single-env": gym_single_env, "time-to-policy": time_to_policy, "sb3-ppo": sb3_ppo}
+def norate_trainer(docs: Path) -> tuple[list[str], Path]:
+    rows = _rows(docs / "norate_trainer" / "rows.csv")
+    lines = ["| trainer | seed | condition | stage | ER | NE₂₀ | SR | mean \\|command\\| | limiter binds |",
+             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in rows:
+        for cond in ("03", "04"):
+            for s in (1, 2):
+                k = f"{cond}_s{s}"
+                lines.append(f"| {r['trainer']} | {r['seed']} | {cond} | {s} | {float(r[k + '_ER']):.2f} | "
+                             f"{float(r[k + '_NE20']):.1f} | {float(r[k + '_SR']):.2f} | {float(r[k + '_mean_abs_command']):.2f} | "
+                             f"{float(r[k + '_limiter_binds']):.2f} |")  # fmt: skip
+    return lines, docs / "norate_trainer" / "provenance.yaml"
+
+
+SECTIONS = {"gym-single-env": gym_single_env, "time-to-policy": time_to_policy, "sb3-ppo": sb3_ppo,
+            "norate-trainer": norate_trainer}
 
 
 def render(name: str, docs: Path = ROOT / "docs", with_staleness: bool = True) -> str:
