@@ -1,4 +1,4 @@
-commit: a098371
+commit: f6ee7cc
 clean: false
 date: '2026-12-18'
 command: python recipes/norate_trainer.py --trainer rsl_rl --seeds 0 1; python recipes/norate_trainer.py
@@ -33,5 +33,5 @@ machine:
   cores: 2
   cpu: Intel(R) Xeon(R) Processor
   platform: Linux-6.18.44-fc-v3296-x86_64-with-glibc2.36
-note: recipes/norate_trainer.py was not yet committed when it ran; it is committed
-  unchanged with this data
+note: ran on the working tree of a098371 plus recipes/norate_trainer.py, which f6ee7cc
+  committed unchanged
