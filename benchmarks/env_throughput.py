@@ -196,7 +196,8 @@ def main() -> None:
                          "every step (as in training); random: fixed random commands, resets only at the 60 s "
                          "time limit (the raw loop never resets)")  # fmt: skip
     ap.add_argument("--gym-conditions", nargs="+", default=[*PAPER_CONDITIONS, "train"],
-                    help="conditions of the single-env gymnasium rows (default: the paper's 14 and train)")
+                    help="conditions of the single-env gymnasium rows (default: the paper's 14 and train; "
+                         "'all': every registered condition)")
     ap.add_argument("--gym-only", action="store_true", help="only the single-env gymnasium rows")
     ap.add_argument("--csv", help="write the gymnasium rows to this CSV")
     args = ap.parse_args()
@@ -207,6 +208,10 @@ def main() -> None:
     print(f"single-env gymnasium, plain NumPy model          : {np_gym:10,.0f} steps/s")
     print(f"  ASVEnv through the torch adapter (N = 1)       : {adapter:10,.0f} steps/s  ({adapter / np_gym:.2f} x)")
     rows = []
+    if args.gym_conditions == ["all"]:
+        from asvrl.spec import CONDITIONS
+
+        args.gym_conditions = list(CONDITIONS)
     for name in args.gym_conditions:
         env = gym.make("asvrl/KingfisherCapture-v0", condition=name).unwrapped
         rate = max(gym_loop(env, 3000) for _ in range(3))

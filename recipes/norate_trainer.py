@@ -33,6 +33,25 @@ def command_stats(res) -> tuple[float, float]:
     return float(np.nanmean(sent)), float(np.nanmean(diff > 1e-6))
 
 
+def score(policy) -> dict:
+    """ER, NE at 20 Hz, SR and the command statistics of ``policy`` on the 15 paper goals under
+    03-NoRateLim and 04-LDandNRL in both stages, keyed ``03_s1_ER`` ... ``04_s2_limiter_binds``."""
+    from asvrl.evaluation import paper_goals, run_stage1, run_stage2
+
+    row = {}
+    for cond in ("03-NoRateLim", "04-LDandNRL"):
+        for stage, fn in ((1, run_stage1), (2, run_stage2)):
+            res = fn(policy, cond, paper_goals())
+            m = res.metrics
+            mean_cmd, binds = command_stats(res)
+            pre = f"{cond[:2]}_s{stage}"
+            row.update({f"{pre}_ER": round(float(m["ER"].double().nanmean()), 4),
+                        f"{pre}_NE20": round(float(m["NE_20Hz"].double().mean()), 3),
+                        f"{pre}_SR": round(float(m["SR"].double().mean()), 3),
+                        f"{pre}_mean_abs_command": round(mean_cmd, 4), f"{pre}_limiter_binds": round(binds, 4)})  # fmt: skip
+    return row
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trainer", choices=("asvrl", "rsl_rl"), default="rsl_rl")
@@ -44,7 +63,6 @@ def main() -> None:
     import torch
     from time_to_policy import run_asvrl, run_rsl
 
-    from asvrl.evaluation import paper_goals, run_stage1, run_stage2
     from asvrl.training import PPOConfig
 
     torch.set_num_threads(args.threads)
@@ -58,17 +76,7 @@ def main() -> None:
         trained = (run_asvrl if args.trainer == "asvrl" else run_rsl)(cfg, 10**6, False, [])
         policy = trained["policy"]
         row = {"trainer": args.trainer, "seed": seed, "iterations": trained["iterations"],
-               "train_s": round(trained["train_s"], 1)}  # fmt: skip
-        for cond in ("03-NoRateLim", "04-LDandNRL"):
-            for stage, fn in ((1, run_stage1), (2, run_stage2)):
-                res = fn(policy, cond, paper_goals())
-                m = res.metrics
-                mean_cmd, binds = command_stats(res)
-                pre = f"{cond[:2]}_s{stage}"
-                row.update({f"{pre}_ER": round(float(m["ER"].double().nanmean()), 4),
-                            f"{pre}_NE20": round(float(m["NE_20Hz"].double().mean()), 3),
-                            f"{pre}_SR": round(float(m["SR"].double().mean()), 3),
-                            f"{pre}_mean_abs_command": round(mean_cmd, 4), f"{pre}_limiter_binds": round(binds, 4)})  # fmt: skip
+               "train_s": round(trained["train_s"], 1), **score(policy)}  # fmt: skip
         row["wall_s"] = round(time.perf_counter() - t0, 1)
         rows.append(row)
         print(row, flush=True)

@@ -142,12 +142,94 @@ def norate_trainer(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "norate_trainer" / "provenance.yaml"
 
 
+def _seeds_cell(vals: list[float], digits: int = 2) -> str:
+    """Mean and, for a few seeds, each seed's value: ``0.34 (0.53, 0.15)``."""
+    m = statistics.mean(vals)
+    return f"{m:.{digits}f} ({', '.join(f'{v:.{digits}f}' for v in vals)})" if len(vals) > 1 else f"{m:.{digits}f}"
+
+
+#: the norate screen's columns: (CSV key, header, digits)
+_SCREEN_COLS = (("03_s1_ER", "03 s1 ER", 2), ("03_s1_NE20", "03 s1 NE₂₀", 1), ("03_s1_SR", "03 s1 SR", 2),
+                ("03_s2_ER", "03 s2 ER", 2), ("03_s2_SR", "03 s2 SR", 2), ("04_s1_ER", "04 s1 ER", 2),
+                ("04_s2_SR", "04 s2 SR", 2), ("03_s1_mean_abs_command", "03 s1 mean \\|command\\|", 2),
+                ("03_s1_limiter_binds", "03 s1 limiter binds", 2))  # fmt: skip
+
+
+def norate_screen(docs: Path) -> tuple[list[str], Path]:
+    rows = _rows(docs / "norate_screen" / "rows.csv")
+    lines = ["| candidate | seeds | " + " | ".join(h for _, h, _ in _SCREEN_COLS) + " |",
+             "|---|---|" + "---|" * len(_SCREEN_COLS)]  # fmt: skip
+    for cand in dict.fromkeys(r["candidate"] for r in rows):
+        rs = [r for r in rows if r["candidate"] == cand]
+        cells = [_seeds_cell([float(r[k]) for r in rs], d) for k, _, d in _SCREEN_COLS]
+        lines.append(f"| {cand} | {', '.join(r['seed'] for r in rs)} | " + " | ".join(cells) + " |")
+    lines += ["", "Each cell: the mean over the seeds, then each seed's value in brackets. Paper (sim / field): 03 ER "
+              "2.22 / 2.15, NE 58.5 / 64.4, SR 0.93 / 0.73; 04 ER 2.31 / 2.06, SR 0.67 / 0.60."]  # fmt: skip
+    return lines, docs / "norate_screen" / "provenance.yaml"
+
+
+def gap_direction(docs: Path) -> tuple[list[str], Path]:
+    from asvrl.evaluation.ablation import PAPER_TABLE_PATH, load_paper_table
+
+    paper = load_paper_table(PAPER_TABLE_PATH)
+    rows = [r for f in ("rate_limited", "no_rate_limit") for r in _rows(docs / "gap_direction" / f / "rows.csv")]
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    conds = sorted(dict.fromkeys(r["condition"] for r in rows))
+    er = {(c, v): statistics.mean(float(r["ER"]) for r in rows if r["condition"] == c and r["variant"] == v)
+          for c in conds for v in variants}  # fmt: skip
+    lines = ["| condition (policies) | " + " | ".join(variants) + " | paper sim / field |",
+             "|---|" + "---|" * (len(variants) + 1)]  # fmt: skip
+    for c in conds:
+        n = len({r["policy"] for r in rows if r["condition"] == c})
+        lines.append(f"| {c} ({n}) | " + " | ".join(f"{er[c, v]:.2f}" for v in variants)
+                     + f" | {paper[c]['sim_ER']:.2f} / {paper[c]['field_ER']:.2f} |")  # fmt: skip
+    below = {v: sum(er[c, v] < er[c, variants[0]] for c in conds) for v in variants[1:]}
+    p_below = sum(paper[c]["field_ER"] < paper[c]["sim_ER"] for c in conds)
+    lines += ["", f"Mean ER over the policies. Below the stage-1 ER ({variants[0]}) in: "
+              + "; ".join(f"{v}: {k} of {len(conds)}" for v, k in below.items())
+              + f". The paper's field ER is below its simulation in {p_below} of {len(conds)}."]  # fmt: skip
+    return lines, docs / "gap_direction" / "provenance.yaml"
+
+
+def _first_table(path: Path) -> list[str]:
+    """The first Markdown table of ``path`` (its header, rule and rows)."""
+    lines, started = [], False
+    for line in path.read_text().splitlines():
+        if line.startswith("|"):
+            lines.append(line)
+            started = True
+        elif started:
+            break
+    if not lines:
+        raise ValueError(f"{path} holds no Markdown table")
+    return lines
+
+
+def _table_section(*parts: str, provenance: str):
+    """A section whose block is the table a recipe wrote to ``docs/<parts>``."""
+
+    def fn(docs: Path) -> tuple[list[str], Path]:
+        return _first_table(docs.joinpath(*parts)), docs / provenance
+
+    fn.__name__ = "table of docs/" + "/".join(parts)
+    return fn
+
+
 SECTIONS = {"gym-single-env": gym_single_env, "time-to-policy": time_to_policy, "sb3-ppo": sb3_ppo,
-            "norate-trainer": norate_trainer}
+            "norate-trainer": norate_trainer, "norate-screen": norate_screen, "gap-direction": gap_direction,
+            "sweep": _table_section("sweep_report.md", provenance="sweep_provenance.yaml"),
+            "gap-table": _table_section("gap_table.md", provenance="sweep_provenance.yaml"),
+            "norate-study": _table_section("norate_study", "table.md", provenance="norate_study/provenance.yaml"),
+            "norate-long": _table_section("norate_long_study", "table.md", provenance="norate_long_study/provenance.yaml"),
+            "twin-sensitivity": _table_section("twin_sensitivity", "table.md", provenance="twin_sensitivity/provenance.yaml")}
 
 
 def render(name: str, docs: Path = ROOT / "docs", with_staleness: bool = True) -> str:
     lines, prov_path = SECTIONS[name](docs)
+    if not prov_path.exists():  # data from before the pipeline: say so, every time it is rendered
+        lines += ["", f"*Data: no provenance recorded (made before the results pipeline, so not regenerated by the final "
+                  f"code). Regenerate: `python recipes/reproduce.py --only {name}`.*"]  # fmt: skip
+        return "\n".join(lines)
     prov = _load(prov_path)
     lines += ["", provenance_line(prov)]
     if with_staleness and stale(prov):

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from asvrl.envs.twin import MCUConfig, SensorConfig, TwinConfig
+from asvrl.envs.twin import MCUConfig, SensorConfig, TwinConfig, WeatherConfig
 
 METRICS = ("ER", "SR", "NE_20Hz", "FD", "NT")
 
@@ -35,19 +35,34 @@ METRICS = ("ER", "SR", "NE_20Hz", "FD", "NT")
 STAGE1 = {"stage 1": False, "stage 1, rate limit ramped per 0.02 s substep (authors' code)": True}
 
 
+#: zero errors, same sensor rates and (in 04) the same localization delay
+_NO_SENSOR_ERRORS = SensorConfig(position_std=0.0, velocity_std=0.0, attitude_std_deg=0.0, roll_pitch_std_deg=0.0)
+
+
 def variants() -> dict[str, TwinConfig | None]:
     t = TwinConfig()
     return {
         **{k: None for k in STAGE1},
         "stage 2 (default twin)": t,
         "stage 2, white sensor noise (pre-issue-11 model)": replace(t, sensors=SensorConfig(error_model="white")),
-        # zero errors, same sensor rates and (in 04) the same localization delay
-        "stage 2, no sensor errors": replace(t, sensors=SensorConfig(position_std=0.0, velocity_std=0.0,
-                                                                    attitude_std_deg=0.0, roll_pitch_std_deg=0.0)),
+        "stage 2, no sensor errors": replace(t, sensors=_NO_SENSOR_ERRORS),
         "stage 2, MCU ticks 25 ms after each command": replace(t, mcu=MCUConfig(phase_s=0.025)),
         "stage 2, Otter added mass": replace(t, added_mass=True),
         "stage 2, position error at 1.5 rad/s (velocity error 0.03 m/s)": replace(t, sensors=SensorConfig(position_omega=1.5)),
+        # issue 25's direction of the sim-to-real gap: the twin's weather and MCU taken out one at a time
+        "stage 2, calm water (no weather)": replace(t, weather=WeatherConfig(enabled=False)),
+        "stage 2, MCU ticking at 10 Hz with the commands (stage 1's limiter)": replace(t, mcu=MCUConfig(tick_hz=10.0)),
+        "stage 2, calm water, MCU at 10 Hz": replace(t, weather=WeatherConfig(enabled=False), mcu=MCUConfig(tick_hz=10.0)),
+        "stage 2, calm water, MCU at 10 Hz, no sensor errors": replace(
+            t, weather=WeatherConfig(enabled=False), mcu=MCUConfig(tick_hz=10.0), sensors=_NO_SENSOR_ERRORS),
     }
+
+
+#: what ``--variants`` runs by default (the 03/04 study's set; the gap-direction ones are asked by name)
+DEFAULT_VARIANTS = ("stage 1", "stage 1, rate limit ramped per 0.02 s substep (authors' code)", "stage 2 (default twin)",
+                    "stage 2, white sensor noise (pre-issue-11 model)", "stage 2, no sensor errors",
+                    "stage 2, MCU ticks 25 ms after each command", "stage 2, Otter added mass",
+                    "stage 2, position error at 1.5 rad/s (velocity error 0.03 m/s)")  # fmt: skip
 
 
 def _job(args) -> dict:
@@ -75,7 +90,8 @@ def main(argv=None) -> None:
     ap.add_argument("--merge", nargs="+", type=Path, metavar="ROWS_CSV",
                     help="instead of evaluating, tabulate the rows.csv of earlier runs together")  # fmt: skip
     ap.add_argument("--conditions", nargs="+", default=["03-NoRateLim", "04-LDandNRL"])
-    ap.add_argument("--variants", nargs="+", default=list(variants()), choices=list(variants()), metavar="VARIANT")
+    ap.add_argument("--variants", nargs="+", default=list(DEFAULT_VARIANTS), choices=list(variants()),
+                    metavar="VARIANT")  # fmt: skip
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="runs/twin_study", help="the shipped study: --out docs/norate_study")
     args = ap.parse_args(argv)

@@ -88,10 +88,12 @@ def test_scalar_step_matches_the_torch_stack_from_a_given_start(reference):
     _same_run(fast, stack, 2, np.random.default_rng(1), options=start)
 
 
-def test_scalar_supported_is_every_registered_condition():
+def test_scalar_supported_is_every_registered_condition_but_the_as_ran_ones():
     from asvrl.spec.conditions import CONDITIONS
 
-    assert all(scalar_supported(c) for c in CONDITIONS.values())  # none ramps its limiter per substep
+    # none ramps its limiter per substep; the authors'-code quirks (issue 25) run on the torch stack only
+    unsupported = [k for k, c in CONDITIONS.items() if not scalar_supported(c)]
+    assert unsupported == ["train-authors-asran", "train-authors-norate-asran"]
 
 
 def test_bad_input_raises_naming_it():

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
@@ -32,7 +30,7 @@ class ASVEnv(NativeAutoReset, EnvBase):
 
     The vessel follows the 3-DOF Fossen model of :mod:`asvrl.envs.dynamics`, integrated with
     semi-implicit Euler at ``task.physics_dt`` for ``task.decimation`` substeps per policy step
-    (10 Hz policy). Each episode starts at the origin with a heading U[-pi, pi] and a goal at
+    (10 Hz policy). Each episode starts at the origin with a heading U[-pi, pi] (``task.spawn_heading``) and a goal at
     range U[1, 10] m and bearing U[-pi, pi] from the start pose; reaching d < 0.1 m terminates
     with success, 60 s truncates.
 
@@ -288,8 +286,9 @@ class ASVEnv(NativeAutoReset, EnvBase):
                 merged.set(key, new)
             given = merged
 
-        # fresh episode: start at the origin, heading U[-pi, pi], goal relative to the start pose
-        heading = self._rand(n, low=-math.pi, high=math.pi)
+        # fresh episode: start at the origin, heading U[task.spawn_heading] (the paper: U[-pi, pi]),
+        # goal relative to the start pose
+        heading = self._rand(n, low=task.spawn_heading[0], high=task.spawn_heading[1])
         eta0 = torch.stack((torch.zeros_like(heading), torch.zeros_like(heading), heading), -1)
         rng_ = self._rand(n, low=task.goal_range[0], high=task.goal_range[1])
         brg = self._rand(n, low=task.goal_bearing[0], high=task.goal_bearing[1])

@@ -35,8 +35,9 @@ __all__ = ["ScalarCapture", "scalar_supported"]
 
 def scalar_supported(condition: Condition) -> bool:
     """Whether the plain-Python step covers ``condition``: every condition without the
-    per-substep rate-limiter ramp (the paper's 14, the current and wind ones, the training stacks)."""
-    return not condition.rate_limit_substeps
+    per-substep rate-limiter ramp or the authors' code quirks (the paper's 14, the current and wind
+    ones, the training stacks)."""
+    return not condition.rate_limit_substeps and (condition.quirks is None or not condition.quirks.active)
 
 
 def _row(t: torch.Tensor) -> list[float]:

@@ -11,6 +11,7 @@ from asvrl.spec.conditions import (
     NO_RATE_LIMIT,
     PAPER_CONDITIONS,
     RATE_LIMITED,
+    AuthorsCodeQuirks,
     Condition,
     DomainRandomizationConfig,
     FlowSpec,
@@ -36,7 +37,7 @@ from asvrl.spec.vessel import (
 __all__ = [
     "BOLLARD_PULL_TABLE", "PARAM_KEYS", "ThrusterParams", "WindageParams", "VesselParams", "HydrostaticParams",
     "TaskParams", "RewardWeights", "MCUConfig", "WeatherConfig", "SensorConfig", "TwinConfig",
-    "OTTER_ADDED_MASS_RATIOS", "Condition", "DomainRandomizationConfig", "LossOfEffectiveness", "PerceptionSpec",
+    "OTTER_ADDED_MASS_RATIOS", "Condition", "DomainRandomizationConfig", "AuthorsCodeQuirks", "LossOfEffectiveness", "PerceptionSpec",
     "FlowSpec", "CONDITIONS", "PAPER_CONDITIONS", "FLOW_CONDITIONS", "RATE_LIMITED", "NO_RATE_LIMIT",
     "register_condition", "get_condition", "load_conditions", "save_conditions", "to_dict", "from_dict",
     "save_yaml", "load_yaml",

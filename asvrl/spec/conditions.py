@@ -28,6 +28,7 @@ from typing import Any
 import yaml
 
 from asvrl.spec.disturbances import (
+    AuthorsCodeQuirks,
     DomainRandomizationConfig,
     FlowSpec,
     LossOfEffectiveness,
@@ -40,6 +41,7 @@ from asvrl.spec.task import TaskParams
 
 __all__ = [
     "DomainRandomizationConfig",
+    "AuthorsCodeQuirks",
     "LossOfEffectiveness",
     "PerceptionSpec",
     "FlowSpec",
@@ -83,6 +85,8 @@ class Condition:
         rate_limit_substeps: ramp the stage-1 rate limiter per physics substep (the authors'
             training code: 0.02 per 0.02 s) instead of per control step; see
             :class:`~asvrl.transforms.ActuatorRateLimit`.
+        quirks: the authors' training code as it ran (:class:`AuthorsCodeQuirks`; stage 1
+            training only, never a default).
     """
 
     name: str
@@ -98,6 +102,7 @@ class Condition:
     flow: FlowSpec | None = None
     task: TaskParams | None = None
     rate_limit_substeps: bool = False
+    quirks: AuthorsCodeQuirks | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -266,6 +271,20 @@ for _name, _rl, _dr, _task, _desc in (
     register_condition(
         Condition(_name, "train", _desc, RATE_LIMITED if _rl else NO_RATE_LIMIT, rate_limit=1.0 if _rl else None,
                   randomization=_dr, task=_task)  # fmt: skip
+    )
+
+#: The authors' training code as it ran (issue 25): their DR with the CoG offset accumulated over
+#: resets, the older thrust lookup (command -1 read as full forward thrust), the per-episode action
+#: rescaler (0.85-1.0) and the older spawn heading in [0, pi). Reproduction only, never a default.
+AS_RAN_QUIRKS = AuthorsCodeQuirks(cog_random_walk=(-0.05, 0.05), legacy_thrust_lookup=True, action_rescale=(0.85, 1.0))
+_AS_RAN_DR = replace(DomainRandomizationConfig.authors_code(), cog_y_offset=(0.0, 0.0))
+_AS_RAN_TASK = replace(_AUTHORS_TASK, spawn_heading=(0.0, 3.141592653589793))
+for _name, _rl in (("train-authors-asran", True), ("train-authors-norate-asran", False)):
+    register_condition(
+        Condition(_name, "train", "the authors' training code as it ran (CoG random walk, older thrust lookup, action "
+                  f"rescaler 0.85-1.0, spawn heading in [0, pi)), {'rate limiter' if _rl else 'no rate limiter'}",
+                  RATE_LIMITED if _rl else NO_RATE_LIMIT, rate_limit=1.0 if _rl else None, randomization=_AS_RAN_DR,
+                  task=_AS_RAN_TASK, quirks=AS_RAN_QUIRKS)  # fmt: skip
     )
 
 #: The training flow of ``train-current``: currents to 0.4 m/s and winds to 6 m/s from any

@@ -10,8 +10,8 @@ from typing import Any
 
 from asvrl.spec.vessel import PARAM_KEYS
 
-__all__ = ["DomainRandomizationConfig", "LossOfEffectiveness", "PerceptionSpec", "FlowSpec", "check_finite",
-           "check_dynamics", "INITIAL_COMMAND_MODES"]  # fmt: skip
+__all__ = ["DomainRandomizationConfig", "AuthorsCodeQuirks", "LossOfEffectiveness", "PerceptionSpec", "FlowSpec",
+           "check_finite", "check_dynamics", "INITIAL_COMMAND_MODES"]  # fmt: skip
 
 
 def check_finite(name: str, *values: Any) -> None:
@@ -83,6 +83,48 @@ class DomainRandomizationConfig:
         """The authors' final training code: no observation or action noise, u0 ~ U[0, 0.7]."""
         return replace(cls(), initial_surge=(0.0, 0.7), obs_position_noise=0.0, obs_heading_noise=0.0,
                        action_noise=0.0)  # fmt: skip
+
+
+@dataclass
+class AuthorsCodeQuirks:
+    """Details and defects of the authors' public training code, as opt-in *reproduction* switches.
+
+    Never a default: the paper's text and the reference notes say these must not be copied into a
+    faithful model. They exist to test whether the authors' training *as it ran* explains their
+    policy (issue 25). Each ``None`` / ``False`` leaves asvrl's behaviour unchanged.
+
+    Attributes:
+        cog_random_walk: ``(low, high)`` of the lateral CoG offset [m] *added to the current
+            offset* at every reset (the code's defect: over training the offset is a random walk).
+            Use it with a randomization whose own ``cog_y_offset`` is ``(0, 0)``.
+        legacy_thrust_lookup: the older thrust lookup, which read a command at the table's bottom
+            (within ``LEGACY_LOOKUP_WIDTH`` of -1) as the table's last entry: full forward thrust.
+        action_rescale: ``(low, high)`` of the authors' per-episode action rescaler: at each reset a
+            lower bound ``m ~ U[low, high]`` and per thruster a factor ``s ~ U[m, 1]``; the policy's
+            commands are multiplied by ``s`` (then saturated) for the episode (their config: 0.85, 1.0).
+    """
+
+    cog_random_walk: tuple[float, float] | None = None
+    legacy_thrust_lookup: bool = False
+    action_rescale: tuple[float, float] | None = None
+
+    #: commands within this of -1 read the last table entry under ``legacy_thrust_lookup``
+    LEGACY_LOOKUP_WIDTH = 1e-3
+
+    def __post_init__(self) -> None:
+        if self.cog_random_walk is not None:
+            _pair("AuthorsCodeQuirks.cog_random_walk", self.cog_random_walk)
+        if self.action_rescale is not None:
+            _pair("AuthorsCodeQuirks.action_rescale", self.action_rescale, low=0.0)
+            if self.action_rescale[1] > 1.0:
+                raise ValueError(f"action_rescale bounds must lie in [0, 1], got {self.action_rescale!r}")
+        if not isinstance(self.legacy_thrust_lookup, bool):
+            raise ValueError(f"legacy_thrust_lookup must be a bool, got {self.legacy_thrust_lookup!r}")
+
+    @property
+    def active(self) -> bool:
+        """Whether any switch is on."""
+        return self.cog_random_walk is not None or self.legacy_thrust_lookup or self.action_rescale is not None
 
 
 @dataclass

@@ -6,6 +6,7 @@ Defaults from the paper's reward table and the authors' training code
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 __all__ = ["TaskParams", "RewardWeights", "PAPER_GOAL_RANGES", "PAPER_GOAL_BEARINGS_DEG"]
@@ -65,6 +66,8 @@ class TaskParams:
         episode_length_s: time limit [s]; reaching it truncates the episode.
         goal_range: (min, max) [m] of the goal distance from the start pose.
         goal_bearing: (min, max) [rad] of the goal bearing relative to the start heading.
+        spawn_heading: (min, max) [rad] of the start heading (the paper: any; an older version of
+            the authors' code drew it in [0, pi), a reproduction switch of issue 25).
         success_distance: d_thr [m]; d below it terminates the episode with success.
         rewards: reward weights and parameters.
         first_approach: also end the episode (terminated, no success) when the boat first crosses
@@ -77,6 +80,7 @@ class TaskParams:
     episode_length_s: float = 60.0
     goal_range: tuple[float, float] = (1.0, 10.0)
     goal_bearing: tuple[float, float] = (-3.141592653589793, 3.141592653589793)
+    spawn_heading: tuple[float, float] = (-3.141592653589793, 3.141592653589793)
     success_distance: float = 0.1
     rewards: RewardWeights = field(default_factory=RewardWeights)
     first_approach: bool = False
@@ -86,6 +90,10 @@ class TaskParams:
             raise ValueError("physics_dt must be > 0 and decimation >= 1")
         if not 0 <= self.goal_range[0] <= self.goal_range[1]:
             raise ValueError(f"goal_range must be 0 <= min <= max, got {self.goal_range}")
+        for name in ("goal_bearing", "spawn_heading"):
+            lo, hi = getattr(self, name)
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+                raise ValueError(f"{name} must be finite with min <= max, got {getattr(self, name)}")
 
     @property
     def control_dt(self) -> float:

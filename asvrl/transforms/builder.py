@@ -28,6 +28,7 @@ from asvrl.transforms.actuation import ActuatorRateLimit, ThrusterLoE
 from asvrl.transforms.flow import WaterCurrent, Wind
 from asvrl.transforms.observation import CaptureObservation
 from asvrl.transforms.perception import PerceptionNoise
+from asvrl.transforms.quirks import quirk_transforms
 from asvrl.transforms.randomization import DomainRandomization, DynamicsPerturbation
 from asvrl.transforms.sensing import LocalizationDelay
 
@@ -60,10 +61,13 @@ def condition_transforms(condition: str | Condition, seed: int) -> list[Transfor
     MCU rate limiter, loss of effectiveness (the command the MCU receives); the water current and
     wind first of all (they only hold the flow the base env reads). Seeds: domain randomization
     ``seed + 7``, perception ``seed + 11``, current ``seed + 13``, wind ``seed + 17``, the rate
-    limiter's per-thruster initial command (under domain randomization) ``seed + 19``.
+    limiter's per-thruster initial command (under domain randomization) ``seed + 19``. A condition's
+    :class:`~asvrl.spec.AuthorsCodeQuirks` (reproduction only) put the older thrust lookup and the CoG
+    walk nearest the env and the action rescaler last (on the policy's command).
     """
     c = get_condition(condition)
-    ts: list[Transform] = []
+    near, far = quirk_transforms(c.quirks, seed) if c.quirks is not None else ([], [])
+    ts: list[Transform] = list(near)
     f = c.flow
     if f is not None and (f.has_current or f.goal_drift > 0):
         ts.append(WaterCurrent(f.current_speed, tuple(math.radians(a) for a in f.current_direction_deg),
@@ -88,7 +92,7 @@ def condition_transforms(condition: str | Condition, seed: int) -> list[Transfor
         ts.append(ActuatorRateLimit(c.rate_limit, substeps=c.rate_limit_substeps, **init))
     if c.loe is not None and c.loe.alpha > 0:
         ts.append(ThrusterLoE(c.loe.alpha, side=c.loe.side))
-    return ts
+    return ts + far
 
 
 def make_env(

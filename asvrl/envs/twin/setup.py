@@ -75,6 +75,8 @@ def twin_setup(condition: str | Condition, base: TwinConfig | None = None) -> Tw
     c = get_condition(condition)
     if c.randomization is not None:
         raise ValueError(f"condition {c.name!r}: stage 2 has no domain randomization (a training condition?)")
+    if c.quirks is not None and c.quirks.active:
+        raise ValueError(f"condition {c.name!r}: stage 2 cannot run the authors' code quirks (a training condition)")
     cfg = base if base is not None else TwinConfig()
     if c.task is not None and abs(c.task.control_dt - cfg.control_dt) > 1e-12:
         k = c.task.control_dt / cfg.physics_dt

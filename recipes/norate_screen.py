@@ -1,0 +1,128 @@
+"""Issue 25, candidates 2-5: what in the authors' training would make the no-rate-limit policy weave?
+
+    python recipes/norate_screen.py --candidates old-thrust rescale --seeds 0 1 --out docs/norate_screen
+
+Each candidate is ``train-authors-norate`` (the sweep's no_rate_limit variant) with one change,
+trained with the paper's PPO configuration (120 iterations as in the sweep unless the candidate
+says otherwise), then scored as in ``recipes/norate_trainer.py``: the 15 paper goals under
+03-NoRateLim and 04-LDandNRL in both stages (ER, NE at 20 Hz, SR, mean |command|, the fraction of
+thruster-steps the MCU limiter changed). One row per (candidate, seed) in ``OUT/rows.csv``;
+resumable (rows already there are kept and skipped); each policy is kept as
+``OUT/policies/CANDIDATE-seedN.pt`` (TorchScript). Candidates (``--list``):
+
+  baseline      train-authors-norate unchanged
+  cog-walk      the CoG offset added to the current one at every reset (a random walk; defect)
+  old-thrust    the older thrust lookup: command -1 read as full forward thrust (defect)
+  heading       the older spawn heading in [0, pi) (defect)
+  rescale       the authors' per-episode action rescaler, bounds 0.85-1.0
+  as-ran        all four together (``train-authors-norate-asran``)
+  200-its       the paper's 200 iterations at 4096 envs
+  speed-min-0   the paper text's speed-window lower bound 0 (code: -0.05)
+
+Drag randomization (configured in the authors' code but never applied) and the energy term on the
+clipped action are what asvrl already does, so they have no row.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+BASE = "train-authors-norate"
+
+
+def candidates() -> dict[str, tuple[str, int]]:
+    """Registers each candidate's training condition; name -> (condition, iterations)."""
+    from asvrl.spec import AuthorsCodeQuirks, get_condition, register_condition
+
+    base = get_condition(BASE)
+    q = AuthorsCodeQuirks
+    no_cog = dataclasses.replace(base.randomization, cog_y_offset=(0.0, 0.0))
+    variants = {
+        "cog-walk": dict(randomization=no_cog, quirks=q(cog_random_walk=(-0.05, 0.05))),
+        "old-thrust": dict(quirks=q(legacy_thrust_lookup=True)),
+        "heading": dict(task=dataclasses.replace(base.task, spawn_heading=(0.0, 3.141592653589793))),
+        "rescale": dict(quirks=q(action_rescale=(0.85, 1.0))),
+        "speed-min-0": dict(task=dataclasses.replace(base.task, rewards=dataclasses.replace(base.task.rewards,
+                                                                                            speed_min=0.0))),
+    }  # fmt: skip
+    out = {"baseline": (BASE, 120), "as-ran": ("train-authors-norate-asran", 120), "200-its": (BASE, 200)}
+    for name, change in variants.items():
+        cond = dataclasses.replace(base, name=f"{BASE}+{name}", description=f"{base.description}; {name}", **change)
+        register_condition(cond, overwrite=True)
+        out[name] = (cond.name, 120)
+    return out
+
+
+def _done(path: Path) -> tuple[list[dict], set]:
+    if not path.exists():
+        return [], set()
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    return rows, {(r["candidate"], int(r["seed"])) for r in rows}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--candidates", nargs="+", default=["old-thrust", "as-ran", "rescale", "cog-walk", "heading",
+                                                        "200-its", "speed-min-0"])  # fmt: skip
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--out", default="runs/norate_screen")
+    ap.add_argument("--list", action="store_true", help="print the candidates and exit")
+    args = ap.parse_args()
+    import torch
+    from norate_trainer import score
+    from time_to_policy import run_asvrl
+
+    from asvrl.training import PPOConfig
+
+    table = candidates()
+    if args.list:
+        for name, (cond, its) in table.items():
+            print(f"{name:12s} {cond} ({its} iterations)")
+        return
+    unknown = sorted(set(args.candidates) - set(table))
+    if unknown:
+        raise SystemExit(f"unknown candidate(s) {unknown}; known: {sorted(table)}")
+    torch.set_num_threads(args.threads)
+    path = Path(args.out) / "rows.csv"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rows, done = _done(path)
+    for name in args.candidates:
+        cond, its = table[name]
+        for seed in args.seeds:
+            if (name, seed) in done:
+                continue
+            cfg = PPOConfig(condition=cond, iterations=its, checkpoint_every=10**6, seed=seed)
+            t0 = time.perf_counter()
+            trained = run_asvrl(cfg, 10**6, False, [])
+            (path.parent / "policies").mkdir(exist_ok=True)
+            torch.jit.save(trained["policy"], str(path.parent / "policies" / f"{name}-seed{seed}.pt"))
+            row = {"candidate": name, "condition": cond, "seed": seed, "iterations": trained["iterations"],
+                   "train_s": round(trained["train_s"], 1), **score(trained["policy"]),
+                   "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
+            print({k: row[k] for k in ("candidate", "seed", "03_s1_ER", "03_s1_NE20", "03_s2_ER", "wall_s")}, flush=True)
+            rows, done = _merge(path, row)
+
+
+def _merge(path: Path, row: dict) -> tuple[list[dict], set]:
+    """Appends ``row`` to the CSV on disk (re-read first: two screens may share a file)."""
+    rows, done = _done(path)
+    rows.append({k: str(v) for k, v in row.items()})
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(row))
+        w.writeheader()
+        w.writerows(rows)
+    return rows, done | {(row["candidate"], int(row["seed"]))}
+
+
+if __name__ == "__main__":
+    main()

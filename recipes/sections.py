@@ -1,0 +1,191 @@
+"""Every result section of RESULTS.md as data: the commands that regenerate it, what it writes under
+``docs/``, the code it depends on, its seeds and its cost on the project's 2-core machine.
+
+Read by ``recipes/reproduce.py`` (runs them) and ``recipes/results.py`` (renders their blocks).
+Commands are run from the repository root; ``{docs}`` is the docs folder being written (``docs`` by
+default) and ``{runs}`` the scratch folder for policies and intermediate runs (``runs/reproduce``).
+``needs`` names sections whose ``{runs}`` outputs a section reads (they run first).
+"""
+
+from __future__ import annotations
+
+import shlex
+from dataclasses import dataclass, field
+
+__all__ = ["Section", "SECTIONS", "section"]
+
+#: what every trained-policy section depends on
+_TRAINING = ["asvrl/training", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/nn.py"]
+_EVAL = ["asvrl/evaluation", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/perception", "asvrl/deploy"]
+
+
+@dataclass(frozen=True)
+class Section:
+    """One result section.
+
+    Attributes:
+        name: the id (``--only NAME``; the RESULTS.md block is ``<!-- generated: NAME -->``).
+        title: the RESULTS.md heading it belongs to.
+        commands: shell commands, run in order from the repository root (``{docs}``, ``{runs}``).
+        files: what it writes, relative to the docs folder.
+        provenance: its ``provenance.yaml``, relative to the docs folder.
+        depends_on: the code whose change makes its data stale (paths in the repository).
+        seeds: the seeds it uses (empty: deterministic or timing only).
+        est_s: wall time on the 2-core machine [s] (the progress bar's ETA).
+        needs: sections whose ``{runs}`` outputs it reads.
+        deterministic: its data files come out bit for bit on a rerun (else: timings or threads).
+        blocks: the RESULTS.md blocks rendered from its data (default: its name).
+    """
+
+    name: str
+    title: str
+    commands: tuple[str, ...]
+    files: tuple[str, ...]
+    provenance: str
+    depends_on: tuple[str, ...]
+    seeds: tuple[int, ...] = ()
+    est_s: float = 60.0
+    needs: tuple[str, ...] = ()
+    deterministic: bool = False
+    config: dict = field(default_factory=dict)
+    blocks: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.blocks:
+            object.__setattr__(self, "blocks", (self.name,))
+
+
+#: the 12 conditions that evaluate the rate-limited policy, and the twin variants of the gap-direction study
+_RL_CONDITIONS = ("01-Ideal", "02-LocDelay", "05-ThrLoE10", "06-ThrLoE30", "07-ThrLoE50", "08-DynPert", "09-DynPertStr",
+                  "10-PNoise05px", "11-PNoise25px", "12-PNoise50px", "13-CombPert", "14-CombPertStr")
+_GAP_VARIANTS = ("stage 1", "stage 2 (default twin)", "stage 2, calm water (no weather)",
+                 "stage 2, MCU ticking at 10 Hz with the commands (stage 1's limiter)", "stage 2, calm water, MCU at 10 Hz",
+                 "stage 2, calm water, MCU at 10 Hz, no sensor errors")
+
+_S = [
+    Section("stage-gap", "The twin, made consistent with the identified boat",
+            ("python recipes/stage_gap.py --out {docs}/stage_gap.csv --step-responses {docs}/step_responses.csv",),
+            ("stage_gap.csv", "step_responses.csv"), "stage_gap.provenance.yaml",
+            ("asvrl/envs", "asvrl/spec", "recipes/stage_gap.py"), (0, 1, 2), 90, deterministic=True),
+    Section("sysid", "System identification from logs",
+            ("python recipes/sysid_validation.py --out {docs}/sysid",
+             "python recipes/sysid_validation.py --out {docs}/sysid_weather --weather"),
+            ("sysid/sysid_parameters.csv", "sysid/sysid_prediction_error.csv", "sysid_weather/sysid_parameters.csv",
+             "sysid_weather/sysid_prediction_error.csv"), "sysid/provenance.yaml",
+            ("asvrl/sysid", "asvrl/envs", "asvrl/spec", "recipes/sysid_validation.py"), (0,), 240),
+    Section("projection-error", "Perception",
+            ("python recipes/projection_error.py --out {docs}/projection",),
+            ("projection/projection_error.csv", "projection/projection_error_twin.csv", "projection/projection_error.png"),
+            "projection/provenance.yaml", ("asvrl/perception", "asvrl/envs/twin", "recipes/projection_error.py"),
+            (), 60, deterministic=True),
+    Section("paper-run", "Training (PPO, the paper's hyperparameters)",
+            ("python -m asvrl train --preset paper --seed 0 --out {runs}/paper",
+             "python benchmarks/time_to_policy.py --trainer asvrl --preset paper --seeds 0 --eval-every 10 "
+             "--no-stop-at-solve --out {docs}/paper_run"),
+            ("paper_run/runs.csv", "paper_run/curves.csv"), "paper_run/provenance.yaml",
+            (*_TRAINING, "benchmarks/time_to_policy.py"), (0,), 800),
+    Section("sweep", "Robustness ablation: 14 conditions x 15 goals, both stages, five seeds",
+            ("python recipes/sweep.py --config docs/sweep_results.yaml --out {runs}/sweep_results",
+             "python recipes/baseline_ablation.py --out {runs}/baseline --sweep {runs}/sweep_results "
+             "--report {docs}/sweep_report.md --summary {docs}/sweep_summary.csv",
+             "python recipes/sweep_figures.py {runs}/sweep_results --out {docs}/figures --summary "
+             "{docs}/sweep_summary.csv --gap-table {docs}/gap_table.md --trials {docs}/sweep_trials.csv"),
+            ("sweep_summary.csv", "sweep_report.md", "gap_table.md", "sweep_trials.csv",
+             "figures/sweep_metrics.png", "figures/sweep_learning_curves.png"), "sweep_provenance.yaml",
+            (*_TRAINING, *_EVAL, "asvrl/sweep", "asvrl/baselines.py", "docs/sweep_results.yaml"), (0, 1, 2, 3, 4),
+            15 * 400 + 1200, blocks=("sweep", "gap-table")),
+    Section("norate-study", "The 03/04 study", (
+        "python recipes/twin_study.py --group no_rate_limit {runs}/sweep_results/trials/no_rate_limit-seed*/policy.pt "
+        "--group paper_dr {runs}/sweep_results/trials/no_rate_limit_paperdr-seed*/policy.pt --out {docs}/norate_study",),
+            ("norate_study/rows.csv", "norate_study/table.md"), "norate_study/provenance.yaml",
+            (*_EVAL, "recipes/twin_study.py"), (0, 1, 2, 3, 4), 900, needs=("sweep",)),
+    Section("norate-trainer", "The trainer itself: rsl_rl's PPO on the same stack",
+            ("python recipes/norate_trainer.py --trainer rsl_rl --seeds 0 1 --out {docs}/norate_trainer",
+             "python recipes/norate_trainer.py --trainer asvrl --seeds 0 1 --out {runs}/norate_trainer_asvrl"),
+            ("norate_trainer/rows.csv",), "norate_trainer/provenance.yaml",
+            (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py", "benchmarks/train_vs_rsl_rl.py",
+             "recipes/norate_trainer.py"), (0, 1), 800),
+    Section("norate-screen", "The authors' training as it ran: candidates 2-5",
+            ("python recipes/norate_screen.py --candidates baseline old-thrust as-ran rescale cog-walk heading "
+             "speed-min-0 --seeds 0 1 --threads 1 --out {docs}/norate_screen",),
+            ("norate_screen/rows.csv",), "norate_screen/provenance.yaml",
+            (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py", "recipes/norate_trainer.py",
+             "recipes/norate_screen.py"), (0, 1), 14 * 480),
+    Section("norate-long", "Training longer (300 iterations, one seed)", (
+        "python -m asvrl train --condition train-authors-norate --iterations 300 --seed 0 --out {runs}/norate_long",
+        "python recipes/twin_study.py --group norate_300it {runs}/norate_long/policy.pt --variants 'stage 1' "
+        "'stage 2 (default twin)' 'stage 2, white sensor noise (pre-issue-11 model)' --out {docs}/norate_long_study"),
+            ("norate_long_study/rows.csv", "norate_long_study/table.md"), "norate_long_study/provenance.yaml",
+            (*_TRAINING, *_EVAL, "recipes/twin_study.py"), (0,), 700),
+    Section("gap-direction", "The direction of the sim-to-real ER gap", (
+        "python -m asvrl train --preset fast --seeds 0 1 2 --threads 1 --no-progress --out {runs}/fast_rl",
+        "python recipes/twin_study.py --group rate_limited_fast {runs}/fast_rl/seed0/policy.pt "
+        "{runs}/fast_rl/seed1/policy.pt {runs}/fast_rl/seed2/policy.pt --conditions " + " ".join(_RL_CONDITIONS)
+        + " --variants " + " ".join(shlex.quote(v) for v in _GAP_VARIANTS) + " --workers 1 --out {docs}/gap_direction/rate_limited",
+        "python recipes/twin_study.py --group no_rate_limit {docs}/norate_screen/policies/baseline-seed0.pt "
+        "{docs}/norate_screen/policies/baseline-seed1.pt --conditions 03-NoRateLim 04-LDandNRL --variants "
+        + " ".join(shlex.quote(v) for v in _GAP_VARIANTS) + " --workers 1 --out {docs}/gap_direction/no_rate_limit"),
+            ("gap_direction/rate_limited/rows.csv", "gap_direction/no_rate_limit/rows.csv"),
+            "gap_direction/provenance.yaml", (*_TRAINING, *_EVAL, "recipes/twin_study.py"), (0, 1, 2), 1500,
+            needs=("norate-screen",)),
+    Section("twin-sensitivity", "The twin's sensitivity to its models", (
+        "python recipes/twin_study.py --group rate_limited {runs}/sweep_results/trials/rate_limited-seed*/policy.pt "
+        "--conditions 01-Ideal --out {docs}/twin_sensitivity",),
+            ("twin_sensitivity/rows.csv", "twin_sensitivity/table.md"), "twin_sensitivity/provenance.yaml",
+            (*_EVAL, "recipes/twin_study.py"), (0, 1, 2, 3, 4), 300, needs=("sweep",)),
+    Section("search-and-capture", "Search and capture", (
+        "python recipes/sweep.py --config docs/sac_policies.yaml --out {runs}/sweep_results",
+        "python recipes/search_and_capture.py --policy {runs}/sweep_results/trials/rate_limited-seed*/policy.pt "
+        "--experiment E1 cluster drift --arbiter paper tracking tour --seeds 0 1 2 3 4 "
+        "--out {docs}/search_and_capture/main --no-progress",
+        "python recipes/search_and_capture.py --policy {runs}/sweep_results/trials/rate_limited-seed*/policy.pt "
+        "--experiment E2 --arbiter paper tracking tour --seeds 0 --out {docs}/search_and_capture/e2 --no-progress",
+        "python recipes/search_and_capture.py --policy {runs}/sweep_results/trials/rate_limited-seed*/policy.pt "
+        "--experiment E3 --arbiter paper tracking tour --seeds 0 --out {docs}/search_and_capture/e3 --no-progress",
+        "python recipes/search_and_capture.py --render {docs}/search_and_capture/main/runs.csv "
+        "{docs}/search_and_capture/e2/runs.csv {docs}/search_and_capture/e3/runs.csv --out {docs}/search_and_capture"),
+            ("search_and_capture/main/runs.csv", "search_and_capture/e2/runs.csv", "search_and_capture/e3/runs.csv",
+             "search_and_capture/e3/perception.csv", "search_and_capture/summary.csv", "search_and_capture/table.md"),
+            "search_and_capture/provenance.yaml", ("asvrl/integration", "asvrl/perception", *_EVAL),
+            (0, 1, 2, 3, 4), 5400, needs=("sweep",)),
+    Section("tour-bound", "What collection order alone can buy", (
+        "python recipes/tour_bound.py --policy {runs}/sweep_results/trials/rate_limited-seed0/policy.pt "
+        "--seeds 0 1 2 3 4 --out {docs}/tour_bound",),
+            ("tour_bound/bound.csv", "tour_bound/fit.csv", "tour_bound/report.md"), "tour_bound/provenance.yaml",
+            ("asvrl/integration", *_EVAL, "recipes/tour_bound.py"), (0, 1, 2, 3, 4), 900, needs=("sweep",)),
+    Section("hil-hostile", "Deployment: the bundle, the onboard runtime, hardware in the loop",
+            ("python recipes/hil_hostile.py --out {docs}/hil_hostile.json",), ("hil_hostile.json",),
+            "hil_hostile.provenance.yaml", ("asvrl/deploy", "asvrl/integration", "recipes/hil_hostile.py"), (), 240),
+    Section("flow", "Water current and wind", (
+        "python recipes/train_ppo.py --current --iterations 120 --seeds 0 1 2 3 4 --threads 1 --out {runs}/current",
+        "python recipes/flow_study.py --group paper {runs}/sweep_results/trials/rate_limited-seed*/policy.pt "
+        "--group robust {runs}/current/seed*/policy.pt --out {docs}/flow"),
+            ("flow/flow_study_rows.csv", "flow/flow_study_report.md"), "flow/provenance.yaml",
+            (*_TRAINING, *_EVAL, "recipes/flow_study.py"), (0, 1, 2, 3, 4), 5 * 450 + 1800, needs=("sweep",)),
+    Section("gym-single-env", "The single gymnasium env in every condition",
+            ("python benchmarks/env_throughput.py --gym-only --gym-conditions all --csv {docs}/benchmarks/gym_single_env.csv",),
+            ("benchmarks/gym_single_env.csv",), "benchmarks/gym_single_env.provenance.yaml",
+            ("asvrl/gym_envs", "asvrl/envs", "asvrl/transforms", "benchmarks/env_throughput.py"), (), 150),
+    Section("sb3-ppo", "Stable-Baselines3 on the paper's domain randomization",
+            ("python recipes/sb3_ppo.py --condition train --total-steps 2000000 --eval-every 500000 --threads 1 "
+             "--out {docs}/sb3_ppo",),
+            ("sb3_ppo/progress.csv", "sb3_ppo/summary.json"), "sb3_ppo/provenance.yaml",
+            ("asvrl/gym_envs", "asvrl/envs", "asvrl/transforms", "asvrl/deploy", "recipes/sb3_ppo.py"), (0,), 280),
+    Section("time-to-policy", "Time to a solving policy",
+            ("python benchmarks/time_to_policy.py --trainer asvrl rsl_rl --preset paper --seeds 0 1 2 3 4 "
+             "--eval-every 5 --threads 2 --out {docs}/time_to_policy",
+             "python benchmarks/time_to_policy.py --trainer asvrl --preset fast --seeds 0 1 2 3 4 --eval-every 5 "
+             "--threads 2 --out {docs}/time_to_policy"),
+            ("time_to_policy/runs.csv", "time_to_policy/curves.csv", "time_to_policy/time_to_policy.png"),
+            "time_to_policy/provenance.yaml", (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py",
+                                               "benchmarks/train_vs_rsl_rl.py"), (0, 1, 2, 3, 4), 1200),
+]  # fmt: skip
+
+SECTIONS: dict[str, Section] = {s.name: s for s in _S}
+
+
+def section(name: str) -> Section:
+    """The section of that name (``KeyError`` listing the known ones)."""
+    if name not in SECTIONS:
+        raise KeyError(f"unknown section {name!r}; known: {list(SECTIONS)}")
+    return SECTIONS[name]

@@ -1,0 +1,129 @@
+"""recipes/reproduce.py and its section registry: every section's commands parse with their own
+scripts' argument parsers, every generated RESULTS block has a section, and the runner's ordering,
+resumption and provenance work on a real (small) section."""
+
+import argparse
+import importlib.util
+import re
+import shlex
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "recipes"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import reproduce  # noqa: E402
+import results  # noqa: E402
+from sections import SECTIONS, Section  # noqa: E402
+
+
+class _Parsed(Exception):
+    pass
+
+
+def _stop_after_parsing(monkeypatch) -> None:
+    real = argparse.ArgumentParser.parse_args
+
+    def parse(self, args=None, namespace=None):
+        real(self, args, namespace)
+        raise _Parsed
+
+    monkeypatch.setattr(argparse.ArgumentParser, "parse_args", parse)
+
+
+def _parse(tokens: list[str], monkeypatch) -> None:
+    """Parses ``python SCRIPT ARGS`` / ``python -m asvrl CMD ARGS`` with the real parser (argparse
+    rejects an unknown flag or a bad choice with SystemExit, which fails the test)."""
+    assert tokens[0] == "python"
+    if tokens[1] == "-m":
+        assert tokens[2] == "asvrl"
+        cmd, argv = tokens[3], tokens[4:]
+    else:
+        script = ROOT / tokens[1]
+        assert script.exists(), f"{tokens[1]} does not exist"
+        wrapper = re.search(r'command_main\("(\w+)"\)', script.read_text())
+        if wrapper is None:  # a script with its own parser in main()
+            spec = importlib.util.spec_from_file_location(f"_script_{script.stem}", script)
+            mod = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(mod)
+            _stop_after_parsing(monkeypatch)
+            monkeypatch.setattr(sys, "argv", [str(script), *tokens[2:]])
+            with pytest.raises(_Parsed):
+                mod.main()
+            return
+        cmd, argv = wrapper.group(1), tokens[2:]
+    from asvrl.cli import build_parser
+
+    parser = build_parser()
+    _stop_after_parsing(monkeypatch)
+    with pytest.raises(_Parsed):
+        parser.parse_args([cmd, *argv])
+
+
+def _commands():
+    for s in SECTIONS.values():
+        for i, cmd in enumerate(s.commands):
+            yield pytest.param(s, cmd, id=f"{s.name}-{i}")
+
+
+@pytest.mark.parametrize("sec,cmd", list(_commands()))
+def test_every_command_parses_with_its_script(sec: Section, cmd: str, monkeypatch):
+    _parse(shlex.split(cmd.format(docs="docs", runs="runs/reproduce")), monkeypatch)
+
+
+def test_registry_covers_every_rendered_block_and_is_well_formed():
+    text = (ROOT / "RESULTS.md").read_text()
+    rendered = {b for s in SECTIONS.values() for b in s.blocks}
+    assert set(results.blocks(text)) <= rendered
+    assert set(results.SECTIONS) <= rendered
+    for s in SECTIONS.values():
+        assert s.files and s.provenance and s.est_s > 0
+        assert all(n in SECTIONS for n in s.needs), s.name
+        assert all((ROOT / d).exists() for d in s.depends_on), (s.name, [d for d in s.depends_on if not (ROOT / d).exists()])
+    # dependency order: a needed section runs first when both are asked
+    names = [s.name for s in reproduce.order(["norate-study", "sweep", "stage-gap"])]
+    assert names.index("sweep") < names.index("norate-study")
+    waves = reproduce._waves(reproduce.order(["norate-study", "sweep", "stage-gap"]))
+    assert [sorted(s.name for s in w) for w in waves] == [["stage-gap", "sweep"], ["norate-study"]]
+    with pytest.raises(KeyError, match="unknown section"):
+        reproduce.order(["nope"])
+
+
+def test_a_small_section_runs_records_provenance_and_resumes(tmp_path, monkeypatch):
+    # a real section of the registry's shape: a recipe that writes one deterministic CSV
+    script = tmp_path / "steps.py"
+    script.write_text("import sys, csv\n"
+                      "sys.path.insert(0, 'recipes')\n"
+                      "from stage_gap import step_responses\n"
+                      "rows = step_responses()\n"
+                      "w = csv.DictWriter(open(sys.argv[1], 'w', newline=''), fieldnames=list(rows[0]))\n"
+                      "w.writeheader(); w.writerows(rows)\n")  # fmt: skip
+    sec = Section("step-responses", "test", (f"python {script} {{docs}}/step_responses.csv",), ("step_responses.csv",),
+                  "step_responses.provenance.yaml", ("asvrl/envs", "recipes/stage_gap.py"), (), 5, deterministic=True)  # fmt: skip
+    monkeypatch.setitem(SECTIONS, sec.name, sec)
+    docs = tmp_path / "docs"
+    rows = reproduce.reproduce([sec.name], docs, tmp_path / "runs", progress=False)
+    assert rows[0]["status"] == "regenerated"
+    # bit for bit the stored data
+    assert (docs / "step_responses.csv").read_bytes() == (ROOT / "docs" / "step_responses.csv").read_bytes()
+    prov = yaml.safe_load((docs / sec.provenance).read_text())
+    assert prov["command"].startswith("python ") and prov["files"][0].endswith("step_responses.csv")
+    assert prov["depends_on"] == ["asvrl/envs", "recipes/stage_gap.py"] and prov["machine"]["cores"] >= 1
+    # resumable: a provenance of this commit from a clean tree is up to date, else the section reruns
+    prov["clean"], prov["commit"] = True, results._git("rev-parse", "--short", "HEAD")
+    (docs / sec.provenance).write_text(yaml.safe_dump(prov))
+    assert reproduce.reproduce([sec.name], docs, tmp_path / "runs", progress=False)[0]["status"] == "up to date"
+    prov["commit"] = "0000000"
+    (docs / sec.provenance).write_text(yaml.safe_dump(prov))
+    assert not reproduce.up_to_date(sec, docs)
+
+
+def test_a_failing_command_names_itself(tmp_path, monkeypatch):
+    sec = Section("fails", "test", ("python -c 'import sys; sys.exit(3)'",), ("x.csv",), "x.yaml", ("asvrl",), (), 1)
+    monkeypatch.setitem(SECTIONS, sec.name, sec)
+    with pytest.raises(RuntimeError, match="exited 3"):
+        reproduce.reproduce([sec.name], tmp_path / "docs", tmp_path / "runs", progress=False)
