@@ -221,7 +221,8 @@ SECTIONS = {"gym-single-env": gym_single_env, "time-to-policy": time_to_policy, 
             "gap-table": _table_section("gap_table.md", provenance="sweep_provenance.yaml"),
             "norate-study": _table_section("norate_study", "table.md", provenance="norate_study/provenance.yaml"),
             "norate-long": _table_section("norate_long_study", "table.md", provenance="norate_long_study/provenance.yaml"),
-            "twin-sensitivity": _table_section("twin_sensitivity", "table.md", provenance="twin_sensitivity/provenance.yaml")}
+            "twin-sensitivity": _table_section("twin_sensitivity", "table.md", provenance="twin_sensitivity/provenance.yaml"),
+            "tour-bound": _table_section("tour_bound", "report.md", provenance="tour_bound/provenance.yaml")}
 
 
 def render(name: str, docs: Path = ROOT / "docs", with_staleness: bool = True) -> str:
