@@ -34,7 +34,7 @@ def _git(*args: str) -> str | None:
 
 
 def record_provenance(path: Path, command: str, seeds, depends_on: list[str], files: list[str], wall_s: float,
-                      config: dict | None = None) -> Path:  # fmt: skip
+                      config: dict | None = None, note: str | None = None) -> Path:  # fmt: skip
     """Writes a section's ``provenance.yaml``: what made its data, from which code, on what."""
     import yaml
 
@@ -46,6 +46,8 @@ def record_provenance(path: Path, command: str, seeds, depends_on: list[str], fi
            "date": datetime.date.today().isoformat(), "command": command, "seeds": list(seeds), "config": config or {},
            "depends_on": depends_on, "files": files, "wall_s": round(wall_s, 1), "versions": versions,
            "machine": machine()}  # fmt: skip
+    if note:
+        rec["note"] = note
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(rec, sort_keys=False))
     return path

@@ -89,8 +89,9 @@ _S = [
              "python recipes/baseline_ablation.py --out {runs}/baseline --sweep {runs}/sweep_results "
              "--report {docs}/sweep_report.md --summary {docs}/sweep_summary.csv",
              "python recipes/sweep_figures.py {runs}/sweep_results --out {docs}/figures --summary "
-             "{docs}/sweep_summary.csv --gap-table {docs}/gap_table.md --trials {docs}/sweep_trials.csv"),
-            ("sweep_summary.csv", "sweep_report.md", "gap_table.md", "sweep_trials.csv",
+             "{docs}/sweep_summary.csv --gap-table {docs}/gap_table.md --trials {docs}/sweep_trials.csv "
+             "--rows {docs}/sweep_rows.csv.gz"),
+            ("sweep_summary.csv", "sweep_report.md", "gap_table.md", "sweep_trials.csv", "sweep_rows.csv.gz",
              "figures/sweep_metrics.png", "figures/sweep_learning_curves.png"), "sweep_provenance.yaml",
             (*_TRAINING, *_EVAL, "asvrl/sweep", "asvrl/baselines.py", "docs/sweep_results.yaml"), (0, 1, 2, 3, 4),
             15 * 400 + 1200, blocks=("sweep", "gap-table")),

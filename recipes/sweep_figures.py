@@ -129,12 +129,18 @@ def main() -> None:
     ap.add_argument("--summary", type=Path, help="summary CSV to plot (default SWEEP/summary.csv)")
     ap.add_argument("--gap-table", type=Path, help="write the gap table (Markdown) here")
     ap.add_argument("--trials", type=Path, help="write one row per trial (CSV) here")
+    ap.add_argument("--rows", type=Path, help="write every trial's per-goal rows here (.csv.gz: compressed), from "
+                                              "which the summary can be recomputed")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     learning_curves(args.sweep, args.out)
     metric_bars(args.sweep, args.out, args.summary)
     if args.trials:
         trials_table(args.sweep, args.trials)
+    if args.rows:
+        from asvrl.sweep import load_trial_rows, write_trial_rows
+
+        write_trial_rows(load_trial_rows(args.sweep), args.rows)
     if args.gap_table:
         gap_table(args.summary or args.sweep / "summary.csv", args.gap_table)
     goal_check(args.sweep)

@@ -14,7 +14,8 @@ from scipy import stats
 
 from asvrl.spec.conditions import CONDITIONS
 
-__all__ = ["SUMMARY_METRICS", "load_trial_rows", "aggregate", "write_summary", "write_sweep_report"]
+__all__ = ["SUMMARY_METRICS", "load_trial_rows", "write_trial_rows", "read_trial_rows", "aggregate", "write_summary",
+           "write_sweep_report"]  # fmt: skip
 
 #: the metrics aggregated (NE at the paper's 20 Hz rate)
 SUMMARY_METRICS = ("NT", "NE_20Hz", "ER", "FD", "PD", "PD_path", "SR")
@@ -27,12 +28,46 @@ def load_trial_rows(out: str | Path) -> list[dict]:
         if not (path.parent / "trial.json").exists():
             continue
         with path.open(newline="") as f:
-            for i, r in enumerate(csv.DictReader(f)):
-                try:
-                    rows.append({k: (v if k in ("condition", "variant") else float(v)) for k, v in r.items()})
-                except (TypeError, ValueError) as e:  # a truncated or edited file: say which
-                    raise ValueError(f"{path}: data row {i + 1}: {e}") from e
+            rows += [_parse_row(r, f"{path}: data row {i + 1}") for i, r in enumerate(csv.DictReader(f))]
     return rows
+
+
+def _parse_row(r: dict, where: str) -> dict:
+    try:
+        return {k: (v if k in ("condition", "variant") else float(v)) for k, v in r.items()}
+    except (TypeError, ValueError) as e:  # a truncated or edited file: say which
+        raise ValueError(f"{where}: {e}") from e
+
+
+def write_trial_rows(rows: list[dict], path: str | Path) -> Path:
+    """Every per-goal row of every trial in one CSV (gzip-compressed when ``path`` ends in ``.gz``,
+    written with a fixed timestamp so the same rows give the same bytes): with it, the summary can
+    be recomputed from the file alone (:func:`read_trial_rows`, then :func:`aggregate`)."""
+    import gzip
+    import io
+
+    path = Path(path)
+    if not rows:
+        raise ValueError("no trial rows to write")
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    w.writeheader()
+    w.writerows({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()} for r in rows)
+    data = buf.getvalue().encode()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(gzip.compress(data, mtime=0) if path.suffix == ".gz" else data)
+    return path
+
+
+def read_trial_rows(path: str | Path) -> list[dict]:
+    """The rows :func:`write_trial_rows` wrote (numbers as floats; a bad cell names its row)."""
+    import gzip
+    import io
+
+    path = Path(path)
+    raw = path.read_bytes()
+    text = gzip.decompress(raw).decode() if path.suffix == ".gz" else raw.decode()
+    return [_parse_row(r, f"{path}: data row {i + 1}") for i, r in enumerate(csv.DictReader(io.StringIO(text)))]
 
 
 def _defined_mean(values) -> float:

@@ -17,7 +17,7 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from asvrl.evaluation.ablation import PAPER_TABLE_PATH, load_paper_table
-from asvrl.sweep.aggregate import aggregate, load_trial_rows, write_summary, write_sweep_report
+from asvrl.sweep.aggregate import aggregate, load_trial_rows, write_summary, write_sweep_report, write_trial_rows
 from asvrl.sweep.grid import SweepConfig, Trial
 from asvrl.sweep.trial import evaluate_trial, run_trial, trial_done
 
@@ -164,6 +164,7 @@ def _run_locked(cfg: SweepConfig, out: Path, backend: str, address, progress: bo
     if rows:
         cells = aggregate(rows)
         write_summary(cells, out / "summary.csv")
+        write_trial_rows(rows, out / "trial_rows.csv.gz")  # the summary, recomputable from one file
         what = "re-evaluated from their policy.pt" if reevaluate else "run"
         notes = [f"{len(trials)} trials ({len(trials) - len(todo)} skipped, {len(done)} {what}, "
                  f"{len(failed)} failed), {time.perf_counter() - t0:.0f} s on backend {backend}."]  # fmt: skip

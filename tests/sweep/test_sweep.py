@@ -65,6 +65,11 @@ def test_ray_sweep_retries_a_killed_trial_aggregates_and_resumes(tmp_path, clust
            for s in ("0", "1")]  # fmt: skip
     assert float(summary[("01-Ideal", "gap", "FD")]["mean"]) == pytest.approx(np.mean(gap), abs=1e-4)
     assert "mean ± std over 2 seeds" in (out / "report.md").read_text()
+    # the summary recomputed from the one compressed file of every trial's rows
+    from asvrl.sweep import aggregate, read_trial_rows, write_summary
+
+    write_summary(aggregate(read_trial_rows(out / "trial_rows.csv.gz")), tmp_path / "again.csv")
+    assert (tmp_path / "again.csv").read_bytes() == (out / "summary.csv").read_bytes()
     # a re-run skips the completed trials
     stamps = {i: (out / "trials" / i / "trial.json").stat().st_mtime_ns for i in res["done"]}
     again = run_sweep(tiny(), out, backend="ray", progress=False)
