@@ -185,11 +185,16 @@ def gap_direction(docs: Path) -> tuple[list[str], Path]:
         n = len({r["policy"] for r in rows if r["condition"] == c})
         lines.append(f"| {c} ({n}) | " + " | ".join(f"{er[c, v]:.2f}" for v in variants)
                      + f" | {paper[c]['sim_ER']:.2f} / {paper[c]['field_ER']:.2f} |")  # fmt: skip
-    below = {v: sum(er[c, v] < er[c, variants[0]] for c in conds) for v in variants[1:]}
-    p_below = sum(paper[c]["field_ER"] < paper[c]["sim_ER"] for c in conds)
-    lines += ["", f"Mean ER over the policies. Below the stage-1 ER ({variants[0]}) in: "
-              + "; ".join(f"{v}: {k} of {len(conds)}" for v, k in below.items())
-              + f". The paper's field ER is below its simulation in {p_below} of {len(conds)}."]  # fmt: skip
+    def below(a: dict[str, float], b: dict[str, float]) -> str:
+        """In how many conditions ``a`` < ``b``, and by at most how much."""
+        d = [b[c] - a[c] for c in conds if a[c] < b[c]]
+        return f"{len(d)} of {len(conds)}" + (f" (by at most {max(d):.2f} rad)" if d else "")
+
+    col = {v: {c: er[c, v] for c in conds} for v in variants}
+    lines += ["", f"Mean ER over the policies. Below {variants[0]} in: "
+              + "; ".join(f"{v}: {below(col[v], col[variants[0]])}" for v in variants[1:])
+              + ". The paper's field ER is below its simulation in "
+              + below({c: paper[c]["field_ER"] for c in conds}, {c: paper[c]["sim_ER"] for c in conds}) + "."]  # fmt: skip
     return lines, docs / "gap_direction" / "provenance.yaml"
 
 
