@@ -165,8 +165,13 @@ def norate_screen(docs: Path) -> tuple[list[str], Path]:
         rs = [r for r in rows if r["candidate"] == cand]
         cells = [_seeds_cell([float(r[k]) for r in rs], d) for k, _, d in _SCREEN_COLS]
         lines.append(f"| {cand} | {', '.join(r['seed'] for r in rs)} | " + " | ".join(cells) + " |")
-    lines += ["", "Each cell: the mean over the seeds, then each seed's value in brackets. Paper (sim / field): 03 ER "
-              "2.22 / 2.15, NE 58.5 / 64.4, SR 0.93 / 0.73; 04 ER 2.31 / 2.06, SR 0.67 / 0.60."]  # fmt: skip
+    from asvrl.evaluation.ablation import PAPER_TABLE_PATH, load_paper_table
+
+    p = load_paper_table(PAPER_TABLE_PATH)
+    paper = "; ".join(f"{c[:2]} ER {p[c]['sim_ER']:.2f} / {p[c]['field_ER']:.2f}, NE {p[c]['sim_NE']:.1f} / "
+                      f"{p[c]['field_NE']:.1f}, SR {p[c]['sim_SR']:.2f} / {p[c]['field_SR']:.2f}"
+                      for c in ("03-NoRateLim", "04-LDandNRL"))  # fmt: skip
+    lines += ["", f"Each cell: the mean over the seeds, then each seed's value in brackets. The paper (sim / field): {paper}."]
     return lines, docs / "norate_screen" / "provenance.yaml"
 
 
