@@ -107,8 +107,9 @@ _S = [
             (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py", "benchmarks/train_vs_rsl_rl.py",
              "recipes/norate_trainer.py"), (0, 1), 800),
     Section("norate-screen", "The authors' training as it ran: candidates 2-5",
-            ("python recipes/norate_screen.py --candidates baseline old-thrust as-ran rescale cog-walk heading "
-             "speed-min-0 --seeds 0 1 --threads 1 --out {docs}/norate_screen",),
+            ("python recipes/norate_screen.py --candidates baseline 200-its old-thrust as-ran rescale cog-walk heading "
+             "speed-min-0 --seeds 0 1 --threads 1 --out {docs}/norate_screen",
+             "python recipes/norate_screen.py --candidates old-thrust --seeds 2 3 4 --threads 1 --out {docs}/norate_screen"),
             ("norate_screen/rows.csv",), "norate_screen/provenance.yaml",
             (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py", "recipes/norate_trainer.py",
              "recipes/norate_screen.py"), (0, 1), 14 * 480),
