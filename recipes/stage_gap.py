@@ -48,16 +48,23 @@ def _response(trace: np.ndarray, dt: float) -> tuple[float, float]:
     return final, k * dt
 
 
-def step_responses() -> list[dict]:
-    """Surge and yaw step responses of stage 1 and the twin (calm, planar, no MCU), 30 s each."""
+def step_responses(models: tuple[str, ...] | None = None) -> list[dict]:
+    """Surge and yaw step responses of stage 1 and the twin (calm, planar, no MCU), 30 s each
+    (``models``: only those of the three, by name; default all)."""
     rows = []
     steps = {"surge (0.8, 0.8) from rest": ((0.8, 0.8), (0.0, 0.0, 0.0), 0),
              "yaw rate (0.3, 0.8) from 0.5 m/s": ((0.3, 0.8), (0.5, 0.0, 0.0), 2)}  # fmt: skip
     ref = TwinConfig.planar_reference()
-    models = {"stage 1 (identified model)": None, "twin, no added mass (default)": ref,
+    every = {"stage 1 (identified model)": None, "twin, no added mass (default)": ref,
               "twin, Otter added mass": replace(ref, added_mass=True, fluid_coriolis=True)}  # fmt: skip
+    if models is not None:
+        unknown = set(models) - set(every)
+        if unknown:
+            raise KeyError(f"unknown model(s) {sorted(unknown)}; known: {list(every)}")
     for step, (cmd, v0, ch) in steps.items():
-        for name, cfg in models.items():
+        for name, cfg in every.items():
+            if models is not None and name not in models:
+                continue
             tr = []
             if cfg is None:
                 env = ASVEnv(num_envs=1, seed=0)

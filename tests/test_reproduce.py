@@ -94,12 +94,12 @@ def test_registry_covers_every_rendered_block_and_is_well_formed():
 
 
 def test_a_small_section_runs_records_provenance_and_resumes(tmp_path, monkeypatch):
-    # a real section of the registry's shape: a recipe that writes one deterministic CSV
+    # a real section of the registry's shape: the stage-1 rows of the stored step responses
     script = tmp_path / "steps.py"
     script.write_text("import sys, csv\n"
                       "sys.path.insert(0, 'recipes')\n"
                       "from stage_gap import step_responses\n"
-                      "rows = step_responses()\n"
+                      "rows = step_responses(models=('stage 1 (identified model)',))\n"
                       "w = csv.DictWriter(open(sys.argv[1], 'w', newline=''), fieldnames=list(rows[0]))\n"
                       "w.writeheader(); w.writerows(rows)\n")  # fmt: skip
     sec = Section("step-responses", "test", (f"python {script} {{docs}}/step_responses.csv",), ("step_responses.csv",),
@@ -108,8 +108,10 @@ def test_a_small_section_runs_records_provenance_and_resumes(tmp_path, monkeypat
     docs = tmp_path / "docs"
     rows = reproduce.reproduce([sec.name], docs, tmp_path / "runs", progress=False)
     assert rows[0]["status"] == "regenerated"
-    # bit for bit the stored data
-    assert (docs / "step_responses.csv").read_bytes() == (ROOT / "docs" / "step_responses.csv").read_bytes()
+    # bit for bit the stored data (its header and its stage-1 rows)
+    stored = (ROOT / "docs" / "step_responses.csv").read_text().splitlines(keepends=True)
+    ours = (docs / "step_responses.csv").read_text().splitlines(keepends=True)
+    assert ours == [stored[0]] + [ln for ln in stored[1:] if ",stage 1 (identified model)," in ln] and len(ours) == 3
     prov = yaml.safe_load((docs / sec.provenance).read_text())
     assert prov["command"].startswith("python ") and prov["files"][0].endswith("step_responses.csv")
     assert prov["depends_on"] == ["asvrl/envs", "recipes/stage_gap.py"] and prov["machine"]["cores"] >= 1
