@@ -150,7 +150,8 @@ def test_yaml_types_are_checked(tmp_path):
 
 
 def test_bf16_training_improves_return_too():
-    cfg = small(num_envs=256, iterations=40, steps_per_env=48, epochs=5, seed=0, precision="bf16")
+    # half the horizon of the fp32 test (bf16 on a CPU is ~3x slower): +0.38 here, seed 0
+    cfg = small(num_envs=256, iterations=40, steps_per_env=24, epochs=5, seed=0, precision="bf16")
     res = train(cfg, progress=False)
     first = sum(r["mean_step_reward"] for r in res.log[:3]) / 3
     last = sum(r["mean_step_reward"] for r in res.log[-3:]) / 3
