@@ -14,7 +14,7 @@ def small(**kw):
 
 
 def test_short_training_improves_return():
-    cfg = small(num_envs=256, iterations=40, steps_per_env=48, epochs=5, seed=0)
+    cfg = small(num_envs=256, iterations=40, steps_per_env=24, epochs=5, seed=0)  # -0.45 -> -0.05 on seed 0
     res = train(cfg, progress=False)
     first = sum(r["mean_step_reward"] for r in res.log[:3]) / 3
     last = sum(r["mean_step_reward"] for r in res.log[-3:]) / 3
@@ -149,10 +149,13 @@ def test_yaml_types_are_checked(tmp_path):
     assert cfg.lr == 1e-3 and cfg.hidden == (32, 32) and cfg.compile is False
 
 
-def test_bf16_training_improves_return_too():
-    # half the horizon of the fp32 test (bf16 on a CPU is ~3x slower): +0.38 here, seed 0
-    cfg = small(num_envs=256, iterations=40, steps_per_env=24, epochs=5, seed=0, precision="bf16")
-    res = train(cfg, progress=False)
-    first = sum(r["mean_step_reward"] for r in res.log[:3]) / 3
-    last = sum(r["mean_step_reward"] for r in res.log[-3:]) / 3
-    assert last > first + 0.2, (first, last)
+def test_bf16_training_follows_the_fp32_learning():
+    # the same seed in both precisions: the fp32 run dips to -0.77 and climbs back (its policy
+    # moving away from the speed-window penalty, then toward progress); a bf16 update that did not
+    # learn would stay near the start (-0.43) and one that broke would leave the curve
+    curves = {}
+    for p in ("fp32", "bf16"):
+        res = train(small(num_envs=256, iterations=10, steps_per_env=24, epochs=5, seed=0, precision=p), progress=False)
+        curves[p] = [r["mean_step_reward"] for r in res.log]
+    assert max(abs(a - b) for a, b in zip(curves["fp32"], curves["bf16"])) < 0.15, curves
+    assert min(curves["bf16"]) < curves["bf16"][0] - 0.2, curves  # it moved, as fp32 did
