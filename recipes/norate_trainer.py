@@ -7,7 +7,8 @@ Trains on ``train-authors-norate`` (the sweep's ``no_rate_limit`` variant: the a
 limiter) with the paper's PPO configuration, then runs the 15 paper goals under 03-NoRateLim and
 04-LDandNRL (the boat keeps its limiter) in both stages: ER, NE at 20 Hz, SR, the mean |command|
 the policy sends, and the fraction of thruster-steps where the MCU's limiter changed the command
-(|sent - applied| > 1e-6). Per seed a row of ``OUT/rows.csv``; the sweep's five asvrl seeds
+(|sent - applied| > 1e-6). Per seed a row of ``OUT/rows.csv`` (a rerun replaces its own
+(trainer, seed) rows and keeps the others, so both trainers share one file); the sweep's five asvrl seeds
 (``docs/sweep_summary.csv``) are the asvrl side. Needs the ``bench`` extra for rsl_rl.
 """
 
@@ -68,8 +69,11 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rows = []
+    path = out / "rows.csv"
+    # rows of other (trainer, seed) pairs already there are kept: both trainers share one file
+    rows = list(csv.DictReader(path.read_text().splitlines())) if path.exists() else []
     for seed in args.seeds:
+        rows = [r for r in rows if (r["trainer"], int(r["seed"])) != (args.trainer, seed)]
         cfg = dataclasses.replace(PPOConfig(condition="train-authors-norate", iterations=args.iterations,
                                             checkpoint_every=10**6), seed=seed)  # fmt: skip
         t0 = time.perf_counter()
@@ -80,8 +84,8 @@ def main() -> None:
         row["wall_s"] = round(time.perf_counter() - t0, 1)
         rows.append(row)
         print(row, flush=True)
-        with (out / "rows.csv").open("w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        with path.open("w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(row))
             w.writeheader()
             w.writerows(rows)
 

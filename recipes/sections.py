@@ -102,7 +102,7 @@ _S = [
             (*_EVAL, "recipes/twin_study.py"), (0, 1, 2, 3, 4), 900, needs=("sweep",)),
     Section("norate-trainer", "The trainer itself: rsl_rl's PPO on the same stack",
             ("python recipes/norate_trainer.py --trainer rsl_rl --seeds 0 1 --out {docs}/norate_trainer",
-             "python recipes/norate_trainer.py --trainer asvrl --seeds 0 1 --out {runs}/norate_trainer_asvrl"),
+             "python recipes/norate_trainer.py --trainer asvrl --seeds 0 1 --out {docs}/norate_trainer"),
             ("norate_trainer/rows.csv",), "norate_trainer/provenance.yaml",
             (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py", "benchmarks/train_vs_rsl_rl.py",
              "recipes/norate_trainer.py"), (0, 1), 800),
