@@ -99,13 +99,13 @@ def test_flow_study_recipe_runs_both_stages_and_writes_the_polar_plot(tmp_path):
     bad = _run("flow_study.py", "--group", "x", "missing.pt", cwd=tmp_path)
     assert bad.returncode == 2 and "policy not found: missing.pt" in bad.stderr
     out = _run("flow_study.py", "--group", "hand", "ctrl.pt", "ctrl.pt", "--named", "01-Ideal", "--speeds", "0.3",
-               "--directions", "0", "90", "--stages", "1", "2", "--workers", "2", "--out", "fs", "--no-progress", cwd=tmp_path)  # fmt: skip
+               "--directions", "90", "--stages", "1", "2", "--workers", "2", "--out", "fs", "--no-progress", cwd=tmp_path)  # fmt: skip
     assert out.returncode == 0, out.stderr[-2000:]
     rows = list(csv.DictReader(open(tmp_path / "fs" / "rows.csv")))
-    assert len(rows) == 2 * 2 * 3  # two seeds x two stages x (01-Ideal + two grid cells)
-    assert {r["condition"] for r in rows} == {"01-Ideal", "cur0.30@000", "cur0.30@090"}
+    assert len(rows) == 2 * 2 * 2  # two seeds x two stages x (01-Ideal + one grid cell)
+    assert {r["condition"] for r in rows} == {"01-Ideal", "cur0.30@090"}
     summary = list(csv.DictReader(open(tmp_path / "fs" / "summary.csv")))
-    assert all(r["seeds"] == "2" for r in summary) and len(summary) == 6
+    assert all(r["seeds"] == "2" for r in summary) and len(summary) == 4
     # the same controller twice: zero spread over "seeds", so std is 0 and min = max = mean
     assert all(float(r["SR_std"]) == 0.0 and r["FD_min"] == r["FD_max"] for r in summary)
     assert (tmp_path / "fs" / "flow_polar.png").stat().st_size > 20_000

@@ -64,7 +64,7 @@ def test_twin_planar_reference_within_tolerance_and_prediction_error_cut():
     continuous model, which the fit absorbs as ~2.5 % weaker forces), the CG within 5 mm; the
     refitted stage 1 predicts the twin at least 3x better than the nominal parameters."""
     cfg = TwinConfig.planar_reference(vessel=TRUE)
-    logs = [simulate_twin_log(cfg, 40.0, seed=s) for s in range(2)]  # 40 s each: within 3.2 % (60 s: the same)
+    logs = [simulate_twin_log(cfg, 40.0, seed=s) for s in range(2)]  # 40 s each: every parameter within 3.2 %
     res = identify(logs, fit=EXCITED)
     truth = vessel_values(TRUE)
     for n in ("d_quad_u", "d_quad_r", "gain_left", "gain_right"):
