@@ -4,6 +4,7 @@ all 15 paper goals, per trainer, training configuration and seed.
     python benchmarks/time_to_policy.py --trainer asvrl rsl_rl --preset paper --seeds 0 1 2 3 4
     python benchmarks/time_to_policy.py --trainer asvrl --preset fast --seeds 0 1 2 3 4 --eval-every 2
     python benchmarks/time_to_policy.py --preset fast --num-envs 512 --lr 1e-3   # a point of a search
+    python benchmarks/time_to_policy.py --grad-clip per_network --tag paper-per-network  # rsl_rl 5.x's clip
 
 Trainers: asvrl's PPO (:func:`asvrl.training.train`) and rsl_rl's ``OnPolicyRunner`` (the authors'
 library, ``pip install -e '.[bench]'``) on the same torchrl stack (``benchmarks/train_vs_rsl_rl.py``).
@@ -109,6 +110,10 @@ def main() -> None:
     for flag, typ in (("--num-envs", int), ("--steps-per-env", int), ("--epochs", int), ("--minibatches", int),
                       ("--lr", float), ("--iterations", int), ("--desired-kl", float)):  # fmt: skip
         ap.add_argument(flag, type=typ, default=None, help="override the preset")
+    ap.add_argument("--grad-clip", choices=("joint", "per_network"), default=None,
+                    help="asvrl's PPOConfig.grad_clip (rsl_rl 5.x clips per network; the paper's rsl_rl jointly)")
+    ap.add_argument("--backward", choices=("autograd", "tall", "tall-reorder"), default=None,
+                    help="asvrl's PPOConfig.backward")
     ap.add_argument("--eval-every", type=int, default=5, help="iterations between goal checks (not timed)")
     ap.add_argument("--no-stop-at-solve", dest="stop", action="store_false", help="run every iteration")
     ap.add_argument("--threads", type=int, default=1)
@@ -121,7 +126,7 @@ def main() -> None:
 
     torch.set_num_threads(args.threads)
     over = {f: getattr(args, f) for f in ("num_envs", "steps_per_env", "epochs", "minibatches", "lr", "iterations",
-                                          "desired_kl") if getattr(args, f) is not None}  # fmt: skip
+                                          "desired_kl", "grad_clip", "backward") if getattr(args, f) is not None}  # fmt: skip
     base = dataclasses.replace(preset(args.preset), condition=args.condition, checkpoint_every=10**6, **over)
     tag = args.tag or args.preset
     out = Path(args.out)
@@ -137,7 +142,8 @@ def main() -> None:
             s = r["solved"]
             row = {"trainer": trainer, "config": tag, "seed": seed, "num_envs": cfg.num_envs,
                    "steps_per_env": cfg.steps_per_env, "epochs": cfg.epochs, "minibatches": cfg.minibatches,
-                   "lr": cfg.lr, "solve_iteration": s["iteration"] if s else "", "solve_train_s": s["train_s"] if s else "",
+                   "lr": cfg.lr, "grad_clip": cfg.grad_clip if trainer == "asvrl" else "per_network",
+                   "backward": cfg.backward if trainer == "asvrl" else "autograd", "solve_iteration": s["iteration"] if s else "", "solve_train_s": s["train_s"] if s else "",
                    "solve_env_steps": s["env_steps"] if s else "", "iterations": r["iterations"],
                    "s_per_iteration": round(r["train_s"] / r["iterations"], 4), **_final_metrics(r["policy"]),
                    "wall_with_checks_s": round(time.perf_counter() - t0, 1)}  # fmt: skip

@@ -7,6 +7,8 @@ no entropy bonus, time-outs bootstrapped): seconds per iteration split into coll
 and, every ``--eval-every`` iterations, how many of the 15 paper goals the deterministic policy
 reaches in stage 1 (01-Ideal, 9 m distance clip as deployed), with the first iteration that
 reaches all 15. Needs the ``bench`` extra: ``pip install -e '.[bench]'`` (``rsl-rl-lib``).
+The summary gives the mean over every iteration and the median from the third on (the steady
+state: the first two carry ``torch.compile``'s and the allocator's warm-up).
 
     python benchmarks/train_vs_rsl_rl.py [--iterations 200] [--num-envs 4096] [--eval-every 10] [--out runs/rsl_bench]
 """
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import csv
+import dataclasses
 import io
 import time
 from pathlib import Path
@@ -143,11 +146,17 @@ def run_rsl(cfg: PPOConfig, eval_every: int, compile_step: bool = False) -> list
 
 
 def summary(name: str, rows: list[dict]) -> dict:
+    import statistics
+
     c = sum(r["collect_s"] for r in rows) / len(rows)
     u = sum(r["update_s"] for r in rows) / len(rows)
+    steady = rows[2:] or rows
     first = next((r["iteration"] for r in rows if r["goals"] == 15), None)
     best = max((r["goals"] for r in rows if r["goals"] != ""), default=0)
     return {"library": name, "s_per_iteration": c + u, "collect_s": c, "update_s": u,
+            "median_s_per_iteration": statistics.median(r["collect_s"] + r["update_s"] for r in steady),
+            "median_collect_s": statistics.median(r["collect_s"] for r in steady),
+            "median_update_s": statistics.median(r["update_s"] for r in steady),
             "first_iteration_all_15": first, "best_goals": best}  # fmt: skip
 
 
@@ -160,34 +169,43 @@ def main() -> None:
     ap.add_argument("--out", default="runs/rsl_bench")
     ap.add_argument("--precision", choices=("fp32", "bf16"), default="fp32", help="asvrl's PPOConfig.precision")
     ap.add_argument("--compile-step", action="store_true", help="the compiled env step, for both libraries")
+    ap.add_argument("--grad-clip", choices=("joint", "per_network"), default="joint",
+                    help="asvrl's PPOConfig.grad_clip (rsl_rl 5.x clips per network)")
+    ap.add_argument("--backward", nargs="+", choices=("autograd", "tall", "tall-reorder"), default=["tall-reorder"],
+                    help="asvrl's PPOConfig.backward; several: one asvrl run each (levers measured in one run)")
     args = ap.parse_args()
     _rsl_rl()
-    cfg = PPOConfig(iterations=args.iterations, num_envs=args.num_envs, seed=args.seed, checkpoint_every=10**6,
-                    precision=args.precision)  # fmt: skip
+    base = PPOConfig(iterations=args.iterations, num_envs=args.num_envs, seed=args.seed, checkpoint_every=10**6,
+                     precision=args.precision, grad_clip=args.grad_clip)  # fmt: skip
     print(f"asvrl precision {args.precision}, compiled env step {args.compile_step}", flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    runs = [(f"asvrl backward={b}" if len(args.backward) > 1 else "asvrl", f"asvrl_{b}" if len(args.backward) > 1
+             else "asvrl", run_asvrl, dataclasses.replace(base, backward=b)) for b in args.backward]
+    runs.append(("rsl_rl", "rsl_rl", run_rsl, base))
     results = []
-    for name, fn in (("asvrl", run_asvrl), ("rsl_rl", run_rsl)):
+    for name, stem, fn, cfg in runs:
         t = time.perf_counter()
         rows = fn(cfg, args.eval_every, args.compile_step)
-        with open(out / f"{name}_iterations.csv", "w", newline="") as f:
+        with open(out / f"{stem}_iterations.csv", "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
             w.writeheader()
             w.writerows(rows)
         results.append(summary(name, rows))
         print(f"{name}: {args.iterations} iterations in {time.perf_counter() - t:.0f} s (with evaluations)", flush=True)
-    a, r = results
-    print(f"\n{'library':<8} {'s/iteration':>12} {'collect s':>10} {'update s':>9} {'all 15 goals at it':>19} {'best goals':>11}")
+    r = results[-1]
+    print(f"\n{'library':<28} {'s/it mean':>10} {'s/it median':>12} {'collect':>8} {'update':>8} {'15/15 at':>9} "
+          f"{'vs rsl_rl':>10}")  # fmt: skip
     for s in results:
-        print(f"{s['library']:<8} {s['s_per_iteration']:>12.3f} {s['collect_s']:>10.3f} {s['update_s']:>9.3f} "
-              f"{str(s['first_iteration_all_15']):>19} {s['best_goals']:>11}")  # fmt: skip
-    print(f"asvrl speed = {r['s_per_iteration'] / a['s_per_iteration']:.2f} x rsl_rl's (per iteration)")
+        print(f"{s['library']:<28} {s['s_per_iteration']:>10.3f} {s['median_s_per_iteration']:>12.3f} "
+              f"{s['median_collect_s']:>8.3f} {s['median_update_s']:>8.3f} {str(s['first_iteration_all_15']):>9} "
+              f"{r['median_s_per_iteration'] / s['median_s_per_iteration']:>9.2f}x")  # fmt: skip
+    for s in results:
+        s["speed_vs_rsl_rl"] = round(r["median_s_per_iteration"] / s["median_s_per_iteration"], 4)
     with open(out / "summary.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(a))
+        w = csv.DictWriter(f, fieldnames=list(results[0]))
         w.writeheader()
         w.writerows(results)
-
 
 if __name__ == "__main__":
     main()

@@ -91,6 +91,18 @@ def gym_single_env(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "benchmarks" / "gym_single_env.provenance.yaml"
 
 
+def train_vs_rsl_rl(docs: Path) -> tuple[list[str], Path]:
+    rows = _rows(docs / "rsl_bench" / "summary.csv")
+    lines = ["| run | s / iteration, median from iteration 3 | collection | update | mean over every iteration | "
+             "all 15 goals first at | speed against rsl_rl |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in rows:
+        lines.append(f"| {r['library']} | {float(r['median_s_per_iteration']):.3f} | {float(r['median_collect_s']):.3f} | "
+                     f"{float(r['median_update_s']):.3f} | {float(r['s_per_iteration']):.3f} | "
+                     f"{('iteration ' + r['first_iteration_all_15']) if r['first_iteration_all_15'] else 'not within the run'} | "
+                     f"**{float(r['speed_vs_rsl_rl']):.2f} ×** |")  # fmt: skip
+    return lines, docs / "rsl_bench" / "provenance.yaml"
+
+
 def time_to_policy(docs: Path) -> tuple[list[str], Path]:
     rows = _rows(docs / "time_to_policy" / "runs.csv")
     groups = list(dict.fromkeys((r["trainer"], r["config"]) for r in rows))
@@ -227,7 +239,8 @@ def _table_section(*parts: str, provenance: str):
     return fn
 
 
-SECTIONS = {"gym-single-env": gym_single_env, "time-to-policy": time_to_policy, "sb3-ppo": sb3_ppo,
+SECTIONS = {"gym-single-env": gym_single_env, "time-to-policy": time_to_policy, "train-vs-rsl-rl": train_vs_rsl_rl,
+            "sb3-ppo": sb3_ppo,
             "norate-trainer": norate_trainer, "norate-screen": norate_screen, "gap-direction": gap_direction,
             "sweep": _table_section("sweep_report.md", provenance="sweep_provenance.yaml"),
             "gap-table": _table_section("gap_table.md", provenance="sweep_provenance.yaml"),

@@ -176,11 +176,18 @@ _S = [
     Section("time-to-policy", "Time to a solving policy",
             ("python benchmarks/time_to_policy.py --trainer asvrl rsl_rl --preset paper --seeds 0 1 2 3 4 "
              "--eval-every 5 --threads 2 --out {docs}/time_to_policy",
-             "python benchmarks/time_to_policy.py --trainer asvrl --preset fast --seeds 0 1 2 3 4 --eval-every 5 "
-             "--threads 2 --out {docs}/time_to_policy"),
+             "python benchmarks/time_to_policy.py --trainer asvrl --preset paper --grad-clip per_network "
+             "--tag paper-per-network --seeds 0 1 2 3 4 --eval-every 5 --threads 2 --out {docs}/time_to_policy",
+             "python benchmarks/time_to_policy.py --trainer asvrl --preset fast --seeds 0 1 2 3 4 --eval-every 10 "
+             "--no-stop-at-solve --threads 2 --out {docs}/time_to_policy"),
             ("time_to_policy/runs.csv", "time_to_policy/curves.csv", "time_to_policy/time_to_policy.png"),
             "time_to_policy/provenance.yaml", (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py",
-                                               "benchmarks/train_vs_rsl_rl.py"), (0, 1, 2, 3, 4), 1200),
+                                               "benchmarks/train_vs_rsl_rl.py"), (0, 1, 2, 3, 4), 1700),
+    Section("train-vs-rsl-rl", "Per iteration against rsl_rl, each lever in one run",
+            ("python benchmarks/train_vs_rsl_rl.py --iterations 30 --eval-every 10 --backward autograd tall "
+             "tall-reorder --out {docs}/rsl_bench",),
+            ("rsl_bench/summary.csv",), "rsl_bench/provenance.yaml",
+            (*_TRAINING, "benchmarks/train_vs_rsl_rl.py"), (0,), 300),
 ]  # fmt: skip
 
 SECTIONS: dict[str, Section] = {s.name: s for s in _S}

@@ -21,7 +21,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-from asvrl.training.config import PPOConfig
+from asvrl.training.config import BACKWARDS, GRAD_CLIPS, PPOConfig
 from asvrl.training.networks import Autocast, Critic, GaussianActor, make_actor_critic
 from asvrl.training.schedule import adaptive_lr, gaussian_kl
 
@@ -44,7 +44,8 @@ class PPO:
         clip: ratio clip epsilon (also the value clip). value_coef, entropy_coef: loss weights.
         gamma, lam: discount and GAE lambda. lr: initial learning rate.
         schedule: ``"adaptive"`` (KL) or ``"fixed"``. desired_kl: the adaptive schedule's target.
-        max_grad_norm: gradient-norm clip.
+        max_grad_norm: gradient-norm clip. grad_clip: ``"joint"`` or ``"per_network"`` (see
+            :class:`~asvrl.training.PPOConfig`). backward: ``"autograd"``, ``"tall"`` or ``"tall-reorder"``.
         hidden, init_std: network widths and initial action std (ignored when ``actor`` is given).
         update_chunks: gradient accumulation chunks per minibatch (the same update).
         compile: ``torch.compile`` the networks used in the update.
@@ -66,14 +67,22 @@ class PPO:
                  max_grad_norm: float = _PAPER.max_grad_norm, hidden=_PAPER.hidden, init_std: float = _PAPER.init_std,
                  update_chunks: int = 1, compile: bool = False, device: str | torch.device = "cpu", obs_dim: int = 8,
                  act_dim: int = 2, actor: GaussianActor | None = None, critic: Critic | None = None,
-                 features: str = _PAPER.features, precision: str = _PAPER.precision):  # fmt: skip
+                 features: str = _PAPER.features, precision: str = _PAPER.precision,
+                 grad_clip: str = _PAPER.grad_clip, backward: str = _PAPER.backward):  # fmt: skip
         self.num_envs, self.steps_per_env, self.epochs, self.minibatches = num_envs, steps_per_env, epochs, minibatches
         self.schedule, self.desired_kl, self.max_grad_norm = schedule, desired_kl, max_grad_norm
         self.update_chunks, self.device, self.lr = update_chunks, torch.device(device), lr
+        if grad_clip not in GRAD_CLIPS or backward not in BACKWARDS:
+            raise ValueError(f"grad_clip must be one of {GRAD_CLIPS} and backward one of {BACKWARDS}, "
+                             f"got {grad_clip!r}, {backward!r}")  # fmt: skip
+        self.grad_clip = grad_clip
         self.actor, self.critic, self.policy_module, value_module, self._recorder = make_actor_critic(
             obs_dim, act_dim, hidden, init_std, compile=compile, actor=actor, critic=critic, features=features,
             precision=precision,
         )
+        for net in (self.actor, self.critic):  # the update's backward layout (your own modules keep theirs)
+            if hasattr(net, "backward_layout") and precision == "fp32":  # bf16: autocast's own backward
+                net.backward_layout = {"autograd": None, "tall": "tall", "tall-reorder": "reorder"}[backward]
         # collection runs the networks at the update's precision (the first epoch's ratio is then 1)
         self._actor_run = Autocast(self.actor) if precision == "bf16" else self.actor
         self._critic_run = Autocast(self.critic) if precision == "bf16" else self.critic
@@ -166,7 +175,11 @@ class PPO:
             self.lr = adaptive_lr(self.lr, kl / k, self.desired_kl)
             for g in self.optimizer.param_groups:
                 g["lr"] = self.lr
-        torch.nn.utils.clip_grad_norm_(self.parameters, self.max_grad_norm)
+        if self.grad_clip == "joint":
+            torch.nn.utils.clip_grad_norm_(self.parameters, self.max_grad_norm)
+        else:  # rsl_rl >= 4: each network's gradient clipped on its own
+            torch.nn.utils.clip_grad_norm_(list(self.actor.parameters()), self.max_grad_norm)
+            torch.nn.utils.clip_grad_norm_(list(self.critic.parameters()), self.max_grad_norm)
         self.optimizer.step()
         return kl / k, clip_f / k, v_l / k, p_l / k
 

@@ -11,6 +11,10 @@ from dataclasses import dataclass
 
 __all__ = ["PPOConfig", "RESUMABLE_FIELDS", "PRESETS", "preset"]
 
+#: PPOConfig.grad_clip and PPOConfig.backward values
+GRAD_CLIPS = ("joint", "per_network")
+BACKWARDS = ("autograd", "tall", "tall-reorder")
+
 #: the only PPOConfig fields a resumed run may change
 RESUMABLE_FIELDS = frozenset({"iterations", "checkpoint_every", "threads"})
 
@@ -53,6 +57,16 @@ class PPOConfig:
             collection and update under bfloat16 autocast (float32 weights, optimizer, losses;
             ~1.6 x faster network passes on a CPU with AMX / AVX512-BF16, 10-20 % faster updates;
             runs the networks eagerly, ``compile`` is ignored; see RESULTS.md).
+        grad_clip: how ``max_grad_norm`` is applied: ``"joint"`` (one norm over the actor's and the
+            critic's gradients together: rsl_rl up to 3.x, one ``ActorCritic`` module, the library of
+            the paper's time) or ``"per_network"`` (the actor and the critic clipped apart: rsl_rl
+            4.x and later, ``rsl-rl-lib`` 5.5). With the value loss's large early gradients, a joint
+            clip shrinks the actor's step; per network it learns in fewer iterations (RESULTS.md).
+        backward: the networks' backward in the update (:class:`asvrl.training.networks.TallLinear`):
+            ``"autograd"`` (torch's), ``"tall"`` (the value head's input gradient as a broadcast
+            product: the same bits, faster) or ``"tall-reorder"`` (also the first layer's weight
+            gradient summed in the faster order: float rounding apart from ``"tall"``). fp32 only
+            (``precision="bf16"`` keeps autocast's backward).
     """
 
     condition: str = "train"
@@ -80,6 +94,8 @@ class PPOConfig:
     compile: bool = True
     update_chunks: int = 2
     precision: str = "fp32"
+    grad_clip: str = "joint"
+    backward: str = "tall-reorder"
 
     def __post_init__(self) -> None:
         for name in ("num_envs", "iterations", "steps_per_env", "epochs", "minibatches", "checkpoint_every",
@@ -107,6 +123,10 @@ class PPOConfig:
             raise ValueError(f"PPOConfig.features must be one of {list(FEATURES)}, got {self.features!r}")
         if self.precision not in ("fp32", "bf16"):
             raise ValueError(f"PPOConfig.precision must be 'fp32' or 'bf16', got {self.precision!r}")
+        if self.grad_clip not in GRAD_CLIPS:
+            raise ValueError(f"PPOConfig.grad_clip must be one of {list(GRAD_CLIPS)}, got {self.grad_clip!r}")
+        if self.backward not in BACKWARDS:
+            raise ValueError(f"PPOConfig.backward must be one of {list(BACKWARDS)}, got {self.backward!r}")
         if self.schedule not in ("adaptive", "fixed"):
             raise ValueError(f"schedule must be 'adaptive' or 'fixed', got {self.schedule!r}")
         if not self.hidden or any(isinstance(h, bool) or not isinstance(h, int) or h < 1 for h in self.hidden):

@@ -12,7 +12,58 @@ from torchrl.modules import IndependentNormal, ProbabilisticActor, ValueOperator
 
 from asvrl.nn import mlp, policy_mlp
 
-__all__ = ["mlp", "GaussianActor", "Critic", "OutputRecorder", "Autocast", "PRECISIONS", "make_actor_critic"]
+__all__ = ["mlp", "GaussianActor", "Critic", "OutputRecorder", "Autocast", "PRECISIONS", "make_actor_critic",
+           "TallLinear", "run_net"]
+
+
+class TallLinear(torch.autograd.Function):
+    """``x W^T + b`` (the very ``addmm`` of ``nn.Linear``) with a backward laid out for a tall batch
+    (tens of thousands of rows) through narrow layers on a CPU, where the default layout of two of
+    the gradients is slow:
+
+    - a layer with one output (the critic's value head): the input gradient ``dY [B, 1] @ W [1, n]``
+      is an outer product, which ``mm`` with K = 1 runs ~4-6 x slower than the broadcast product
+      ``dY * W``; that product is exactly what ``mm`` computes (one term per entry, no sum): the same
+      bits;
+    - a layer with fewer inputs than outputs (the first, 8 -> 64), when ``reorder`` is set: the weight
+      gradient as ``(X^T dY)^T`` instead of ``dY^T X``, ~5 x faster here; the same sum over the batch
+      in another order, so it differs from the default in float rounding (not the same bits).
+
+    Every other gradient is the default's (``dY @ W``, ``dY^T X``, ``dY.sum(0)``).
+    """
+
+    @staticmethod
+    def forward(x, weight, bias, reorder):
+        return torch.addmm(bias, x, weight.t())
+
+    @staticmethod
+    def setup_context(ctx, inputs, output):
+        x, weight, _, reorder = inputs
+        ctx.save_for_backward(x, weight)
+        ctx.reorder = reorder
+
+    @staticmethod
+    def backward(ctx, g):
+        x, weight = ctx.saved_tensors
+        gx = gw = gb = None
+        if ctx.needs_input_grad[0]:
+            gx = g * weight if weight.shape[0] == 1 else g.mm(weight)
+        if ctx.needs_input_grad[1]:
+            gw = x.t().mm(g).t() if ctx.reorder and weight.shape[1] < weight.shape[0] else g.t().mm(x)
+        if ctx.needs_input_grad[2]:
+            gb = g.sum(0)
+        return gx, gw, gb, None
+
+
+def run_net(net: nn.Sequential, x: torch.Tensor, reorder: bool = False) -> torch.Tensor:
+    """``net(x)`` with each ``nn.Linear`` on a 2-D batch through :class:`TallLinear` (the same forward;
+    the faster backward). ``reorder``: also reorder the first layer's weight gradient (rounding)."""
+    for m in net:
+        if type(m) is nn.Linear and x.dim() == 2 and m.bias is not None:
+            x = TallLinear.apply(x, m.weight, m.bias, reorder)
+        else:
+            x = m(x)
+    return x
 
 
 class GaussianActor(nn.Module):
@@ -35,9 +86,11 @@ class GaussianActor(nn.Module):
                      "activation": activation, "features": features}  # fmt: skip
         self.net = policy_mlp(obs_dim, hidden, act_dim, activation, features)
         self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
+        #: the update's backward through :func:`run_net` (None: the default autograd of ``net``)
+        self.backward_layout: str | None = None
 
     def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        loc = self.net(obs)
+        loc = self.net(obs) if self.backward_layout is None else run_net(self.net, obs, self.backward_layout == "reorder")
         return loc, self.log_std.exp().expand_as(loc)
 
     def distribution(self, loc: torch.Tensor, scale: torch.Tensor) -> torch.distributions.Distribution:
@@ -52,9 +105,11 @@ class Critic(nn.Module):
     def __init__(self, obs_dim: int = 8, hidden=(64, 64), activation: str = "ELU", features: str = "none"):
         super().__init__()
         self.net = policy_mlp(obs_dim, hidden, 1, activation, features)
+        #: as :attr:`GaussianActor.backward_layout`
+        self.backward_layout: str | None = None
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.net(obs)
+        return self.net(obs) if self.backward_layout is None else run_net(self.net, obs, self.backward_layout == "reorder")
 
 
 class Autocast(nn.Module):

@@ -1,5 +1,6 @@
 """The PPO class: one policy distribution (first ratio exactly 1), the rsl_rl method shape."""
 
+import pytest
 import torch
 
 from asvrl.training import PPO, PPOConfig
@@ -67,3 +68,42 @@ def test_bf16_precision_keeps_the_first_ratio_at_one_and_float32_outputs():
     assert not torch.equal(mb["old_loc"], loc32)
     stats = algo.update()
     assert all(torch.isfinite(torch.tensor(v)) for v in stats.values())
+
+
+def _grad_norms_at_step(grad_clip: str, backward: str = "tall-reorder"):
+    torch.manual_seed(0)
+    cfg = PPOConfig(num_envs=64, steps_per_env=8, minibatches=1, epochs=1, compile=False, update_chunks=1,
+                    grad_clip=grad_clip, backward=backward)  # fmt: skip
+    algo = PPO.from_config(cfg)
+    _collect(algo, make_env("train", num_envs=64, seed=0), 8)
+    seen = {}
+    step = algo.optimizer.step
+
+    def spy():
+        for name, net in (("actor", algo.actor), ("critic", algo.critic)):
+            seen[name] = float(torch.linalg.vector_norm(torch.stack([p.grad.norm() for p in net.parameters()])))
+        step()
+
+    algo.optimizer.step = spy
+    algo.update()
+    return seen, torch.cat([p.detach().flatten() for p in algo.parameters])
+
+
+def test_grad_clip_joint_bounds_the_whole_norm_and_per_network_each_network():
+    joint, _ = _grad_norms_at_step("joint")
+    apart, _ = _grad_norms_at_step("per_network")
+    # the first step's value loss is large: its critic gradient exceeds max_grad_norm = 1 (the paper's)
+    assert (joint["actor"] ** 2 + joint["critic"] ** 2) ** 0.5 == pytest.approx(1.0, rel=1e-5)
+    assert apart["critic"] == pytest.approx(1.0, rel=1e-5)
+    # per network the actor keeps its own gradient (rsl_rl >= 4); the joint clip shrank it by the
+    # same factor as the critic's
+    assert apart["actor"] > 3 * joint["actor"]
+    assert apart["actor"] <= 1.0 + 1e-5
+
+
+def test_the_tall_backward_is_the_same_update_bit_for_bit():
+    _, autograd = _grad_norms_at_step("joint", backward="autograd")
+    _, tall = _grad_norms_at_step("joint", backward="tall")
+    _, reorder = _grad_norms_at_step("joint", backward="tall-reorder")
+    assert torch.equal(autograd, tall)
+    torch.testing.assert_close(autograd, reorder, rtol=0, atol=1e-6)
