@@ -89,8 +89,9 @@ def run_section(s: Section, docs: Path, runs: Path, threads: int | None, log) ->
         env.update(OMP_NUM_THREADS=str(threads), MKL_NUM_THREADS=str(threads), ASVRL_THREADS=str(threads))
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     runs.mkdir(parents=True, exist_ok=True)
-    for f in s.files:  # the folders a command writes into
+    for f in s.files:  # the folders a command writes into; no earlier output left to append to
         (docs / f).parent.mkdir(parents=True, exist_ok=True)
+        (docs / f).unlink(missing_ok=True)
     logfile = runs / "logs" / f"{s.name}.log"
     logfile.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

@@ -129,3 +129,14 @@ def test_a_failing_command_names_itself(tmp_path, monkeypatch):
     monkeypatch.setitem(SECTIONS, sec.name, sec)
     with pytest.raises(RuntimeError, match="exited 3"):
         reproduce.reproduce([sec.name], tmp_path / "docs", tmp_path / "runs", progress=False)
+
+
+def test_a_rerun_section_starts_from_empty_outputs(tmp_path, monkeypatch):
+    # a script that appends (as the benchmarks do): a rerun must not stack rows on the last run's
+    cmd = "python -c \"import sys; open(sys.argv[1], 'a').write('row\\n')\" {docs}/rows.txt"
+    sec = Section("appends", "test", (cmd,), ("rows.txt",), "rows.provenance.yaml", ("recipes/reproduce.py",), (), 1)
+    monkeypatch.setitem(SECTIONS, sec.name, sec)
+    docs = tmp_path / "docs"
+    for _ in range(2):
+        assert reproduce.reproduce([sec.name], docs, tmp_path / "runs", force=True, progress=False)[0]["status"] == "regenerated"
+    assert (docs / "rows.txt").read_text() == "row\n"
