@@ -145,6 +145,53 @@ def run_rsl(cfg: PPOConfig, eval_every: int, compile_step: bool = False) -> list
     return rows
 
 
+def update_ab(cfg: PPOConfig, backwards: list[str], rounds: int) -> list[dict]:
+    """The update alone, interleaved: asvrl's PPO with each ``backward`` and rsl_rl's PPO, each on a
+    rollout it collected from the same env stack, updated in turn ``rounds`` times (the first round
+    is warm-up: ``torch.compile`` and the allocator). Interleaving cancels the machine's drift, which
+    on these VMs moves back-to-back 70 s runs by 10 %."""
+    import statistics
+
+    from asvrl.training import PPO
+
+    _, OnPolicyRunner = _rsl_rl()
+    algos = {}
+    for b in backwards:
+        torch.manual_seed(cfg.seed)
+        algos[f"asvrl backward={b}"] = PPO.from_config(dataclasses.replace(cfg, backward=b))
+    env = make_env(cfg.condition, cfg.num_envs, seed=cfg.seed)
+    first = next(iter(algos.values()))
+    td = env.reset()
+    with torch.no_grad():
+        for _ in range(cfg.steps_per_env):
+            td["action"] = first.act(td["observation"])
+            full, td = env.step_and_maybe_reset(td)
+            first.process_env_step(full["next"], td["observation"])
+    batch = first.compute_returns()  # every asvrl variant starts from the same weights: the same batch
+    torch.manual_seed(cfg.seed)
+    vec = make_vec_env(make_env(cfg.condition, cfg.num_envs, seed=cfg.seed), env.base_env.task.max_steps)
+    with contextlib.redirect_stdout(io.StringIO()):
+        runner = OnPolicyRunner(vec, rsl_config(cfg), log_dir=None, device="cpu")
+    obs = vec.get_observations()
+    with torch.inference_mode():
+        for _ in range(cfg.steps_per_env):
+            obs, rew, dones, extras = vec.step(runner.alg.act(obs))
+            runner.alg.process_env_step(obs, rew, dones, extras)
+        runner.alg.compute_returns(obs)
+    runs = {**{k: (lambda a=a: (setattr(a, "batch", batch.clone()), a.update())) for k, a in algos.items()},
+            "rsl_rl": runner.alg.update}  # rsl_rl's update leaves its rollout in place (clear() rewinds)
+    times: dict[str, list[float]] = {k: [] for k in runs}
+    for r in range(rounds):
+        for k, fn in runs.items():
+            t = time.perf_counter()
+            fn()
+            if r:
+                times[k].append(time.perf_counter() - t)
+    ref = statistics.median(times["rsl_rl"])
+    return [{"run": k, "median_update_s": round(statistics.median(v), 4), "min_update_s": round(min(v), 4),
+             "rounds": len(v), "speed_vs_rsl_rl": round(ref / statistics.median(v), 4)} for k, v in times.items()]
+
+
 def summary(name: str, rows: list[dict]) -> dict:
     import statistics
 
@@ -173,6 +220,9 @@ def main() -> None:
                     help="asvrl's PPOConfig.grad_clip (rsl_rl 5.x clips per network)")
     ap.add_argument("--backward", nargs="+", choices=("autograd", "tall", "tall-reorder"), default=["tall-reorder"],
                     help="asvrl's PPOConfig.backward; several: one asvrl run each (levers measured in one run)")
+    ap.add_argument("--update-rounds", type=int, default=0,
+                    help="also time the update alone, interleaved over this many rounds (writes update_ab.csv)")
+    ap.add_argument("--no-training", action="store_true", help="only the interleaved update timing")
     args = ap.parse_args()
     _rsl_rl()
     base = PPOConfig(iterations=args.iterations, num_envs=args.num_envs, seed=args.seed, checkpoint_every=10**6,
@@ -184,7 +234,7 @@ def main() -> None:
              else "asvrl", run_asvrl, dataclasses.replace(base, backward=b)) for b in args.backward]
     runs.append(("rsl_rl", "rsl_rl", run_rsl, base))
     results = []
-    for name, stem, fn, cfg in runs:
+    for name, stem, fn, cfg in runs if not args.no_training else ():
         t = time.perf_counter()
         rows = fn(cfg, args.eval_every, args.compile_step)
         with open(out / f"{stem}_iterations.csv", "w", newline="") as f:
@@ -193,19 +243,28 @@ def main() -> None:
             w.writerows(rows)
         results.append(summary(name, rows))
         print(f"{name}: {args.iterations} iterations in {time.perf_counter() - t:.0f} s (with evaluations)", flush=True)
-    r = results[-1]
-    print(f"\n{'library':<28} {'s/it mean':>10} {'s/it median':>12} {'collect':>8} {'update':>8} {'15/15 at':>9} "
-          f"{'vs rsl_rl':>10}")  # fmt: skip
-    for s in results:
-        print(f"{s['library']:<28} {s['s_per_iteration']:>10.3f} {s['median_s_per_iteration']:>12.3f} "
-              f"{s['median_collect_s']:>8.3f} {s['median_update_s']:>8.3f} {str(s['first_iteration_all_15']):>9} "
-              f"{r['median_s_per_iteration'] / s['median_s_per_iteration']:>9.2f}x")  # fmt: skip
-    for s in results:
-        s["speed_vs_rsl_rl"] = round(r["median_s_per_iteration"] / s["median_s_per_iteration"], 4)
-    with open(out / "summary.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(results[0]))
-        w.writeheader()
-        w.writerows(results)
+    if results:
+        r = results[-1]
+        print(f"\n{'library':<28} {'s/it mean':>10} {'s/it median':>12} {'collect':>8} {'update':>8} {'15/15 at':>9} "
+              f"{'vs rsl_rl':>10}")  # fmt: skip
+        for s in results:
+            s["speed_vs_rsl_rl"] = round(r["median_s_per_iteration"] / s["median_s_per_iteration"], 4)
+            print(f"{s['library']:<28} {s['s_per_iteration']:>10.3f} {s['median_s_per_iteration']:>12.3f} "
+                  f"{s['median_collect_s']:>8.3f} {s['median_update_s']:>8.3f} {str(s['first_iteration_all_15']):>9} "
+                  f"{s['speed_vs_rsl_rl']:>9.2f}x")  # fmt: skip
+        with open(out / "summary.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(results[0]))
+            w.writeheader()
+            w.writerows(results)
+    if args.update_rounds:
+        ab = update_ab(base, args.backward, args.update_rounds)
+        print(f"\nthe update alone, interleaved ({ab[0]['rounds']} rounds after one of warm-up):")
+        for row in ab:
+            print(f"{row['run']:<28} median {row['median_update_s']:.3f} s   {row['speed_vs_rsl_rl']:.2f} x rsl_rl")
+        with open(out / "update_ab.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(ab[0]))
+            w.writeheader()
+            w.writerows(ab)
 
 if __name__ == "__main__":
     main()

@@ -103,6 +103,14 @@ def train_vs_rsl_rl(docs: Path) -> tuple[list[str], Path]:
                      f"{float(r['median_update_s']):.3f} | {float(r['s_per_iteration']):.3f} | "
                      f"{('iteration ' + r['first_iteration_all_15']) if r['first_iteration_all_15'] else 'not within the run'} | "
                      f"**{float(r['speed_vs_rsl_rl']):.2f} ×** |")  # fmt: skip
+    ab = docs / "rsl_bench" / "update_ab.csv"
+    if ab.exists():
+        ab_rows = _rows(ab)
+        lines += ["", f"The update alone, the runs interleaved ({ab_rows[0]['rounds']} rounds after one of warm-up, "
+                  "each on a rollout of the same stack):", "",
+                  "| run | update [s], median | fastest | speed against rsl_rl |", "|---|---|---|---|"]  # fmt: skip
+        lines += [f"| {r['run']} | {float(r['median_update_s']):.3f} | {float(r['min_update_s']):.3f} | "
+                  f"**{float(r['speed_vs_rsl_rl']):.2f} ×** |" for r in ab_rows]  # fmt: skip
     return lines, docs / "rsl_bench" / "provenance.yaml"
 
 

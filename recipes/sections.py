@@ -185,9 +185,9 @@ _S = [
                                                "benchmarks/train_vs_rsl_rl.py"), (0, 1, 2, 3, 4), 1700),
     Section("train-vs-rsl-rl", "Per iteration against rsl_rl, each lever in one run",
             ("python benchmarks/train_vs_rsl_rl.py --iterations 30 --eval-every 10 --backward autograd tall "
-             "tall-reorder --out {docs}/rsl_bench",),
-            ("rsl_bench/summary.csv",), "rsl_bench/provenance.yaml",
-            (*_TRAINING, "benchmarks/train_vs_rsl_rl.py"), (0,), 300),
+             "tall-reorder --update-rounds 8 --out {docs}/rsl_bench",),
+            ("rsl_bench/summary.csv", "rsl_bench/update_ab.csv"), "rsl_bench/provenance.yaml",
+            (*_TRAINING, "benchmarks/train_vs_rsl_rl.py"), (0,), 420),
 ]  # fmt: skip
 
 SECTIONS: dict[str, Section] = {s.name: s for s in _S}

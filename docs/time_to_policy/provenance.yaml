@@ -1,38 +1,38 @@
-commit: 408ac15
-clean: true
-date: '2026-12-18'
+commit: cb8b0f5
+clean: false
+date: '2026-12-22'
 command: python benchmarks/time_to_policy.py --trainer asvrl rsl_rl --preset paper
-  --seeds 0 1 2 3 4 --eval-every 5 --threads 2; python benchmarks/time_to_policy.py
-  --preset fast --seeds 0 1 2 3 4 --eval-every 10 --no-stop-at-solve --threads 2
+  --seeds 0 1 2 3 4 --eval-every 5 --threads 2 --out docs/time_to_policy; python benchmarks/time_to_policy.py
+  --trainer asvrl --preset paper --grad-clip per_network --tag paper-per-network --seeds
+  0 1 2 3 4 --eval-every 5 --threads 2 --out docs/time_to_policy; python benchmarks/time_to_policy.py
+  --trainer asvrl --preset fast --seeds 0 1 2 3 4 --eval-every 10 --no-stop-at-solve
+  --threads 2 --out docs/time_to_policy
 seeds:
 - 0
 - 1
 - 2
 - 3
 - 4
-config:
-  condition: train-authors
-  presets:
-    paper: {}
-    fast:
-      num_envs: 512
-      steps_per_env: 32
-      epochs: 4
-      minibatches: 2
-      lr: 0.001
-      iterations: 300
-      compile: false
+config: {}
 depends_on:
 - asvrl/training
 - asvrl/envs
 - asvrl/transforms
+- asvrl/spec
+- asvrl/nn.py
+- asvrl/evaluation
+- asvrl/envs
+- asvrl/transforms
+- asvrl/spec
+- asvrl/perception
+- asvrl/deploy
 - benchmarks/time_to_policy.py
 - benchmarks/train_vs_rsl_rl.py
 files:
 - docs/time_to_policy/runs.csv
 - docs/time_to_policy/curves.csv
 - docs/time_to_policy/time_to_policy.png
-wall_s: 1119.6
+wall_s: 2056.3
 versions:
   asvrl: 0.1.0
   torch: 2.13.0+cpu
@@ -43,7 +43,9 @@ versions:
   rsl-rl-lib: 5.5.1
 machine:
   cores: 2
-  cpu: Intel(R) Xeon(R) Processor
-  platform: Linux-6.18.44-fc-v3296-x86_64-with-glibc2.36
-note: run on the working tree that 408ac15 then committed (its files under depends_on
-  unchanged since the run)
+  cpu: AMD EPYC
+  platform: Linux-6.18.44-fc-v4990-x86_64-with-glibc2.36
+note: 'clean: false because benchmarks/train_vs_rsl_rl.py gained the interleaved update timing (update_ab,
+  --update-rounds, --no-training; main() only) during the run; what time_to_policy.py imports from it (goals_reached,
+  ClippedPolicy, make_vec_env, rsl_config, _rsl_rl) is unchanged from cb8b0f5, and nothing else under depends_on
+  changed'
