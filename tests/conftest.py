@@ -28,6 +28,12 @@ def pytest_configure(config) -> None:
     torch.set_num_threads(1)
 
 
+def pytest_collection_modifyitems(config, items) -> None:
+    """The ``slow`` tests first (a stable sort): with two xdist workers a long test that started
+    last would leave the other worker idle until it ends."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+
+
 @pytest.fixture(autouse=True)
 def _one_torch_thread():
     """A recipe run in process may set its own thread count; the next test gets one again."""

@@ -67,12 +67,16 @@ def _same_run(a_env, b_env, episodes, rng, options=None, atol=3e-4):
     assert ended == episodes
 
 
-@pytest.mark.parametrize("condition", ["01-Ideal", "02-LocDelay", "04-LDandNRL", "07-ThrLoE50", "09-DynPertStr",
-                                       "12-PNoise50px", "14-CombPertStr", "20-CurWind", "train", "train-authors-norate",
+@pytest.mark.parametrize("condition", ["01-Ideal", "04-LDandNRL", "14-CombPertStr", "20-CurWind", "train",
                                        "train-current"])  # fmt: skip
 def test_scalar_step_is_the_torch_stack_key_for_key(condition):
     """Same seed, same actions, two episodes: the plain-Python step draws the stack's own random
-    numbers (start states, domain randomization, camera noise, the MCU's initial command)."""
+    numbers (start states, domain randomization, camera noise, the MCU's initial command).
+
+    Every transform of the evaluation and training conditions is in one of these: the delay and
+    the missing rate limit (04), loss of effectiveness, dynamics perturbation and 50 px camera
+    noise together (14), a fixed current and wind (20), the paper's domain randomization (train)
+    and randomized flow (train-current)."""
     fast, stack = CaptureGymEnv(condition), CaptureGymEnv(condition, scalar=False)
     assert fast.scalar and not stack.scalar
     _same_run(fast, stack, 2, np.random.default_rng(0))

@@ -60,6 +60,7 @@ def test_a_standard_deviation_needs_two_seeds():
     assert train_ppo._stat(statistics.mean, [None]) is None
 
 
+@pytest.mark.slow
 def test_search_and_capture_recipe_writes_the_tables_and_figures(tmp_path):
     import torch
 
@@ -90,6 +91,7 @@ def test_search_and_capture_recipe_writes_the_tables_and_figures(tmp_path):
     assert "near misses" in table and "ms per re-plan" in table and "| E2-small | tour | 1 |" in table
 
 
+@pytest.mark.slow
 def test_flow_study_recipe_runs_both_stages_and_writes_the_polar_plot(tmp_path):
     import torch
 
@@ -144,6 +146,7 @@ def test_baseline_ablation_recipe_rows_and_summary(tmp_path):
     assert float(summary[("1", "SR")]["mean"]) == 1.0
 
 
+@pytest.mark.slow
 def test_twin_study_recipe_tables_per_group_and_variant(tmp_path):
     import torch
 

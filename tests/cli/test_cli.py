@@ -82,6 +82,7 @@ def test_train_export_evaluate_from_the_command_line(tmp_path, monkeypatch, caps
     assert "give --seed (one run) or --seeds (several), not both" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_built_wheel_installs_and_its_commands_run(tmp_path):
     """The wheel alone (no recipes, no source tree): ``asvrl --help`` and a tiny ``asvrl train`` in a
     fresh venv, the dependencies borrowed from this environment's site-packages."""

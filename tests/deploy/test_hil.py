@@ -30,6 +30,7 @@ def test_messages_round_trip_and_malformed_datagrams_are_named():
         msg.unpack(b"\x09" + msg.pack_stop()[1:])
 
 
+@pytest.mark.slow
 def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(tmp_path, heading_bundle_dir):
     bundle = heading_bundle_dir
     faults = HILFaults(nan_poses=(10.0,), pose_burst=(20.0, 3.0), kill_at=35.0, restart_after=3.0)
@@ -59,6 +60,7 @@ def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(
     assert 0.09 < t["tick_period_p99_s"] < 0.2
 
 
+@pytest.mark.slow
 def test_the_same_mission_in_process_and_over_hil_agrees_where_the_protocol_allows(tmp_path, heading_bundle_dir):
     """... and hostile traffic from a third socket changes nothing: 1000 random datagrams, 100 crafted
     STOPs and 100 spoofed COMMANDs to each side, every one dropped and counted."""
@@ -90,6 +92,7 @@ def test_the_same_mission_in_process_and_over_hil_agrees_where_the_protocol_allo
     assert np.hypot(x[:n] - inproc.pose[:n, 0], y[:n] - inproc.pose[:n, 1]).max() < 0.3
 
 
+@pytest.mark.slow
 def test_e2_small_over_mavlink_with_the_fault_injection(tmp_path, heading_bundle_dir):
     """The twin as an ArduPilot Rover autopilot (signed MAVLink: ATTITUDE and LOCAL_POSITION_NED
     out, RC_CHANNELS_OVERRIDE in), NaN poses, a pose burst and a killed runtime: the mission still

@@ -138,6 +138,7 @@ def test_the_identify_recipe_reads_a_bag(tmp_path):
     assert bad.returncode == 2 and "no topic '/local_odom'" in bad.stderr
 
 
+@pytest.mark.slow
 def test_a_twin_run_identified_from_its_bags_as_from_its_csv(tmp_path):
     """Twin runs (the stage-2 twin, sensors on) written as a ROS 2 MCAP bag and a ROS 1 bag give
     the CSV path's identification: the same parameters to 1e-3."""

@@ -34,6 +34,7 @@ def _summary(path):
     return {(r["condition"], r["stage"], r["metric"]): r for r in csv.DictReader(open(path)) if r["variant"] == "rate_limited"}
 
 
+@pytest.mark.slow
 def test_ray_sweep_retries_a_killed_trial_aggregates_and_resumes(tmp_path, cluster):
     import cloudpickle
 
@@ -70,19 +71,16 @@ def test_ray_sweep_retries_a_killed_trial_aggregates_and_resumes(tmp_path, clust
 
     write_summary(aggregate(read_trial_rows(out / "trial_rows.csv.gz")), tmp_path / "again.csv")
     assert (tmp_path / "again.csv").read_bytes() == (out / "summary.csv").read_bytes()
+    # the sequential backend gives the same outputs (seed 0, in this process)
+    seq = run_sweep(tiny(seeds=[0]), tmp_path / "seq", backend="sequential", progress=False)
+    assert seq["done"] == ["rate_limited-seed0"]
+    read = lambda d: (d / "trials" / "rate_limited-seed0" / "metrics.csv").read_text()  # noqa: E731
+    assert read(tmp_path / "seq") == read(out)
     # a re-run skips the completed trials
     stamps = {i: (out / "trials" / i / "trial.json").stat().st_mtime_ns for i in res["done"]}
     again = run_sweep(tiny(), out, backend="ray", progress=False)
     assert again["done"] == [] and sorted(again["skipped"]) == sorted(res["done"])
     assert stamps == {i: (out / "trials" / i / "trial.json").stat().st_mtime_ns for i in res["done"]}
-
-
-def test_sequential_backend_gives_the_same_outputs(tmp_path, cluster):
-    a = run_sweep(tiny(seeds=[3]), tmp_path / "ray", backend="ray", progress=False)
-    b = run_sweep(tiny(seeds=[3]), tmp_path / "seq", backend="sequential", progress=False)
-    assert a["done"] == b["done"] == ["rate_limited-seed3"]
-    read = lambda d: (tmp_path / d / "trials" / "rate_limited-seed3" / "metrics.csv").read_text()  # noqa: E731
-    assert read("ray") == read("seq")
 
 
 def test_reevaluate_rewrites_metrics_from_the_stored_policy(tmp_path, cluster):

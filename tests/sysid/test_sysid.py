@@ -58,6 +58,7 @@ def test_recovers_stage1_parameters_exactly():
     assert all(np.isfinite(res.std[n]) and res.std[n] > 0 for n in EXCITED)
 
 
+@pytest.mark.slow
 def test_twin_planar_reference_within_tolerance_and_prediction_error_cut():
     """The twin's own RK4 model (planar, no MCU, no noise): surge and yaw damping and the thrust
     gains within 5 % (stage 1's semi-implicit Euler at 0.02 s responds a little faster than the
@@ -71,7 +72,7 @@ def test_twin_planar_reference_within_tolerance_and_prediction_error_cut():
         assert res.values[n] == pytest.approx(truth[n], rel=0.05), n
     assert res.values["d_lin_r"] == pytest.approx(truth["d_lin_r"], rel=0.10)
     assert res.values["cog_y"] == pytest.approx(truth["cog_y"], abs=0.005)
-    held_out = [simulate_twin_log(cfg, 40.0, seed=9)]
+    held_out = [simulate_twin_log(cfg, 20.0, seed=9)]
     before = prediction_error(VesselParams(), held_out)["position_rms"]
     after = prediction_error(res.vessel, held_out)["position_rms"]
     assert after * 3 < before

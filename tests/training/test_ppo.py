@@ -1,4 +1,5 @@
 import csv
+import dataclasses
 
 import pytest
 import torch
@@ -11,14 +12,6 @@ def small(**kw):
                 checkpoint_every=2, condition="train", seed=3)  # fmt: skip
     base.update(kw)
     return PPOConfig(**base)
-
-
-def test_short_training_improves_return():
-    cfg = small(num_envs=256, iterations=40, steps_per_env=24, epochs=5, seed=0)  # -0.45 -> -0.05 on seed 0
-    res = train(cfg, progress=False)
-    first = sum(r["mean_step_reward"] for r in res.log[:3]) / 3
-    last = sum(r["mean_step_reward"] for r in res.log[-3:]) / 3
-    assert last > first + 0.2, (first, last)  # from the speed-window penalty toward progress
 
 
 def test_run_dir_artifacts_and_exact_resume(tmp_path):
@@ -149,13 +142,17 @@ def test_yaml_types_are_checked(tmp_path):
     assert cfg.lr == 1e-3 and cfg.hidden == (32, 32) and cfg.compile is False
 
 
-def test_bf16_training_follows_the_fp32_learning():
-    # the same seed in both precisions: the fp32 run dips to -0.77 and climbs back (its policy
-    # moving away from the speed-window penalty, then toward progress); a bf16 update that did not
-    # learn would stay near the start (-0.43) and one that broke would leave the curve
-    curves = {}
-    for p in ("fp32", "bf16"):
-        res = train(small(num_envs=256, iterations=10, steps_per_env=24, epochs=5, seed=0, precision=p), progress=False)
-        curves[p] = [r["mean_step_reward"] for r in res.log]
-    assert max(abs(a - b) for a, b in zip(curves["fp32"], curves["bf16"])) < 0.15, curves
-    assert min(curves["bf16"]) < curves["bf16"][0] - 0.2, curves  # it moved, as fp32 did
+@pytest.mark.slow
+def test_short_training_improves_return_and_bf16_follows_the_fp32_learning():
+    # fp32, 40 iterations: from the speed-window penalty toward progress (-0.45 -> -0.05 on seed 0);
+    # on the way it dips to -0.77 and climbs back (the policy first moving away from the penalty)
+    cfg = small(num_envs=256, iterations=40, steps_per_env=24, epochs=5, seed=0)
+    fp32 = [r["mean_step_reward"] for r in train(cfg, progress=False).log]
+    assert sum(fp32[-3:]) / 3 > sum(fp32[:3]) / 3 + 0.2, fp32
+    # bf16 on the same seed, 10 iterations, against the first 10 of fp32 (nothing before an
+    # iteration depends on the total): a bf16 update that did not learn would stay near the start
+    # and one that broke would leave the curve
+    bf16 = [r["mean_step_reward"] for r in train(dataclasses.replace(cfg, iterations=10, precision="bf16"),
+                                                  progress=False).log]  # fmt: skip
+    assert max(abs(a - b) for a, b in zip(fp32[:10], bf16)) < 0.15, (fp32[:10], bf16)
+    assert min(bf16) < bf16[0] - 0.2, bf16  # it moved, as fp32 did
