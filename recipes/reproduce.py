@@ -11,8 +11,9 @@ give another folder to compare a rerun with the stored data) and its policies an
 under ``--runs`` (``runs/reproduce``), then its ``provenance.yaml`` (commit and whether the tree was
 clean, command, config, seeds, versions, machine, wall time, the code it depends on and the files it
 wrote) and, when ``--docs`` is the repository's, re-renders RESULTS.md's blocks. A section whose
-provenance names this commit, a clean tree and files that all exist is skipped (``--force`` reruns
-it), so an interrupted regeneration picks up where it stopped; the sweep inside a section resumes
+files all exist, made from a clean tree by a commit after which nothing under its ``depends_on``
+changed, is skipped (``--force`` reruns it), so an interrupted regeneration picks up where it
+stopped, across sessions and commits; the sweep inside a section resumes
 per trial. With ``--parallel N`` each command gets one torch thread; ``--backend ray`` uses a Ray
 cluster (``ray.init(address=...)`` with ``--address``, else a local one), so a user with K nodes
 runs up to K x cores sections at once.
@@ -55,11 +56,18 @@ def status(s: Section, docs: Path) -> dict:
 
 
 def up_to_date(s: Section, docs: Path) -> bool:
-    """Made by this commit from a clean tree, every file there: nothing to redo."""
+    """Nothing to redo: every file there, made from a clean tree by a commit after which nothing
+    under the section's ``depends_on`` changed (committed or not). A regeneration can so span
+    sessions and commits: a section is redone only when its own code moved."""
     st = status(s, docs)
     prov = st["provenance"]
-    head = _git("rev-parse", "--short", "HEAD")
-    return bool(prov and st["files"] and prov.get("clean") and head and str(prov.get("commit")) == head)
+    if not (prov and st["files"] and prov.get("clean") and prov.get("commit")):
+        return False
+    if _git("cat-file", "-e", f"{prov['commit']}^{{commit}}") is None:
+        return False
+    moved = _git("diff", "--name-only", str(prov["commit"]), "HEAD", "--", *s.depends_on)
+    dirty = _git("status", "--porcelain", "--untracked-files=no", "--", *s.depends_on)
+    return moved == "" and dirty == ""
 
 
 def order(names: list[str]) -> list[Section]:

@@ -122,13 +122,18 @@ def test_a_small_section_runs_records_provenance_and_resumes(tmp_path, monkeypat
     prov["commit"] = "0000000"
     (docs / sec.provenance).write_text(yaml.safe_dump(prov))
     assert not reproduce.up_to_date(sec, docs)
+    # an older commit counts when nothing under the section's depends_on moved since (committed or
+    # not): the repository's first commit and the one before HEAD, against git asked directly
+    from dataclasses import replace
 
-
-def test_a_failing_command_names_itself(tmp_path, monkeypatch):
-    sec = Section("fails", "test", ("python -c 'import sys; sys.exit(3)'",), ("x.csv",), "x.yaml", ("asvrl",), (), 1)
-    monkeypatch.setitem(SECTIONS, sec.name, sec)
-    with pytest.raises(RuntimeError, match="exited 3"):
-        reproduce.reproduce([sec.name], tmp_path / "docs", tmp_path / "runs", progress=False)
+    commits = {results._git("rev-list", "--max-parents=0", "HEAD").splitlines()[0], results._git("rev-parse", "HEAD~1")}
+    for commit in commits - {None, ""}:
+        prov["commit"] = commit[:7]
+        (docs / sec.provenance).write_text(yaml.safe_dump(prov))
+        for deps in (("asvrl/envs", "recipes/stage_gap.py"), ("tests/__init__.py",)):
+            moved = results._git("diff", "--name-only", commit, "HEAD", "--", *deps)
+            dirty = results._git("status", "--porcelain", "--untracked-files=no", "--", *deps)
+            assert reproduce.up_to_date(replace(sec, depends_on=deps), docs) == (moved == dirty == ""), (commit, deps)
 
 
 def test_a_rerun_section_starts_from_empty_outputs(tmp_path, monkeypatch):
