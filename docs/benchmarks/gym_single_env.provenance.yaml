@@ -1,12 +1,10 @@
-commit: 408ac15
+commit: abde46c
 clean: true
-date: '2026-12-18'
-command: python benchmarks/env_throughput.py --gym-only --gym-conditions <every registered
-  condition> --csv docs/benchmarks/gym_single_env.csv
+date: '2026-12-22'
+command: python benchmarks/env_throughput.py --gym-only --gym-conditions all --csv
+  docs/benchmarks/gym_single_env.csv
 seeds: []
-config:
-  threads: 1
-  steps: 3 x 3000 per condition, the best
+config: {}
 depends_on:
 - asvrl/gym_envs
 - asvrl/envs
@@ -14,7 +12,7 @@ depends_on:
 - benchmarks/env_throughput.py
 files:
 - docs/benchmarks/gym_single_env.csv
-wall_s: 150.0
+wall_s: 54.7
 versions:
   asvrl: 0.1.0
   torch: 2.13.0+cpu
@@ -25,7 +23,5 @@ versions:
   rsl-rl-lib: 5.5.1
 machine:
   cores: 2
-  cpu: Intel(R) Xeon(R) Processor
-  platform: Linux-6.18.44-fc-v3296-x86_64-with-glibc2.36
-note: the code as committed at 408ac15; the working tree differed only under docs/
-  when this was recorded
+  cpu: AMD EPYC
+  platform: Linux-6.18.44-fc-v4990-x86_64-with-glibc2.36

@@ -48,6 +48,7 @@ thrusters:
     - 0.377654
   - - -0.53
     - -0.377654
+  table_right: null
 windage:
   air_density: 1.225
   frontal_area: 0.245
