@@ -85,11 +85,16 @@ def test_the_same_mission_in_process_and_over_hil_agrees_where_the_protocol_allo
     first = np.argsort(inproc.capture_times)[:2]
     assert np.all(inproc.capture_times[first] < 15.0)
     np.testing.assert_allclose(hil_times[first], inproc.capture_times[first], atol=0.5)
-    # the same path until then: the twin's log against the in-process poses, sample by sample
+    # the same path until then, up to the link's delay: each pose of the twin's log lies within 0.15 m
+    # of an in-process pose from at most 1 s (10 periods) earlier. Sample against sample the gap grows
+    # with how many periods the link's delay takes (speed x delay: 0.2 m idle, 0.31 m once on a loaded
+    # CI machine), while the lag-tolerant gap stays near 0.05 m.
     t, x, y = (np.asarray(hil.log[k]) for k in ("t", "x", "y"))
     n = int(np.sum(t <= inproc.capture_times[first].max()))
     np.testing.assert_array_equal(t[:n], inproc.t[:n])
-    assert np.hypot(x[:n] - inproc.pose[:n, 0], y[:n] - inproc.pose[:n, 1]).max() < 0.3
+    hil_xy, ref_xy = np.stack([x[:n], y[:n]], axis=1), inproc.pose[:n, :2]
+    gaps = [np.hypot(*(ref_xy[max(0, i - 10) : i + 1] - hil_xy[i]).T).min() for i in range(n)]
+    assert max(gaps) < 0.15
 
 
 @pytest.mark.slow
