@@ -37,12 +37,13 @@ def best(fn, n: int, reps: int = 5) -> float:
     return min(out)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--policy", default=None)
-    args = ap.parse_args()
+def ticks(policy) -> dict[str, float]:
+    """The onboard runtime's tick and the library's, best of 5 means of 500 ticks [ms], one thread."""
     torch.set_num_threads(1)
-    policy = torch.jit.load(args.policy) if args.policy else torch.jit.script(HeadingController())
+    return _ticks(policy)[0]
+
+
+def _ticks(policy):
     d = export_bundle(policy, tempfile.mkdtemp(prefix="asvrl-bundle-"))
     mods, _ = load_bundle(d)
     wps = lawnmower(15.0, 30.0)
@@ -73,10 +74,20 @@ def main() -> None:
         with torch.no_grad():
             policy(torch.from_numpy(observation_from(pose, (0.4, 0.0, 0.0), goal, np.zeros(2))).view(1, 8))
 
+    return {"runtime_tick_ms": best(tick_bundle, 500), "library_tick_ms": best(tick_library, 500)}, mods, rng
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", default=None)
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    policy = torch.jit.load(args.policy) if args.policy else torch.jit.script(HeadingController())
+    t, mods, rng = _ticks(policy)
     print("| path | ms |")
     print("|---|---|")
-    print(f"| runtime tick (bundle: arbiter.pt + controller.pt, 3 detections every 5th tick) | {best(tick_bundle, 500):.3f} |")
-    print(f"| library tick (NearestEligibleArbiter + observation_from + policy) | {best(tick_library, 500):.3f} |")
+    print(f"| runtime tick (bundle: arbiter.pt + controller.pt, 3 detections every 5th tick) | {t['runtime_tick_ms']:.3f} |")
+    print(f"| library tick (NearestEligibleArbiter + observation_from + policy) | {t['library_tick_ms']:.3f} |")
     raw = bottle_scene([(300, 400), (800, 600)], seed=0)
     raw_t = torch.from_numpy(raw)
     p = mods["perception"]

@@ -184,6 +184,74 @@ def gym_loop(env: gym.Env, steps: int) -> float:
     return steps / (time.perf_counter() - t)
 
 
+def vec_table(n: int, threads: int, dev: str, pilot: str, steps: int, compile_step: bool) -> list[dict]:
+    """One table of batched variants at N = n, timed in interleaved blocks of 20 steps (best block)."""
+    torch.set_num_threads(threads)
+    variants = {
+        "raw torch loop (eager)": RawBlocks(n, dev),
+        "ASVEnv, native auto-reset": Blocks(ASVEnv(num_envs=n, device=dev, seed=0), n, dev, pilot),
+        "ASVEnv, torchrl generic chain": Blocks(_generic(ASVEnv(num_envs=n, device=dev, seed=0)), n, dev, pilot),
+        "train stack, native auto-reset": Blocks(make_env("train", n, dev, seed=0), n, dev, pilot),
+        "train stack, torchrl generic chain": Blocks(_generic(make_env("train", n, dev, seed=0)), n, dev, pilot),
+        "gymnasium make_vec (01-Ideal)": VecBlocks(n, pilot),
+        "torchrl stack (01-Ideal)": Blocks(make_env("01-Ideal", n, dev, seed=0), n, dev, pilot),
+    }
+    if compile_step:
+        variants["ASVEnv(compile_step=True)"] = Blocks(ASVEnv(num_envs=n, device=dev, seed=0, compile_step=True), n, dev, pilot)
+        variants["train stack, compiled step"] = Blocks(make_env("train", n, dev, seed=0, compile_step=True), n, dev, pilot)
+    blocks = max(3, steps // 20)
+    for _ in range(blocks):
+        for v in variants.values():
+            v.run(20)
+    raw = variants["raw torch loop (eager)"].best
+    print(f"\nthreads {threads}, N = {n}, actions: {pilot} (best of interleaved blocks of 20 steps)")
+    print(f"{'variant':<36} {'env-steps/s':>13} {'x raw loop':>11} {'resets/step':>12}")
+    rows = []
+    for name, v in variants.items():
+        resets = float(v.done) / v.steps if v.steps else float("nan")
+        rate = f"{resets:12.1f}" if v.steps else f"{'-':>12}"
+        print(f"{name:<36} {n / v.best:>13,.0f} {raw / v.best:>11.2f} {rate}")
+        rows.append({"threads": threads, "num_envs": n, "actions": pilot, "variant": name, "blocks": blocks,
+                     "steps_per_s": round(n / v.best), "x_raw": round(raw / v.best, 3),
+                     "resets_per_step": "" if not v.steps else round(resets, 2)})  # fmt: skip
+    return rows
+
+
+def _write_csv(path: str, rows: list[dict]) -> None:
+    import csv
+    from pathlib import Path
+
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def gym_rows(conditions: list[str], csv_path: str | None) -> list[dict]:
+    """The single-env rows: the plain NumPy loop, the adapter, ``gymnasium.make`` per condition (1 thread)."""
+    np_gym = max(gym_loop(NumpyCaptureEnv(), 3000) for _ in range(3))
+    adapter = gym_loop(KingfisherCaptureGym(), 500)
+    print(f"single-env gymnasium, plain NumPy model          : {np_gym:10,.0f} steps/s")
+    print(f"  ASVEnv through the torch adapter (N = 1)       : {adapter:10,.0f} steps/s  ({adapter / np_gym:.2f} x)")
+    rows = []
+    if conditions == ["all"]:
+        from asvrl.spec import CONDITIONS
+
+        conditions = list(CONDITIONS)
+    for name in conditions:
+        env = gym.make("asvrl/KingfisherCapture-v0", condition=name).unwrapped
+        rate = max(gym_loop(env, 3000) for _ in range(3))
+        ratio = rate / np_gym
+        path = "plain Python" if env.scalar else "torch stack"
+        rows.append({"condition": name, "path": path, "steps_per_s": round(rate), "numpy_steps_per_s": round(np_gym),
+                     "ratio": round(ratio, 3)})  # fmt: skip
+        print(f"gymnasium.make(..., condition={name!r:<17}): {rate:10,.0f} steps/s  ({ratio:.2f} x NumPy; {path})")
+    if csv_path:
+        _write_csv(csv_path, rows)
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--num-envs", type=int, nargs="+", default=[1024, 4096, 16384], help="env counts N to time")
@@ -191,7 +259,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=200, help="steps per variant, in interleaved blocks of 20")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--no-compile", action="store_true", help="skip the compiled step (~10 s to compile)")
-    ap.add_argument("--actions", choices=["steer", "random"], default="steer",
+    ap.add_argument("--actions", choices=["steer", "random"], nargs="+", default=["steer"],
                     help="steer: a closed-loop pilot, episodes end at the goal and some envs reset at nearly "
                          "every step (as in training); random: fixed random commands, resets only at the 60 s "
                          "time limit (the raw loop never resets)")  # fmt: skip
@@ -200,64 +268,21 @@ def main() -> None:
                          "'all': every registered condition)")
     ap.add_argument("--gym-only", action="store_true", help="only the single-env gymnasium rows")
     ap.add_argument("--csv", help="write the gymnasium rows to this CSV")
+    ap.add_argument("--vec-csv", help="write the batched rows (every N, thread count and action regime) to this CSV")
+    ap.add_argument("--no-gym", action="store_true", help="skip the single-env gymnasium rows")
     args = ap.parse_args()
 
     torch.set_num_threads(1)
-    np_gym = max(gym_loop(NumpyCaptureEnv(), 3000) for _ in range(3))
-    adapter = gym_loop(KingfisherCaptureGym(), 500)
-    print(f"single-env gymnasium, plain NumPy model          : {np_gym:10,.0f} steps/s")
-    print(f"  ASVEnv through the torch adapter (N = 1)       : {adapter:10,.0f} steps/s  ({adapter / np_gym:.2f} x)")
-    rows = []
-    if args.gym_conditions == ["all"]:
-        from asvrl.spec import CONDITIONS
-
-        args.gym_conditions = list(CONDITIONS)
-    for name in args.gym_conditions:
-        env = gym.make("asvrl/KingfisherCapture-v0", condition=name).unwrapped
-        rate = max(gym_loop(env, 3000) for _ in range(3))
-        ratio = rate / np_gym
-        path = "plain Python" if env.scalar else "torch stack"
-        rows.append({"condition": name, "path": path, "steps_per_s": round(rate), "numpy_steps_per_s": round(np_gym),
-                     "ratio": round(ratio, 3)})  # fmt: skip
-        print(f"gymnasium.make(..., condition={name!r:<17}): {rate:10,.0f} steps/s  ({ratio:.2f} x NumPy; {path})")
-    if args.csv:
-        import csv
-
-        with open(args.csv, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
+    if args.no_gym and args.gym_only:
+        ap.error("--no-gym and --gym-only exclude each other")
+    if not args.no_gym:
+        gym_rows(args.gym_conditions, args.csv)
     if args.gym_only:
         return
-    torch.set_num_threads(args.threads[0])
-    for th in args.threads:
-        torch.set_num_threads(th)
-        for n in args.num_envs:
-            dev = args.device
-            pilot = args.actions
-            variants = {
-                "raw torch loop (eager)": RawBlocks(n, dev),
-                "ASVEnv, native auto-reset": Blocks(ASVEnv(num_envs=n, device=dev, seed=0), n, dev, pilot),
-                "ASVEnv, torchrl generic chain": Blocks(_generic(ASVEnv(num_envs=n, device=dev, seed=0)), n, dev, pilot),
-                "train stack, native auto-reset": Blocks(make_env("train", n, dev, seed=0), n, dev, pilot),
-                "train stack, torchrl generic chain": Blocks(_generic(make_env("train", n, dev, seed=0)), n, dev, pilot),
-            }
-            variants["gymnasium make_vec (01-Ideal)"] = VecBlocks(n, pilot)
-            variants["torchrl stack (01-Ideal)"] = Blocks(make_env("01-Ideal", n, dev, seed=0), n, dev, pilot)
-            if not args.no_compile:
-                variants["ASVEnv(compile_step=True)"] = Blocks(ASVEnv(num_envs=n, device=dev, seed=0, compile_step=True), n, dev, pilot)
-                variants["train stack, compiled step"] = Blocks(
-                    make_env("train", n, dev, seed=0, compile_step=True), n, dev, pilot
-                )
-            for _ in range(max(3, args.steps // 20)):
-                for v in variants.values():
-                    v.run(20)
-            raw = variants["raw torch loop (eager)"].best
-            print(f"\nthreads {th}, N = {n}, actions: {args.actions} (best of interleaved blocks of 20 steps)")
-            print(f"{'variant':<36} {'env-steps/s':>13} {'x raw loop':>11} {'resets/step':>12}")
-            for name, v in variants.items():
-                rate = f"{float(v.done) / max(v.steps, 1):12.1f}" if v.steps else f"{'-':>12}"
-                print(f"{name:<36} {n / v.best:>13,.0f} {raw / v.best:>11.2f} {rate}")
+    vec_rows = [row for th in args.threads for n in args.num_envs for pilot in args.actions
+                for row in vec_table(n, th, args.device, pilot, args.steps, not args.no_compile)]  # fmt: skip
+    if args.vec_csv:
+        _write_csv(args.vec_csv, vec_rows)
 
 
 if __name__ == "__main__":

@@ -53,38 +53,48 @@ def interleaved(runners: list[Runner], steps: int, rounds: int) -> list[float]:
     return [r.best for r in runners]
 
 
+CASES = {
+    "ActuatorRateLimit": ActuatorRateLimit,
+    "ThrusterLoE(0.3)": lambda: ThrusterLoE(0.3),
+    "LocalizationDelay(0.1)": LocalizationDelay,
+    "DomainRandomization": lambda: DomainRandomization(seed=0),
+    "DynamicsPerturbation": lambda: DynamicsPerturbation(mass=41.25, cog_y=-0.1),
+    "PerceptionNoise(25 px)": lambda: PerceptionNoise(25.0, seed=0),
+}
+
+
+def measure(n: int = 4096, steps_per_env: int = 300, threads: int = 2) -> dict:
+    """Best per-step seconds in interleaved blocks of 20: ``base`` (ASVEnv), ``floor`` (+ the
+    observation rebuild), ``transforms`` (each on the floor) and ``stacks`` (``train``,
+    ``14-CombPertStr``); ``rounds`` blocks each."""
+    torch.set_num_threads(threads)
+    base = Runner(ASVEnv(num_envs=n, seed=0), n)
+    floor = Runner(TransformedEnv(ASVEnv(num_envs=n, seed=0), CaptureObservation()), n)
+    runners = {k: Runner(TransformedEnv(ASVEnv(num_envs=n, seed=0), Compose(f(), CaptureObservation())), n)
+               for k, f in CASES.items()}  # fmt: skip
+    stacks = {k: Runner(make_env(k, num_envs=n, seed=0), n) for k in ("train", "14-CombPertStr")}
+    rounds = max(3, steps_per_env // 20)
+    interleaved([base, floor, *runners.values(), *stacks.values()], 20, rounds)
+    return {"base": base.best, "floor": floor.best, "transforms": {k: r.best for k, r in runners.items()},
+            "stacks": {k: r.best for k, r in stacks.items()}, "rounds": rounds, "num_envs": n}  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--num-envs", type=int, default=4096)
     ap.add_argument("--steps-per-env", type=int, default=300, help="steps per env (in blocks of 20)")
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
-    torch.set_num_threads(args.threads)
-    n = args.num_envs
-    base = Runner(ASVEnv(num_envs=n, seed=0), n)
-    floor = Runner(TransformedEnv(ASVEnv(num_envs=n, seed=0), CaptureObservation()), n)
-    cases = {
-        "ActuatorRateLimit": ActuatorRateLimit,
-        "ThrusterLoE(0.3)": lambda: ThrusterLoE(0.3),
-        "LocalizationDelay(0.1)": LocalizationDelay,
-        "DomainRandomization": lambda: DomainRandomization(seed=0),
-        "DynamicsPerturbation": lambda: DynamicsPerturbation(mass=41.25, cog_y=-0.1),
-        "PerceptionNoise(25 px)": lambda: PerceptionNoise(25.0, seed=0),
-    }
-    runners = {k: Runner(TransformedEnv(ASVEnv(num_envs=n, seed=0), Compose(f(), CaptureObservation())), n)
-               for k, f in cases.items()}  # fmt: skip
-    stacks = {k: Runner(make_env(k, num_envs=n, seed=0), n) for k in ("train", "14-CombPertStr")}
-    rounds = max(3, args.steps_per_env // 20)
-    interleaved([base, floor, *runners.values(), *stacks.values()], 20, rounds)
-    b, f = base.best, floor.best
-    print(f"base ASVEnv step: {1e6 * b:8.0f} us  ({n / b:,.0f} env-steps/s)   [best of {rounds} blocks of 20 steps]")
+    m = measure(args.num_envs, args.steps_per_env, args.threads)
+    n, b, f = args.num_envs, m["base"], m["floor"]
+    print(f"base ASVEnv step: {1e6 * b:8.0f} us  ({n / b:,.0f} env-steps/s)   [best of {m['rounds']} blocks of 20 steps]")
     print(f"+ CaptureObservation (the floor of every stack): {1e6 * f:8.0f} us  (+{100 * (f / b - 1):.0f} % of base)")
     print(f"{'transform':<24} {'us/step':>8} {'% of base step':>15}")
-    for name, r in runners.items():
-        extra = r.best - f
-        print(f"{name:<24} {1e6 * extra:8.0f} {100 * extra / b:14.1f}%")
-    for name, r in stacks.items():
-        print(f"stack {name!r}: {n / r.best:,.0f} env-steps/s = {b / r.best:.2f} x base env")
+    for name, t in m["transforms"].items():
+        print(f"{name:<24} {1e6 * (t - f):8.0f} {100 * (t - f) / b:14.1f}%")
+    for name, t in m["stacks"].items():
+        print(f"stack {name!r}: {n / t:,.0f} env-steps/s = {b / t:.2f} x base env")
+
 
 if __name__ == "__main__":
     main()

@@ -94,6 +94,41 @@ def gym_single_env(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "benchmarks" / "gym_single_env.provenance.yaml"
 
 
+def env_throughput(docs: Path) -> tuple[list[str], Path]:
+    rows = _rows(docs / "benchmarks" / "env_throughput.csv")
+    regimes = list(dict.fromkeys(r["actions"] for r in rows))
+    by = {(r["actions"], r["variant"]): r for r in rows}
+    # the targets of the project's performance notes (x the raw loop, N = 4096, 2 threads)
+    targets = {"ASVEnv, native auto-reset": 0.85, "train stack, native auto-reset": 0.7,
+               "ASVEnv(compile_step=True)": 2.0, "train stack, compiled step": 0.7}  # fmt: skip
+    head = " | ".join(f"{a}: steps/s | {a}: × raw" for a in regimes)
+    lines = [f"| variant | {head} | target |", "|---|" + "---|---|" * len(regimes) + "---|"]
+    for v in dict.fromkeys(r["variant"] for r in rows):
+        cells = " | ".join(f"{int(by[a, v]['steps_per_s']):,} | {float(by[a, v]['x_raw']):.2f}" for a in regimes)
+        tgt = targets.get(v)
+        mark = "" if tgt is None else f"≥ {tgt:g} × " + ("✔" if all(float(by[a, v]["x_raw"]) >= tgt for a in regimes)
+                                                         else "✗")  # fmt: skip
+        lines.append(f"| {v} | {cells} | {mark} |")
+    vec = [float(by[a, "gymnasium make_vec (01-Ideal)"]["x_raw"]) / float(by[a, "torchrl stack (01-Ideal)"]["x_raw"])
+           for a in regimes]  # fmt: skip
+    resets = ", ".join(f"{a} {float(by[a, 'train stack, native auto-reset']['resets_per_step']):.1f}" for a in regimes)
+    r0 = rows[0]
+    lines += ["", f"N = {r0['num_envs']}, {r0['threads']} threads, the best of {r0['blocks']} interleaved blocks of 20 "
+              f"steps, one run. `make_vec` against the torchrl stack it wraps: "
+              + ", ".join(f"{a} {x:.2f} ×" for a, x in zip(regimes, vec)) + " (target ≥ 0.5 ×). Envs reset per step "
+              f"in the training stack: {resets}."]  # fmt: skip
+    return lines, docs / "benchmarks" / "env_throughput.provenance.yaml"
+
+
+def performance(docs: Path) -> tuple[list[str], Path]:
+    rows = _rows(docs / "benchmarks" / "performance.csv")
+    lines = ["| what | measured | in the same run | target | met |", "|---|---|---|---|---|"]
+    for r in rows:
+        met = {"yes": "✔", "no": "✗"}.get(r["met"], "")
+        lines.append(f"| {r['what']} | {r['measured']} {r['unit']} | {r['same_run']} | {r['target']} | {met} |")
+    return lines, docs / "benchmarks" / "performance.provenance.yaml"
+
+
 def train_vs_rsl_rl(docs: Path) -> tuple[list[str], Path]:
     rows = _rows(docs / "rsl_bench" / "summary.csv")
     lines = ["| run | s / iteration, median from iteration 3 | collection | update | mean over every iteration | "
@@ -250,7 +285,8 @@ def _table_section(*parts: str, provenance: str):
     return fn
 
 
-SECTIONS = {"gym-single-env": gym_single_env, "time-to-policy": time_to_policy, "train-vs-rsl-rl": train_vs_rsl_rl,
+SECTIONS = {"gym-single-env": gym_single_env, "env-throughput": env_throughput,
+            "performance": performance, "time-to-policy": time_to_policy, "train-vs-rsl-rl": train_vs_rsl_rl,
             "sb3-ppo": sb3_ppo,
             "norate-trainer": norate_trainer, "norate-screen": norate_screen, "gap-direction": gap_direction,
             "sweep": _table_section("sweep_report.md", provenance="sweep_provenance.yaml"),

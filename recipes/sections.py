@@ -168,6 +168,19 @@ _S = [
             ("python benchmarks/env_throughput.py --gym-only --gym-conditions all --csv {docs}/benchmarks/gym_single_env.csv",),
             ("benchmarks/gym_single_env.csv",), "benchmarks/gym_single_env.provenance.yaml",
             ("asvrl/gym_envs", "asvrl/envs", "asvrl/transforms", "benchmarks/env_throughput.py"), (), 150),
+    Section("env-throughput", "Stage-1 env throughput against a raw torch loop",
+            ("python benchmarks/env_throughput.py --num-envs 4096 --threads 2 --actions random steer --steps 200 --no-gym "
+             "--vec-csv {docs}/benchmarks/env_throughput.csv",),
+            ("benchmarks/env_throughput.csv",), "benchmarks/env_throughput.provenance.yaml",
+            ("asvrl/envs", "asvrl/transforms", "asvrl/gym_envs", "benchmarks/env_throughput.py"), (), 240),
+    Section("performance", "Benchmarks", (
+        "python benchmarks/performance_table.py --policy {runs}/sweep_results/trials/rate_limited-seed0/policy.pt "
+        "--norate-policy {runs}/sweep_results/trials/no_rate_limit-seed0/policy.pt --csv {docs}/benchmarks/performance.csv",),
+            ("benchmarks/performance.csv",), "benchmarks/performance.provenance.yaml",
+            ("asvrl/deploy", "asvrl/envs", "asvrl/transforms", "asvrl/training", "asvrl/perception", "asvrl/evaluation",
+             "asvrl/integration", "benchmarks/performance_table.py", "benchmarks/policy_latency.py",
+             "benchmarks/bundle_latency.py", "benchmarks/twin_speed.py", "benchmarks/transform_cost.py",
+             "recipes/perception_benchmark.py"), (), 420, needs=("sweep",)),
     Section("sb3-ppo", "Stable-Baselines3 on the paper's domain randomization",
             ("python recipes/sb3_ppo.py --condition train --total-steps 2000000 --eval-every 500000 --threads 1 "
              "--out {docs}/sb3_ppo",),

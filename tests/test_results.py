@@ -51,3 +51,36 @@ def test_a_section_is_stale_when_its_code_changed_after_its_commit():
     line = results.provenance_line({"commit": "abc1234", "clean": False, "date": "2026-12-18", "seeds": [0, 1],
                                     "wall_s": 12.0, "machine": {"cores": 2}, "command": "x"})  # fmt: skip
     assert re.fullmatch(r"\*Data: commit `abc1234` \(uncommitted changes\), 2026-12-18, seeds 0, 1, 12 s on 2 cores; `x`\.\*", line)
+
+
+def test_env_throughput_table_by_hand(tmp_path):
+    d = tmp_path / "benchmarks"
+    d.mkdir()
+    head = "threads,num_envs,actions,variant,blocks,steps_per_s,x_raw,resets_per_step"
+    rows = ["2,4096,random,raw torch loop (eager),10,1000000,1.0,",
+            "2,4096,random,\"ASVEnv, native auto-reset\",10,900000,0.9,0.2",
+            "2,4096,random,\"train stack, native auto-reset\",10,600000,0.6,0.2",
+            "2,4096,random,gymnasium make_vec (01-Ideal),10,300000,0.3,0.2",
+            "2,4096,random,torchrl stack (01-Ideal),10,400000,0.4,0.2",
+            "2,4096,steer,raw torch loop (eager),10,2000000,1.0,",
+            "2,4096,steer,\"ASVEnv, native auto-reset\",10,1600000,0.8,25.0",
+            "2,4096,steer,\"train stack, native auto-reset\",10,1000000,0.5,24.9",
+            "2,4096,steer,gymnasium make_vec (01-Ideal),10,500000,0.25,24.6",
+            "2,4096,steer,torchrl stack (01-Ideal),10,1000000,0.5,24.7"]  # fmt: skip
+    (d / "env_throughput.csv").write_text("\n".join([head, *rows]) + "\n")
+    lines, prov = results.env_throughput(tmp_path)
+    assert lines[0] == "| variant | random: steps/s | random: × raw | steer: steps/s | steer: × raw | target |"
+    # 0.9 meets 0.85 at random only, so the target is missed; make_vec / torchrl = 0.75 and 0.50
+    assert lines[3] == "| ASVEnv, native auto-reset | 900,000 | 0.90 | 1,600,000 | 0.80 | ≥ 0.85 × ✗ |"
+    assert "random 0.75 ×, steer 0.50 ×" in lines[-1] and "random 0.2, steer 24.9" in lines[-1]
+    assert prov == d / "env_throughput.provenance.yaml"
+
+
+def test_performance_table_by_hand(tmp_path):
+    d = tmp_path / "benchmarks"
+    d.mkdir()
+    (d / "performance.csv").write_text("what,measured,unit,same_run,target,met\n"
+                                       "policy latency,17.5,µs,the bare MLP 9.0 µs,≤ 15 µs,no\n"
+                                       "transform,3.0,%,,,\n")  # fmt: skip
+    lines, _ = results.performance(tmp_path)
+    assert lines[2:] == ["| policy latency | 17.5 µs | the bare MLP 9.0 µs | ≤ 15 µs | ✗ |", "| transform | 3.0 % |  |  |  |"]
