@@ -1,7 +1,7 @@
-"""RESULTS.md's generated blocks: rendered from the data files under docs/, never typed.
+"""RESULTS.md's and the README's generated blocks: rendered from the data files under docs/, never typed.
 
     python recipes/results.py --list            # the sections that have a renderer
-    python recipes/results.py --write           # re-render every block of RESULTS.md in place
+    python recipes/results.py --write           # re-render every block of RESULTS.md and README.md in place
     python recipes/results.py --check           # exit 1 if a block differs from its data (a test runs this)
 
 A block sits between ``<!-- generated: NAME -->`` and ``<!-- end: NAME -->``. Each section names
@@ -24,6 +24,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "RESULTS.md"
+README = ROOT / "README.md"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from results_readme import README_SECTIONS  # noqa: E402
 
 
 def _git(*args: str) -> str | None:
@@ -127,6 +130,43 @@ def performance(docs: Path) -> tuple[list[str], Path]:
         met = {"yes": "✔", "no": "✗"}.get(r["met"], "")
         lines.append(f"| {r['what']} | {r['measured']} {r['unit']} | {r['same_run']} | {r['target']} | {met} |")
     return lines, docs / "benchmarks" / "performance.provenance.yaml"
+
+
+def sweep_trials(docs: Path) -> tuple[list[str], Path]:
+    """Per policy over its seeds: the final training return, the trial's cost, and the 15 paper goals
+    in 01-Ideal, stage 1 (first-approach FD <= 0.15 m), from the trials table and the per-goal rows."""
+    import gzip
+    import io
+    import math
+
+    trials = _rows(docs / "sweep_trials.csv")
+    rows = list(csv.DictReader(io.StringIO(gzip.decompress((docs / "sweep_rows.csv.gz").read_bytes()).decode())))
+    lines = ["| policy | seeds | final training return, mean ± std | training [s], mean (min–max) | evaluation [s], mean | "
+             "01-Ideal stage 1: goals with FD ≤ 0.15 m, per seed | largest FD there [m] |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for variant in dict.fromkeys(t["variant"] for t in trials):
+        ts = sorted((t for t in trials if t["variant"] == variant), key=lambda t: int(t["seed"]))
+        ret, train = [float(t["final_return"]) for t in ts], [float(t["train_s"]) for t in ts]
+        spread = f" ± {statistics.stdev(ret):.2f}" if len(ret) > 1 else " (one seed)"
+        goals, worst = [], []
+        for t in ts:
+            fd = [float(r["FD"]) for r in rows if r["variant"] == variant and float(r["seed"]) == float(t["seed"])
+                  and r["condition"] == "01-Ideal" and float(r["stage"]) == 1]  # fmt: skip
+            if fd:
+                goals.append(f"{sum(f <= 0.15 for f in fd)}/{len(fd)}")
+                worst.append(max(fd))
+        lines.append(f"| {variant} | {len(ts)} | {statistics.mean(ret):.2f}{spread} | {statistics.mean(train):.0f} "
+                     f"({min(train):.0f}–{max(train):.0f}) | {statistics.mean(float(t['eval_s']) for t in ts):.0f} | "
+                     f"{', '.join(goals) or '– (not evaluated there)'} | "
+                     f"{f'{min(worst):.3f}–{max(worst):.3f}' if worst else '–'} |")  # fmt: skip
+    prov_path = docs / "sweep_provenance.yaml"
+    slowest = max(float(t["train_s"]) + float(t["eval_s"]) for t in trials)
+    est = ", ".join(f"{k} nodes ≈ {math.ceil(len(trials) / (2 * k)) * slowest / 60:.0f} min" for k in (4, 8))
+    wall = f"{float(_load(prov_path)['wall_s']) / 60:.0f} min here" if prov_path.exists() else "not recorded"
+    lines += ["", f"{len(trials)} trials, one thread each, two at a time on this machine's local Ray cluster: the whole "
+              f"section (trials, baseline, figures) took {wall}. On K nodes of two trial slots the trials need "
+              f"⌈{len(trials)} / 2K⌉ rounds of the slowest trial ({slowest / 60:.1f} min here, training and "
+              f"evaluation): {est} (an estimate from these trials, not measured)."]  # fmt: skip
+    return lines, prov_path
 
 
 def train_vs_rsl_rl(docs: Path) -> tuple[list[str], Path]:
@@ -290,6 +330,7 @@ SECTIONS = {"gym-single-env": gym_single_env, "env-throughput": env_throughput,
             "sb3-ppo": sb3_ppo,
             "norate-trainer": norate_trainer, "norate-screen": norate_screen, "gap-direction": gap_direction,
             "sweep": _table_section("sweep_report.md", provenance="sweep_provenance.yaml"),
+            "sweep-trials": sweep_trials,
             "gap-table": _table_section("gap_table.md", provenance="sweep_provenance.yaml"),
             "norate-study": _table_section("norate_study", "table.md", provenance="norate_study/provenance.yaml"),
             "norate-long": _table_section("norate_long_study", "table.md", provenance="norate_long_study/provenance.yaml"),
@@ -297,8 +338,23 @@ SECTIONS = {"gym-single-env": gym_single_env, "env-throughput": env_throughput,
             "tour-bound": _table_section("tour_bound", "report.md", provenance="tour_bound/provenance.yaml")}
 
 
+SECTIONS.update(README_SECTIONS)
+
+
+def _readme_tag(prov_path: Path, with_staleness: bool) -> str:
+    """The README's short provenance: data file's commit and date, and whether it is stale."""
+    if not prov_path.exists():
+        return " *(data: no provenance recorded; `python recipes/reproduce.py --list`)*"
+    prov = _load(prov_path)
+    flag = " **stale: its code changed since**" if with_staleness and stale(prov) else ""
+    tree = "" if prov.get("clean", True) else ", uncommitted changes"
+    return f" *(data: commit `{prov['commit']}`{tree}, {prov['date']})*{flag}"
+
+
 def render(name: str, docs: Path = ROOT / "docs", with_staleness: bool = True) -> str:
     lines, prov_path = SECTIONS[name](docs)
+    if name in README_SECTIONS:  # a bullet of the README: a short tag on its last line
+        return "\n".join([*lines[:-1], lines[-1] + _readme_tag(prov_path, with_staleness)])
     if not prov_path.exists():  # data from before the pipeline: say so, every time it is rendered
         lines += ["", f"*Data: no provenance recorded (made before the results pipeline, so not regenerated by the final "
                   f"code). Regenerate: `python recipes/reproduce.py --only {name}`.*"]  # fmt: skip
@@ -326,18 +382,22 @@ def main() -> None:
     g.add_argument("--check", action="store_true")
     args = ap.parse_args()
     if args.list:
+        texts = {f.name: blocks(f.read_text()) for f in (RESULTS, README)}
         for name, fn in SECTIONS.items():
-            print(f"{name}: {fn.__name__} (in RESULTS.md: {'yes' if name in blocks(RESULTS.read_text()) else 'no'})")
+            where = [f for f, b in texts.items() if name in b]
+            print(f"{name}: {fn.__name__} (in {', '.join(where) or 'no file'})")
         return
-    text = RESULTS.read_text()
-    if args.write:
-        for name in blocks(text):
-            text = _block(name).sub(lambda m, n=name: m.group(1) + render(n) + "\n" + m.group(3), text)
-        RESULTS.write_text(text)
-        return
-    bad = [n for n, body in blocks(text).items() if body != render(n)]
+    bad = []
+    for path in (RESULTS, README):
+        text = path.read_text()
+        if args.write:
+            for name in blocks(text):
+                text = _block(name).sub(lambda m, n=name: m.group(1) + render(n) + "\n" + m.group(3), text)
+            path.write_text(text)
+        else:
+            bad += [f"{path.name}:{n}" for n, body in blocks(text).items() if body != render(n)]
     if bad:
-        sys.exit(f"RESULTS.md blocks differ from their data: {bad}; run python recipes/results.py --write")
+        sys.exit(f"generated blocks differ from their data: {bad}; run python recipes/results.py --write")
 
 
 if __name__ == "__main__":

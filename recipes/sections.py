@@ -72,12 +72,12 @@ _S = [
              "python recipes/sysid_validation.py --out {docs}/sysid_weather --weather"),
             ("sysid/sysid_parameters.csv", "sysid/sysid_prediction_error.csv", "sysid_weather/sysid_parameters.csv",
              "sysid_weather/sysid_prediction_error.csv"), "sysid/provenance.yaml",
-            ("asvrl/sysid", "asvrl/envs", "asvrl/spec", "recipes/sysid_validation.py"), (0,), 240),
+            ("asvrl/sysid", "asvrl/envs", "asvrl/spec", "recipes/sysid_validation.py"), (0,), 240, blocks=("readme-sysid",)),
     Section("projection-error", "Perception",
             ("python recipes/projection_error.py --out {docs}/projection",),
             ("projection/projection_error.csv", "projection/projection_error_twin.csv", "projection/projection_error.png"),
             "projection/provenance.yaml", ("asvrl/perception", "asvrl/envs/twin", "recipes/projection_error.py"),
-            (), 60, deterministic=True),
+            (), 60, deterministic=True, blocks=("readme-pitch",)),
     Section("paper-run", "Training (PPO, the paper's hyperparameters)",
             ("python -m asvrl train --preset paper --seed 0 --out {runs}/paper",
              "python benchmarks/time_to_policy.py --trainer asvrl --preset paper --seeds 0 --eval-every 10 "
@@ -94,7 +94,7 @@ _S = [
             ("sweep_summary.csv", "sweep_report.md", "gap_table.md", "sweep_trials.csv", "sweep_rows.csv.gz",
              "figures/sweep_metrics.png", "figures/sweep_learning_curves.png"), "sweep_provenance.yaml",
             (*_TRAINING, *_EVAL, "asvrl/sweep", "asvrl/baselines.py", "docs/sweep_results.yaml"), (0, 1, 2, 3, 4),
-            15 * 400 + 1200, blocks=("sweep", "gap-table")),
+            15 * 400 + 1200, blocks=("sweep", "gap-table", "sweep-trials", "readme-ablation")),
     Section("norate-study", "The 03/04 study", (
         "python recipes/twin_study.py --group no_rate_limit {runs}/sweep_results/trials/no_rate_limit-seed*/policy.pt "
         "--group paper_dr {runs}/sweep_results/trials/no_rate_limit_paperdr-seed*/policy.pt --out {docs}/norate_study",),
@@ -167,7 +167,8 @@ _S = [
     Section("gym-single-env", "The single gymnasium env in every condition",
             ("python benchmarks/env_throughput.py --gym-only --gym-conditions all --csv {docs}/benchmarks/gym_single_env.csv",),
             ("benchmarks/gym_single_env.csv",), "benchmarks/gym_single_env.provenance.yaml",
-            ("asvrl/gym_envs", "asvrl/envs", "asvrl/transforms", "benchmarks/env_throughput.py"), (), 150),
+            ("asvrl/gym_envs", "asvrl/envs", "asvrl/transforms", "benchmarks/env_throughput.py"), (), 150,
+            blocks=("gym-single-env", "readme-gym")),
     Section("env-throughput", "Stage-1 env throughput against a raw torch loop",
             ("python benchmarks/env_throughput.py --num-envs 4096 --threads 2 --actions random steer --steps 200 --no-gym "
              "--vec-csv {docs}/benchmarks/env_throughput.csv",),
@@ -195,12 +196,13 @@ _S = [
              "--no-stop-at-solve --threads 2 --out {docs}/time_to_policy"),
             ("time_to_policy/runs.csv", "time_to_policy/curves.csv", "time_to_policy/time_to_policy.png"),
             "time_to_policy/provenance.yaml", (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py",
-                                               "benchmarks/train_vs_rsl_rl.py"), (0, 1, 2, 3, 4), 1700),
+                                               "benchmarks/train_vs_rsl_rl.py"), (0, 1, 2, 3, 4), 1700,
+            blocks=("time-to-policy", "readme-time-to-policy")),
     Section("train-vs-rsl-rl", "Per iteration against rsl_rl, each lever in one run",
             ("python benchmarks/train_vs_rsl_rl.py --iterations 30 --eval-every 10 --backward autograd tall "
              "tall-reorder --update-rounds 8 --out {docs}/rsl_bench",),
             ("rsl_bench/summary.csv", "rsl_bench/update_ab.csv"), "rsl_bench/provenance.yaml",
-            (*_TRAINING, "benchmarks/train_vs_rsl_rl.py"), (0,), 420),
+            (*_TRAINING, "benchmarks/train_vs_rsl_rl.py"), (0,), 420, blocks=("train-vs-rsl-rl", "readme-rsl-bench")),
 ]  # fmt: skip
 
 SECTIONS: dict[str, Section] = {s.name: s for s in _S}

@@ -1,4 +1,4 @@
-"""RESULTS.md's generated blocks equal what their renderers make of the data under docs/ (a hand
+"""RESULTS.md's and the README's generated blocks equal what their renderers make of the data under docs/ (a hand
 edit, or a data file changed without re-rendering, fails here), and the renderers by hand."""
 
 import importlib.util
@@ -19,8 +19,8 @@ def _without_staleness(text: str) -> str:
 
 
 def test_every_generated_block_is_what_its_data_renders():
-    stored = results.blocks(results.RESULTS.read_text())
-    assert set(stored) == set(results.SECTIONS)  # every renderer has its block
+    stored = {**results.blocks(results.RESULTS.read_text()), **results.blocks(results.README.read_text())}
+    assert set(stored) == set(results.SECTIONS)  # every renderer has its block (RESULTS.md or the README)
     for name, body in stored.items():
         assert _without_staleness(body) == _without_staleness(results.render(name)), f"re-render {name}"
 
@@ -84,3 +84,62 @@ def test_performance_table_by_hand(tmp_path):
                                        "transform,3.0,%,,,\n")  # fmt: skip
     lines, _ = results.performance(tmp_path)
     assert lines[2:] == ["| policy latency | 17.5 µs | the bare MLP 9.0 µs | ≤ 15 µs | ✗ |", "| transform | 3.0 % |  |  |  |"]
+
+
+def test_sweep_trials_table_by_hand(tmp_path):
+    from asvrl.sweep import write_trial_rows
+
+    (tmp_path / "sweep_trials.csv").write_text("id,variant,seed,train_s,eval_s,reevaluated_s,final_return,pid\n"
+                                               "rate_limited-seed0,rate_limited,0,300,50,,12.0,1\n"
+                                               "rate_limited-seed1,rate_limited,1,500,70,,14.0,2\n"
+                                               "no_rate_limit-seed0,no_rate_limit,0,400,10,,13.0,1\n")  # fmt: skip
+    rows = [{"variant": "rate_limited", "seed": float(s), "condition": c, "stage": float(st), "FD": fd}
+            for s, fds in ((0, (0.01, 0.02, 0.2)), (1, (0.05, 0.1, 0.12))) for c, st in (("01-Ideal", 1), ("01-Ideal", 2))
+            for fd in (fds if st == 1 else (9.0,))]  # fmt: skip
+    rows.append({"variant": "no_rate_limit", "seed": 0.0, "condition": "03-NoRateLim", "stage": 1.0, "FD": 0.0})
+    write_trial_rows(rows, tmp_path / "sweep_rows.csv.gz")
+    lines, _ = results.sweep_trials(tmp_path)
+    # returns 12 and 14: mean 13, sample std sqrt(2); stage 2's FD = 9 never counts
+    assert lines[2] == "| rate_limited | 2 | 13.00 ± 1.41 | 400 (300–500) | 60 | 2/3, 3/3 | 0.120–0.200 |"
+    assert lines[3] == "| no_rate_limit | 1 | 13.00 (one seed) | 400 (400–400) | 10 | – (not evaluated there) | – |"
+    # the slowest trial: 500 + 70 s = 9.5 min; 3 trials on 4 nodes: one round
+    assert "(9.5 min here" in lines[-1] and "4 nodes ≈ 10 min, 8 nodes ≈ 10 min" in lines[-1]
+
+
+def test_readme_bullets_by_hand(tmp_path):
+    import results_readme
+
+    (tmp_path / "benchmarks").mkdir()
+    (tmp_path / "benchmarks" / "gym_single_env.csv").write_text(
+        "condition,path,steps_per_s,numpy_steps_per_s,ratio\n01-Ideal,plain Python,30000,20000,1.5\n"
+        "train,plain Python,12000,20000,0.6\nas-ran,torch stack,900,20000,0.045\n")  # fmt: skip
+    (lines, _) = results_readme.gym(tmp_path)
+    assert "runs 2 of the 3 registered conditions in plain Python (the rest, as-ran, through" in lines[0]
+    assert "at 0.60–1.50 × a plain NumPy loop" in lines[0]
+    # the tag: a section without provenance says so on the bullet's last line
+    text = results.render("readme-gym", tmp_path)
+    assert text.endswith("*(data: no provenance recorded; `python recipes/reproduce.py --list`)*")
+
+
+def test_readme_ablation_bullet_by_hand(tmp_path):
+    import results_readme
+
+    vals = {("rate_limited", "01-Ideal"): {"1": (2.0, 32.0, 0.15, 1.0), "2": (2.1, 34.0, 0.25, 1.0)},
+            ("rate_limited", "07-ThrLoE50"): {"1": (2.2, 51.0, 0.25, 1.0), "2": (2.3, 53.0, 0.30, 0.9)},
+            ("no_rate_limit", "03-NoRateLim"): {"1": (2.0, 40.0, 0.3, 1.0), "2": (2.1, 42.0, 0.4, 1.0)},
+            ("los_baseline", "01-Ideal"): {"1": (2.0, 30.0, 0.2, 1.0), "2": (2.0, 30.5, 0.2, 1.0)},
+            ("los_baseline", "07-ThrLoE50"): {"1": (3.0, 40.0, 0.2, 0.07), "2": (3.0, 41.0, 0.2, 0.1)}}  # fmt: skip
+    lines = ["variant,condition,stage,metric,n_seeds,mean,std,ci95"]
+    for (v, c), stages in vals.items():
+        for st, ms in stages.items():
+            lines += [f"{v},{c},{st},{m},5,{x},0,0" for m, x in zip(("NT", "NE_20Hz", "ER", "SR"), ms)]
+    (tmp_path / "sweep_summary.csv").write_text("\n".join(lines) + "\n")
+    out, _ = results_readme.ablation(tmp_path)
+    # the paper's 01-Ideal: sim NE 32.52; field NT 1.89, NE 32.88, ER 0.18; 07 sim NE 52.2; 03 ER 2.22 / 2.15
+    assert "success 1.00 in the 2 rate-limited conditions; NE₂₀ 32.00 in 01-Ideal against the paper's 32.52" in out[0]
+    assert "32.0 → 51.0 with loss of effectiveness α = 0 → 0.5 (the paper 32.5 → 52.2)" in out[0]
+    assert "NT 2.10 s against 1.89 (11 % off), NE₂₀ 34.0 against 32.9 (3 % off), ER 0.25 rad against 0.18" in out[0]
+    assert "success 0.90–1.00; stage 2's ER within 0.10 rad" in out[0]
+    assert "ER 0.30 rad in stage 1 and 0.40 in stage 2, against the paper's 2.22 and 2.15" in out[1]
+    assert "in 1 of 2 conditions, with NE₂₀ 30.0 against the policy's 32.0" in out[2]
+    assert "misses goals in 07-ThrLoE50 (worst 07-ThrLoE50: SR 0.07 in stage 1)" in out[2]
