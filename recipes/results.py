@@ -169,6 +169,29 @@ def sweep_trials(docs: Path) -> tuple[list[str], Path]:
     return lines, prov_path
 
 
+def paper_run(docs: Path) -> tuple[list[str], Path]:
+    import json
+
+    d = docs / "paper_run"
+    sm = json.loads((d / "summary.json").read_text())
+    log = _rows(d / "train_log.csv")
+    collect = statistics.median(float(r["collect_s"]) for r in log)
+    update = statistics.median(float(r["update_s"]) for r in log)
+    first = sm["all_goals_first_iteration"]
+    when = f"iteration **{first}**, {sm['all_goals_first_wall_s']:.0f} s of training" if first else "not within the run"
+    lines = ["| figure | value |", "|---|---|",
+             f"| training, {len(log)} iterations, {sm['env_steps'] / 1e6:.1f} M env steps | **{sm['wall_s']:.1f} s "
+             f"({sm['wall_s'] / 60:.1f} min), {sm['env_steps_per_s'] / 1e3:.1f} k env-steps/s** on this 2-core CPU; the "
+             "paper: ~10 min on an RTX 3080 |",
+             f"| per iteration (median) | collection {collect:.2f} s + update {update:.2f} s "
+             f"({100 * update / (collect + update):.0f} %) |",
+             f"| all 15 paper goals first reached (stage 1, first-approach FD ≤ 0.15 m, checked every 10 iterations) | {when} |",
+             f"| final policy on the 15 goals | {sm['goals_reached']}/15, largest final distance "
+             f"{sm['max_final_distance']:.3f} m |",
+             f"| final episode success / return | {sm['final_success']:.2f} / {sm['final_return']:.2f} |"]  # fmt: skip
+    return lines, d / "provenance.yaml"
+
+
 def train_vs_rsl_rl(docs: Path) -> tuple[list[str], Path]:
     rows = _rows(docs / "rsl_bench" / "summary.csv")
     lines = ["| run | s / iteration, median from iteration 3 | collection | update | mean over every iteration | "

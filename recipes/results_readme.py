@@ -151,5 +151,17 @@ def rsl_bench(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "rsl_bench" / "provenance.yaml"
 
 
+def paper_run(docs: Path) -> tuple[list[str], Path]:
+    import json
+
+    sm = json.loads((docs / "paper_run" / "summary.json").read_text())
+    first = sm["all_goals_first_iteration"]
+    lines = [f"- The paper's PPO run (4096 envs × 48 × 200 = {sm['env_steps'] / 1e6:.1f} M steps, one seed) trains in "
+             f"{sm['wall_s'] / 60:.1f} min on this 2-core CPU (the paper: ~10 min on an RTX 3080); its policy reaches "
+             f"{sm['goals_reached']} of the 15 paper goals (largest final distance {sm['max_final_distance']:.3f} m)"
+             + (f", all first after {first} iterations." if first else ".")]  # fmt: skip
+    return lines, docs / "paper_run" / "provenance.yaml"
+
+
 README_SECTIONS = {"readme-ablation": ablation, "readme-sysid": sysid, "readme-pitch": pitch, "readme-gym": gym,
                    "readme-time-to-policy": time_to_policy, "readme-rsl-bench": rsl_bench}  # fmt: skip

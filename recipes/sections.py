@@ -79,11 +79,10 @@ _S = [
             "projection/provenance.yaml", ("asvrl/perception", "asvrl/envs/twin", "recipes/projection_error.py"),
             (), 60, deterministic=True, blocks=("readme-pitch",)),
     Section("paper-run", "Training (PPO, the paper's hyperparameters)",
-            ("python -m asvrl train --preset paper --seed 0 --out {runs}/paper",
-             "python benchmarks/time_to_policy.py --trainer asvrl --preset paper --seeds 0 --eval-every 10 "
-             "--no-stop-at-solve --out {docs}/paper_run"),
-            ("paper_run/runs.csv", "paper_run/curves.csv"), "paper_run/provenance.yaml",
-            (*_TRAINING, "benchmarks/time_to_policy.py"), (0,), 800),
+            ("python -m asvrl train --preset paper --seed 0 --no-progress --out {docs}/paper_run",),
+            ("paper_run/summary.json", "paper_run/train_log.csv", "paper_run/goal_progress.csv", "paper_run/goals.csv",
+             "paper_run/learning_curve.png", "paper_run/policy.pt"), "paper_run/provenance.yaml",
+            _TRAINING, (0,), 600, blocks=("paper-run", "readme-paper-run")),
     Section("sweep", "Robustness ablation: 14 conditions x 15 goals, both stages, five seeds",
             ("python recipes/sweep.py --config docs/sweep_results.yaml --out {runs}/sweep_results",
              "python recipes/baseline_ablation.py --out {runs}/baseline --sweep {runs}/sweep_results "
