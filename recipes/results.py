@@ -192,6 +192,27 @@ def paper_run(docs: Path) -> tuple[list[str], Path]:
     return lines, d / "provenance.yaml"
 
 
+def stage_gap(docs: Path) -> tuple[list[str], Path]:
+    steps = _rows(docs / "step_responses.csv")
+    models = list(dict.fromkeys(r["model"] for r in steps))
+    lines = ["| step | " + " | ".join(models) + " |", "|---|" + "---|" * len(models)]
+    by = {(r["step"], r["model"]): r for r in steps}
+    for step in dict.fromkeys(r["step"] for r in steps):
+        unit = "m/s" if step.startswith("surge") else "rad/s"
+        lines.append(f"| {step}: steady {unit} / time to 63 % | " + " | ".join(
+            f"{float(by[step, m]['steady']):.3f} / {float(by[step, m]['t63_s']):.1f} s" for m in models) + " |")  # fmt: skip
+    yaw = [k for k in dict.fromkeys(r["step"] for r in steps) if k.startswith("yaw")][0]
+    ref, otter = by[yaw, models[0]], by[yaw, models[-1]]
+    lines += ["", f"In the yaw step the last column turns {100 * (float(otter['steady']) / float(ref['steady']) - 1):.0f} % "
+              f"faster in steady state than stage 1 and takes {float(otter['t63_s']) / float(ref['t63_s']):.1f} × as long "
+              "to 63 %. The same random command sequence, each twin configuration against stage 1:", "",
+              "| twin configuration | largest position difference to stage 1, mean (min–max over seeds) | path |",
+              "|---|---|---|"]  # fmt: skip
+    lines += [f"| {r['twin']} | {float(r['max_diff_mean_m']):.3f} m ({float(r['max_diff_min_m']):.3f}–"
+              f"{float(r['max_diff_max_m']):.3f}) | {float(r['path_m']):.1f} m |" for r in _rows(docs / "stage_gap.csv")]  # fmt: skip
+    return lines, docs / "stage_gap.provenance.yaml"
+
+
 def train_vs_rsl_rl(docs: Path) -> tuple[list[str], Path]:
     rows = _rows(docs / "rsl_bench" / "summary.csv")
     lines = ["| run | s / iteration, median from iteration 3 | collection | update | mean over every iteration | "
@@ -348,7 +369,7 @@ def _table_section(*parts: str, provenance: str):
     return fn
 
 
-SECTIONS = {"gym-single-env": gym_single_env, "env-throughput": env_throughput,
+SECTIONS = {"gym-single-env": gym_single_env, "env-throughput": env_throughput, "stage-gap": stage_gap,
             "performance": performance, "time-to-policy": time_to_policy, "train-vs-rsl-rl": train_vs_rsl_rl,
             "sb3-ppo": sb3_ppo,
             "norate-trainer": norate_trainer, "norate-screen": norate_screen, "gap-direction": gap_direction,
@@ -375,7 +396,11 @@ def _readme_tag(prov_path: Path, with_staleness: bool) -> str:
 
 
 def render(name: str, docs: Path = ROOT / "docs", with_staleness: bool = True) -> str:
-    lines, prov_path = SECTIONS[name](docs)
+    try:
+        lines, prov_path = SECTIONS[name](docs)
+    except FileNotFoundError as e:  # a regeneration in progress: its section has not run yet
+        return (f"*Data missing: `{Path(e.filename).relative_to(docs) if docs in Path(e.filename).parents else e.filename}` "
+                f"is not generated yet (`python recipes/reproduce.py --list` shows which section writes it).*")
     if name in README_SECTIONS:  # a bullet of the README: a short tag on its last line
         return "\n".join([*lines[:-1], lines[-1] + _readme_tag(prov_path, with_staleness)])
     if not prov_path.exists():  # data from before the pipeline: say so, every time it is rendered

@@ -143,3 +143,19 @@ def test_readme_ablation_bullet_by_hand(tmp_path):
     assert "ER 0.30 rad in stage 1 and 0.40 in stage 2, against the paper's 2.22 and 2.15" in out[1]
     assert "in 1 of 2 conditions, with NE₂₀ 30.0 against the policy's 32.0" in out[2]
     assert "misses goals in 07-ThrLoE50 (worst 07-ThrLoE50: SR 0.07 in stage 1)" in out[2]
+
+
+def test_stage_gap_tables_by_hand(tmp_path):
+    (tmp_path / "step_responses.csv").write_text("step,model,steady,t63_s\nsurge,a,1.5,1.0\nsurge,b,1.5,1.2\n"
+                                                 "yaw rate,a,0.5,0.5\nyaw rate,b,0.75,2.0\n")  # fmt: skip
+    (tmp_path / "stage_gap.csv").write_text("twin,max_diff_mean_m,max_diff_min_m,max_diff_max_m,path_m\nfull,0.5,0.25,1,18.5\n")
+    lines, _ = results.stage_gap(tmp_path)
+    assert lines[2:4] == ["| surge: steady m/s / time to 63 % | 1.500 / 1.0 s | 1.500 / 1.2 s |",
+                          "| yaw rate: steady rad/s / time to 63 % | 0.500 / 0.5 s | 0.750 / 2.0 s |"]  # fmt: skip
+    assert "turns 50 % faster in steady state than stage 1 and takes 4.0 × as long" in lines[5]
+    assert lines[-1] == "| full | 0.500 m (0.250–1.000) | 18.5 m |"
+
+
+def test_a_block_whose_data_are_not_generated_says_which_file(tmp_path):
+    assert results.render("env-throughput", tmp_path).startswith(
+        "*Data missing: `benchmarks/env_throughput.csv` is not generated yet")
