@@ -163,5 +163,23 @@ def paper_run(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "paper_run" / "provenance.yaml"
 
 
-README_SECTIONS = {"readme-ablation": ablation, "readme-sysid": sysid, "readme-pitch": pitch, "readme-gym": gym,
+def twin(docs: Path) -> tuple[list[str], Path]:
+    rows = [r for r in _rows(docs / "twin_sensitivity" / "rows.csv") if r["condition"] == "01-Ideal"]
+
+    def er(variant: str) -> list[float]:
+        return [float(r["ER"]) for r in rows if r["variant"] == variant]
+
+    d = er("stage 2 (default twin)")
+    white, otter = (statistics.mean(er(v)) for v in ("stage 2, white sensor noise (pre-issue-11 model)",
+                                                      "stage 2, Otter added mass"))  # fmt: skip
+    lines = ["- The twin is consistent with the identified boat (no added mass on top of damping identified without it; "
+             "navigation-filter sensor errors): its steady speed, steady turn rate and step responses match stage 1's "
+             f"(`RESULTS.md`), and its 01-Ideal ER for the rate-limited policies ({len(d)} seeds) is "
+             f"{statistics.mean(d):.2f} ± {statistics.stdev(d):.2f} rad against the field's "
+             f"{_paper()['01-Ideal']['field_ER']:.2f} ({white:.2f} with the previous sensor model, {otter:.2f} with the "
+             "Otter added mass)."]  # fmt: skip
+    return lines, docs / "twin_sensitivity" / "provenance.yaml"
+
+
+README_SECTIONS = {"readme-ablation": ablation, "readme-twin": twin, "readme-sysid": sysid, "readme-pitch": pitch, "readme-gym": gym,
                    "readme-time-to-policy": time_to_policy, "readme-rsl-bench": rsl_bench}  # fmt: skip

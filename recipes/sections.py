@@ -133,7 +133,8 @@ _S = [
         "python recipes/twin_study.py --group rate_limited {runs}/sweep_results/trials/rate_limited-seed*/policy.pt "
         "--conditions 01-Ideal --out {docs}/twin_sensitivity",),
             ("twin_sensitivity/rows.csv", "twin_sensitivity/table.md"), "twin_sensitivity/provenance.yaml",
-            (*_EVAL, "recipes/twin_study.py"), (0, 1, 2, 3, 4), 300, needs=("sweep",)),
+            (*_EVAL, "recipes/twin_study.py"), (0, 1, 2, 3, 4), 300, needs=("sweep",),
+            blocks=("twin-sensitivity", "readme-twin")),
     Section("search-and-capture", "Search and capture", (
         "python recipes/sweep.py --config docs/sac_policies.yaml --out {runs}/sweep_results",
         "python recipes/search_and_capture.py --policy {runs}/sweep_results/trials/rate_limited-seed*/policy.pt "
