@@ -38,9 +38,24 @@ def best(fn, n: int, reps: int = 5) -> float:
 
 
 def ticks(policy) -> dict[str, float]:
-    """The onboard runtime's tick and the library's, best of 5 means of 500 ticks [ms], one thread."""
+    """The onboard runtime's tick and the library's, best of 5 means of 500 ticks, and the bundle's
+    perception module against the library's OpenCV path [ms], one thread."""
     torch.set_num_threads(1)
-    return _ticks(policy)[0]
+    t, mods, rng = _ticks(policy)
+    return {**t, **_perception(mods, rng)}
+
+
+def _perception(mods, rng) -> dict[str, float]:
+    raw = bottle_scene([(300, 400), (800, 600)], seed=0)
+    raw_t = torch.from_numpy(raw)
+    p = mods["perception"]
+    px = torch.from_numpy(rng.uniform([0, 300], [1224, 1024], (10, 2)))
+    cam = CameraModel()
+    return {"bundle_glare_ms": best(lambda: p.glare_suppressed(raw_t), 5, 3),
+            "library_glare_fast_ms": best(lambda: glare_suppressed(raw, "fast"), 5, 3),
+            "library_glare_exact_ms": best(lambda: glare_suppressed(raw, "exact"), 5, 3),
+            "bundle_projection10_ms": best(lambda: p(px, 0.01, -0.02), 200),
+            "library_projection10_ms": best(lambda: cam.backproject_np(px.numpy()), 200)}  # fmt: skip
 
 
 def _ticks(policy):
@@ -88,17 +103,12 @@ def main() -> None:
     print("|---|---|")
     print(f"| runtime tick (bundle: arbiter.pt + controller.pt, 3 detections every 5th tick) | {t['runtime_tick_ms']:.3f} |")
     print(f"| library tick (NearestEligibleArbiter + observation_from + policy) | {t['library_tick_ms']:.3f} |")
-    raw = bottle_scene([(300, 400), (800, 600)], seed=0)
-    raw_t = torch.from_numpy(raw)
-    p = mods["perception"]
-    print(f"| perception.pt glare_suppressed, 2448 x 2048 frame | {best(lambda: p.glare_suppressed(raw_t), 5, 3):.1f} |")
-    print(f"| library glare_suppressed fast (OpenCV) | {best(lambda: glare_suppressed(raw, 'fast'), 5, 3):.1f} |")
-    print(f"| library glare_suppressed exact (OpenCV) | {best(lambda: glare_suppressed(raw, 'exact'), 5, 3):.1f} |")
-    px = torch.from_numpy(rng.uniform([0, 300], [1224, 1024], (10, 2)))
-    cam = CameraModel()
-    print(f"| perception.pt projection of 10 detections (with roll/pitch) | {best(lambda: p(px, 0.01, -0.02), 200):.3f} |")
-    print(f"| library CameraModel.backproject_np, 10 detections | {best(lambda: cam.backproject_np(px.numpy()), 200):.3f} |")
-
+    m = _perception(mods, rng)
+    print(f"| perception.pt glare_suppressed, 2448 x 2048 frame | {m['bundle_glare_ms']:.1f} |")
+    print(f"| library glare_suppressed fast (OpenCV) | {m['library_glare_fast_ms']:.1f} |")
+    print(f"| library glare_suppressed exact (OpenCV) | {m['library_glare_exact_ms']:.1f} |")
+    print(f"| perception.pt projection of 10 detections (with roll/pitch) | {m['bundle_projection10_ms']:.3f} |")
+    print(f"| library CameraModel.backproject_np, 10 detections | {m['library_projection10_ms']:.3f} |")
 
 if __name__ == "__main__":
     main()

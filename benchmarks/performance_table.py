@@ -50,6 +50,11 @@ def deploy_rows(iters: int, twin_seconds: float, policy) -> list[dict]:
              same_run=f"the bare scripted MLP {m['bare_us']:.1f} µs, the eager network {m['eager_us']:.1f} µs"),
         _row("onboard runtime tick (arbiter.pt + controller.pt), one thread", t["runtime_tick_ms"], "ms", 3, 1.0,
              same_run=f"the library's tick {t['library_tick_ms']:.3f} ms"),
+        _row("the bundle's perception.pt: glare suppression of a 2448 × 2048 frame (torch, CPU)", t["bundle_glare_ms"],
+             "ms", 1, same_run=f"the library's OpenCV path: fast {t['library_glare_fast_ms']:.1f} ms, exact "
+             f"{t['library_glare_exact_ms']:.1f} ms"),
+        _row("the bundle's perception.pt: projection of 10 detections (with roll and pitch)", t["bundle_projection10_ms"],
+             "ms", 3, same_run=f"the library's backproject_np {t['library_projection10_ms']:.3f} ms"),
         _row("stage-2 twin, one boat (6-DOF, RK4 100 Hz, MCU, weather, sensors)", full, "× real time", 0, 50.0,
              at_most=False, same_run=f"a 25-minute mission in {1500 / full:.1f} s"),
     ]  # fmt: skip

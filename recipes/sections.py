@@ -158,6 +158,12 @@ _S = [
     Section("hil-hostile", "Deployment: the bundle, the onboard runtime, hardware in the loop",
             ("python recipes/hil_hostile.py --out {docs}/hil_hostile.json",), ("hil_hostile.json",),
             "hil_hostile.provenance.yaml", ("asvrl/deploy", "asvrl/integration", "recipes/hil_hostile.py"), (), 240),
+    Section("hil", "Deployment: the bundle, the onboard runtime, hardware in the loop", tuple(
+        f"python recipes/hil.py --policy {{runs}}/sweep_results/trials/rate_limited-seed{k}/policy.pt --speedup 4 "
+        f"--seed {k} --out {{docs}}/hil/seed{k}" for k in range(5)),
+            tuple(f"hil/seed{k}/hil.csv" for k in range(5)), "hil/provenance.yaml",
+            ("asvrl/deploy", "asvrl/integration", "asvrl/envs/twin", "asvrl/cli/hil.py"), (0, 1, 2, 3, 4), 5 * 420,
+            needs=("sweep",)),
     Section("flow", "Water current and wind", (
         "python recipes/train_ppo.py --current --iterations 120 --seeds 0 1 2 3 4 --threads 1 --out {runs}/current",
         "python recipes/flow_study.py --group paper {runs}/sweep_results/trials/rate_limited-seed*/policy.pt "
