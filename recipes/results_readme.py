@@ -181,5 +181,35 @@ def twin(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "twin_sensitivity" / "provenance.yaml"
 
 
+def sac(docs: Path) -> tuple[list[str], Path]:
+    """Search and capture: μ against the paper's Gazebo runs, the tracker against μ, the tour
+    against the tracker (``search_and_capture/summary.csv``)."""
+    by = {(r["group"], r["arbiter"]): {k: (v if k in ("group", "arbiter", "perception") else float(v or "nan"))
+                                       for k, v in r.items()} for r in _rows(docs / "search_and_capture" / "summary.csv")}
+    gz = {(r["group"].split("-")[0], r["grid"]): r for r in _rows(ROOT / "asvrl" / "integration" / "data" /
+                                                                  "paper_integration_runs.csv") if r["type"] == "Gazebo"}
+    groups = list(dict.fromkeys(g for g, _ in by))
+    e1 = by["E1", "paper"]
+    dev = [100 * abs(by[f"E2-{a.lower()}", "paper"][k] / float(gz["E2", a][g]) - 1)
+           for a in ("Small", "Large") for k, g in (("time_autonomous_s", "time_autonomous_s"),
+                                                     ("total_distance_m", "total_distance_m"))]  # fmt: skip
+    fewer = [g for g in groups if by[g, "tracking"]["captured_autonomous"] < by[g, "paper"]["captured_autonomous"]]
+    saved = [100 * (1 - by[g, "tracking"]["time_autonomous_s"] / by[g, "paper"]["time_autonomous_s"]) for g in groups]
+    drift = by.get(("drift", "tracking")), by.get(("drift", "paper"))
+    drift_txt = (f"; drift: {drift[0]['captured_autonomous']:.1f} of {drift[0]['bottles']:.0f} against "
+                 f"{drift[1]['captured_autonomous']:.1f}") if all(drift) else ""  # fmt: skip
+    catches = "at least as many as μ in every experiment" if not fewer else f"fewer than μ in {', '.join(fewer)}"
+    tour = " and ".join(f"{by[g, 'tour']['time_autonomous_s'] / by[g, 'tracking']['time_autonomous_s']:.2f} × in {g}"
+                        for g in ("E1", "cluster") if (g, "tour") in by)  # fmt: skip
+    lines = [f"- Search and capture on the twin over **{by['E2-small', 'paper']['runs']:.0f} policies** (training seeds): "
+             f"with the paper's arbiter μ, E1 catches {e1['captured_autonomous']:.0f} of {e1['bottles']:.0f} bottles in "
+             f"{e1['time_autonomous_s']:.0f} ± {e1['time_autonomous_s_std']:.0f} s (the paper's Gazebo: "
+             f"{float(gz['E1', 'Large']['time_autonomous_s']):.0f} s), and E2 lands within {max(dev):.0f} % of the "
+             f"paper's Gazebo time and distance in both areas. The tracking arbiter catches {catches} (E3 with rendered "
+             f"frames included{drift_txt}), in {min(saved):.0f}–{max(saved):.0f} % less time. The tour arbiter (a "
+             f"planned collection order) takes the tracker's mean time × {tour.replace(' × in', ' in')}."]  # fmt: skip
+    return lines, docs / "search_and_capture" / "provenance.yaml"
+
+
 README_SECTIONS = {"readme-ablation": ablation, "readme-twin": twin, "readme-sysid": sysid, "readme-pitch": pitch, "readme-gym": gym,
                    "readme-time-to-policy": time_to_policy, "readme-rsl-bench": rsl_bench}  # fmt: skip

@@ -173,3 +173,22 @@ def test_hil_table_over_policies_by_hand(tmp_path):
     assert lines[3] == "| pose burst | 4.0 | 5/5, 4/5 | 75.0 ± 7.1 | 0 | 0.500 | 0.050 | 1 | 5 | 0.000 | zero thrust |"
     with pytest.raises(FileNotFoundError):
         results.hil(tmp_path / "nothing")
+
+
+def test_readme_search_and_capture_bullet_by_hand(tmp_path):
+    import results_readme
+
+    d = tmp_path / "search_and_capture"
+    d.mkdir()
+    cols = "group,arbiter,perception,runs,bottles,captured_autonomous,time_autonomous_s,time_autonomous_s_std,total_distance_m"
+    # the paper's Gazebo: E1 1509.2 s; E2 Small 140.4 s / 73.4 m, Large 597.2 s / 322.5 m
+    rows = ["E1,paper,SP,25,100,100,1200,100,500", "E1,tracking,SP,25,100,100,600,50,250", "E1,tour,SP,25,100,100,660,50,260",
+            "E2-small,paper,SP,5,5,5,126.36,2,73.4", "E2-small,tracking,SP,5,5,5,120,1,60",
+            "E2-large,paper,SP,5,5,5,597.2,6,290.25", "E2-large,tracking,SP,5,5,4,500,6,280"]  # fmt: skip
+    (d / "summary.csv").write_text("\n".join([cols, *rows]) + "\n")
+    line = results_readme.sac(tmp_path)[0][0]
+    assert "over **5 policies**" in line and "E1 catches 100 of 100 bottles in 1200 ± 100 s (the paper's Gazebo: 1509 s)" in line
+    assert "within 10 % of the paper's Gazebo time and distance" in line  # 126.36 / 140.4 and 290.25 / 322.5: -10 %
+    # the tracker catches fewer in E2-large; it saves 50 % (E1), 5 % (E2-small), 16 % (E2-large)
+    assert "catches fewer than μ in E2-large (E3 with rendered frames included), in 5–50 % less time" in line
+    assert line.endswith("takes the tracker's mean time × 1.10 in E1.")
