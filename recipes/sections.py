@@ -165,10 +165,12 @@ _S = [
             ("asvrl/deploy", "asvrl/integration", "asvrl/envs/twin", "asvrl/cli/hil.py"), (0, 1, 2, 3, 4), 5 * 420,
             needs=("sweep",)),
     Section("flow", "Water current and wind", (
-        "python recipes/train_ppo.py --current --iterations 120 --seeds 0 1 2 3 4 --threads 1 --out {runs}/current",
+        "python recipes/train_ppo.py --current --iterations 120 --seeds 0 1 2 3 4 --threads 1 --no-progress "
+        "--out {docs}/flow/training",
         "python recipes/flow_study.py --group paper {runs}/sweep_results/trials/rate_limited-seed*/policy.pt "
-        "--group robust {runs}/current/seed*/policy.pt --out {docs}/flow"),
-            ("flow/flow_study_rows.csv", "flow/flow_study_report.md"), "flow/provenance.yaml",
+        "--group robust {docs}/flow/training/seed*/policy.pt --no-progress --out {docs}/flow"),
+            ("flow/training/summary.csv", "flow/rows.csv", "flow/summary.csv", "flow/report.md", "flow/flow_polar.png"),
+            "flow/provenance.yaml",
             (*_TRAINING, *_EVAL, "recipes/flow_study.py"), (0, 1, 2, 3, 4), 5 * 450 + 1800, needs=("sweep",)),
     Section("gym-single-env", "The single gymnasium env in every condition",
             ("python benchmarks/env_throughput.py --gym-only --gym-conditions all --csv {docs}/benchmarks/gym_single_env.csv",),
