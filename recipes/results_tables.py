@@ -337,7 +337,21 @@ def _table_section(*parts: str, provenance: str):
     return fn
 
 
-SECTIONS = {"gym-single-env": gym_single_env, "env-throughput": env_throughput, "hil": hil, "stage-gap": stage_gap,
+def gym_ppo(docs: Path) -> tuple[list[str], Path]:
+    rows = _rows(docs / "gym_ppo" / "train_log.csv")
+    sr = [float(r["success_rate"]) for r in rows]  # NaN (no episode ended) counts as below
+    first = next((i for i in range(len(sr)) if all(x >= 0.9 for x in sr[i:])), None)
+    end = rows[-1]
+    held = ("never held to the end" if first is None else
+            f"≥ 0.9 from iteration {rows[first]['iteration']} on ({float(rows[first]['env_steps']) / 1e6:.1f} M steps, "
+            f"{float(rows[first]['wall_s']):.0f} s)")  # fmt: skip
+    lines = [f"One seed, {len(rows)} iterations ({float(end['env_steps']) / 1e6:.1f} M env steps, "
+             f"{float(end['wall_s']):.0f} s on this 2-core CPU): the training success rate (of the episodes that "
+             f"ended in an iteration) is {held}, and {statistics.mean(sr[-10:]):.2f} over the last 10 iterations."]  # fmt: skip
+    return lines, docs / "gym_ppo" / "provenance.yaml"
+
+
+SECTIONS = {"gym-single-env": gym_single_env, "gym-ppo": gym_ppo, "env-throughput": env_throughput, "hil": hil, "stage-gap": stage_gap,
             "performance": performance, "time-to-policy": time_to_policy, "train-vs-rsl-rl": train_vs_rsl_rl,
             "sb3-ppo": sb3_ppo,
             "norate-trainer": norate_trainer, "norate-screen": norate_screen, "gap-direction": gap_direction,

@@ -190,6 +190,10 @@ _S = [
              "asvrl/integration", "benchmarks/performance_table.py", "benchmarks/policy_latency.py",
              "benchmarks/bundle_latency.py", "benchmarks/twin_speed.py", "benchmarks/transform_cost.py",
              "recipes/perception_benchmark.py"), (), 420, needs=("sweep",)),
+    Section("gym-ppo", "Gymnasium: a CleanRL-style PPO on make_vec",
+            ("python recipes/gym_ppo.py --out {docs}/gym_ppo --num-envs 2048 --iterations 150 --seed 0",),
+            ("gym_ppo/train_log.csv",), "gym_ppo/provenance.yaml",
+            ("asvrl/gym_envs", "asvrl/envs", "asvrl/transforms", "recipes/gym_ppo.py"), (0,), 240),
     Section("sb3-ppo", "Stable-Baselines3 on the paper's domain randomization",
             ("python recipes/sb3_ppo.py --condition train --total-steps 2000000 --eval-every 500000 --threads 1 "
              "--out {docs}/sb3_ppo",),

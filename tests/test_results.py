@@ -192,3 +192,13 @@ def test_readme_search_and_capture_bullet_by_hand(tmp_path):
     # the tracker catches fewer in E2-large; it saves 50 % (E1), 5 % (E2-small), 16 % (E2-large)
     assert "catches fewer than μ in E2-large (E3 with rendered frames included), in 5–50 % less time" in line
     assert line.endswith("takes the tracker's mean time × 1.10 in E1.")
+
+
+def test_gym_ppo_line_by_hand(tmp_path):
+    (tmp_path / "gym_ppo").mkdir()
+    rows = [(1, 1e6, 2, "nan"), (2, 2e6, 4, 0.95), (3, 3e6, 6, 0.8), (4, 4e6, 8, 0.92), (5, 5e6, 10, 0.95)]
+    (tmp_path / "gym_ppo" / "train_log.csv").write_text("iteration,env_steps,wall_s,episodes,success_rate\n" + "".join(
+        f"{i},{s},{w},10,{sr}\n" for i, s, w, sr in rows))  # fmt: skip
+    (line,), _ = results.gym_ppo(tmp_path)
+    # held from iteration 4 (iteration 3 dips below 0.9); the last 10 are all 5 with NaN: mean NaN
+    assert "5 iterations (5.0 M env steps, 10 s" in line and "≥ 0.9 from iteration 4 on (4.0 M steps, 8 s)" in line
