@@ -7,23 +7,12 @@ section that made its data; ``recipes/results.py`` renders them into the README'
 
 from __future__ import annotations
 
-import csv
 import statistics
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-PAPER_TABLE = ROOT / "asvrl" / "evaluation" / "data" / "paper_table_metrics.csv"
+from results_common import ROOT, _paper, _rows
 
 __all__ = ["README_SECTIONS"]
-
-
-def _rows(path: Path) -> list[dict]:
-    with path.open(newline="") as f:
-        return list(csv.DictReader(f))
-
-
-def _paper() -> dict[str, dict[str, float]]:
-    return {r["experiment"]: {k: float(v) for k, v in r.items() if k != "experiment"} for r in _rows(PAPER_TABLE)}
 
 
 def _summary(docs: Path) -> dict[tuple[str, str, str, str], float]:

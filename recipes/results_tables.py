@@ -6,20 +6,11 @@ that made the data; ``recipes/results.py`` renders them (provenance line, stalen
 
 from __future__ import annotations
 
-import csv
 import statistics
 from pathlib import Path
 
-
-def _load(path: Path) -> dict:
-    import yaml
-
-    return yaml.safe_load(path.read_text())
-
-
-def _rows(path: Path) -> list[dict]:
-    with path.open(newline="") as f:
-        return list(csv.DictReader(f))
+from results_common import _load, _rows  # noqa: F401
+from results_sweep import field_row, sweep_findings, sweep_trials
 
 
 # ---------------------------------------------------------------------------------------- sections
@@ -66,43 +57,6 @@ def performance(docs: Path) -> tuple[list[str], Path]:
         met = {"yes": "✔", "no": "✗"}.get(r["met"], "")
         lines.append(f"| {r['what']} | {r['measured']} {r['unit']} | {r['same_run']} | {r['target']} | {met} |")
     return lines, docs / "benchmarks" / "performance.provenance.yaml"
-
-
-def sweep_trials(docs: Path) -> tuple[list[str], Path]:
-    """Per policy over its seeds: the final training return, the trial's cost, and the 15 paper goals
-    in 01-Ideal, stage 1 (first-approach FD <= 0.15 m), from the trials table and the per-goal rows."""
-    import gzip
-    import io
-    import math
-
-    trials = _rows(docs / "sweep_trials.csv")
-    rows = list(csv.DictReader(io.StringIO(gzip.decompress((docs / "sweep_rows.csv.gz").read_bytes()).decode())))
-    lines = ["| policy | seeds | final training return, mean ± std | training [s], mean (min–max) | evaluation [s], mean | "
-             "01-Ideal stage 1: goals with FD ≤ 0.15 m, per seed | largest FD there [m] |", "|---|---|---|---|---|---|---|"]  # fmt: skip
-    for variant in dict.fromkeys(t["variant"] for t in trials):
-        ts = sorted((t for t in trials if t["variant"] == variant), key=lambda t: int(t["seed"]))
-        ret, train = [float(t["final_return"]) for t in ts], [float(t["train_s"]) for t in ts]
-        spread = f" ± {statistics.stdev(ret):.2f}" if len(ret) > 1 else " (one seed)"
-        goals, worst = [], []
-        for t in ts:
-            fd = [float(r["FD"]) for r in rows if r["variant"] == variant and float(r["seed"]) == float(t["seed"])
-                  and r["condition"] == "01-Ideal" and float(r["stage"]) == 1]  # fmt: skip
-            if fd:
-                goals.append(f"{sum(f <= 0.15 for f in fd)}/{len(fd)}")
-                worst.append(max(fd))
-        lines.append(f"| {variant} | {len(ts)} | {statistics.mean(ret):.2f}{spread} | {statistics.mean(train):.0f} "
-                     f"({min(train):.0f}–{max(train):.0f}) | {statistics.mean(float(t['eval_s']) for t in ts):.0f} | "
-                     f"{', '.join(goals) or '– (not evaluated there)'} | "
-                     f"{f'{min(worst):.3f}–{max(worst):.3f}' if worst else '–'} |")  # fmt: skip
-    prov_path = docs / "sweep_provenance.yaml"
-    slowest = max(float(t["train_s"]) + float(t["eval_s"]) for t in trials)
-    est = ", ".join(f"{k} nodes ≈ {math.ceil(len(trials) / (2 * k)) * slowest / 60:.0f} min" for k in (4, 8))
-    wall = f"{float(_load(prov_path)['wall_s']) / 60:.0f} min here" if prov_path.exists() else "not recorded"
-    lines += ["", f"{len(trials)} trials, one thread each, two at a time on this machine's local Ray cluster: the whole "
-              f"section (trials, baseline, figures) took {wall}. On K nodes of two trial slots the trials need "
-              f"⌈{len(trials)} / 2K⌉ rounds of the slowest trial ({slowest / 60:.1f} min here, training and "
-              f"evaluation): {est} (an estimate from these trials, not measured)."]  # fmt: skip
-    return lines, prov_path
 
 
 def paper_run(docs: Path) -> tuple[list[str], Path]:
@@ -356,7 +310,7 @@ SECTIONS = {"gym-single-env": gym_single_env, "gym-ppo": gym_ppo, "env-throughpu
             "sb3-ppo": sb3_ppo,
             "norate-trainer": norate_trainer, "norate-screen": norate_screen, "gap-direction": gap_direction,
             "sweep": _table_section("sweep_report.md", provenance="sweep_provenance.yaml"),
-            "sweep-trials": sweep_trials,
+            "sweep-trials": sweep_trials, "field-row": field_row, "sweep-findings": sweep_findings,
             "gap-table": _table_section("gap_table.md", provenance="sweep_provenance.yaml"),
             "norate-study": _table_section("norate_study", "table.md", provenance="norate_study/provenance.yaml"),
             "norate-long": _table_section("norate_long_study", "table.md", provenance="norate_long_study/provenance.yaml"),
