@@ -200,5 +200,5 @@ def sac(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "search_and_capture" / "provenance.yaml"
 
 
-README_SECTIONS = {"readme-ablation": ablation, "readme-twin": twin, "readme-sysid": sysid, "readme-pitch": pitch, "readme-gym": gym,
+README_SECTIONS = {"readme-paper-run": paper_run, "readme-ablation": ablation, "readme-twin": twin, "readme-sysid": sysid, "readme-pitch": pitch, "readme-gym": gym,
                    "readme-time-to-policy": time_to_policy, "readme-rsl-bench": rsl_bench}  # fmt: skip

@@ -305,7 +305,7 @@ def gym_ppo(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "gym_ppo" / "provenance.yaml"
 
 
-SECTIONS = {"gym-single-env": gym_single_env, "gym-ppo": gym_ppo, "env-throughput": env_throughput, "hil": hil, "stage-gap": stage_gap,
+SECTIONS = {"gym-single-env": gym_single_env, "gym-ppo": gym_ppo, "env-throughput": env_throughput, "paper-run": paper_run, "hil": hil, "stage-gap": stage_gap,
             "performance": performance, "time-to-policy": time_to_policy, "train-vs-rsl-rl": train_vs_rsl_rl,
             "sb3-ppo": sb3_ppo,
             "norate-trainer": norate_trainer, "norate-screen": norate_screen, "gap-direction": gap_direction,

@@ -1,0 +1,9 @@
+out: docs/gym_ppo
+condition: 01-Ideal
+num_envs: 2048
+steps_per_env: 48
+iterations: 150
+epochs: 5
+minibatches: 4
+lr: 0.0005
+seed: 0
