@@ -9,7 +9,7 @@ from pathlib import Path
 
 from results_common import _load, _paper, _rows
 
-__all__ = ["sweep_trials", "field_row", "sweep_findings"]
+__all__ = ["sweep_trials", "field_row", "sweep_findings", "norate_reading"]
 
 
 def sweep_trials(docs: Path) -> tuple[list[str], Path]:
@@ -143,3 +143,48 @@ def sweep_findings(docs: Path) -> tuple[list[str], Path]:
         f"{paper['03-NoRateLim']['field_SR']:.2f}. It does not weave here; see the study below.",
     ]  # fmt: skip
     return lines, docs / "sweep_provenance.yaml"
+
+
+def norate_reading(docs: Path) -> tuple[list[str], Path]:
+    """What the 03/04 study shows, read from ``norate_study/rows.csv`` (and the sweep's 01-Ideal energy)."""
+    rows = _rows(docs / "norate_study" / "rows.csv")
+
+    def er(group: str, variant: str, cond: str, k: str = "ER") -> list[float]:
+        return [float(r[k]) for r in rows if (r["group"], r["variant"], r["condition"]) == (group, variant, cond)]
+
+    def mu(*a) -> float:
+        return statistics.mean(er(*a))
+
+    g, d, c3, c4 = "no_rate_limit", "stage 2 (default twin)", "03-NoRateLim", "04-LDandNRL"
+    white, otter = "stage 2, white sensor noise (pre-issue-11 model)", "stage 2, Otter added mass"
+    mcu, none_ = "stage 2, MCU ticks 25 ms after each command", "stage 2, no sensor errors"
+    ramp = "stage 1, rate limit ramped per 0.02 s substep (authors' code)"
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    best = max((mu(gr, v, c), gr, v, c) for gr in ("no_rate_limit", "paper_dr") for v in variants for c in (c3, c4))
+    s2 = [v for v in variants if v.startswith("stage 2")]
+    less = sum(mu("paper_dr", v, c3) < mu(g, v, c3) for v in s2)
+    spread = [statistics.stdev(er("paper_dr", v, c3)) / statistics.stdev(er(g, v, c3)) for v in s2]
+    spread_txt = f"{min(spread):.1f}–{max(spread):.1f} × the authors'-code policies' over those variants"
+    ne = [mu(gr, v, c3, "NE_20Hz") for gr in ("no_rate_limit", "paper_dr") for v in variants]
+    ne_rl = float(next(r["mean"] for r in _rows(docs / "sweep_summary.csv") if (r["variant"], r["condition"], r["stage"],
+                       r["metric"]) == ("rate_limited", "01-Ideal", "1", "NE_20Hz")))  # fmt: skip
+    sd = lambda grp: f"{mu(grp, d, c3):.2f} ± {statistics.stdev(er(grp, d, c3)):.2f}"  # noqa: E731
+    lines = [
+        f"- **No candidate reproduces the paper's size within ±30 % (ER 1.5–2.9).** The largest mean ER of any variant "
+        f"is {best[0]:.2f} ({best[1]}, {best[2]}, {best[3]}). The largest effects are the ones issue 11 removed from the "
+        f"default twin: white sensor noise takes the stage-2 ER from {mu(g, d, c3):.2f} to {mu(g, white, c3):.2f} (03, "
+        f"no_rate_limit; SR in 04 {mu(g, white, c4, 'SR'):.2f}), the Otter added mass to {mu(g, otter, c3):.2f} (SR in 04 "
+        f"{mu(g, otter, c4, 'SR'):.2f}). The MCU's tick phase gives {mu(g, mcu, c3):.2f}, the per-substep ramp of the "
+        f"authors' training code moves stage 1 from {mu(g, 'stage 1', c3):.2f} to {mu(g, ramp, c3):.2f}, and without the "
+        f"new model's sensor errors the twin gives {mu(g, none_, c3):.2f}.",
+        f"- **The randomization**: the paper-text randomization (with observation and action noise) gives a lower 03 ER "
+        f"than the authors'-code randomization in {less} of the {len(s2)} stage-2 variants (default twin: "
+        f"{sd('paper_dr')} against {sd(g)}); its seed spread (std of ER in 03) is {spread_txt}.",
+        f"- **The evidence for why it cannot be reproduced here**: the effect needs a policy that, without a rate limiter "
+        f"in training, learned to command large, fast reversals; on the rate-limited boat those lag by up to 2 s and the "
+        f"boat overshoots. Our policies, trained for 120 iterations, keep NE₂₀ in 03 at {min(ne):.0f}–{max(ne):.0f} "
+        f"against the paper's {_paper()[c3]['sim_NE']:.1f} (the rate-limited policy commands {ne_rl:.1f} in 01-Ideal): "
+        "they slam their commands less, so the limiter binds less often. Every evaluation-side variant that perturbs the boat more (noise, "
+        "added mass) raises ER, but none can make a policy that does not slam its commands weave like one that does.",
+    ]  # fmt: skip
+    return lines, docs / "norate_study" / "provenance.yaml"

@@ -10,7 +10,7 @@ import statistics
 from pathlib import Path
 
 from results_common import _load, _rows  # noqa: F401
-from results_sweep import field_row, sweep_findings, sweep_trials
+from results_sweep import field_row, norate_reading, sweep_findings, sweep_trials
 
 
 # ---------------------------------------------------------------------------------------- sections
@@ -305,14 +305,35 @@ def gym_ppo(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "gym_ppo" / "provenance.yaml"
 
 
+def twin_sensitivity(docs: Path) -> tuple[list[str], Path]:
+    """The twin study's table and its reading: ER and energy of each twin variant against the default twin."""
+    rows = [r for r in _rows(docs / "twin_sensitivity" / "rows.csv") if r["condition"] == "01-Ideal"]
+
+    def mean(variant: str, k: str) -> float:
+        return statistics.mean(float(r[k]) for r in rows if r["variant"] == variant)
+
+    d, n = mean("stage 2 (default twin)", "ER"), mean("stage 2, no sensor errors", "ER")
+    fast = mean("stage 2, position error at 1.5 rad/s (velocity error 0.03 m/s)", "ER")
+    white = mean("stage 2, white sensor noise (pre-issue-11 model)", "ER")
+    otter = mean("stage 2, Otter added mass", "ER")
+    energy = mean("stage 2, Otter added mass", "NE_20Hz") / mean("stage 2 (default twin)", "NE_20Hz") - 1
+    verdict = "the navigation-filter errors barely move the policy" if abs(d - n) <= 0.05 else "the sensor errors matter"
+    lines = _first_table(docs / "twin_sensitivity" / "table.md") + [
+        "", f"The default twin's ER ({d:.2f}) is within {abs(d - n):.2f} of the twin without sensor errors ({n:.2f}): "
+        f"{verdict}. The datasheet velocity accuracy as a fast process (1.5 rad/s: 0.03 m/s velocity error) or as white "
+        f"noise gives ER {fast:.2f} and {white:.2f} ({fast / d:.1f} × and {white / d:.1f} × the default), and the Otter "
+        f"added mass {otter:.2f} ({otter / d:.1f} ×, with {100 * energy:.0f} % more energy)."]  # fmt: skip
+    return lines, docs / "twin_sensitivity" / "provenance.yaml"
+
+
 SECTIONS = {"gym-single-env": gym_single_env, "gym-ppo": gym_ppo, "env-throughput": env_throughput, "paper-run": paper_run, "hil": hil, "stage-gap": stage_gap,
             "performance": performance, "time-to-policy": time_to_policy, "train-vs-rsl-rl": train_vs_rsl_rl,
             "sb3-ppo": sb3_ppo,
             "norate-trainer": norate_trainer, "norate-screen": norate_screen, "gap-direction": gap_direction,
             "sweep": _table_section("sweep_report.md", provenance="sweep_provenance.yaml"),
-            "sweep-trials": sweep_trials, "field-row": field_row, "sweep-findings": sweep_findings,
+            "sweep-trials": sweep_trials, "field-row": field_row, "sweep-findings": sweep_findings, "norate-reading": norate_reading,
             "gap-table": _table_section("gap_table.md", provenance="sweep_provenance.yaml"),
             "norate-study": _table_section("norate_study", "table.md", provenance="norate_study/provenance.yaml"),
             "norate-long": _table_section("norate_long_study", "table.md", provenance="norate_long_study/provenance.yaml"),
-            "twin-sensitivity": _table_section("twin_sensitivity", "table.md", provenance="twin_sensitivity/provenance.yaml"),
+            "twin-sensitivity": twin_sensitivity,
             "tour-bound": _table_section("tour_bound", "report.md", provenance="tour_bound/provenance.yaml")}

@@ -98,7 +98,8 @@ _S = [
         "python recipes/twin_study.py --group no_rate_limit {runs}/sweep_results/trials/no_rate_limit-seed*/policy.pt "
         "--group paper_dr {runs}/sweep_results/trials/no_rate_limit_paperdr-seed*/policy.pt --out {docs}/norate_study",),
             ("norate_study/rows.csv", "norate_study/table.md"), "norate_study/provenance.yaml",
-            (*_EVAL, "recipes/twin_study.py"), (0, 1, 2, 3, 4), 900, needs=("sweep",)),
+            (*_EVAL, "recipes/twin_study.py"), (0, 1, 2, 3, 4), 900, needs=("sweep",),
+            blocks=("norate-study", "norate-reading")),
     Section("norate-trainer", "The trainer itself: rsl_rl's PPO on the same stack",
             ("python recipes/norate_trainer.py --trainer rsl_rl --seeds 0 1 --out {docs}/norate_trainer",
              "python recipes/norate_trainer.py --trainer asvrl --seeds 0 1 --out {docs}/norate_trainer"),
