@@ -326,6 +326,23 @@ def twin_sensitivity(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "twin_sensitivity" / "provenance.yaml"
 
 
+def tour_bound(docs: Path) -> tuple[list[str], Path]:
+    """The bound's table, its leg-time model and the tour's gain per mission (``tour_bound/``)."""
+    fit = next(r for r in _rows(docs / "tour_bound" / "fit.csv") if r["policy"] == "mean")
+    fits = [r for r in _rows(docs / "tour_bound" / "fit.csv") if r["policy"] != "mean"]
+    bound = _rows(docs / "tour_bound" / "bound.csv")
+    gain = {m: [float(r["gain_vs_greedy_pct"]) for r in bound if r["mission"] == m] for m in dict.fromkeys(r["mission"] for r in bound)}
+    per_m, per_rad, per_leg = float(fit["s_per_m"]), float(fit["s_per_rad"]), float(fit["s_per_leg"])
+    lines = [f"The leg-time model of {len(fits)} {'policy' if len(fits) == 1 else 'policies'} (fitted on the twin from "
+             f"{fit['legs']} of {fit['of']} goal legs): {per_m:.3f} s/m ({1 / per_m:.2f} m/s), {per_rad:.2f} s per radian of "
+             f"bearing and {per_leg:.2f} s per leg (rms {float(fit['rms_s']):.2f} s). Every target layout is timed under "
+             "that model with the three orders; all orders know every bottle from the start.", "",
+             *_first_table(docs / "tour_bound" / "report.md"), "",
+             "The planned tour against the greedy order: " + ", ".join(
+                 f"{min(v):.0f}–{max(v):.0f} % less time in {m} ({len(v)} layouts)" for m, v in gain.items()) + "."]  # fmt: skip
+    return lines, docs / "tour_bound" / "provenance.yaml"
+
+
 SECTIONS = {"gym-single-env": gym_single_env, "gym-ppo": gym_ppo, "env-throughput": env_throughput, "paper-run": paper_run, "hil": hil, "stage-gap": stage_gap,
             "performance": performance, "time-to-policy": time_to_policy, "train-vs-rsl-rl": train_vs_rsl_rl,
             "sb3-ppo": sb3_ppo,
@@ -336,4 +353,4 @@ SECTIONS = {"gym-single-env": gym_single_env, "gym-ppo": gym_ppo, "env-throughpu
             "norate-study": _table_section("norate_study", "table.md", provenance="norate_study/provenance.yaml"),
             "norate-long": _table_section("norate_long_study", "table.md", provenance="norate_long_study/provenance.yaml"),
             "twin-sensitivity": twin_sensitivity,
-            "tour-bound": _table_section("tour_bound", "report.md", provenance="tour_bound/provenance.yaml")}
+            "tour-bound": tour_bound}

@@ -1,10 +1,11 @@
 policy:
-- runs/sweep_results/trials/rate_limited-seed0/policy.pt
-- runs/sweep_results/trials/rate_limited-seed1/policy.pt
-- runs/sweep_results/trials/rate_limited-seed2/policy.pt
-- runs/sweep_results/trials/rate_limited-seed3/policy.pt
-- runs/sweep_results/trials/rate_limited-seed4/policy.pt
-seeds: 5
+- runs/reproduce/sweep_results/trials/rate_limited-seed0/policy.pt
+seeds:
+- 0
+- 1
+- 2
+- 3
+- 4
 goal_ranges:
 - 2.0
 - 4.0
