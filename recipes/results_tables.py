@@ -9,7 +9,7 @@ from __future__ import annotations
 import statistics
 from pathlib import Path
 
-from results_common import _load, _rows  # noqa: F401
+from results_common import _load, _paper, _rows  # noqa: F401
 from results_sweep import field_row, norate_reading, sweep_findings, sweep_trials
 
 
@@ -343,6 +343,18 @@ def tour_bound(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "tour_bound" / "provenance.yaml"
 
 
+def norate_long(docs: Path) -> tuple[list[str], Path]:
+    """The 300-iteration no-rate-limit policy's table and its command energy and rotation in 03."""
+    rows = [r for r in _rows(docs / "norate_long_study" / "rows.csv") if r["condition"] == "03-NoRateLim"]
+    ne, er = [float(r["NE_20Hz"]) for r in rows], [float(r["ER"]) for r in rows]
+    p = _paper()["03-NoRateLim"]
+    lines = [*_first_table(docs / "norate_long_study" / "table.md"), "",
+             f"In 03 over these evaluations it commands NE₂₀ {min(ne):.1f}–{max(ne):.1f} (the paper's policy: "
+             f"{p['sim_NE']:.1f}) and turns ER {min(er):.2f}–{max(er):.2f} rad (the paper: {p['sim_ER']:.2f} in simulation, "
+             f"{p['field_ER']:.2f} in the field)."]  # fmt: skip
+    return lines, docs / "norate_long_study" / "provenance.yaml"
+
+
 SECTIONS = {"gym-single-env": gym_single_env, "gym-ppo": gym_ppo, "env-throughput": env_throughput, "paper-run": paper_run, "hil": hil, "stage-gap": stage_gap,
             "performance": performance, "time-to-policy": time_to_policy, "train-vs-rsl-rl": train_vs_rsl_rl,
             "sb3-ppo": sb3_ppo,
@@ -351,6 +363,6 @@ SECTIONS = {"gym-single-env": gym_single_env, "gym-ppo": gym_ppo, "env-throughpu
             "sweep-trials": sweep_trials, "field-row": field_row, "sweep-findings": sweep_findings, "norate-reading": norate_reading,
             "gap-table": _table_section("gap_table.md", provenance="sweep_provenance.yaml"),
             "norate-study": _table_section("norate_study", "table.md", provenance="norate_study/provenance.yaml"),
-            "norate-long": _table_section("norate_long_study", "table.md", provenance="norate_long_study/provenance.yaml"),
+            "norate-long": norate_long,
             "twin-sensitivity": twin_sensitivity,
             "tour-bound": tour_bound}
