@@ -48,7 +48,9 @@ def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(
     # scheduled on the wall clock, which this VM's thread wake-ups delay by up to ~0.05 s
     assert max_thrust(r, 22.5, 23.0) == 0.0
     assert max_thrust(r, 36.5, 38.0) == 0.0
-    assert max_thrust(r, 40.0, 60.0) > 0.1  # and it went on after the restart
+    # and it went on after the restart: the new runtime process (interpreter, torch import, bundle load)
+    # takes 2-5 s of wall time on this VM, 10-25 mission-s at 5x, more on a loaded machine
+    assert max_thrust(r, 40.0, 100.0) > 0.1
     assert (tmp_path / "run" / "runtime_log_1.json").is_file()
     # measured against the bundle's timing contract, per runtime process: the stale poses of the
     # burst broke the declared 1 s pose age, and the run says so
