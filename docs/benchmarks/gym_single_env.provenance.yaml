@@ -1,4 +1,4 @@
-commit: 2c534d4
+commit: '2236910'
 clean: true
 date: '2026-12-22'
 command: python benchmarks/env_throughput.py --gym-only --gym-conditions all --csv
@@ -12,7 +12,7 @@ depends_on:
 - benchmarks/env_throughput.py
 files:
 - docs/benchmarks/gym_single_env.csv
-wall_s: 75.6
+wall_s: 57.8
 versions:
   asvrl: 0.1.0
   torch: 2.13.0+cpu
