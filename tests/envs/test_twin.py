@@ -25,7 +25,7 @@ from asvrl.envs.twin.model import ScalarModel, coriolis, rotation
 CALM = dict(weather=WeatherConfig(enabled=False), sensors=SensorConfig(enabled=False))
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0])  # one random command sequence: the stage-gap section runs three
 def test_planar_reference_matches_stage1(seed):
     rng = np.random.default_rng(seed)
     cmds = np.clip(np.cumsum(rng.normal(0, 0.15, (300, 2)), 0), -1, 1)  # 30 s
@@ -146,7 +146,7 @@ def test_loss_of_effectiveness_scales_one_command():
     assert twin.mcu_output.tolist() == pytest.approx([0.8, 0.4])
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0])  # one weather seed: 7 minutes of drift (the suite's time budget)
 def test_unactuated_drift_stays_within_the_field_ranges(seed):
     twin = KingfisherTwin(TwinConfig(sensors=SensorConfig(enabled=False), seed=seed))
     twin.reset()
