@@ -24,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "RESULTS.md"
 README = ROOT / "README.md"
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from results_common import _load  # noqa: E402  (also reproduce's)
 from results_readme import README_SECTIONS  # noqa: E402
 
 
@@ -55,12 +56,6 @@ def record_provenance(path: Path, command: str, seeds, depends_on: list[str], fi
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(rec, sort_keys=False))
     return path
-
-
-def _load(path: Path) -> dict:
-    import yaml
-
-    return yaml.safe_load(path.read_text())
 
 
 def provenance_line(prov: dict) -> str:
