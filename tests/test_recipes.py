@@ -101,7 +101,7 @@ def test_flow_study_recipe_runs_both_stages_and_writes_the_polar_plot(tmp_path):
     bad = _run("flow_study.py", "--group", "x", "missing.pt", cwd=tmp_path)
     assert bad.returncode == 2 and "policy not found: missing.pt" in bad.stderr
     out = _run("flow_study.py", "--group", "hand", "ctrl.pt", "ctrl.pt", "--named", "01-Ideal", "--speeds", "0.3",
-               "--directions", "90", "--stages", "1", "2", "--workers", "2", "--out", "fs", "--no-progress", cwd=tmp_path)  # fmt: skip
+               "--directions", "90", "--stages", "1", "2", "--workers", "1", "--out", "fs", "--no-progress", cwd=tmp_path)  # fmt: skip
     assert out.returncode == 0, out.stderr[-2000:]
     rows = list(csv.DictReader(open(tmp_path / "fs" / "rows.csv")))
     assert len(rows) == 2 * 2 * 2  # two seeds x two stages x (01-Ideal + one grid cell)
