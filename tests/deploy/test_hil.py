@@ -114,7 +114,7 @@ def test_e2_small_over_mavlink_with_the_fault_injection(tmp_path, heading_bundle
     assert any(re.fullmatch(r"pose \d+\.\d+ s old", w) for w in reasons)
     assert max_thrust(r, 22.5, 23.0) == 0.0
     assert max_thrust(r, 37.6, 38.0) == 0.0  # 0.5 s held + at most 1 s of slew + the wake-up margin
-    assert max_thrust(r, 40.0, 60.0) > 0.1
+    assert max_thrust(r, 40.0, 100.0) > 0.1  # after the restart (10-25 mission-s to start at 5x; see the UDP test)
     import json
 
     twin = json.loads((tmp_path / "run" / "twin_result.json").read_text())
