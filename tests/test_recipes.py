@@ -100,18 +100,21 @@ def test_flow_study_recipe_runs_both_stages_and_writes_the_polar_plot(tmp_path):
     torch.jit.script(HeadingController()).save(str(tmp_path / "ctrl.pt"))
     bad = _run("flow_study.py", "--group", "x", "missing.pt", cwd=tmp_path)
     assert bad.returncode == 2 and "policy not found: missing.pt" in bad.stderr
-    out = _run("flow_study.py", "--group", "hand", "ctrl.pt", "ctrl.pt", "--named", "01-Ideal", "--speeds", "0.3",
+    # one policy (the stage-2 twin runs 15 goals per job: ~5 s each); the spread over seeds is
+    # tests/evaluation/test_flow.py's by-hand aggregate
+    out = _run("flow_study.py", "--group", "hand", "ctrl.pt", "--named", "01-Ideal", "--speeds", "0.3",
                "--directions", "90", "--stages", "1", "2", "--workers", "1", "--out", "fs", "--no-progress", cwd=tmp_path)  # fmt: skip
     assert out.returncode == 0, out.stderr[-2000:]
     rows = list(csv.DictReader(open(tmp_path / "fs" / "rows.csv")))
-    assert len(rows) == 2 * 2 * 2  # two seeds x two stages x (01-Ideal + one grid cell)
-    assert {r["condition"] for r in rows} == {"01-Ideal", "cur0.30@090"}
+    assert len(rows) == 2 * 2  # two stages x (01-Ideal + one grid cell)
+    assert {r["condition"] for r in rows} == {"01-Ideal", "cur0.30@090"} and {r["stage"] for r in rows} == {"1", "2"}
     summary = list(csv.DictReader(open(tmp_path / "fs" / "summary.csv")))
-    assert all(r["seeds"] == "2" for r in summary) and len(summary) == 4
-    # the same controller twice: zero spread over "seeds", so std is 0 and min = max = mean
-    assert all(float(r["SR_std"]) == 0.0 and r["FD_min"] == r["FD_max"] for r in summary)
+    assert all(r["seeds"] == "1" for r in summary) and len(summary) == 4
+    # the side current costs the heading controller goals in both stages (it does not correct for drift)
+    sr = {(r["stage"], r["condition"]): float(r["SR_mean"]) for r in summary}
+    assert sr[("1", "01-Ideal")] == sr[("2", "01-Ideal")] == 1.0 and max(sr[("1", "cur0.30@090")], sr[("2", "cur0.30@090")]) < 0.5
     assert (tmp_path / "fs" / "flow_polar.png").stat().st_size > 20_000
-    assert "| 01-Ideal | 2 | hand |" in (tmp_path / "fs" / "report.md").read_text()
+    assert "| 01-Ideal | 2 | hand |" in (tmp_path / "fs" / "report.md").read_text()  # stage 2's row
 
 
 def test_identify_recipe_writes_a_loadable_vessel_and_its_report(tmp_path):

@@ -1,5 +1,6 @@
 """Hardware in the loop: two real processes over loopback UDP, with faults injected."""
 
+import math
 import re
 
 import numpy as np
@@ -49,8 +50,9 @@ def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(
     assert max_thrust(r, 22.5, 23.0) == 0.0
     assert max_thrust(r, 36.5, 38.0) == 0.0
     # and it went on after the restart: the new runtime process (interpreter, torch import, bundle load)
-    # takes 2-5 s of wall time on this VM, 10-25 mission-s at 5x, more on a loaded machine
-    assert max_thrust(r, 40.0, 100.0) > 0.1
+    # takes 2-5 s of wall time on this VM, 10-25 mission-s at 5x, and over 12 s (60 mission-s) once
+    # on a loaded CI machine: so the window runs to the end of the mission
+    assert max_thrust(r, 40.0, math.inf) > 0.1
     assert (tmp_path / "run" / "runtime_log_1.json").is_file()
     # measured against the bundle's timing contract, per runtime process: the stale poses of the
     # burst broke the declared 1 s pose age, and the run says so
@@ -114,7 +116,7 @@ def test_e2_small_over_mavlink_with_the_fault_injection(tmp_path, heading_bundle
     assert any(re.fullmatch(r"pose \d+\.\d+ s old", w) for w in reasons)
     assert max_thrust(r, 22.5, 23.0) == 0.0
     assert max_thrust(r, 37.6, 38.0) == 0.0  # 0.5 s held + at most 1 s of slew + the wake-up margin
-    assert max_thrust(r, 40.0, 100.0) > 0.1  # after the restart (10-25 mission-s to start at 5x; see the UDP test)
+    assert max_thrust(r, 40.0, math.inf) > 0.1  # after the restart, however long it took (see the UDP test)
     import json
 
     twin = json.loads((tmp_path / "run" / "twin_result.json").read_text())

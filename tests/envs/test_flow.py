@@ -138,18 +138,25 @@ def test_beam_wind_sway_drift_closed_form():
     assert abs(float(s["eta"][0, 2])) < 1e-6
 
 
-@pytest.mark.parametrize("psi0", [0.6, -1.2, 2.4, -2.9])
-def test_drifting_boat_weathervanes_bow_downwind(psi0):
+def test_drifting_boat_weathervanes_bow_downwind():
     """With the lateral centre of pressure ahead of the origin (x_cp > 0), the one stable heading of
-    the unactuated boat is bow downwind; from any start it turns toward it (and first in the right sense)."""
-    env = ASVEnv(num_envs=1, seed=0)
-    wind = (0.0, 5.0)  # blowing toward +y: the stable heading is +pi/2
-    early = _drift(env, 20, wind=wind, pose=(0.0, 0.0, psi0))
-    err0 = math.remainder(psi0 - math.pi / 2, 2 * math.pi)
-    err_early = math.remainder(float(early["eta"][0, 2]) - math.pi / 2, 2 * math.pi)
-    assert abs(err_early) < abs(err0)
-    late = _drift(env, 2400, wind=wind, pose=(0.0, 0.0, psi0))  # 4 min
-    assert abs(math.remainder(float(late["eta"][0, 2]) - math.pi / 2, 2 * math.pi)) < 0.05
+    the unactuated boat is bow downwind; from any start it turns toward it (and first in the right
+    sense). Four starts, one boat each, in one batched run."""
+    psi0 = torch.tensor([0.6, -1.2, 2.4, -2.9])
+    env = ASVEnv(num_envs=4, seed=0)
+    env.set_reset_state(pose=torch.stack([torch.zeros(4), torch.zeros(4), psi0], 1), velocity=torch.zeros(4, 3),
+                        goal=torch.full((4, 2), 50.0))  # fmt: skip
+    td = env.reset()
+    wrap = lambda a: torch.remainder(a + math.pi, 2 * math.pi) - math.pi  # noqa: E731
+    for step in range(1, 2401):  # 4 min
+        td["action"] = torch.zeros(4, 2)
+        td["wind"] = torch.tensor([[0.0, 5.0]] * 4)  # blowing toward +y: the stable heading is +pi/2
+        td = env.step(td)["next"]
+        if step == 20:
+            early = env.state()["eta"][:, 2].clone()
+            assert torch.all(wrap(early - math.pi / 2).abs() < wrap(psi0 - math.pi / 2).abs()), early
+    late = env.state()["eta"][:, 2]
+    assert torch.all(wrap(late - math.pi / 2).abs() < 0.05), late
 
 
 def test_negative_x_cp_turns_the_bow_into_the_wind():

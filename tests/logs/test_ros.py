@@ -24,7 +24,7 @@ def test_a_log_survives_a_bag(tmp_path, ros_version, storage):
 
 
 def test_identification_from_ros2_mcap_and_ros1_bags_matches_the_csv_path(tmp_path):
-    logs = [stage1_log(TRUE, 40.0, s) for s in range(2)]
+    logs = [stage1_log(TRUE, 20.0, s) for s in range(2)]
     ros2 = [read_bag(write_bag(log, tmp_path / f"r2_{i}", 2, "mcap")) for i, log in enumerate(logs)]
     ros1 = [read_bag(write_bag(log, tmp_path / f"r1_{i}.bag", 1)) for i, log in enumerate(logs)]
     for a, b, log in zip(ros2, ros1, logs):  # both bag formats give the same log, and the CSV's to float32
@@ -145,7 +145,7 @@ def test_a_twin_run_identified_from_its_bags_as_from_its_csv(tmp_path):
     from asvrl.envs.twin import TwinConfig
 
     cfg = TwinConfig.planar_reference(vessel=TRUE)
-    log = simulate_twin_log(cfg, 30.0, seed=7)
+    log = simulate_twin_log(cfg, 15.0, seed=7)
     write_log_csv(log, tmp_path / "run.csv")
     fit = ("d_quad_u", "gain_left", "gain_right")
     ref = identify([read_log_csv(tmp_path / "run.csv")], fit=fit)

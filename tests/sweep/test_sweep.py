@@ -17,7 +17,7 @@ ray = pytest.importorskip("ray")
 def tiny(**kw) -> SweepConfig:
     base = dict(seeds=[0, 1], variants=[TrainVariant("rate_limited", "train-authors")],
                 ppo={"num_envs": 64, "iterations": 2, "steps_per_env": 8, "minibatches": 2, "epochs": 1, "compile": False},
-                conditions=["01-Ideal", "05-ThrLoE10"], stages=[1, 2], goals=[[2.0, 0.0], [3.0, 40.0]], threads=1,
+                conditions=["01-Ideal", "05-ThrLoE10"], stages=[1, 2], goals=[[1.5, 0.0], [2.0, 5.0]], threads=1,
                 max_retries=2)  # fmt: skip
     base.update(kw)
     return SweepConfig(**base)

@@ -65,14 +65,14 @@ def test_twin_planar_reference_within_tolerance_and_prediction_error_cut():
     continuous model, which the fit absorbs as ~2.5 % weaker forces), the CG within 5 mm; the
     refitted stage 1 predicts the twin at least 3x better than the nominal parameters."""
     cfg = TwinConfig.planar_reference(vessel=TRUE)
-    logs = [simulate_twin_log(cfg, 40.0, seed=s) for s in range(2)]  # 40 s each: every parameter within 3.2 %
+    logs = [simulate_twin_log(cfg, 20.0, seed=s) for s in range(2)]  # 20 s each: every parameter within 3.3 %
     res = identify(logs, fit=EXCITED)
     truth = vessel_values(TRUE)
     for n in ("d_quad_u", "d_quad_r", "gain_left", "gain_right"):
         assert res.values[n] == pytest.approx(truth[n], rel=0.05), n
     assert res.values["d_lin_r"] == pytest.approx(truth["d_lin_r"], rel=0.10)
     assert res.values["cog_y"] == pytest.approx(truth["cog_y"], abs=0.005)
-    held_out = [simulate_twin_log(cfg, 20.0, seed=9)]
+    held_out = [simulate_twin_log(cfg, 12.0, seed=9)]  # the shortest log a 10 s window fits
     before = prediction_error(VesselParams(), held_out)["position_rms"]
     after = prediction_error(res.vessel, held_out)["position_rms"]
     assert after * 3 < before

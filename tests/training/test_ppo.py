@@ -144,15 +144,13 @@ def test_yaml_types_are_checked(tmp_path):
 
 @pytest.mark.slow
 def test_short_training_improves_return_and_bf16_follows_the_fp32_learning():
-    # fp32, 40 iterations: from the speed-window penalty toward progress (-0.45 -> -0.05 on seed 0);
-    # on the way it dips to -0.77 and climbs back (the policy first moving away from the penalty)
-    cfg = small(num_envs=256, iterations=40, steps_per_env=24, epochs=5, seed=0)
+    # fp32, 10 iterations of 128 boats at lr 1e-3: from the speed-window penalty toward progress
+    # (-0.42 -> -0.10 on seed 0)
+    cfg = small(num_envs=128, iterations=10, steps_per_env=24, epochs=4, minibatches=2, lr=1e-3, seed=0)
     fp32 = [r["mean_step_reward"] for r in train(cfg, progress=False).log]
     assert sum(fp32[-3:]) / 3 > sum(fp32[:3]) / 3 + 0.2, fp32
-    # bf16 on the same seed, 10 iterations, against the first 10 of fp32 (nothing before an
-    # iteration depends on the total): a bf16 update that did not learn would stay near the start
-    # and one that broke would leave the curve
-    bf16 = [r["mean_step_reward"] for r in train(dataclasses.replace(cfg, iterations=10, precision="bf16"),
-                                                  progress=False).log]  # fmt: skip
-    assert max(abs(a - b) for a, b in zip(fp32[:10], bf16)) < 0.15, (fp32[:10], bf16)
-    assert min(bf16) < bf16[0] - 0.2, bf16  # it moved, as fp32 did
+    # bf16 on the same seed: a bf16 update that did not learn would stay near the start and one
+    # that broke would leave the curve (measured: within 0.006 of fp32 throughout)
+    bf16 = [r["mean_step_reward"] for r in train(dataclasses.replace(cfg, precision="bf16"), progress=False).log]
+    assert max(abs(a - b) for a, b in zip(fp32, bf16)) < 0.1, (fp32, bf16)
+    assert sum(bf16[-3:]) / 3 > sum(bf16[:3]) / 3 + 0.2, bf16  # it learned, as fp32 did
