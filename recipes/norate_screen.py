@@ -8,7 +8,10 @@ says otherwise), then scored as in ``recipes/norate_trainer.py``: the 15 paper g
 03-NoRateLim and 04-LDandNRL in both stages (ER, NE at 20 Hz, SR, mean |command|, the fraction of
 thruster-steps the MCU limiter changed). One row per (candidate, seed) in ``OUT/rows.csv``;
 resumable (rows already there are kept and skipped); each policy is kept as
-``OUT/policies/CANDIDATE-seedN.pt`` (TorchScript). Candidates (``--list``):
+``OUT/policies/CANDIDATE-seedN.pt`` (TorchScript). With ``--work DIR`` the rows and policies
+accumulate there instead (a screen of many candidates outlasts a session: a rerun resumes from
+DIR; delete it to start over after a code change) and ``OUT`` receives DIR's rows.csv and policies
+when the command's candidates are done. Candidates (``--list``):
 
   baseline      train-authors-norate unchanged
   cog-walk      the CoG offset added to the current one at every reset (a random walk; defect)
@@ -28,6 +31,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -76,6 +80,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", default="runs/norate_screen")
+    ap.add_argument("--work", default=None, help="accumulate rows and policies here (resumable); copy them to --out at the end")
     ap.add_argument("--list", action="store_true", help="print the candidates and exit")
     args = ap.parse_args()
     import torch
@@ -93,7 +98,7 @@ def main() -> None:
     if unknown:
         raise SystemExit(f"unknown candidate(s) {unknown}; known: {sorted(table)}")
     torch.set_num_threads(args.threads)
-    path = Path(args.out) / "rows.csv"
+    path = Path(args.work or args.out) / "rows.csv"
     path.parent.mkdir(parents=True, exist_ok=True)
     rows, done = _done(path)
     for name in args.candidates:
@@ -111,6 +116,19 @@ def main() -> None:
                    "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
             print({k: row[k] for k in ("candidate", "seed", "03_s1_ER", "03_s1_NE20", "03_s2_ER", "wall_s")}, flush=True)
             rows, done = _merge(path, row)
+    if args.work is not None:
+        _export(path.parent, Path(args.out))
+
+
+def _export(work: Path, out: Path) -> None:
+    """Copies ``work``'s rows.csv and the policies of its rows into ``out``."""
+    (out / "policies").mkdir(parents=True, exist_ok=True)
+    rows, _ = _done(work / "rows.csv")
+    for r in rows:
+        name = f"{r['candidate']}-seed{r['seed']}.pt"
+        shutil.copy2(work / "policies" / name, out / "policies" / name)
+    shutil.copy2(work / "rows.csv", out / "rows.csv")
+    print(f"{len(rows)} rows and their policies copied to {out}", flush=True)
 
 
 def _merge(path: Path, row: dict) -> tuple[list[dict], set]:

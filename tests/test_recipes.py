@@ -253,3 +253,26 @@ def test_a_hil_run_below_its_in_process_reference_is_flagged():
     assert "stale poses without a fault" in hil.flag(behind, ref)
     faulted = {"scenario": "a pose burst", "mission": "E2-small", "success": "4/5", "reasons": "pose # s old"}
     assert hil.flag(faulted, ref) == ""  # stale poses are what that fault is for
+
+
+def test_norate_screen_resumes_in_its_work_folder_and_exports_rows_with_their_policies(tmp_path):
+    import sys
+
+    sys.path.insert(0, "recipes")
+    try:
+        import norate_screen as ns
+    finally:
+        sys.path.remove("recipes")
+    work, out = tmp_path / "work", tmp_path / "docs"
+    (work / "policies").mkdir(parents=True)
+    rows = [{"candidate": "baseline", "seed": 0, "03_s1_ER": 0.3}, {"candidate": "old-thrust", "seed": 1, "03_s1_ER": 0.9}]
+    for i, r in enumerate(rows):
+        (work / "policies" / f"{r['candidate']}-seed{r['seed']}.pt").write_bytes(bytes([i]) * 10)
+        ns._merge(work / "rows.csv", r)
+    (work / "policies" / "stray-seed9.pt").write_bytes(b"x")  # no row: not exported
+    _, done = ns._done(work / "rows.csv")
+    assert done == {("baseline", 0), ("old-thrust", 1)}  # what a rerun skips
+    ns._export(work, out)
+    assert (out / "rows.csv").read_text() == (work / "rows.csv").read_text()
+    assert sorted(p.name for p in (out / "policies").iterdir()) == ["baseline-seed0.pt", "old-thrust-seed1.pt"]
+    assert (out / "policies" / "old-thrust-seed1.pt").read_bytes() == b"\x01" * 10
