@@ -201,4 +201,4 @@ def sac(docs: Path) -> tuple[list[str], Path]:
 
 
 README_SECTIONS = {"readme-paper-run": paper_run, "readme-ablation": ablation, "readme-twin": twin, "readme-sysid": sysid, "readme-pitch": pitch, "readme-gym": gym,
-                   "readme-time-to-policy": time_to_policy, "readme-rsl-bench": rsl_bench}  # fmt: skip
+                   "readme-time-to-policy": time_to_policy, "readme-rsl-bench": rsl_bench, "readme-sac": sac}  # fmt: skip

@@ -153,7 +153,7 @@ _S = [
             ("search_and_capture/main/runs.csv", "search_and_capture/e2/runs.csv", "search_and_capture/e3/runs.csv",
              "search_and_capture/e3/perception.csv", "search_and_capture/summary.csv", "search_and_capture/table.md"),
             "search_and_capture/provenance.yaml", ("asvrl/integration", "asvrl/perception", *_EVAL),
-            (0, 1, 2, 3, 4), 5400, needs=("sweep",)),
+            (0, 1, 2, 3, 4), 5400, needs=("sweep",), blocks=("search-and-capture", "sac-speed", "sac-findings", "sac-perception", "readme-sac")),
     Section("tour-bound", "What collection order alone can buy", (
         "python recipes/tour_bound.py --policy {runs}/sweep_results/trials/rate_limited-seed0/policy.pt "
         "--seeds 0 1 2 3 4 --out {docs}/tour_bound",),

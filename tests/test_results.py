@@ -202,3 +202,44 @@ def test_gym_ppo_line_by_hand(tmp_path):
     (line,), _ = results.gym_ppo(tmp_path)
     # held from iteration 4 (iteration 3 dips below 0.9); the last 10 are all 5 with NaN: mean NaN
     assert "5 iterations (5.0 M env steps, 10 s" in line and "≥ 0.9 from iteration 4 on (4.0 M steps, 8 s)" in line
+
+
+def test_search_and_capture_findings_and_tables_by_hand(tmp_path):
+    import results_sac
+
+    d = tmp_path / "search_and_capture"
+    cols = ("group,arbiter,policy,seed,bottles,captured_autonomous,time_autonomous_s,total_distance_m,near_misses,"
+            "replans,replan_ms_mean,replan_ms_max")  # fmt: skip
+    files = {"main": ["E1,paper,p0,0,100,100,1000,500,5,,,", "E1,tracking,p0,0,100,100,600,300,4,,,",
+                      "E1,tour,p0,0,100,100,660,310,1,10,2.0,30", "E1,paper,p0,1,100,100,1200,520,6,,,",
+                      "E1,tracking,p0,1,100,100,500,280,2,,,", "E1,tour,p0,1,100,100,450,270,3,20,4.0,50",
+                      "cluster,paper,p0,0,30,30,400,150,2,,,", "cluster,tracking,p0,0,30,30,200,80,1,,,",
+                      "cluster,tour,p0,0,30,30,150,70,0,5,1.0,3", "drift,paper,p0,0,6,5,70,30,1,,,",
+                      "drift,tracking,p0,0,6,6,60,28,0,,,", "drift,tour,p0,0,6,6,66,29,0,3,0.5,1"],
+             # the paper's Gazebo E2: Small 140.4 s / 73.4 m, Large 597.2 s / 322.5 m
+             "e2": ["E2-small,paper,p0,0,5,5,126.36,73.4,0,,,", "E2-large,paper,p0,0,5,5,597.2,290.25,0,,,"],
+             "e3": ["E3-small,tracking,p0,0,10,10,100,50,0,,,", "E3-small,tour,p0,0,10,10,90,45,0,4,1.0,2",
+                    "E3-large,tracking,p0,0,15,15,300,150,0,,,", "E3-large,tour,p0,0,15,15,300,150,0,6,1.0,2"]}  # fmt: skip
+    for part, rows in files.items():
+        (d / part).mkdir(parents=True)
+        (d / part / "runs.csv").write_text("\n".join([cols, *rows]) + "\n")
+    lines = results_sac.sac_findings(tmp_path)[0]
+    # E1: the tracker 550 s against μ's 1100 s; drift: 6 of 6 against 5
+    assert "the tracker needs 50 % less time than μ (550 s against 1100 s; the paper's Gazebo run took 1509 s)" in lines[0]
+    assert lines[0].endswith("it catches 6.0 of 6 drifting bottles (μ catches 5.0).")
+    assert "Small 126 s / 73 m against the paper's Gazebo 140 s / 73 m (−10 % / +0 %); Large 597 s / 290 m" in lines[1]
+    assert lines[1].endswith("(+0 % / −10 %).")
+    # the tour per run: E1 660/600 = 1.1 and 450/500 = 0.9, mean 1.00, faster in 1; cluster 0.75; drift 1.10
+    tour = lines[2]
+    assert "1.00 × the greedy tracker's in E1 (faster in 1 of 2 runs) and 0.75 × in the dense clusters (faster in 1 of 1" in tour
+    assert "Both arbiters catch every bottle in both scenarios." in tour
+    assert "as many as the greedy tracker in 1 of 1 runs (more in 0), at 1.10 × its time" in tour
+    assert "E3: 0.90 × (Small) and 1.00 × (Large)" in tour and "cluster 0.0 against 1.0; E1 2.0 against 3.0." in tour
+    assert "3.00 ms on average in E1" in lines[-1] and "took 50 ms) and 1.00 ms in the clusters." in lines[-1]
+    # the recipe's two tables, in order, and the perception table with its NaN cells as dashes
+    (d / "table.md").write_text("| a |\n|---|\n| 1 |\n\n| b |\n|---|\n| 2 |\n")
+    assert results_sac.SAC_SECTIONS["sac-speed"](tmp_path)[0] == ["| b |", "|---|", "| 2 |"]
+    (d / "e3" / "perception.csv").write_text("range_m,frames,detection_rate,detections,error_median_m,error_p90_m\n"
+                                             "0-2,10,0.95,12,0.031,0.049\nfalse detections,0,nan,3,nan,nan\n")  # fmt: skip
+    p = results_sac.sac_perception(tmp_path)[0]
+    assert "all 4 rendered runs" in p[0] and p[-2:] == ["| 0-2 | 10 | 0.95 | 12 | 0.03 | 0.05 |", "| false detections | 0 | – | 3 | – | – |"]
