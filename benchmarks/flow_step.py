@@ -1,6 +1,6 @@
 """What water current and wind cost on the hot path (stage 1, one run, ratios to still water).
 
-    python benchmarks/flow_step.py [--n 4096] [--steps 200] [--threads 2]
+    python benchmarks/flow_step.py [--num-envs 4096] [--steps 200] [--threads 2] [--csv OUT.csv]
 
 Rows: the base env in still water, with a current, with current + wind (the step inputs given
 directly), and the training stacks ``train-authors`` vs ``train-current`` (rate limit, DR, and the
@@ -55,6 +55,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=3, help="best of R per row")
+    ap.add_argument("--csv", default=None, help="also write the rows here (row, steps_per_s, reference, ratio)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     rows = [
@@ -68,9 +69,21 @@ def main() -> None:
     print(f"N = {args.num_envs}, {args.threads} threads, best of {args.repeats}")
     print("| row | steps/s | ratio |")
     print("|---|---|---|")
+    out = []
     for name, v in res.items():
-        ref = res["base env, still water"] if name.startswith("base") else res["train-authors stack"]
-        print(f"| {name} | {v / 1e6:.2f} M | {v / ref:.2f} |")
+        ref = "base env, still water" if name.startswith("base") else "train-authors stack"
+        print(f"| {name} | {v / 1e6:.2f} M | {v / res[ref]:.2f} |")
+        out.append({"row": name, "steps_per_s": round(v), "reference": ref, "ratio": round(v / res[ref], 4),
+                    "num_envs": args.num_envs, "threads": args.threads, "repeats": args.repeats})  # fmt: skip
+    if args.csv:
+        import csv
+        from pathlib import Path
+
+        Path(args.csv).parent.mkdir(parents=True, exist_ok=True)
+        with open(args.csv, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(out[0]))
+            w.writeheader()
+            w.writerows(out)
 
 
 if __name__ == "__main__":

@@ -243,3 +243,35 @@ def test_search_and_capture_findings_and_tables_by_hand(tmp_path):
                                              "0-2,10,0.95,12,0.031,0.049\nfalse detections,0,nan,3,nan,nan\n")  # fmt: skip
     p = results_sac.sac_perception(tmp_path)[0]
     assert "all 4 rendered runs" in p[0] and p[-2:] == ["| 0-2 | 10 | 0.95 | 12 | 0.03 | 0.05 |", "| false detections | 0 | – | 3 | – | – |"]
+
+
+def test_flow_tables_and_findings_by_hand(tmp_path):
+    import results_flow
+
+    d = tmp_path / "flow"
+    (d / "training").mkdir(parents=True)
+    cols = "group,seed,stage,condition,current_speed,current_toward_deg,wind_speed,wind_toward_deg,NT,NE_20Hz,ER,FD,PD,SR"
+    rows = []
+    for g, seed, sr_ideal in (("paper", 0, 1.0), ("paper", 1, 1.0), ("robust", 0, 1.0), ("robust", 1, 0.2)):
+        for stage in ("1", "2"):
+            nt = {"paper": 2.0, "robust": 2.2}[g]  # robust +10 % NT in still water
+            rows.append(f"{g},{seed},{stage},01-Ideal,0,0,0,0,{nt},30,0.2,0.01,0.0,{sr_ideal if stage == '1' else 0.9}")
+            rows.append(f"{g},{seed},{stage},15-Cur20Cross,0.2,90,0,0,2,30,0.2,0.1,0.0,{0.6 if g == 'paper' else 1.0}")
+            for toward, sr in ((0, 0.8), (180, 1.0)):  # a 0.3 m/s grid, two directions
+                rows.append(f"{g},{seed},{stage},cur0.30@{toward:03d},0.3,{toward},0,0,2,30,0.2,0.1,0.0,"
+                            f"{sr if g == 'robust' else 0.5 + 0.1 * seed}")  # fmt: skip
+    (d / "rows.csv").write_text("\n".join([cols, *rows]) + "\n")
+    (d / "training" / "summary.csv").write_text(
+        "seed,wall_s,env_steps_per_s,final_success,goals_reached,all_goals_first_iteration\n"
+        "0,300.4,80000,0.8,15,60\n1,250,90000,0.1,4,\nmean,275,85000,0.45,9.5,60\n")  # fmt: skip
+    train = results_flow.flow_training(tmp_path)[0]
+    assert train[2:4] == ["| 0 | 300 | 80,000 | 0.80 | 15 / 15 | 60 |", "| 1 | 250 | 90,000 | 0.10 | 4 / 15 | – |"] and len(train) == 6
+    assert train[-1].endswith("paper: 2 of 2; robust: 1 of 2 (seed 1 did not).")
+    named = results_flow.flow_named(tmp_path)[0]  # robust: seed 0 only
+    assert "| 15-Cur20Cross | 0.2 m/s toward 90° | – | 0.60 ± 0.00 | 1.00 ± 0.00 | 0.60 ± 0.00 | 1.00 ± 0.00 |" in named
+    grid = results_flow.flow_grid(tmp_path)[0]
+    # paper: seeds 0 and 1 at 0.5 and 0.6 in both directions -> 0.55 (0.55 at 0°); robust: 0.8 / 1.0 -> 0.90 (0.80 at 0°)
+    assert grid[-1] == "| 0.30 m/s | 0.55 (0.55 at 0°) | 0.90 (0.80 at 0°) | 0.55 (0.55 at 0°) | 0.90 (0.80 at 0°) |"
+    found = results_flow.flow_findings(tmp_path)[0]
+    assert found[0].endswith("**not met** in 1 of 2 cells (lowest 0.80 at 0.30 m/s toward 0°).")  # 180° passes
+    assert found[2].endswith("NT +10 %, NE +0 %, ER +0 %, FD +0 %, SR +0 %.")  # PD: 0 in the paper policy, no ratio

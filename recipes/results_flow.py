@@ -1,0 +1,156 @@
+"""RESULTS.md's water-current-and-wind blocks, from the flow section's data: the training summary
+(``docs/flow/training/summary.csv``) and every evaluation (``docs/flow/rows.csv``: one row per
+group, seed, stage and condition)."""
+
+from __future__ import annotations
+
+import statistics
+from pathlib import Path
+
+from results_common import _rows
+
+PROV = ("flow", "provenance.yaml")
+LEARNED_SR = 0.9  # the recipe's criterion: stage-1 01-Ideal SR >= 0.9
+
+
+def _eval_rows(docs: Path) -> list[dict]:
+    num = ("NT", "NE_20Hz", "ER", "FD", "PD", "SR", "current_speed", "current_toward_deg", "wind_speed", "wind_toward_deg")
+    return [{k: (float(v) if k in num else v) for k, v in r.items()} for r in _rows(docs / "flow" / "rows.csv")]
+
+
+def learned(rows: list[dict]) -> dict[str, list[str]]:
+    """Per group, the seeds whose policy learned the task (stage-1 01-Ideal SR >= 0.9)."""
+    out: dict[str, list[str]] = {}
+    for r in rows:
+        if r["condition"] == "01-Ideal" and r["stage"] == "1":
+            out.setdefault(r["group"], [])
+            if r["SR"] >= LEARNED_SR:
+                out[r["group"]].append(r["seed"])
+    return out
+
+
+def _cell(rows: list[dict], seeds: dict[str, list[str]], group: str, stage: str, cond: str, m: str = "SR") -> list[float]:
+    return [r[m] for r in rows if r["group"] == group and r["stage"] == stage and r["condition"] == cond
+            and r["seed"] in seeds[group]]  # fmt: skip
+
+
+def _pm(vals: list[float], d: int = 2) -> str:
+    if not vals:
+        return "–"
+    sd = statistics.stdev(vals) if len(vals) > 1 else 0.0
+    return f"{statistics.fmean(vals):.{d}f} ± {sd:.{d}f}"
+
+
+def _columns(rows: list[dict]) -> tuple[list[str], list[str]]:
+    return list(dict.fromkeys(r["group"] for r in rows)), list(dict.fromkeys(r["stage"] for r in rows))
+
+
+def _seeds_line(rows: list[dict], seeds: dict[str, list[str]]) -> str:
+    total = {g: sorted({r["seed"] for r in rows if r["group"] == g}) for g in seeds}
+    missing = {g: [s for s in total[g] if s not in seeds[g]] for g in seeds}
+    parts = [f"{g}: {len(seeds[g])} of {len(total[g])}" + (f" (seed {', '.join(missing[g])} did not)" if missing[g] else "")
+             for g in seeds]  # fmt: skip
+    return "Seeds that learned the task (stage-1 01-Ideal SR ≥ 0.9), over which the tables average: " + "; ".join(parts) + "."
+
+
+def flow_training(docs: Path) -> tuple[list[str], Path]:
+    train = [r for r in _rows(docs / "flow" / "training" / "summary.csv") if r["seed"].isdigit()]  # not its mean / std rows
+    lines = ["| seed | training wall [s] | env steps/s | final training success | paper goals reached | all 15 first at iteration |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
+    lines += [f"| {r['seed']} | {float(r['wall_s']):.0f} | {int(float(r['env_steps_per_s'])):,} | "
+              f"{float(r['final_success']):.2f} | {r['goals_reached']} / 15 | {r['all_goals_first_iteration'] or '–'} |"
+              for r in train]  # fmt: skip
+    rows = _eval_rows(docs)
+    lines += ["", _seeds_line(rows, learned(rows))]
+    return lines, docs.joinpath(*PROV)
+
+
+def flow_named(docs: Path) -> tuple[list[str], Path]:
+    rows = _eval_rows(docs)
+    seeds = learned(rows)
+    groups, stages = _columns(rows)
+    named = [c for c in dict.fromkeys(r["condition"] for r in rows) if not c.startswith("cur")]
+    head = [f"stage {s} {g}" for s in stages for g in groups]
+    lines = ["| condition | current | wind | " + " | ".join(head) + " |", "|---|---|---|" + "---|" * len(head)]
+    for c in named:
+        r0 = next(r for r in rows if r["condition"] == c)
+        cur = f"{r0['current_speed']:.1f} m/s toward {r0['current_toward_deg']:.0f}°" if r0["current_speed"] else "–"
+        wind = f"{r0['wind_speed']:.0f} m/s toward {r0['wind_toward_deg']:.0f}°" if r0["wind_speed"] else "–"
+        lines.append(f"| {c} | {cur} | {wind} | " + " | ".join(_pm(_cell(rows, seeds, g, s, c)) for s in stages for g in groups) + " |")
+    return ["Success rate, mean ± std over the seeds that learned (directions: where the water or air flows "
+            "toward, relative to the start heading; 90° = to port):", "", *lines], docs.joinpath(*PROV)
+
+
+def _grid(rows: list[dict], seeds: dict, group: str, stage: str, speed: float) -> tuple[float, float, float] | None:
+    """Mean SR over directions, the worst direction's seed mean and its direction, at ``speed``."""
+    per_dir = {}
+    for r in rows:
+        if (r["condition"].startswith("cur") and r["group"] == group and r["stage"] == stage and r["current_speed"] == speed
+                and r["seed"] in seeds[group]):  # fmt: skip
+            per_dir.setdefault(r["current_toward_deg"], []).append(r["SR"])
+    if not per_dir:
+        return None
+    means = {d: statistics.fmean(v) for d, v in per_dir.items()}
+    worst = min(means, key=means.get)
+    return statistics.fmean(means.values()), means[worst], worst
+
+
+def flow_grid(docs: Path) -> tuple[list[str], Path]:
+    rows = _eval_rows(docs)
+    seeds = learned(rows)
+    groups, stages = _columns(rows)
+    speeds = sorted({r["current_speed"] for r in rows if r["condition"].startswith("cur")})
+    ndir = len({r["current_toward_deg"] for r in rows if r["condition"].startswith("cur")})
+    head = [f"stage {s} {g}" for s in stages for g in groups]
+    lines = [f"Steady currents, {ndir} directions per speed: mean SR over directions (the worst direction's seed mean, "
+             "at its direction):", "", "| speed | " + " | ".join(head) + " |", "|---|" + "---|" * len(head)]  # fmt: skip
+    for sp in speeds:
+        cells = []
+        for s in stages:
+            for g in groups:
+                v = _grid(rows, seeds, g, s, sp)
+                cells.append("–" if v is None else f"{v[0]:.2f} ({v[1]:.2f} at {v[2]:.0f}°)")
+        lines.append(f"| {sp:.2f} m/s | " + " | ".join(cells) + " |")
+    return lines, docs.joinpath(*PROV)
+
+
+def flow_findings(docs: Path, robust: str = "robust", ref: str = "paper", target: float = 0.9) -> tuple[list[str], Path]:
+    """The target (the robust policy at SR >= 0.9 in every grid cell up to 0.3 m/s, both stages) and
+    01-Ideal against the paper policy (relative difference of the seed means)."""
+    rows = _eval_rows(docs)
+    seeds = learned(rows)
+    _, stages = _columns(rows)
+    lines = []
+    for s in stages:
+        cells = {}
+        for r in rows:
+            if r["condition"].startswith("cur") and r["group"] == robust and r["stage"] == s and r["current_speed"] <= 0.3 + 1e-9:
+                cells.setdefault((r["current_speed"], r["current_toward_deg"]), [])
+                if r["seed"] in seeds[robust]:
+                    cells[r["current_speed"], r["current_toward_deg"]].append(r["SR"])
+        low = sorted((statistics.fmean(v), sp, d) for (sp, d), v in cells.items() if v and statistics.fmean(v) < target)
+        verdict = ("**met**" if not low else f"**not met** in {len(low)} of {len(cells)} cells (lowest "
+                   f"{low[0][0]:.2f} at {low[0][1]:.2f} m/s toward {low[0][2]:.0f}°)")  # fmt: skip
+        lines.append(f"- Stage {s}: the {robust} policy at SR ≥ {target} in every steady current of the grid up to 0.3 m/s: {verdict}.")
+    metrics = ("NT", "NE_20Hz", "ER", "FD", "PD", "SR")
+    for s in stages:
+        diffs = []
+        for m in metrics:
+            a, b = _cell(rows, seeds, robust, s, "01-Ideal", m), _cell(rows, seeds, ref, s, "01-Ideal", m)
+            if a and b and statistics.fmean(b):
+                pct = f"{100 * (statistics.fmean(a) / statistics.fmean(b) - 1):+.0f} %".replace("-", "−")
+                diffs.append(f"{m.replace('_20Hz', '')} {pct}")
+        lines.append(f"- 01-Ideal, stage {s}, {robust} against {ref} (relative difference of the seed means): " + ", ".join(diffs) + ".")
+    return lines, docs.joinpath(*PROV)
+
+
+def flow_cost(docs: Path) -> tuple[list[str], Path]:
+    rows = _rows(docs / "benchmarks" / "flow_step.csv")
+    r0 = rows[0]
+    lines = [f"N = {r0['num_envs']}, {r0['threads']} threads, best of {r0['repeats']} per row, one run:", "",
+             "| row | steps/s | × its reference |", "|---|---|---|"]  # fmt: skip
+    lines += [f"| {r['row']} | {int(r['steps_per_s']) / 1e6:.2f} M | {float(r['ratio']):.2f} × ({r['reference']}) |" for r in rows]
+    return lines, docs / "benchmarks" / "flow_step.provenance.yaml"
+
+
+FLOW_SECTIONS = {"flow-cost": flow_cost, "flow-training": flow_training, "flow-named": flow_named, "flow-grid": flow_grid, "flow-findings": flow_findings}
