@@ -275,3 +275,42 @@ def test_flow_tables_and_findings_by_hand(tmp_path):
     found = results_flow.flow_findings(tmp_path)[0]
     assert found[0].endswith("**not met** in 1 of 2 cells (lowest 0.80 at 0.30 m/s toward 0°).")  # 180° passes
     assert found[2].endswith("NT +10 %, NE +0 %, ER +0 %, FD +0 %, SR +0 %.")  # PD: 0 in the paper policy, no ratio
+
+
+def test_sysid_and_projection_blocks_by_hand(tmp_path):
+    import results_models
+
+    head = "parameter,nominal,true,fit_mean,fit_spread_std,gauss_newton_std_mean,error_pct\n"
+    calm = {"d_lin_u": (0, 2, 1.9, 0.1, 0.01, -5.0), "d_lin_r": (5, 7, 6.86, 0.02, 0.01, -2.0), "d_quad_u": (17, 21, 20.79, 0.1, 0.05, -1.0),
+            "d_quad_r": (17, 14, 13.86, 0.06, 0.02, -1.0), "gain_left": (1, 0.92, 0.9108, 0.001, 0.0005, -1.0),
+            "gain_right": (1, 1.04, 1.0504, 0.001, 0.0005, 1.0), "cog_y": (0, 0.03, 0.0318, 0.0002, 0.0001, 6.0),
+            "d_lin_v": (99.99, 99.99, 100, 2, 0.5, 0.0), "d_quad_v": (99.99, 99.99, 120, 30, 3, 20.0)}  # fmt: skip
+    for folder, scale in (("sysid", 1.0), ("sysid_weather", 3.0)):  # the weather fit: 3 x the calm errors
+        (tmp_path / folder).mkdir()
+        body = "".join(f"{k},{a},{t},{t + (f - t) * scale},{s},{g},{e * scale}\n" for k, (a, t, f, s, g, e) in calm.items())
+        (tmp_path / folder / "sysid_parameters.csv").write_text(head + body)
+        (tmp_path / folder / "sysid_prediction_error.csv").write_text(
+            "parameters,position_rms_mean,final_position_mean_mean,heading_rms_mean\n"
+            f"nominal,0.8,1.5,0.2\nidentified,{0.04 * scale},0.06,0.007\ntrue,0.06,0.09,0.017\n")  # fmt: skip
+    table = results_models.sysid_parameters(tmp_path)[0]
+    assert "| CG y | 0 m | 0.03 m | 0.0318 ± 0.0002 m | 0.0001 | +1.8 mm | +5.4 mm |" in table
+    assert "| D_l,u | 0 | 2 | 1.9 ± 0.1 | 0.01 | −5.0 % | −15.0 % |" in table
+    pred = results_models.sysid_prediction(tmp_path)[0]
+    assert pred[3] == "| identified | **0.040** (20 × smaller) | 0.060 | 0.007 | **0.120** (6.7 ×) |"
+    found = results_models.sysid_findings(tmp_path)[0]
+    # the forces: worst 2.0 % calm, 6.0 % with weather; the CG 1.8 / 5.4 mm; D_l,u 0.1 / 0.3
+    assert "recovered within 6.0 %**, the CG's lateral offset within 5.4 mm and D_l,u (a small term) within 0.30 N s/m" in found[0]
+    assert found[1].startswith("- 4 of those 5 come out below the truth") and "(0.040 m against 0.060 m)" in found[1]
+    assert "D_q,v scatters by ±25 %" in found[2]  # 30 / 120
+    assert "std is 2–10 × smaller" in found[3]  # spread / GN: D_l,u 10, D_l,r 2, D_q,u 2, D_q,r 3, gains 2, CG 2
+    (tmp_path / "projection").mkdir()
+    cols = "range_m,pixel_10px,pitch_+2deg,pitch_+2deg_compensated\n"
+    (tmp_path / "projection" / "projection_error.csv").write_text(
+        cols + "2.0,0.1,0.3,0.01\n6.0,0.88,4.2,0.11\n9.0,2.12,9,0.2\n14.0,5.86,20,0.5\n")  # fmt: skip
+    (tmp_path / "projection" / "projection_error_twin.csv").write_text(
+        "t,fixed_3m,fixed_6m,fixed_9m,compensated_3m,compensated_6m,compensated_9m\n"
+        "0,1,2,nan,0.01,0.02,0.03\n0.1,3,4,40,0.03,0.04,0.05\n")  # fmt: skip
+    p = results_models.projection(tmp_path)[0]
+    assert p[2] == "| ground error for 10 px at 2 / 6 / 9 / 14 m (range from the camera) | 0.10 / 0.88 / 2.12 / 5.86 m (reference 0.10 / 0.88 / 2.1 / 5.9) |"
+    assert p[3].endswith("| 4.20 m vs 0.11 m |") and p[4].endswith("| fixed 2 / 3 / 40 m, compensated 0.02 / 0.03 / 0.04 m |")
+    assert "`fixed_9m` had no ground point in 1 of 2 frames" in p[-1]
