@@ -178,6 +178,12 @@ _S = [
             "flow/provenance.yaml",
             (*_TRAINING, *_EVAL, "recipes/flow_study.py"), (0, 1, 2, 3, 4), 5 * 450 + 1800, needs=("sweep",),
             blocks=("flow-training", "flow-named", "flow-grid", "flow-findings")),
+    Section("metric-corrections", "Metric corrections (issue 11)",
+            ("python recipes/compare_metric_versions.py --old-commit c50e485 --policy "
+             "{runs}/sweep_results/trials/rate_limited-seed0/policy.pt --out {docs}/metric_corrections/table.md",),
+            ("metric_corrections/table.md",), "metric_corrections/provenance.yaml",
+            ("asvrl/evaluation", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "recipes/compare_metric_versions.py"),
+            (0,), 240, needs=("sweep",), deterministic=True),
     Section("flow-cost", "Water current and wind: the cost on the hot path",
             ("python benchmarks/flow_step.py --csv {docs}/benchmarks/flow_step.csv",),
             ("benchmarks/flow_step.csv",), "benchmarks/flow_step.provenance.yaml",
