@@ -117,5 +117,36 @@ def projection(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "projection" / "provenance.yaml"
 
 
-MODEL_SECTIONS = {"sysid-parameters": sysid_parameters, "sysid-prediction": sysid_prediction,
+def metric_corrections(docs: Path) -> tuple[list[str], Path]:
+    """The issue-11 comparison table and its two figures: the old NE bias and the largest FD change."""
+    table = [ln for ln in (docs / "metric_corrections" / "table.md").read_text().splitlines() if ln.startswith("|")]
+    cells = [[c.strip() for c in ln.strip("|").split("|")] for ln in table[2:]]
+    bias = [float(c[2].split("(")[1].split("%")[0]) for c in cells if c[0] == "1"]
+    fd = max(float(c[3].split(",")[1]) for c in cells)
+    span = f"{min(bias):+.1f} %" if min(bias) == max(bias) else f"{min(bias):+.1f} to {max(bias):+.1f} %"
+    lines = [*table, "", f"The old stage-1 NE was biased by {span} (stage 2 recorded no "
+             f"command after the crossing); the largest FD change over these trials is {100 * fd:.1f} cm."]  # fmt: skip
+    return lines, docs / "metric_corrections" / "provenance.yaml"
+
+
+def pd_path(docs: Path) -> tuple[list[str], Path]:
+    """PD_path of the sweep's policies in stage 1 against the paper's simulated PD, per condition
+    (the rate-limited variant; 03 and 04 the no-rate-limit one)."""
+    from results_common import _paper
+
+    paper = _paper()
+    ours = {}
+    for r in _rows(docs / "sweep_summary.csv"):
+        if r["metric"] == "PD_path" and r["stage"] == "1":
+            if r["variant"] == "rate_limited" or (r["variant"] == "no_rate_limit" and r["condition"][:2] in ("03", "04")):
+                ours[r["condition"]] = float(r["mean"])
+    pairs = [(v, paper[c]["sim_PD"]) for c, v in ours.items() if c in paper]
+    below = sum(a < b for a, b in pairs)
+    lines = [f"With the sweep's five-seed policies PD_path is {min(a for a, _ in pairs):.3f}–{max(a for a, _ in pairs):.3f} m "
+             f"in stage 1 against the paper's PD of {min(b for _, b in pairs):.2f}–{max(b for _, b in pairs):.2f} m, below "
+             f"the paper in {below} of {len(pairs)} conditions (rate-limited policies; 03 and 04 the no-rate-limit ones)."]  # fmt: skip
+    return lines, docs / "sweep_provenance.yaml"
+
+
+MODEL_SECTIONS = {"metric-corrections": metric_corrections, "pd-path": pd_path, "sysid-parameters": sysid_parameters, "sysid-prediction": sysid_prediction,
                   "sysid-findings": sysid_findings, "projection": projection}  # fmt: skip

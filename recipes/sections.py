@@ -94,7 +94,7 @@ _S = [
             ("sweep_summary.csv", "sweep_report.md", "gap_table.md", "sweep_trials.csv", "sweep_rows.csv.gz",
              "figures/sweep_metrics.png", "figures/sweep_learning_curves.png"), "sweep_provenance.yaml",
             (*_TRAINING, *_EVAL, "asvrl/sweep", "asvrl/baselines.py", "docs/sweep_results.yaml"), (0, 1, 2, 3, 4),
-            15 * 400 + 1200, blocks=("sweep", "gap-table", "sweep-trials", "field-row", "sweep-findings", "readme-ablation")),
+            15 * 400 + 1200, blocks=("sweep", "gap-table", "sweep-trials", "field-row", "sweep-findings", "readme-ablation", "pd-path")),
     Section("norate-study", "The 03/04 study", (
         "python recipes/twin_study.py --group no_rate_limit {runs}/sweep_results/trials/no_rate_limit-seed*/policy.pt "
         "--group paper_dr {runs}/sweep_results/trials/no_rate_limit_paperdr-seed*/policy.pt --out {docs}/norate_study",),

@@ -314,3 +314,25 @@ def test_sysid_and_projection_blocks_by_hand(tmp_path):
     assert p[2] == "| ground error for 10 px at 2 / 6 / 9 / 14 m (range from the camera) | 0.10 / 0.88 / 2.12 / 5.86 m (reference 0.10 / 0.88 / 2.1 / 5.9) |"
     assert p[3].endswith("| 4.20 m vs 0.11 m |") and p[4].endswith("| fixed 2 / 3 / 40 m, compensated 0.02 / 0.03 / 0.04 m |")
     assert "`fixed_9m` had no ground point in 1 of 2 frames" in p[-1]
+
+
+def test_metric_corrections_and_pd_path_by_hand(tmp_path):
+    import results_models
+
+    (tmp_path / "metric_corrections").mkdir()
+    (tmp_path / "metric_corrections" / "table.md").write_text(
+        "| stage | condition | NE old / new (old bias) | FD old / new, largest change [m] | NT old / new | SR changed |\n"
+        "|---|---|---|---|---|---|\n| 1 | 01-Ideal | 16.56 / 16.15 (+2.5 %) | 0.0111 / 0.0005, 0.0276 | 2.036 / 2.029 | 0 of 15 |\n"
+        "| 1 | 12-PNoise50px | 16.61 / 16.25 (+2.2 %) | 0.0163 / 0.0081, 0.0198 | 2.027 / 2.017 | 0 of 15 |\n"
+        "| 2 | 01-Ideal | 17.71 / 17.71 (+0.0 %) | 0.0371 / 0.0334, 0.0312 | 2.057 / 2.048 | 0 of 15 |\n")  # fmt: skip
+    lines = results_models.metric_corrections(tmp_path)[0]
+    assert len(lines) == 7 and lines[-1] == ("The old stage-1 NE was biased by +2.2 to +2.5 % (stage 2 recorded no command after "
+                                             "the crossing); the largest FD change over these trials is 3.1 cm.")  # fmt: skip
+    # the paper's simulated PD: 01-Ideal 0.11, 03-NoRateLim 0.22 (asvrl/evaluation/data/paper_table_metrics.csv)
+    (tmp_path / "sweep_summary.csv").write_text(
+        "variant,condition,stage,metric,n_seeds,mean,std,ci95\nrate_limited,01-Ideal,1,PD_path,5,0.12,0,0\n"
+        "rate_limited,01-Ideal,2,PD_path,5,0.5,0,0\nno_rate_limit,03-NoRateLim,1,PD_path,5,0.07,0,0\n"
+        "no_rate_limit,01-Ideal,1,PD_path,5,0.01,0,0\nlos_baseline,03-NoRateLim,1,PD_path,5,0.01,0,0\n")  # fmt: skip
+    (line,) = results_models.pd_path(tmp_path)[0]
+    assert line.startswith("With the sweep's five-seed policies PD_path is 0.070–0.120 m in stage 1 against the paper's PD of 0.11–0.22 m")
+    assert "below the paper in 1 of 2 conditions" in line
