@@ -178,6 +178,45 @@ def time_to_policy(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "time_to_policy" / "provenance.yaml"
 
 
+def time_to_policy_findings(docs: Path) -> tuple[list[str], Path]:
+    """The clip's effect (iterations and seconds to 15/15) and the fast preset against its targets."""
+    rows = _rows(docs / "time_to_policy" / "runs.csv")
+
+    def solved(config: str, trainer: str = "asvrl", key: str = "solve_train_s") -> list[float]:
+        return [float(r[key]) for r in rows if r["config"] == config and r["trainer"] == trainer and r[key]]
+
+    med = lambda v: statistics.median(v)  # noqa: E731
+    lines = []
+    if solved("paper-per-network") and solved("paper", "rsl_rl"):
+        lines.append(f"- With `grad_clip=\"per_network\"` asvrl reaches all 15 goals at a median of "
+                     f"{med(solved('paper-per-network', key='solve_iteration')):.0f} iterations against rsl_rl's "
+                     f"{med(solved('paper', 'rsl_rl', 'solve_iteration')):.0f}, in {med(solved('paper-per-network')):.1f} s "
+                     f"of training against {med(solved('paper', 'rsl_rl')):.1f} s (medians, five seeds each); with the "
+                     f"joint clip it takes {med(solved('paper', key='solve_iteration')):.0f} iterations and "
+                     f"{med(solved('paper')):.1f} s.")  # fmt: skip
+    fast = [r for r in rows if r["config"] == "fast"]
+    if fast and solved("fast"):
+        t = med(solved("fast"))
+        moon = "met" if t <= 30 else f"missed by {t - 30:.1f} s"
+        lines.append(f"- **The fast preset** reaches 15/15 in a median of {t:.1f} s: the ≤ 60 s target is "
+                     f"{'met' if t <= 60 else 'missed'}, the ≤ 30 s moonshot {moon}.")  # fmt: skip
+        ref = {r["metric"]: float(r["mean"]) for r in _rows(docs / "sweep_summary.csv")
+               if r["variant"] == "rate_limited" and r["condition"] == "01-Ideal" and r["stage"] == "1"}  # fmt: skip
+        parts = []
+        for m, unit in (("NT", " s"), ("NE_20Hz", ""), ("ER", " rad"), ("SR", "")):
+            ours = statistics.fmean(float(r[f"s1_{m}"]) for r in fast)
+            ok = abs(ours / ref[m] - 1) <= 0.10
+            text = f"{m.replace('_20Hz', '₂₀')} {ours:.2f} against {ref[m]:.2f}{unit}: {'within' if ok else '**not** within'} 10 %"
+            if not ok:
+                worst = max(fast, key=lambda r: abs(float(r[f"s1_{m}"]) - ref[m]))
+                rest = [float(r[f"s1_{m}"]) for r in fast if r is not worst]
+                text += f" (seed {worst['seed']} at {float(worst[f's1_{m}']):.2f}, the others {min(rest):.2f}–{max(rest):.2f})"
+            parts.append(text)
+        lines.append("- Its final stage-1 01-Ideal metrics against the paper configuration's five-seed means from the "
+                     "sweep: " + "; ".join(parts) + ".")  # fmt: skip
+    return lines, docs / "time_to_policy" / "provenance.yaml"
+
+
 def sb3_ppo(docs: Path) -> tuple[list[str], Path]:
     import json
 
@@ -356,7 +395,7 @@ def norate_long(docs: Path) -> tuple[list[str], Path]:
 
 
 SECTIONS = {"gym-single-env": gym_single_env, "gym-ppo": gym_ppo, "env-throughput": env_throughput, "paper-run": paper_run, "hil": hil, "stage-gap": stage_gap,
-            "performance": performance, "time-to-policy": time_to_policy, "train-vs-rsl-rl": train_vs_rsl_rl,
+            "performance": performance, "time-to-policy": time_to_policy, "time-to-policy-findings": time_to_policy_findings, "train-vs-rsl-rl": train_vs_rsl_rl,
             "sb3-ppo": sb3_ppo,
             "norate-trainer": norate_trainer, "norate-screen": norate_screen, "gap-direction": gap_direction,
             "sweep": _table_section("sweep_report.md", provenance="sweep_provenance.yaml"),

@@ -225,7 +225,7 @@ _S = [
             ("time_to_policy/runs.csv", "time_to_policy/curves.csv", "time_to_policy/time_to_policy.png"),
             "time_to_policy/provenance.yaml", (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py",
                                                "benchmarks/train_vs_rsl_rl.py"), (0, 1, 2, 3, 4), 1700,
-            blocks=("time-to-policy", "readme-time-to-policy")),
+            blocks=("time-to-policy", "time-to-policy-findings", "readme-time-to-policy")),
     Section("train-vs-rsl-rl", "Per iteration against rsl_rl, each lever in one run",
             ("python benchmarks/train_vs_rsl_rl.py --iterations 30 --eval-every 10 --backward autograd tall "
              "tall-reorder --update-rounds 8 --out {docs}/rsl_bench",),

@@ -336,3 +336,23 @@ def test_metric_corrections_and_pd_path_by_hand(tmp_path):
     (line,) = results_models.pd_path(tmp_path)[0]
     assert line.startswith("With the sweep's five-seed policies PD_path is 0.070–0.120 m in stage 1 against the paper's PD of 0.11–0.22 m")
     assert "below the paper in 1 of 2 conditions" in line
+
+
+def test_time_to_policy_findings_by_hand(tmp_path):
+    (tmp_path / "time_to_policy").mkdir()
+    head = "trainer,config,seed,solve_iteration,solve_train_s,s1_NT,s1_NE_20Hz,s1_ER,s1_SR\n"
+    rows = ["asvrl,paper,0,35,80,5,60,0.7,1", "asvrl,paper,1,45,100,5,60,0.7,1", "rsl_rl,paper,0,25,60,5,60,0.5,1",
+            "rsl_rl,paper,1,25,64,5,60,0.5,1", "asvrl,paper-per-network,0,20,50,5,60,0.5,1",
+            "asvrl,paper-per-network,1,30,54,5,60,0.5,1",
+            "asvrl,fast,0,100,25,2.0,33,0.20,1", "asvrl,fast,1,110,35,2.1,34,0.60,1", "asvrl,fast,2,,,2.0,33,0.22,1"]  # fmt: skip
+    (tmp_path / "time_to_policy" / "runs.csv").write_text(head + "\n".join(rows) + "\n")
+    (tmp_path / "sweep_summary.csv").write_text(
+        "variant,condition,stage,metric,n_seeds,mean,std,ci95\n" + "".join(
+            f"rate_limited,01-Ideal,1,{m},5,{v},0,0\n" for m, v in (("NT", 2.0), ("NE_20Hz", 33.0), ("ER", 0.2), ("SR", 1.0))))  # fmt: skip
+    lines = results.time_to_policy_findings(tmp_path)[0]
+    assert "a median of 25 iterations against rsl_rl's 25, in 52.0 s of training against 62.0 s" in lines[0]
+    assert lines[0].endswith("with the joint clip it takes 40 iterations and 90.0 s.")
+    assert lines[1].endswith("in a median of 30.0 s: the ≤ 60 s target is met, the ≤ 30 s moonshot met.")
+    # fast: NT 2.033 (+1.7 %), NE 33.33 (+1 %), ER 0.34 (+70 %: seed 1 at 0.60), SR 1
+    assert "NT 2.03 against 2.00 s: within 10 %" in lines[2]
+    assert "ER 0.34 against 0.20 rad: **not** within 10 % (seed 1 at 0.60, the others 0.20–0.22)" in lines[2]
