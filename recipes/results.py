@@ -27,6 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from results_common import _load  # noqa: E402  (also reproduce's)
 from results_flow import FLOW_SECTIONS  # noqa: E402
 from results_models import MODEL_SECTIONS  # noqa: E402
+from results_norate import NORATE_SECTIONS  # noqa: E402
 from results_readme import README_SECTIONS  # noqa: E402
 from results_sac import SAC_SECTIONS  # noqa: E402
 
@@ -84,6 +85,7 @@ SECTIONS.update(README_SECTIONS)
 SECTIONS.update(SAC_SECTIONS)
 SECTIONS.update(FLOW_SECTIONS)
 SECTIONS.update(MODEL_SECTIONS)
+SECTIONS.update(NORATE_SECTIONS)
 
 
 def _readme_tag(prov_path: Path, with_staleness: bool) -> str:

@@ -106,7 +106,7 @@ _S = [
              "python recipes/norate_trainer.py --trainer asvrl --seeds 0 1 --out {docs}/norate_trainer"),
             ("norate_trainer/rows.csv",), "norate_trainer/provenance.yaml",
             (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py", "benchmarks/train_vs_rsl_rl.py",
-             "recipes/norate_trainer.py"), (0, 1), 800),
+             "recipes/norate_trainer.py"), (0, 1), 800, blocks=("norate-trainer", "norate-trainer-reading")),
     Section("norate-screen", "The authors' training as it ran: candidates 2-5",
             # 19 trainings, 3.2 h: they accumulate in {runs}/norate_screen, so an interrupted section resumes
             # per (candidate, seed); each command copies the rows and policies so far into docs
@@ -116,7 +116,7 @@ _S = [
              "--out {docs}/norate_screen"),
             ("norate_screen/rows.csv",), "norate_screen/provenance.yaml",
             (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py", "recipes/norate_trainer.py",
-             "recipes/norate_screen.py"), (0, 1), 11400),
+             "recipes/norate_screen.py"), (0, 1), 11400, blocks=("norate-screen", "norate-screen-reading")),
     Section("norate-long", "Training longer (300 iterations, one seed)", (
         "python -m asvrl train --condition train-authors-norate --iterations 300 --seed 0 --out {runs}/norate_long",
         "python recipes/twin_study.py --group norate_300it {runs}/norate_long/policy.pt --variants 'stage 1' "
@@ -133,7 +133,7 @@ _S = [
         + " ".join(shlex.quote(v) for v in _GAP_VARIANTS) + " --workers 1 --out {docs}/gap_direction/no_rate_limit"),
             ("gap_direction/rate_limited/rows.csv", "gap_direction/no_rate_limit/rows.csv"),
             "gap_direction/provenance.yaml", (*_TRAINING, *_EVAL, "recipes/twin_study.py"), (0, 1, 2), 1500,
-            needs=("norate-screen",)),
+            needs=("norate-screen",), blocks=("gap-direction", "gap-direction-reading")),
     Section("twin-sensitivity", "The twin's sensitivity to its models", (
         "python recipes/twin_study.py --group rate_limited {runs}/sweep_results/trials/rate_limited-seed*/policy.pt "
         "--conditions 01-Ideal --out {docs}/twin_sensitivity",),

@@ -356,3 +356,40 @@ def test_time_to_policy_findings_by_hand(tmp_path):
     # fast: NT 2.033 (+1.7 %), NE 33.33 (+1 %), ER 0.34 (+70 %: seed 1 at 0.60), SR 1
     assert "NT 2.03 against 2.00 s: within 10 %" in lines[2]
     assert "ER 0.34 against 0.20 rad: **not** within 10 % (seed 1 at 0.60, the others 0.20–0.22)" in lines[2]
+
+
+def test_norate_and_gap_direction_readings_by_hand(tmp_path):
+    import results_norate
+
+    for d in ("norate_trainer", "norate_screen", "gap_direction/rate_limited", "gap_direction/no_rate_limit"):
+        (tmp_path / d).mkdir(parents=True)
+    cols = "03_s1_ER,03_s1_NE20,03_s1_SR,03_s2_SR,03_s1_mean_abs_command,03_s1_limiter_binds"
+    (tmp_path / "norate_trainer" / "rows.csv").write_text(
+        f"trainer,seed,{cols}\nrsl_rl,0,0.40,35,1,1,0.45,0.17\nrsl_rl,1,0.30,36,1,1,0.47,0.17\n"
+        "asvrl,0,0.20,36,1,1,0.43,0.08\nasvrl,1,0.10,34,1,1,0.45,0.11\n")  # fmt: skip
+    (tmp_path / "sweep_summary.csv").write_text("variant,condition,stage,metric,n_seeds,mean,std,ci95\n"
+                                                "no_rate_limit,03-NoRateLim,1,ER,5,0.27,0.15,0\n")  # fmt: skip
+    (line,) = results_norate.norate_trainer_reading(tmp_path)[0]
+    assert "ER 0.40 and 0.30 against asvrl's 0.20 and 0.10 on seeds 0, 1; the limiter binds on 17 % of thruster-steps against 8–11 %" in line
+    assert "a mean |command| of 0.43–0.47. The trainer moves the mean ER by 0.20 rad, beyond the sweep's" in line  # 0.35 - 0.15 > 0.15
+    rows = ["baseline,0,0.50,40.0,1,1,0.45,0.28", "baseline,1,0.10,35.0,1,1,0.44,0.09", "rescale,0,0.20,35.5,1,1,0.44,0.12",
+            "rescale,1,0.30,36.5,1,1,0.44,0.14", "200-its,0,0.60,41.0,1,1,0.5,0.4", "200-its,1,0.20,34.0,1,1,0.5,0.1",
+            "old-thrust,0,2.0,120,0.1,0.0,0.5,0.02", "old-thrust,1,4.0,140,0.0,0.0,0.5,0.02"]  # fmt: skip
+    (tmp_path / "norate_screen" / "rows.csv").write_text(f"candidate,seed,{cols}\n" + "\n".join(rows) + "\n")
+    s = results_norate.norate_screen_reading(tmp_path)[0]
+    assert s[0].startswith("- `rescale` **change nothing beyond the seed spread**: 03 stage-1 ER 0.25 (candidate means; "
+                           "the baseline's seeds: 0.50, 0.10), NE₂₀ 36.0, SR 1.00, the limiter binding on 13 %")  # fmt: skip
+    assert s[1].endswith("ER 0.50 → 0.60 and 0.10 → 0.20, NE₂₀ 40.0 → 41.0 and 35.0 → 34.0.")
+    assert "SR 0.05 in stage 1 and 0.00 in stage 2, ER 2.00–4.00 (mean 3.00), NE₂₀ 120–140 (the paper's 58.5)" in s[2]
+    # gap direction: two conditions, stage 2 above stage 1 in both; all off lands 0.01 above / 0.03 below
+    g = "group,policy,variant,condition,ER\n"
+    var = [("stage 1", 0.20, 0.30), ("stage 2 (default twin)", 0.30, 0.40), (results_norate.MCU_ONLY, 0.25, 0.35),
+           (results_norate.ALL_OFF, 0.21, 0.27)]  # fmt: skip
+    (tmp_path / "gap_direction" / "rate_limited" / "rows.csv").write_text(
+        g + "".join(f"r,p0,\"{v}\",01-Ideal,{a}\nr,p0,\"{v}\",09-DynPertStr,{b}\n" for v, a, b in var))  # fmt: skip
+    (tmp_path / "gap_direction" / "no_rate_limit" / "rows.csv").write_text(g)
+    gd = results_norate.gap_direction_reading(tmp_path)[0]
+    # the paper: 01 0.21 / 0.18, 09 0.34 / 0.25: the field below in both, by 0.03-0.09
+    assert gd[0] == "- The paper's field ER is below its simulation ER in 2 of 2 conditions (by 0.03–0.09 rad); ours, stage 2 against stage 1, is above in 2 of 2."
+    assert "stays above stage 1 in 2 of 2 conditions" in gd[1]
+    assert gd[2].endswith("within 0.03 rad of stage 1 outside 03/04, and more than 0.02 rad below it in 1 of 2 conditions (09-DynPertStr).")
