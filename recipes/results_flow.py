@@ -144,6 +144,23 @@ def flow_findings(docs: Path, robust: str = "robust", ref: str = "paper", target
     return lines, docs.joinpath(*PROV)
 
 
+def readme_flow(docs: Path) -> tuple[list[str], Path]:
+    """The README's bullet: the current-trained policy against the paper policy over the grid."""
+    rows = _eval_rows(docs)
+    seeds = learned(rows)
+    _, stages = _columns(rows)
+    top = max(r["current_speed"] for r in rows if r["condition"].startswith("cur"))
+    cells = {(g, s): _grid(rows, seeds, g, s, top) for g in ("robust", "paper") for s in stages}
+    n = len({r["seed"] for r in rows if r["group"] == "robust"})
+    ndir = len({r["current_toward_deg"] for r in rows if r["condition"].startswith("cur")})
+    per = "; ".join(f"stage {s}: {cells['robust', s][0]:.2f} (worst direction {cells['robust', s][1]:.2f}) against the "
+                    f"paper policy's {cells['paper', s][0]:.2f}" for s in stages)  # fmt: skip
+    lines = [f"- Water current and wind (beyond the paper): policies trained in random currents and winds (`train-current`, "
+             f"{len(seeds['robust'])} of {n} seeds learned the task) catch, in steady currents of {top:.1f} m/s from {ndir} "
+             f"directions, a mean share of the 15 paper goals of {per}."]  # fmt: skip
+    return lines, docs.joinpath(*PROV)
+
+
 def flow_cost(docs: Path) -> tuple[list[str], Path]:
     rows = _rows(docs / "benchmarks" / "flow_step.csv")
     r0 = rows[0]

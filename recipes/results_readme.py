@@ -11,6 +11,7 @@ import statistics
 from pathlib import Path
 
 from results_common import ROOT, _paper, _rows
+from results_flow import readme_flow
 
 __all__ = ["README_SECTIONS"]
 
@@ -201,4 +202,5 @@ def sac(docs: Path) -> tuple[list[str], Path]:
 
 
 README_SECTIONS = {"readme-paper-run": paper_run, "readme-ablation": ablation, "readme-twin": twin, "readme-sysid": sysid, "readme-pitch": pitch, "readme-gym": gym,
-                   "readme-time-to-policy": time_to_policy, "readme-rsl-bench": rsl_bench, "readme-sac": sac}  # fmt: skip
+                   "readme-time-to-policy": time_to_policy, "readme-rsl-bench": rsl_bench, "readme-sac": sac,
+                   "readme-flow": readme_flow}  # fmt: skip

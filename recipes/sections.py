@@ -177,7 +177,7 @@ _S = [
             ("flow/training/summary.csv", "flow/rows.csv", "flow/summary.csv", "flow/report.md", "flow/flow_polar.png"),
             "flow/provenance.yaml",
             (*_TRAINING, *_EVAL, "recipes/flow_study.py"), (0, 1, 2, 3, 4), 5 * 450 + 1800, needs=("sweep",),
-            blocks=("flow-training", "flow-named", "flow-grid", "flow-findings")),
+            blocks=("flow-training", "flow-named", "flow-grid", "flow-findings", "readme-flow")),
     Section("metric-corrections", "Metric corrections (issue 11)",
             ("python recipes/compare_metric_versions.py --old-commit c50e485 --policy "
              "{runs}/sweep_results/trials/rate_limited-seed0/policy.pt --out {docs}/metric_corrections/table.md",),

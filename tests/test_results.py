@@ -275,6 +275,9 @@ def test_flow_tables_and_findings_by_hand(tmp_path):
     found = results_flow.flow_findings(tmp_path)[0]
     assert found[0].endswith("**not met** in 1 of 2 cells (lowest 0.80 at 0.30 m/s toward 0°).")  # 180° passes
     assert found[2].endswith("NT +10 %, NE +0 %, ER +0 %, FD +0 %, SR +0 %.")  # PD: 0 in the paper policy, no ratio
+    (bullet,) = results_flow.readme_flow(tmp_path)[0]
+    assert "(`train-current`, 1 of 2 seeds learned the task)" in bullet and "of 0.3 m/s from 2 directions" in bullet
+    assert "stage 1: 0.90 (worst direction 0.80) against the paper policy's 0.55; stage 2: 0.90" in bullet
 
 
 def test_sysid_and_projection_blocks_by_hand(tmp_path):
