@@ -13,9 +13,9 @@ PROV = ("flow", "provenance.yaml")
 LEARNED_SR = 0.9  # the recipe's criterion: stage-1 01-Ideal SR >= 0.9
 
 
-def _eval_rows(docs: Path) -> list[dict]:
+def _eval_rows(docs: Path, study: str = "flow") -> list[dict]:
     num = ("NT", "NE_20Hz", "ER", "FD", "PD", "SR", "current_speed", "current_toward_deg", "wind_speed", "wind_toward_deg")
-    return [{k: (float(v) if k in num else v) for k, v in r.items()} for r in _rows(docs / "flow" / "rows.csv")]
+    return [{k: (float(v) if k in num else v) for k, v in r.items()} for r in _rows(docs / study / "rows.csv")]
 
 
 def learned(rows: list[dict]) -> dict[str, list[str]]:
@@ -161,6 +161,27 @@ def readme_flow(docs: Path) -> tuple[list[str], Path]:
     return lines, docs.joinpath(*PROV)
 
 
+ABLATION = {"bow": "flow, first-approach episodes, the paper's bearing rewards (from the bow): `train-current-bow`",
+            "bow+los": "the same + the line-of-sight features (`--features los`, the observation extension)",
+            "course": "bearing rewards from the course over ground: `train-current` (the flow section's seed 0)"}  # fmt: skip
+
+
+def flow_ablation(docs: Path) -> tuple[list[str], Path]:
+    """Stage 1, one seed each: the mean SR over directions per speed (the worst direction at the top speed)."""
+    rows = _eval_rows(docs, "flow_ablation")
+    groups = list(dict.fromkeys(r["group"] for r in rows))
+    everyone = {g: sorted({r["seed"] for r in rows if r["group"] == g}) for g in groups}
+    speeds = sorted({r["current_speed"] for r in rows if r["condition"].startswith("cur")})
+    lines = [f"| training (one seed each) | mean SR over directions at {' / '.join(f'{s:g}' for s in speeds)} m/s "
+             f"(worst direction at {speeds[-1]:g}) | 01-Ideal SR |", "|---|---|---|"]  # fmt: skip
+    for g in groups:
+        cells = [_grid(rows, everyone, g, "1", sp) for sp in speeds]
+        ideal = _cell(rows, everyone, g, "1", "01-Ideal")
+        lines.append(f"| {ABLATION.get(g, g)} | " + " / ".join(f"{c[0]:.2f}" for c in cells)
+                     + f" ({cells[-1][1]:.2f}) | {_pm(ideal) if len(ideal) > 1 else f'{ideal[0]:.2f}'} |")  # fmt: skip
+    return lines, docs / "flow_ablation" / "provenance.yaml"
+
+
 def flow_cost(docs: Path) -> tuple[list[str], Path]:
     rows = _rows(docs / "benchmarks" / "flow_step.csv")
     r0 = rows[0]
@@ -170,4 +191,4 @@ def flow_cost(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "benchmarks" / "flow_step.provenance.yaml"
 
 
-FLOW_SECTIONS = {"flow-cost": flow_cost, "flow-training": flow_training, "flow-named": flow_named, "flow-grid": flow_grid, "flow-findings": flow_findings}
+FLOW_SECTIONS = {"flow-cost": flow_cost, "flow-ablation": flow_ablation, "flow-training": flow_training, "flow-named": flow_named, "flow-grid": flow_grid, "flow-findings": flow_findings}

@@ -184,6 +184,15 @@ _S = [
             ("metric_corrections/table.md",), "metric_corrections/provenance.yaml",
             ("asvrl/evaluation", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "recipes/compare_metric_versions.py"),
             (0,), 240, needs=("sweep",), deterministic=True),
+    Section("flow-ablation", "Water current and wind: what made it work", (
+        "python recipes/train_ppo.py --condition train-current-bow --threads 1 --iterations 120 --no-progress "
+        "--out {runs}/current_bow",
+        "python recipes/train_ppo.py --condition train-current-bow --features los --threads 1 --iterations 120 "
+        "--no-progress --out {runs}/current_bow_los",
+        "python recipes/flow_study.py --group bow {runs}/current_bow/policy.pt --group bow+los {runs}/current_bow_los/policy.pt "
+        "--group course {docs}/flow/training/seed0/policy.pt --named 01-Ideal --stages 1 --no-progress --out {docs}/flow_ablation"),
+            ("flow_ablation/rows.csv", "flow_ablation/summary.csv"), "flow_ablation/provenance.yaml",
+            (*_TRAINING, *_EVAL, "recipes/flow_study.py"), (0,), 1500, needs=("flow",)),
     Section("flow-cost", "Water current and wind: the cost on the hot path",
             ("python benchmarks/flow_step.py --csv {docs}/benchmarks/flow_step.csv",),
             ("benchmarks/flow_step.csv",), "benchmarks/flow_step.provenance.yaml",

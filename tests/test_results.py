@@ -396,3 +396,19 @@ def test_norate_and_gap_direction_readings_by_hand(tmp_path):
     assert gd[0] == "- The paper's field ER is below its simulation ER in 2 of 2 conditions (by 0.03–0.09 rad); ours, stage 2 against stage 1, is above in 2 of 2."
     assert "stays above stage 1 in 2 of 2 conditions" in gd[1]
     assert gd[2].endswith("within 0.03 rad of stage 1 outside 03/04, and more than 0.02 rad below it in 1 of 2 conditions (09-DynPertStr).")
+
+
+def test_flow_ablation_table_by_hand(tmp_path):
+    import results_flow
+
+    (tmp_path / "flow_ablation").mkdir()
+    cols = "group,seed,stage,condition,current_speed,current_toward_deg,wind_speed,wind_toward_deg,NT,NE_20Hz,ER,FD,PD,SR"
+    rows = ["bow,0,1,01-Ideal,0,0,0,0,2,30,0.2,0.01,0,1.0", "course,0,1,01-Ideal,0,0,0,0,2,30,0.2,0.01,0,0.93"]
+    for g, srs in (("bow", (1.0, 0.9, 0.6, 0.1)), ("course", (1.0, 1.0, 1.0, 0.8))):
+        for (sp, d), sr in zip(((0.1, 0), (0.1, 90), (0.3, 0), (0.3, 90)), srs):
+            rows.append(f"{g},0,1,cur{sp:.2f}@{d:03d},{sp},{d},0,0,2,30,0.2,0.1,0,{sr}")
+    (tmp_path / "flow_ablation" / "rows.csv").write_text("\n".join([cols, *rows]) + "\n")
+    t = results_flow.flow_ablation(tmp_path)[0]
+    assert t[0] == "| training (one seed each) | mean SR over directions at 0.1 / 0.3 m/s (worst direction at 0.3) | 01-Ideal SR |"
+    assert t[2].endswith("`train-current-bow` | 0.95 / 0.35 (0.10) | 1.00 |")
+    assert t[3].endswith("(the flow section's seed 0) | 1.00 / 0.90 (0.80) | 0.93 |")
