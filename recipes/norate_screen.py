@@ -135,10 +135,12 @@ def _merge(path: Path, row: dict) -> tuple[list[dict], set]:
     """Appends ``row`` to the CSV on disk (re-read first: two screens may share a file)."""
     rows, done = _done(path)
     rows.append({k: str(v) for k, v in row.items()})
-    with path.open("w", newline="") as f:
+    tmp = path.with_suffix(".csv.tmp")  # then a rename: a screen killed mid-write leaves the old file whole
+    with tmp.open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(row))
         w.writeheader()
         w.writerows(rows)
+    tmp.replace(path)
     return rows, done | {(row["candidate"], int(row["seed"]))}
 
 
