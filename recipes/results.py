@@ -9,6 +9,12 @@ its data files and its ``provenance.yaml`` (commit, whether the tree was clean, 
 seeds, versions, machine, wall time, and the code it depends on); the block ends with that
 provenance line and, computed from git, **stale** when a file under the section's dependencies
 changed after its commit. ``record_provenance`` writes a section's provenance beside its data.
+
+The renderers, one function per block (name -> lines, provenance file): ``results_tables`` (most
+tables), ``results_sweep`` (the sweep's readings), ``results_sac`` (search and capture),
+``results_flow`` (current and wind), ``results_models`` (system identification, projection,
+metric corrections), ``results_norate`` (the 03/04 follow-up readings) and ``results_readme`` (the
+README's bullets); ``results_common`` holds what they share.
 """
 
 from __future__ import annotations
