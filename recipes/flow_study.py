@@ -171,8 +171,8 @@ def main() -> None:
                                                     sort_keys=False))  # fmt: skip
     jobs = jobs_for(groups, conditions, args.stages, args.twins)
     rows = _read_rows(args.from_rows) if args.from_rows else run_flow_jobs(jobs, workers=args.workers, progress=not args.no_progress)
+    _write_csv(out / "rows.csv", rows)  # first: whatever follows, the runs are kept (--from-rows rebuilds the rest)
     summary = aggregate(rows)
-    _write_csv(out / "rows.csv", rows)
     _write_csv(out / "summary.csv", summary)
     if args.speeds:
         plot_flow_polar(summary, out / "flow_polar.png", list(groups))

@@ -52,7 +52,7 @@ def status(s: Section, docs: Path) -> dict:
     prov_path = docs / s.provenance
     prov = _load(prov_path) if prov_path.exists() else None
     have = all((docs / f).exists() for f in s.files)
-    return {"provenance": prov, "files": have, "stale": stale(prov) if prov and "depends_on" in prov else None}
+    return {"provenance": prov, "files": have, "stale": stale(prov, list(s.depends_on)) if prov and "depends_on" in prov else None}
 
 
 def up_to_date(s: Section, docs: Path) -> bool:

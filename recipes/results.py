@@ -76,11 +76,23 @@ def provenance_line(prov: dict) -> str:
             f"{prov['machine']['cores']} cores; `{prov['command']}`.*")
 
 
-def stale(prov: dict) -> bool | None:
-    """Whether code the section depends on changed after its commit (None: no git history here)."""
+def depends_on(prov_path: Path, prov: dict) -> list[str]:
+    """The code a section's data depend on: the registry's declaration (``recipes/sections.py``, git
+    pathspecs, exclusions included) for the section that writes ``prov_path``, else what the
+    provenance recorded."""
+    from sections import SECTIONS as REGISTRY
+
+    rel = prov_path.resolve().relative_to((ROOT / "docs").resolve()) if prov_path.resolve().is_relative_to(ROOT / "docs") else None
+    mine = [s for s in REGISTRY.values() if rel is not None and Path(s.provenance) == rel]
+    return list(mine[0].depends_on) if mine else list(prov["depends_on"])
+
+
+def stale(prov: dict, paths: list[str] | None = None) -> bool | None:
+    """Whether code the section depends on (``paths``, else the recorded ``depends_on``) changed
+    after its commit (None: no git history here)."""
     if _git("cat-file", "-e", f"{prov['commit']}^{{commit}}") is None:
         return None
-    changed = _git("diff", "--name-only", prov["commit"], "HEAD", "--", *prov["depends_on"])
+    changed = _git("diff", "--name-only", prov["commit"], "HEAD", "--", *(paths or prov["depends_on"]))
     return None if changed is None else bool(changed)
 
 
@@ -99,7 +111,7 @@ def _readme_tag(prov_path: Path, with_staleness: bool) -> str:
     if not prov_path.exists():
         return " *(data: no provenance recorded; `python recipes/reproduce.py --list`)*"
     prov = _load(prov_path)
-    flag = " **stale: its code changed since**" if with_staleness and stale(prov) else ""
+    flag = " **stale: its code changed since**" if with_staleness and stale(prov, depends_on(prov_path, prov)) else ""
     tree = "" if prov.get("clean", True) else ", uncommitted changes"
     return f" *(data: commit `{prov['commit']}`{tree}, {prov['date']})*{flag}"
 
@@ -118,8 +130,10 @@ def render(name: str, docs: Path = ROOT / "docs", with_staleness: bool = True) -
         return "\n".join(lines)
     prov = _load(prov_path)
     lines += ["", provenance_line(prov)]
-    if with_staleness and stale(prov):
-        lines.append(f"**Stale: code it depends on ({', '.join(prov['depends_on'])}) changed since `{prov['commit']}`.**")
+    paths = depends_on(prov_path, prov)
+    if with_staleness and stale(prov, paths):
+        shown = [p for p in dict.fromkeys(paths) if not p.startswith(":(")]
+        lines.append(f"**Stale: code it depends on ({', '.join(shown)}) changed since `{prov['commit']}`.**")
     return "\n".join(lines)
 
 

@@ -60,14 +60,13 @@ def flow_training(docs: Path) -> tuple[list[str], Path]:
     lines += [f"| {r['seed']} | {float(r['wall_s']):.0f} | {int(float(r['env_steps_per_s'])):,} | "
               f"{float(r['final_success']):.2f} | {r['goals_reached']} / 15 | {r['all_goals_first_iteration'] or '–'} |"
               for r in train]  # fmt: skip
-    rows = _eval_rows(docs)
-    lines += ["", _seeds_line(rows, learned(rows))]
-    return lines, docs.joinpath(*PROV)
+    return lines, docs / "flow" / "training" / "provenance.yaml"
 
 
 def flow_named(docs: Path) -> tuple[list[str], Path]:
     rows = _eval_rows(docs)
     seeds = learned(rows)
+    note = _seeds_line(rows, seeds)
     groups, stages = _columns(rows)
     named = [c for c in dict.fromkeys(r["condition"] for r in rows) if not c.startswith("cur")]
     head = [f"stage {s} {g}" for s in stages for g in groups]
@@ -77,7 +76,7 @@ def flow_named(docs: Path) -> tuple[list[str], Path]:
         cur = f"{r0['current_speed']:.1f} m/s toward {r0['current_toward_deg']:.0f}°" if r0["current_speed"] else "–"
         wind = f"{r0['wind_speed']:.0f} m/s toward {r0['wind_toward_deg']:.0f}°" if r0["wind_speed"] else "–"
         lines.append(f"| {c} | {cur} | {wind} | " + " | ".join(_pm(_cell(rows, seeds, g, s, c)) for s in stages for g in groups) + " |")
-    return ["Success rate, mean ± std over the seeds that learned (directions: where the water or air flows "
+    return [note, "", "Success rate, mean ± std over the seeds that learned (directions: where the water or air flows "
             "toward, relative to the start heading; 90° = to port):", "", *lines], docs.joinpath(*PROV)
 
 

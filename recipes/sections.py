@@ -16,7 +16,9 @@ __all__ = ["Section", "SECTIONS", "section"]
 
 #: what every trained-policy section depends on
 _TRAINING = ["asvrl/training", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/nn.py"]
-_EVAL = ["asvrl/evaluation", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/perception", "asvrl/deploy"]
+_EVAL = ["asvrl/evaluation", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/perception", "asvrl/deploy",
+         ":(exclude)asvrl/evaluation/flow.py"]  # the flow study's alone (tests/test_reproduce.py checks who imports it)
+_FLOW = [*_EVAL[:-1], "asvrl/evaluation/flow.py"]
 
 
 @dataclass(frozen=True)
@@ -169,15 +171,17 @@ _S = [
             tuple(f"hil/seed{k}/hil.csv" for k in range(5)), "hil/provenance.yaml",
             ("asvrl/deploy", "asvrl/integration", "asvrl/envs/twin", "asvrl/cli/hil.py"), (0, 1, 2, 3, 4), 5 * 420,
             needs=("sweep",)),
-    Section("flow", "Water current and wind", (
+    Section("flow-training", "Water current and wind: the current-trained policies", (
         "python recipes/train_ppo.py --current --iterations 120 --seeds 0 1 2 3 4 --threads 1 --no-progress "
-        "--out {docs}/flow/training",
+        "--out {docs}/flow/training",),
+            ("flow/training/summary.csv",), "flow/training/provenance.yaml", (*_TRAINING, *_EVAL), (0, 1, 2, 3, 4),
+            5 * 480, blocks=("flow-training",)),
+    Section("flow", "Water current and wind", (
         "python recipes/flow_study.py --group paper {runs}/sweep_results/trials/rate_limited-seed*/policy.pt "
-        "--group robust {docs}/flow/training/seed*/policy.pt --no-progress --out {docs}/flow"),
-            ("flow/training/summary.csv", "flow/rows.csv", "flow/summary.csv", "flow/report.md", "flow/flow_polar.png"),
-            "flow/provenance.yaml",
-            (*_TRAINING, *_EVAL, "recipes/flow_study.py"), (0, 1, 2, 3, 4), 5 * 450 + 1800, needs=("sweep",),
-            blocks=("flow-training", "flow-named", "flow-grid", "flow-findings", "readme-flow")),
+        "--group robust {docs}/flow/training/seed*/policy.pt --no-progress --out {docs}/flow",),
+            ("flow/rows.csv", "flow/summary.csv", "flow/report.md", "flow/flow_polar.png"), "flow/provenance.yaml",
+            (*_FLOW, "recipes/flow_study.py"), (0, 1, 2, 3, 4), 2700, needs=("sweep", "flow-training"),
+            blocks=("flow-named", "flow-grid", "flow-findings", "readme-flow")),
     Section("metric-corrections", "Metric corrections (issue 11)",
             ("python recipes/compare_metric_versions.py --old-commit c50e485 --policy "
              "{runs}/sweep_results/trials/rate_limited-seed0/policy.pt --out {docs}/metric_corrections/table.md",),
@@ -192,7 +196,7 @@ _S = [
         "python recipes/flow_study.py --group bow {runs}/current_bow/policy.pt --group bow+los {runs}/current_bow_los/policy.pt "
         "--group course {docs}/flow/training/seed0/policy.pt --named 01-Ideal --stages 1 --no-progress --out {docs}/flow_ablation"),
             ("flow_ablation/rows.csv", "flow_ablation/summary.csv"), "flow_ablation/provenance.yaml",
-            (*_TRAINING, *_EVAL, "recipes/flow_study.py"), (0,), 1500, needs=("flow",)),
+            (*_TRAINING, *_FLOW, "recipes/flow_study.py"), (0,), 1500, needs=("flow-training",)),
     Section("flow-cost", "Water current and wind: the cost on the hot path",
             ("python benchmarks/flow_step.py --csv {docs}/benchmarks/flow_step.csv",),
             ("benchmarks/flow_step.csv",), "benchmarks/flow_step.provenance.yaml",

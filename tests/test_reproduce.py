@@ -83,7 +83,8 @@ def test_registry_covers_every_rendered_block_and_is_well_formed():
     for s in SECTIONS.values():
         assert s.files and s.provenance and s.est_s > 0
         assert all(n in SECTIONS for n in s.needs), s.name
-        assert all((ROOT / d).exists() for d in s.depends_on), (s.name, [d for d in s.depends_on if not (ROOT / d).exists()])
+        paths = [d.split(")", 1)[1] if d.startswith(":(") else d for d in s.depends_on]  # a pathspec exclusion names a path too
+        assert all((ROOT / d).exists() for d in paths), (s.name, [d for d in paths if not (ROOT / d).exists()])
     # dependency order: a needed section runs first when both are asked
     names = [s.name for s in reproduce.order(["norate-study", "sweep", "stage-gap"])]
     assert names.index("sweep") < names.index("norate-study")
@@ -145,3 +146,11 @@ def test_a_rerun_section_starts_from_empty_outputs(tmp_path, monkeypatch):
     for _ in range(2):
         assert reproduce.reproduce([sec.name], docs, tmp_path / "runs", force=True, progress=False)[0]["status"] == "regenerated"
     assert (docs / "rows.txt").read_text() == "row\n"
+
+
+def test_only_the_flow_study_imports_the_flow_evaluation():
+    """``asvrl/evaluation/flow.py`` is excluded from the other sections' dependencies (``_EVAL``):
+    that holds while nothing but the flow study imports it."""
+    importers = sorted(str(p.relative_to(ROOT)) for d in ("asvrl", "recipes", "benchmarks") for p in (ROOT / d).rglob("*.py")
+                       if re.search(r"evaluation\.flow\b|evaluation import[^\n]*\bflow\b", p.read_text()))  # fmt: skip
+    assert importers == ["recipes/flow_study.py"], importers

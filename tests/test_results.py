@@ -265,9 +265,9 @@ def test_flow_tables_and_findings_by_hand(tmp_path):
         "seed,wall_s,env_steps_per_s,final_success,goals_reached,all_goals_first_iteration\n"
         "0,300.4,80000,0.8,15,60\n1,250,90000,0.1,4,\nmean,275,85000,0.45,9.5,60\n")  # fmt: skip
     train = results_flow.flow_training(tmp_path)[0]
-    assert train[2:4] == ["| 0 | 300 | 80,000 | 0.80 | 15 / 15 | 60 |", "| 1 | 250 | 90,000 | 0.10 | 4 / 15 | – |"] and len(train) == 6
-    assert train[-1].endswith("paper: 2 of 2; robust: 1 of 2 (seed 1 did not).")
+    assert train[2:] == ["| 0 | 300 | 80,000 | 0.80 | 15 / 15 | 60 |", "| 1 | 250 | 90,000 | 0.10 | 4 / 15 | – |"]
     named = results_flow.flow_named(tmp_path)[0]  # robust: seed 0 only
+    assert named[0].endswith("paper: 2 of 2; robust: 1 of 2 (seed 1 did not).")
     assert "| 15-Cur20Cross | 0.2 m/s toward 90° | – | 0.60 ± 0.00 | 1.00 ± 0.00 | 0.60 ± 0.00 | 1.00 ± 0.00 |" in named
     grid = results_flow.flow_grid(tmp_path)[0]
     # paper: seeds 0 and 1 at 0.5 and 0.6 in both directions -> 0.55 (0.55 at 0°); robust: 0.8 / 1.0 -> 0.90 (0.80 at 0°)

@@ -71,6 +71,12 @@ def _load(path: str):
     return torch.jit.load(path)
 
 
+def _mean(values: list[float]) -> float:
+    """The mean over the finite values (NaN when none is)."""
+    v = [x for x in values if math.isfinite(x)]
+    return statistics.fmean(v) if v else math.nan
+
+
 def _run(job: FlowJob) -> dict:
     from asvrl.evaluation.stage1 import run_stage1
     from asvrl.evaluation.stage2 import run_stage2
@@ -87,7 +93,9 @@ def _run(job: FlowJob) -> dict:
     row = {"group": job.group, "seed": job.seed, "stage": job.stage_label, "condition": c.name,
            "current_speed": f.current_speed[0], "current_toward_deg": f.current_direction_deg[0],
            "wind_speed": f.wind_speed[0], "wind_toward_deg": f.wind_direction_deg[0]}  # fmt: skip
-    row.update({k: float(m[k].float().mean()) for k in FLOW_METRICS})
+    # ER is NaN for a goal that was never crossed (a failure in SR): the mean over the goals that were,
+    # as the ablation's (NaN when none was)
+    row.update({k: _mean(m[k].float().tolist()) for k in FLOW_METRICS})
     row["FD_max"] = float(m["FD"].max())
     return row
 
@@ -125,7 +133,8 @@ def run_flow_jobs(jobs: Sequence[FlowJob], workers: int = 1, progress: bool = Tr
 
 
 def aggregate(rows: Sequence[dict], keys: Sequence[str] = ("group", "stage", "condition")) -> list[dict]:
-    """Mean, std and min over seeds of every metric, per ``keys``; in first-seen order."""
+    """Mean, std, min and max over seeds of every metric, per ``keys``, in first-seen order; over the
+    seeds where the metric is defined (ER: some goal crossed), NaN where none is."""
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
         groups.setdefault(tuple(r[k] for k in keys), []).append(r)
@@ -136,11 +145,11 @@ def aggregate(rows: Sequence[dict], keys: Sequence[str] = ("group", "stage", "co
             row[k] = rs[0][k]
         row["seeds"] = len(rs)
         for m in (*FLOW_METRICS, "FD_max"):
-            vals = [r[m] for r in rs]
-            row[f"{m}_mean"] = statistics.fmean(vals)
-            row[f"{m}_std"] = statistics.stdev(vals) if len(vals) > 1 else 0.0
-            row[f"{m}_min"] = min(vals)
-            row[f"{m}_max"] = max(vals)
+            vals = [r[m] for r in rs if math.isfinite(r[m])]  # a seed whose goals all left ER undefined: none
+            row[f"{m}_mean"] = statistics.fmean(vals) if vals else math.nan
+            row[f"{m}_std"] = statistics.stdev(vals) if len(vals) > 1 else (0.0 if vals else math.nan)
+            row[f"{m}_min"] = min(vals) if vals else math.nan
+            row[f"{m}_max"] = max(vals) if vals else math.nan
         out.append(row)
     return out
 

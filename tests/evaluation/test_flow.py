@@ -25,6 +25,15 @@ def test_aggregate_mean_std_min_max_over_seeds():
     (s,) = aggregate(rows)
     assert s["seeds"] == 3 and s["SR_mean"] == pytest.approx(0.8) and s["SR_std"] == pytest.approx(0.2)
     assert s["SR_min"] == 0.6 and s["SR_max"] == 1.0 and s["FD_max_max"] == pytest.approx(0.2)
+    # a seed whose goals were all never crossed has no ER (NaN): the others' statistics, not a crash
+    rows[1]["ER"] = float("nan")
+    (s,) = aggregate(rows)
+    assert s["ER_mean"] == pytest.approx(0.8) and s["ER_std"] == pytest.approx(2**0.5 * 0.2) and s["ER_min"] == 0.6
+    for r in rows:
+        r["ER"] = float("nan")
+    (s,) = aggregate(rows)
+    assert all(s[f"ER_{k}"] != s[f"ER_{k}"] for k in ("mean", "std", "min", "max"))  # NaN: nowhere defined
+    assert s["SR_mean"] == pytest.approx(0.8)
 
 
 def test_jobs_are_checked_before_running(tmp_path):
