@@ -16,8 +16,9 @@ __all__ = ["Section", "SECTIONS", "section"]
 
 #: what every trained-policy section depends on
 _TRAINING = ["asvrl/training", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/nn.py"]
-_EVAL = ["asvrl/evaluation", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/perception", "asvrl/deploy",
-         ":(exclude)asvrl/evaluation/flow.py"]  # the flow study's alone (tests/test_reproduce.py checks who imports it)
+#: the flow study's alone: no other section depends on it (tests/test_reproduce.py checks who imports it)
+_NO_FLOW = ":(exclude)asvrl/evaluation/flow.py"
+_EVAL = ["asvrl/evaluation", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/perception", "asvrl/deploy", _NO_FLOW]
 _FLOW = [*_EVAL[:-1], "asvrl/evaluation/flow.py"]
 
 
@@ -186,7 +187,7 @@ _S = [
             ("python recipes/compare_metric_versions.py --old-commit c50e485 --policy "
              "{runs}/sweep_results/trials/rate_limited-seed0/policy.pt --out {docs}/metric_corrections/table.md",),
             ("metric_corrections/table.md",), "metric_corrections/provenance.yaml",
-            ("asvrl/evaluation", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "recipes/compare_metric_versions.py"),
+            ("asvrl/evaluation", _NO_FLOW, "asvrl/envs", "asvrl/transforms", "asvrl/spec", "recipes/compare_metric_versions.py"),
             (0,), 240, needs=("sweep",), deterministic=True),
     Section("flow-ablation", "Water current and wind: what made it work", (
         "python recipes/train_ppo.py --condition train-current-bow --threads 1 --iterations 120 --no-progress "
@@ -215,7 +216,7 @@ _S = [
         "python benchmarks/performance_table.py --policy {runs}/sweep_results/trials/rate_limited-seed0/policy.pt "
         "--norate-policy {runs}/sweep_results/trials/no_rate_limit-seed0/policy.pt --csv {docs}/benchmarks/performance.csv",),
             ("benchmarks/performance.csv",), "benchmarks/performance.provenance.yaml",
-            ("asvrl/deploy", "asvrl/envs", "asvrl/transforms", "asvrl/training", "asvrl/perception", "asvrl/evaluation",
+            ("asvrl/deploy", "asvrl/envs", "asvrl/transforms", "asvrl/training", "asvrl/perception", "asvrl/evaluation", _NO_FLOW,
              "asvrl/integration", "benchmarks/performance_table.py", "benchmarks/policy_latency.py",
              "benchmarks/bundle_latency.py", "benchmarks/twin_speed.py", "benchmarks/transform_cost.py",
              "recipes/perception_benchmark.py"), (), 420, needs=("sweep",)),

@@ -18,7 +18,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import reproduce  # noqa: E402
 import results  # noqa: E402
-from sections import SECTIONS, Section  # noqa: E402
+from sections import _NO_FLOW, SECTIONS, Section  # noqa: E402
 
 
 class _Parsed(Exception):
@@ -154,3 +154,6 @@ def test_only_the_flow_study_imports_the_flow_evaluation():
     importers = sorted(str(p.relative_to(ROOT)) for d in ("asvrl", "recipes", "benchmarks") for p in (ROOT / d).rglob("*.py")
                        if re.search(r"evaluation\.flow\b|evaluation import[^\n]*\bflow\b", p.read_text()))  # fmt: skip
     assert importers == ["recipes/flow_study.py"], importers
+    for sec in SECTIONS.values():  # a section depending on asvrl/evaluation names flow.py either way
+        if "asvrl/evaluation" in sec.depends_on:
+            assert ("asvrl/evaluation/flow.py" in sec.depends_on) != (_NO_FLOW in sec.depends_on), sec.name
