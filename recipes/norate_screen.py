@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import os
 import shutil
 import sys
 import time
@@ -135,7 +136,7 @@ def _merge(path: Path, row: dict) -> tuple[list[dict], set]:
     """Appends ``row`` to the CSV on disk (re-read first: two screens may share a file)."""
     rows, done = _done(path)
     rows.append({k: str(v) for k, v in row.items()})
-    tmp = path.with_suffix(".csv.tmp")  # then a rename: a screen killed mid-write leaves the old file whole
+    tmp = path.with_suffix(f".csv.{os.getpid()}.tmp")  # then a rename: a screen killed mid-write leaves the old file whole
     with tmp.open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(row))
         w.writeheader()

@@ -111,7 +111,8 @@ def hil(docs: Path) -> tuple[list[str], Path]:
         raise FileNotFoundError(2, "no HIL runs", str(docs / "hil" / "seed0" / "hil.csv"))
     lines = [f"| scenario | speed-up | success, each of the {len(runs)} policies | mission time [s], mean ± std | "
              "commands outside [−1, 1] | largest command gap [s] | gap p99, largest [s] | gaps over 0.1 s, total | "
-             "rejections, total | largest thrust in the fault window | expected |", "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+             "rejections, total | datagrams dropped unread, total | largest thrust in the fault window | expected |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
 
     def col(rs: list[dict], k: str) -> list[float]:
         return [float(r[k]) for r in rs if r.get(k) not in (None, "")]
@@ -131,7 +132,7 @@ def hil(docs: Path) -> tuple[list[str], Path]:
 
         lines.append(f"| {scen} | {rs[0].get('speedup', '')} | {', '.join(r['success'] for r in rs)} | {tm} | "
                      f"{tot('outside_[-1,1]')} | {mx('max_gap_s')} | {mx('gap_p99_s')} | {tot('gaps_over_0.1s')} | "
-                     f"{tot('rejections')} | {mx('max_thrust_in_window')} | {rs[0].get('expected', '')} |")  # fmt: skip
+                     f"{tot('rejections')} | {tot('dropped_unread')} | {mx('max_thrust_in_window')} | {rs[0].get('expected', '')} |")  # fmt: skip
     return lines, docs / "hil" / "provenance.yaml"
 
 

@@ -16,10 +16,12 @@ __all__ = ["Section", "SECTIONS", "section"]
 
 #: what every trained-policy section depends on
 _TRAINING = ["asvrl/training", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/nn.py"]
-#: the flow study's alone: no other section depends on it (tests/test_reproduce.py checks who imports it)
-_NO_FLOW = ":(exclude)asvrl/evaluation/flow.py"
-_EVAL = ["asvrl/evaluation", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/perception", "asvrl/deploy", _NO_FLOW]
-_FLOW = [*_EVAL[:-1], "asvrl/evaluation/flow.py"]
+#: the flow study's and the hardware in the loop's alone: no other section depends on them
+#: (tests/test_reproduce.py checks who imports them)
+_NO_FLOW, _NO_HIL = ":(exclude)asvrl/evaluation/flow.py", ":(exclude)asvrl/deploy/hil"
+_EVAL = ["asvrl/evaluation", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/perception", "asvrl/deploy", _NO_FLOW,
+         _NO_HIL]  # fmt: skip
+_FLOW = [p for p in _EVAL if p != _NO_FLOW] + ["asvrl/evaluation/flow.py"]
 
 
 @dataclass(frozen=True)
@@ -170,7 +172,7 @@ _S = [
         f"python recipes/hil.py --policy {{runs}}/sweep_results/trials/rate_limited-seed{k}/policy.pt --speedup 4 "
         f"--seed {k} --out {{docs}}/hil/seed{k}" for k in range(5)),
             tuple(f"hil/seed{k}/hil.csv" for k in range(5)), "hil/provenance.yaml",
-            ("asvrl/deploy", "asvrl/integration", "asvrl/envs/twin", "asvrl/cli/hil.py"), (0, 1, 2, 3, 4), 5 * 420,
+            ("asvrl/deploy", "asvrl/integration", "asvrl/envs/twin", "asvrl/cli/hil.py", "recipes/hil.py"), (0, 1, 2, 3, 4), 5 * 420,
             needs=("sweep",)),
     Section("flow-training", "Water current and wind: the current-trained policies", (
         "python recipes/train_ppo.py --current --iterations 120 --seeds 0 1 2 3 4 --threads 1 --no-progress "
@@ -216,7 +218,7 @@ _S = [
         "python benchmarks/performance_table.py --policy {runs}/sweep_results/trials/rate_limited-seed0/policy.pt "
         "--norate-policy {runs}/sweep_results/trials/no_rate_limit-seed0/policy.pt --csv {docs}/benchmarks/performance.csv",),
             ("benchmarks/performance.csv",), "benchmarks/performance.provenance.yaml",
-            ("asvrl/deploy", "asvrl/envs", "asvrl/transforms", "asvrl/training", "asvrl/perception", "asvrl/evaluation", _NO_FLOW,
+            ("asvrl/deploy", _NO_HIL, "asvrl/envs", "asvrl/transforms", "asvrl/training", "asvrl/perception", "asvrl/evaluation", _NO_FLOW,
              "asvrl/integration", "benchmarks/performance_table.py", "benchmarks/policy_latency.py",
              "benchmarks/bundle_latency.py", "benchmarks/twin_speed.py", "benchmarks/transform_cost.py",
              "recipes/perception_benchmark.py"), (), 420, needs=("sweep",)),
@@ -228,7 +230,7 @@ _S = [
             ("python recipes/sb3_ppo.py --condition train --total-steps 2000000 --eval-every 500000 --threads 1 "
              "--out {docs}/sb3_ppo",),
             ("sb3_ppo/progress.csv", "sb3_ppo/summary.json"), "sb3_ppo/provenance.yaml",
-            ("asvrl/gym_envs", "asvrl/envs", "asvrl/transforms", "asvrl/deploy", "recipes/sb3_ppo.py"), (0,), 280),
+            ("asvrl/gym_envs", "asvrl/envs", "asvrl/transforms", "asvrl/deploy", _NO_HIL, "recipes/sb3_ppo.py"), (0,), 280),
     Section("time-to-policy", "Time to a solving policy",
             ("python benchmarks/time_to_policy.py --trainer asvrl rsl_rl --preset paper --seeds 0 1 2 3 4 "
              "--eval-every 5 --threads 2 --out {docs}/time_to_policy",

@@ -253,6 +253,9 @@ def test_a_hil_run_below_its_in_process_reference_is_flagged():
     assert "stale poses without a fault" in hil.flag(behind, ref)
     faulted = {"scenario": "a pose burst", "mission": "E2-small", "success": "4/5", "reasons": "pose # s old"}
     assert hil.flag(faulted, ref) == ""  # stale poses are what that fault is for
+    dropped = {"runtime": {"bad_tag": 0, "replayed": 3}, "twin": {"replayed": 0}}
+    assert hil._dropped(dropped) == {"dropped_unread": 3, "dropped_reasons": "runtime replayed 3"}
+    assert hil.flag({**faulted, **hil._dropped(dropped)}, ref) == "3 honest datagrams dropped unread (runtime replayed 3)"
 
 
 def test_norate_screen_resumes_in_its_work_folder_and_exports_rows_with_their_policies(tmp_path):

@@ -18,7 +18,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import reproduce  # noqa: E402
 import results  # noqa: E402
-from sections import _NO_FLOW, SECTIONS, Section  # noqa: E402
+from sections import _NO_FLOW, _NO_HIL, SECTIONS, Section  # noqa: E402
 
 
 class _Parsed(Exception):
@@ -148,12 +148,27 @@ def test_a_rerun_section_starts_from_empty_outputs(tmp_path, monkeypatch):
     assert (docs / "rows.txt").read_text() == "row\n"
 
 
+def _importers(pattern: str) -> list[str]:
+    return sorted(str(p.relative_to(ROOT)) for d in ("asvrl", "recipes", "benchmarks") for p in (ROOT / d).rglob("*.py")
+                  if re.search(pattern, p.read_text()))  # fmt: skip
+
+
 def test_only_the_flow_study_imports_the_flow_evaluation():
     """``asvrl/evaluation/flow.py`` is excluded from the other sections' dependencies (``_EVAL``):
     that holds while nothing but the flow study imports it."""
-    importers = sorted(str(p.relative_to(ROOT)) for d in ("asvrl", "recipes", "benchmarks") for p in (ROOT / d).rglob("*.py")
-                       if re.search(r"evaluation\.flow\b|evaluation import[^\n]*\bflow\b", p.read_text()))  # fmt: skip
-    assert importers == ["recipes/flow_study.py"], importers
+    assert _importers(r"evaluation\.flow\b|evaluation import[^\n]*\bflow\b") == ["recipes/flow_study.py"]
     for sec in SECTIONS.values():  # a section depending on asvrl/evaluation names flow.py either way
         if "asvrl/evaluation" in sec.depends_on:
             assert ("asvrl/evaluation/flow.py" in sec.depends_on) != (_NO_FLOW in sec.depends_on), sec.name
+
+
+def test_only_the_hil_sections_run_the_hil_package():
+    """``asvrl/deploy/hil`` is excluded from the other sections' dependencies: outside the package
+    only ``asvrl hil`` (``asvrl/cli/hil.py``, which ``recipes/hil.py`` runs) and the hostile-sender
+    recipe import it, and ``asvrl/deploy/__init__.py`` does not."""
+    outside = [p for p in _importers(r"deploy\.hil\b|deploy import[^\n]*\bhil\b") if not p.startswith("asvrl/deploy/hil/")]
+    assert outside == ["asvrl/cli/hil.py", "recipes/hil_hostile.py"], outside
+    for sec in SECTIONS.values():
+        runs_hil = any(re.search(r"recipes/hil(_hostile)?\.py|asvrl hil", c) for c in sec.commands)
+        if "asvrl/deploy" in sec.depends_on:
+            assert (_NO_HIL not in sec.depends_on) == runs_hil, sec.name

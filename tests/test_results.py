@@ -162,15 +162,16 @@ def test_a_block_whose_data_are_not_generated_says_which_file(tmp_path):
 
 
 def test_hil_table_over_policies_by_hand(tmp_path):
-    head = "scenario,mission,speedup,success,time_s,\"outside_[-1,1]\",max_gap_s,gap_p99_s,gaps_over_0.1s,rejections,max_thrust_in_window,expected"
+    head = ("scenario,mission,speedup,success,time_s,\"outside_[-1,1]\",max_gap_s,gap_p99_s,gaps_over_0.1s,rejections,"
+            "dropped_unread,max_thrust_in_window,expected")
     for k, (t, gap, rej) in enumerate(((70.0, 0.3, 2), (80.0, 0.5, 3))):
         d = tmp_path / "hil" / f"seed{k}"
         d.mkdir(parents=True)
-        (d / "hil.csv").write_text(f"{head}\nin-process: E2 Small,E2-small,,5/5,{t + 90},,,,,,,\n"
-                                   f"pose burst,E2-small,4.0,{5 - k}/5,{t},0,{gap},0.05,{k},{rej},0.0,zero thrust\n")  # fmt: skip
+        (d / "hil.csv").write_text(f"{head}\nin-process: E2 Small,E2-small,,5/5,{t + 90},,,,,,,,\n"
+                                   f"pose burst,E2-small,4.0,{5 - k}/5,{t},0,{gap},0.05,{k},{rej},{2 * k},0.0,zero thrust\n")  # fmt: skip
     lines, _ = results.hil(tmp_path)
-    assert lines[2] == "| in-process: E2 Small |  | 5/5, 5/5 | 165.0 ± 7.1 |  |  |  |  |  |  |  |"
-    assert lines[3] == "| pose burst | 4.0 | 5/5, 4/5 | 75.0 ± 7.1 | 0 | 0.500 | 0.050 | 1 | 5 | 0.000 | zero thrust |"
+    assert lines[2] == "| in-process: E2 Small |  | 5/5, 5/5 | 165.0 ± 7.1 |  |  |  |  |  |  |  |  |"
+    assert lines[3] == "| pose burst | 4.0 | 5/5, 4/5 | 75.0 ± 7.1 | 0 | 0.500 | 0.050 | 1 | 5 | 2 | 0.000 | zero thrust |"
     with pytest.raises(FileNotFoundError):
         results.hil(tmp_path / "nothing")
 

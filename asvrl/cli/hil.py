@@ -7,7 +7,8 @@ mission nominally, and the E2 mission once per fault: random pose drops (30 %), 
 dropped poses, detections delayed by 0.5 s, detections reordered, NaN poses, a frozen runtime
 clock (3 s), and the runtime process killed and restarted 3 s later. Writes ``hil.csv`` and
 ``report.md`` (success, time, distance, commands outside [-1, 1], the largest command gap, the
-runtime's rejections, and the boat's thrust inside each fault's window: the expected outcome) and
+runtime's rejections, the datagrams dropped unread by either side's verifier, and the boat's
+thrust inside each fault's window: the expected outcome) and
 the in-process references (the same policy on the same missions without the wire). The nominal
 E2 mission also runs in real time (speed-up 1), where the command gaps are judged against the
 MCU's 0.1 s timeout (at a speed-up, the wall-clock jitter of the processes is multiplied by it).
@@ -50,7 +51,15 @@ def flag(row: dict, rows: list[dict]) -> str:
         return f"below the in-process {ref['success']}: too fast for this machine? try a lower --speedup"
     if faults_free and "pose # s old" in str(row.get("reasons", "")):
         return "stale poses without a fault: the runtime fell behind; try a lower --speedup"
+    if row.get("dropped_unread"):  # no scenario here sends a hostile datagram: every one is honest
+        return f"{row['dropped_unread']} honest datagrams dropped unread ({row['dropped_reasons']})"
     return ""
+
+
+def _dropped(dropped: dict) -> dict:
+    """The datagrams each side's verifier dropped unread: the total and ``side reason n`` for each."""
+    counts = {f"{side} {why}": n for side, reasons in dropped.items() for why, n in reasons.items() if n}
+    return {"dropped_unread": sum(counts.values()), "dropped_reasons": "; ".join(f"{k} {n}" for k, n in counts.items())}
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -106,7 +115,7 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
                "max_gap_s": round(r.max_command_gap_s, 3), "gap_p99_s": round(r.command_gap_p99_s, 3),
                "gaps_over_0.1s": r.gaps_over_mcu_timeout,
                "rejections": len(r.rejections), "reasons": "; ".join(reasons), "expected": expect,
-               "wall_s": round(r.wall_s, 1)}  # fmt: skip
+               "wall_s": round(r.wall_s, 1), **_dropped(r.dropped)}  # fmt: skip
         row.update(timing_summary(r.timing))  # the bundle's timing contract against what was measured
         if window is not None:
             row["max_thrust_in_window"] = round(max_thrust(r, *window), 3)
@@ -122,7 +131,7 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
         w.writeheader()
         w.writerows(rows)
     cols = ["scenario", "speedup", "success", "time_s", "distance_m", "outside_[-1,1]", "max_gap_s", "gap_p99_s",
-            "gaps_over_0.1s", "rejections",
+            "gaps_over_0.1s", "rejections", "dropped_unread",
             "max_thrust_in_window", "expected", "flag"]  # fmt: skip
     lines = ["# Hardware in the loop", "", f"Speed-up {args.speedup} x; policy `{args.policy}`.", "",
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]  # fmt: skip

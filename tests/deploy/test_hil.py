@@ -31,6 +31,50 @@ def test_messages_round_trip_and_malformed_datagrams_are_named():
         msg.unpack(b"\x09" + msg.pack_stop()[1:])
 
 
+def _received(rx, verifier) -> list[tuple[int, float]]:
+    out = []
+    while True:
+        try:
+            data, addr = rx.recvfrom(4096)
+        except BlockingIOError:
+            return out
+        kind, _, stamp, _ = verifier.open(data, addr)
+        out.append((kind, stamp))
+
+
+@pytest.mark.parametrize("faults", [HILFaults(detection_delay=0.5), HILFaults(detection_reorder=True)])
+def test_late_or_reordered_detections_are_signed_when_sent_and_so_accepted(faults):
+    """A detection the perception delivers late, or out of order, is a datagram sent late: the
+    runtime's verifier accepts it after the poses sent meanwhile (it was once signed when queued,
+    so every delayed detection was dropped as replayed), and the runtime sees its image time."""
+    import socket
+    from types import SimpleNamespace
+
+    from asvrl.deploy.hil.twin_side import _TwinLink
+
+    key = bytes(range(32))
+    link = _TwinLink(faults, seed=0, speedup=1.0, key=key)
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.bind(("127.0.0.1", 0))
+    rx.setblocking(False)
+    link.peer = rx.getsockname()
+    mm = {"t": 1.0, "pose": np.zeros(3), "velocity": np.zeros(3), "attitude": np.zeros(3)}
+    try:
+        link.queue_detections([SimpleNamespace(stamp=s, pixel=np.array([320.0, 240.0]), available=s + 0.2) for s in (0.8, 0.9)])
+        for ts in (1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6):  # poses at 10 Hz, detections flushed when due
+            link.send_pose(ts, {**mm, "t": ts}, 0.1)
+            link.flush_detections(ts)
+        got = _received(rx, verifier := msg.Verifier(key))
+    finally:
+        link.sock.close()
+        rx.close()
+    dets = [stamp for kind, stamp in got if kind == msg.DETECTIONS]
+    assert verifier.dropped["replayed"] == 0 and len(got) == 9  # 7 poses, 2 detections
+    assert dets == ([0.8, 0.9] if faults.detection_delay else [0.9, 0.8])
+    first_det = [kind for kind, _ in got].index(msg.DETECTIONS)
+    assert first_det == (6 if faults.detection_delay else 2)  # 0.5 s late: after the poses of 1.0-1.5 s
+
+
 @pytest.mark.slow
 def test_e2_small_over_udp_survives_nan_poses_a_pose_burst_and_a_killed_runtime(tmp_path, heading_bundle_dir):
     bundle = heading_bundle_dir

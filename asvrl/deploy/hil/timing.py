@@ -15,8 +15,9 @@ class HILFaults:
     Attributes:
         pose_drop: probability of dropping each POSE message.
         pose_burst: (start, duration): every POSE in that window is dropped.
-        detection_delay: extra delay of every DETECTIONS message [s].
-        detection_reorder: deliver DETECTIONS messages in swapped pairs.
+        detection_delay: extra perception latency [s]: every DETECTIONS message is sent (and
+            signed) that much later, with its image time unchanged.
+        detection_reorder: send DETECTIONS messages in swapped pairs (the newer image first).
         nan_poses: times at which a POSE with NaN position is sent instead of the real one.
         frozen_clock: (start, duration): the runtime's clock stops for that long.
         kill_at, restart_after: kill the runtime process at ``kill_at`` and start a new one

@@ -45,8 +45,8 @@ class _TwinLink:
         self.latest, self.fresh = np.zeros(2), False
         self.n_cmd = self.out_of_range = 0
         self.last_wall, self.gaps = None, []
-        self.pending: list[tuple[float, bytes]] = []
-        self.swap: bytes | None = None
+        self.pending: list[tuple[float, float, np.ndarray]] = []  # (due, image time, pixel)
+        self.swap: tuple[float, np.ndarray] | None = None
         self.done = False
 
     def receive(self) -> None:
@@ -101,26 +101,32 @@ class _TwinLink:
         self.sock.sendto(self.signer.sign(msg.pack_pose(self.seq, mm["t"], p, mm["velocity"], mm["attitude"][:2])), self.peer)
 
     def queue_detections(self, dets) -> None:
+        """Holds each detection until it is due (``available`` plus the injected delay)."""
         for d in dets:
-            self.seq += 1
-            dgram = self.signer.sign(msg.pack_detections(self.seq, d.stamp, [d.pixel]))
-            self.pending.append((d.available + self.f.detection_delay, dgram))
+            self.pending.append((d.available + self.f.detection_delay, d.stamp, d.pixel))
+
+    def _send_detection(self, stamp: float, pixel) -> None:
+        # numbered and signed when sent, as a camera computer does: a late one is late perception,
+        # not a replayed datagram (a signature older than the poses sent since would be dropped)
+        self.seq += 1
+        self.sock.sendto(self.signer.sign(msg.pack_detections(self.seq, stamp, [pixel])), self.peer)
 
     def flush_detections(self, ts: float) -> None:
+        """Sends the due detections; with ``detection_reorder``, each pair newest image first."""
         due = [p for p in self.pending if p[0] <= ts + 1e-9]
         self.pending = [p for p in self.pending if p[0] > ts + 1e-9]
         if self.peer is None:
             return
-        for _, dgram in due:
+        for _, stamp, pixel in due:
             if self.f.detection_reorder:
                 if self.swap is None:
-                    self.swap = dgram
+                    self.swap = (stamp, pixel)
                     continue
-                self.sock.sendto(dgram, self.peer)
-                self.sock.sendto(self.swap, self.peer)
+                self._send_detection(stamp, pixel)
+                self._send_detection(*self.swap)
                 self.swap = None
             else:
-                self.sock.sendto(dgram, self.peer)
+                self._send_detection(stamp, pixel)
 
     def close(self) -> dict:
         try:
