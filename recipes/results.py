@@ -12,9 +12,9 @@ changed after its commit. ``record_provenance`` writes a section's provenance be
 
 The renderers, one function per block (name -> lines, provenance file): ``results_tables`` (most
 tables), ``results_sweep`` (the sweep's readings), ``results_sac`` (search and capture),
-``results_flow`` (current and wind), ``results_models`` (system identification, projection,
-metric corrections), ``results_norate`` (the 03/04 follow-up readings) and ``results_readme`` (the
-README's bullets); ``results_common`` holds what they share.
+``results_flow`` (current and wind), ``results_deploy`` (hardware in the loop), ``results_models``
+(system identification, projection, metric corrections), ``results_norate`` (the 03/04 follow-up
+readings) and ``results_readme`` (the README's bullets); ``results_common`` holds what they share.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ RESULTS = ROOT / "RESULTS.md"
 README = ROOT / "README.md"
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from results_common import _load  # noqa: E402  (also reproduce's)
+from results_deploy import DEPLOY_SECTIONS  # noqa: E402
 from results_flow import FLOW_SECTIONS  # noqa: E402
 from results_models import MODEL_SECTIONS  # noqa: E402
 from results_norate import NORATE_SECTIONS  # noqa: E402
@@ -100,6 +101,7 @@ from results_tables import *  # noqa: E402,F403  (the renderers, also as results
 from results_tables import SECTIONS, _rows  # noqa: E402,F401
 
 SECTIONS.update(README_SECTIONS)
+SECTIONS.update(DEPLOY_SECTIONS)
 SECTIONS.update(SAC_SECTIONS)
 SECTIONS.update(FLOW_SECTIONS)
 SECTIONS.update(MODEL_SECTIONS)

@@ -103,39 +103,6 @@ def stage_gap(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "stage_gap.provenance.yaml"
 
 
-def hil(docs: Path) -> tuple[list[str], Path]:
-    """Per scenario over the policies (one ``hil/seed<k>/hil.csv`` each): success, time, the worst
-    command gap and fault-window thrust, the rejections."""
-    runs = [_rows(p) for p in sorted((docs / "hil").glob("seed*/hil.csv"))]
-    if not runs:
-        raise FileNotFoundError(2, "no HIL runs", str(docs / "hil" / "seed0" / "hil.csv"))
-    lines = [f"| scenario | speed-up | success, each of the {len(runs)} policies | mission time [s], mean ± std | "
-             "commands outside [−1, 1] | largest command gap [s] | gap p99, largest [s] | gaps over 0.1 s, total | "
-             "rejections, total | datagrams dropped unread, total | largest thrust in the fault window | expected |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
-
-    def col(rs: list[dict], k: str) -> list[float]:
-        return [float(r[k]) for r in rs if r.get(k) not in (None, "")]
-
-    for scen in dict.fromkeys(r["scenario"] for run in runs for r in run):
-        rs = [r for run in runs for r in run if r["scenario"] == scen]
-        t = col(rs, "time_s")
-        tm = "" if not t else f"{statistics.mean(t):.1f} ± {statistics.stdev(t):.1f}" if len(t) > 1 else f"{t[0]:.1f}"
-
-        def mx(k: str, digits: int = 3, rs=rs) -> str:
-            v = col(rs, k)
-            return f"{max(v):.{digits}f}" if v else ""
-
-        def tot(k: str, rs=rs) -> str:
-            v = col(rs, k)
-            return f"{sum(v):.0f}" if v else ""
-
-        lines.append(f"| {scen} | {rs[0].get('speedup', '')} | {', '.join(r['success'] for r in rs)} | {tm} | "
-                     f"{tot('outside_[-1,1]')} | {mx('max_gap_s')} | {mx('gap_p99_s')} | {tot('gaps_over_0.1s')} | "
-                     f"{tot('rejections')} | {tot('dropped_unread')} | {mx('max_thrust_in_window')} | {rs[0].get('expected', '')} |")  # fmt: skip
-    return lines, docs / "hil" / "provenance.yaml"
-
-
 def train_vs_rsl_rl(docs: Path) -> tuple[list[str], Path]:
     rows = _rows(docs / "rsl_bench" / "summary.csv")
     lines = ["| run | s / iteration, median from iteration 3 | collection | update | mean over every iteration | "
@@ -395,7 +362,7 @@ def norate_long(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "norate_long_study" / "provenance.yaml"
 
 
-SECTIONS = {"gym-single-env": gym_single_env, "gym-ppo": gym_ppo, "env-throughput": env_throughput, "paper-run": paper_run, "hil": hil, "stage-gap": stage_gap,
+SECTIONS = {"gym-single-env": gym_single_env, "gym-ppo": gym_ppo, "env-throughput": env_throughput, "paper-run": paper_run, "stage-gap": stage_gap,
             "performance": performance, "time-to-policy": time_to_policy, "time-to-policy-findings": time_to_policy_findings, "train-vs-rsl-rl": train_vs_rsl_rl,
             "sb3-ppo": sb3_ppo,
             "norate-trainer": norate_trainer, "norate-screen": norate_screen, "gap-direction": gap_direction,

@@ -173,7 +173,7 @@ _S = [
         f"--seed {k} --out {{docs}}/hil/seed{k}" for k in range(5)),
             tuple(f"hil/seed{k}/hil.csv" for k in range(5)), "hil/provenance.yaml",
             ("asvrl/deploy", "asvrl/integration", "asvrl/envs/twin", "asvrl/cli/hil.py", "recipes/hil.py"), (0, 1, 2, 3, 4), 5 * 420,
-            needs=("sweep",)),
+            needs=("sweep",), blocks=("hil", "hil-timing")),
     Section("flow-training", "Water current and wind: the current-trained policies", (
         "python recipes/train_ppo.py --current --iterations 120 --seeds 0 1 2 3 4 --threads 1 --no-progress "
         "--out {docs}/flow/training",),

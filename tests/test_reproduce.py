@@ -78,7 +78,7 @@ def test_every_command_parses_with_its_script(sec: Section, cmd: str, monkeypatc
 def test_registry_covers_every_rendered_block_and_is_well_formed():
     text = (ROOT / "RESULTS.md").read_text() + (ROOT / "README.md").read_text()
     rendered = {b for s in SECTIONS.values() for b in s.blocks}
-    assert set(results.blocks(text)) <= rendered
+    assert set(results.blocks(text)) == rendered  # every block has a section, every section's block is shown
     assert set(results.SECTIONS) <= rendered
     for s in SECTIONS.values():
         assert s.files and s.provenance and s.est_s > 0

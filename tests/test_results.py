@@ -169,11 +169,41 @@ def test_hil_table_over_policies_by_hand(tmp_path):
         d.mkdir(parents=True)
         (d / "hil.csv").write_text(f"{head}\nin-process: E2 Small,E2-small,,5/5,{t + 90},,,,,,,,\n"
                                    f"pose burst,E2-small,4.0,{5 - k}/5,{t},0,{gap},0.05,{k},{rej},{2 * k},0.0,zero thrust\n")  # fmt: skip
-    lines, _ = results.hil(tmp_path)
+    import results_deploy
+
+    lines, _ = results_deploy.hil(tmp_path)
     assert lines[2] == "| in-process: E2 Small |  | 5/5, 5/5 | 165.0 ± 7.1 |  |  |  |  |  |  |  |  |"
     assert lines[3] == "| pose burst | 4.0 | 5/5, 4/5 | 75.0 ± 7.1 | 0 | 0.500 | 0.050 | 1 | 5 | 2 | 0.000 | zero thrust |"
     with pytest.raises(FileNotFoundError):
-        results.hil(tmp_path / "nothing")
+        results_deploy.hil(tmp_path / "nothing")
+
+
+def test_hil_timing_and_hostile_tables_by_hand(tmp_path):
+    import json
+
+    import results_deploy
+
+    head = ("scenario,declared_period_s,tick_period_p99_s,declared_max_pose_age_s,pose_age_p99_s,declared_detection_latency_s,"
+            "detection_age_p99_s,declared_slew_per_s,command_slew_p99_per_s,violations_tick_period,violations_pose_age,"
+            "violations_detection_latency,violations_actuator_slew")  # fmt: skip
+    for k, (tick, det) in enumerate(((0.12, "0.7"), (0.11, "nan"))):
+        d = tmp_path / "hil" / f"seed{k}"
+        d.mkdir(parents=True)
+        (d / "hil.csv").write_text(f"{head}\nin-process: goals,,,,,,,,,,,,\n"
+                                   f"late detections,0.1,{tick},1.0,0.06,0.25013,{det},1.0,4.5,{k},0,{3 + k},10\n"
+                                   f"goals (nominal),0.1,0.1,1.0,0.05,0.25013,nan,1.0,8,0,0,0,{k}\n")  # fmt: skip
+    lines, _ = results_deploy.hil_timing(tmp_path)
+    assert lines[2] == "| *declared (the bundle's manifest)* | 0.1 | ≤ 1 | ≤ 0.25 | 1 |  |"
+    assert lines[3] == "| late detections | 0.120 | 0.060 | 0.700 | 4.500 | 1, 0, 7, 20 |"  # the NaN (none arrived) is left out
+    assert lines[4] == "| goals (nominal) | 0.100 | 0.050 | none arrived | 8.000 | 0, 0, 0, 1 |"
+    runs = {"undisturbed": {"captured": 5, "targets": 5, "time_s": 69.3, "capture_times_s": [7.6, 69.3],
+                            "hostile_sent_per_side": 0, "dropped": {"twin": {"short": 0}, "runtime": {"wrong_peer": 0}}},
+            "hostile": {"captured": 5, "targets": 5, "time_s": 69.3, "capture_times_s": [7.6, 69.3], "hostile_sent_per_side": 12,
+                        "dropped": {"twin": {"short": 4, "bad_tag": 8}, "runtime": {"wrong_peer": 11}}}}  # fmt: skip
+    (tmp_path / "hil_hostile.json").write_text(json.dumps({"hostile": 1, "speedup": 2.0, "window_s": [1.0, 60.0], "runs": runs}))
+    lines, _ = results_deploy.hil_hostile(tmp_path)
+    assert lines[2:4] == ["| undisturbed | 5/5 | 69.3 | 0 | 0 | 0 |", "| hostile | 5/5 | 69.3 | 12 | short 4, bad_tag 8 | wrong_peer 11 |"]
+    assert "NOT all dropped" in lines[-1] and "identical to the undisturbed run: 7.6, 69.3 s" in lines[-1]  # 11 of 12 at the runtime
 
 
 def test_readme_search_and_capture_bullet_by_hand(tmp_path):
