@@ -11,7 +11,10 @@ resumable (rows already there are kept and skipped); each policy is kept as
 ``OUT/policies/CANDIDATE-seedN.pt`` (TorchScript). With ``--work DIR`` the rows and policies
 accumulate there instead (a screen of many candidates outlasts a session: a rerun resumes from
 DIR; delete it to start over after a code change) and ``OUT`` receives DIR's rows.csv and policies
-when the command's candidates are done. Candidates (``--list``):
+when the command's candidates are done. Several screens may share DIR (say, one per core, each
+with one thread): each (candidate, seed) is claimed by one process (``DIR/claims``; a dead
+process's claim is taken over), and a screen whose remaining jobs are others' waits for their rows
+before it exports. Candidates (``--list``):
 
   baseline      train-authors-norate unchanged
   cog-walk      the CoG offset added to the current one at every reset (a random walk; defect)
@@ -101,24 +104,73 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     path = Path(args.work or args.out) / "rows.csv"
     path.parent.mkdir(parents=True, exist_ok=True)
-    rows, done = _done(path)
-    for name in args.candidates:
+
+    def train_one(name: str, seed: int) -> dict:
         cond, its = table[name]
-        for seed in args.seeds:
-            if (name, seed) in done:
-                continue
-            cfg = PPOConfig(condition=cond, iterations=its, checkpoint_every=10**6, seed=seed)
-            t0 = time.perf_counter()
-            trained = run_asvrl(cfg, 10**6, False, [])
-            (path.parent / "policies").mkdir(exist_ok=True)
-            torch.jit.save(trained["policy"], str(path.parent / "policies" / f"{name}-seed{seed}.pt"))
-            row = {"candidate": name, "condition": cond, "seed": seed, "iterations": trained["iterations"],
-                   "train_s": round(trained["train_s"], 1), **score(trained["policy"]),
-                   "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
-            print({k: row[k] for k in ("candidate", "seed", "03_s1_ER", "03_s1_NE20", "03_s2_ER", "wall_s")}, flush=True)
-            rows, done = _merge(path, row)
+        cfg = PPOConfig(condition=cond, iterations=its, checkpoint_every=10**6, seed=seed)
+        t0 = time.perf_counter()
+        trained = run_asvrl(cfg, 10**6, False, [])
+        (path.parent / "policies").mkdir(exist_ok=True)
+        torch.jit.save(trained["policy"], str(path.parent / "policies" / f"{name}-seed{seed}.pt"))
+        row = {"candidate": name, "condition": cond, "seed": seed, "iterations": trained["iterations"],
+               "train_s": round(trained["train_s"], 1), **score(trained["policy"]),
+               "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
+        print({k: row[k] for k in ("candidate", "seed", "03_s1_ER", "03_s1_NE20", "03_s2_ER", "wall_s")}, flush=True)
+        return row
+
+    run_jobs([(name, seed) for name in args.candidates for seed in args.seeds], path, train_one)
     if args.work is not None:
         _export(path.parent, Path(args.out))
+
+
+def run_jobs(jobs: list[tuple[str, int]], path: Path, train_one, poll_s: float = 20.0) -> None:
+    """Runs each (candidate, seed) of ``jobs`` without a row in ``path`` and not claimed by another
+    live process, merging each row as it comes; returns once every job has its row."""
+    while left := [j for j in jobs if j not in _done(path)[1]]:
+        ran = False
+        for name, seed in left:
+            if not _claim(path.parent, name, seed):
+                continue
+            try:
+                if (name, seed) not in _done(path)[1]:  # not finished by another since we looked
+                    _merge(path, train_one(name, seed))
+                    ran = True
+            finally:
+                (path.parent / "claims" / f"{name}-seed{seed}").unlink(missing_ok=True)
+        if not ran:
+            time.sleep(poll_s)  # the rest is another screen's: wait for its rows
+
+
+def _claim(work: Path, name: str, seed: int) -> bool:
+    """Takes (``name``, ``seed``) for this process; False while another live process holds it."""
+    claim = work / "claims" / f"{name}-seed{seed}"
+    claim.parent.mkdir(parents=True, exist_ok=True)
+    for _ in range(2):
+        try:
+            fd = os.open(claim, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        except FileExistsError:
+            try:
+                text, age = claim.read_text().strip(), time.time() - claim.stat().st_mtime
+            except FileNotFoundError:
+                continue  # released meanwhile
+            if (not text and age < 60) or (text.isdigit() and _alive(int(text))):
+                return False
+            claim.unlink(missing_ok=True)  # a dead process's claim: take it over
+            continue
+        with os.fdopen(fd, "w") as f:
+            f.write(str(os.getpid()))
+        return True
+    return False
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def _export(work: Path, out: Path) -> None:
@@ -133,8 +185,11 @@ def _export(work: Path, out: Path) -> None:
 
 
 def _merge(path: Path, row: dict) -> tuple[list[dict], set]:
-    """Appends ``row`` to the CSV on disk (re-read first: two screens may share a file)."""
+    """Appends ``row`` to the CSV on disk (re-read first: two screens may share a file; a job's
+    first row is kept)."""
     rows, done = _done(path)
+    if (row["candidate"], int(row["seed"])) in done:
+        return rows, done
     rows.append({k: str(v) for k, v in row.items()})
     tmp = path.with_suffix(f".csv.{os.getpid()}.tmp")  # then a rename: a screen killed mid-write leaves the old file whole
     with tmp.open("w", newline="") as f:

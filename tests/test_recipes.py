@@ -279,3 +279,33 @@ def test_norate_screen_resumes_in_its_work_folder_and_exports_rows_with_their_po
     assert (out / "rows.csv").read_text() == (work / "rows.csv").read_text()
     assert sorted(p.name for p in (out / "policies").iterdir()) == ["baseline-seed0.pt", "old-thrust-seed1.pt"]
     assert (out / "policies" / "old-thrust-seed1.pt").read_bytes() == b"\x01" * 10
+
+
+def test_two_norate_screens_share_a_work_folder_each_job_once(tmp_path):
+    """Two real processes on one work folder (the regeneration runs one per core): every job is
+    trained once, by whichever claimed it; a dead process's claim is taken over; none is left."""
+    import subprocess
+    import sys
+
+    work = tmp_path / "work"
+    (work / "claims").mkdir(parents=True)
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    (work / "claims" / "b-seed0").write_text(str(dead.pid))  # a killed screen's claim
+    script = (
+        "import os, sys, time; sys.path.insert(0, 'recipes'); import norate_screen as ns\n"
+        "from pathlib import Path\n"
+        "def train(name, seed):\n"
+        "    time.sleep(0.3)\n"
+        "    return {'candidate': name, 'seed': seed, 'by': os.getpid()}\n"
+        f"ns.run_jobs([(n, s) for n in 'abc' for s in (0, 1)], Path({str(work / 'rows.csv')!r}), train, poll_s=0.1)\n"
+    )
+    procs = [subprocess.Popen([sys.executable, "-c", script]) for _ in range(2)]
+    assert [p.wait(timeout=60) for p in procs] == [0, 0]
+    import csv
+
+    with (work / "rows.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert sorted((r["candidate"], int(r["seed"])) for r in rows) == [(n, s) for n in "abc" for s in (0, 1)]
+    assert not list((work / "claims").iterdir())
+    assert {int(r["by"]) for r in rows} <= {p.pid for p in procs}
