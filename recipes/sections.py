@@ -16,11 +16,12 @@ __all__ = ["Section", "SECTIONS", "section"]
 
 #: what every trained-policy section depends on
 _TRAINING = ["asvrl/training", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/nn.py"]
-#: the flow study's and the hardware in the loop's alone: no other section depends on them
-#: (tests/test_reproduce.py checks who imports them)
+#: the flow study's, the hardware in the loop's and the onboard runtime's alone: no other section
+#: runs them (tests/test_reproduce.py checks who imports them)
 _NO_FLOW, _NO_HIL = ":(exclude)asvrl/evaluation/flow.py", ":(exclude)asvrl/deploy/hil"
+_NO_RUNTIME = ":(exclude)asvrl/deploy/runtime.py"
 _EVAL = ["asvrl/evaluation", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/perception", "asvrl/deploy", _NO_FLOW,
-         _NO_HIL]  # fmt: skip
+         _NO_HIL, _NO_RUNTIME]  # fmt: skip
 _FLOW = [p for p in _EVAL if p != _NO_FLOW] + ["asvrl/evaluation/flow.py"]
 
 
@@ -230,7 +231,7 @@ _S = [
             ("python recipes/sb3_ppo.py --condition train --total-steps 2000000 --eval-every 500000 --threads 1 "
              "--out {docs}/sb3_ppo",),
             ("sb3_ppo/progress.csv", "sb3_ppo/summary.json"), "sb3_ppo/provenance.yaml",
-            ("asvrl/gym_envs", "asvrl/envs", "asvrl/transforms", "asvrl/deploy", _NO_HIL, "recipes/sb3_ppo.py"), (0,), 280),
+            ("asvrl/gym_envs", "asvrl/envs", "asvrl/transforms", "asvrl/deploy", _NO_HIL, _NO_RUNTIME, "recipes/sb3_ppo.py"), (0,), 280),
     Section("time-to-policy", "Time to a solving policy",
             ("python benchmarks/time_to_policy.py --trainer asvrl rsl_rl --preset paper --seeds 0 1 2 3 4 "
              "--eval-every 5 --threads 2 --out {docs}/time_to_policy",

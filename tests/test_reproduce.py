@@ -18,7 +18,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import reproduce  # noqa: E402
 import results  # noqa: E402
-from sections import _NO_FLOW, _NO_HIL, SECTIONS, Section  # noqa: E402
+from sections import _NO_FLOW, _NO_HIL, _NO_RUNTIME, SECTIONS, Section  # noqa: E402
 
 
 class _Parsed(Exception):
@@ -162,13 +162,19 @@ def test_only_the_flow_study_imports_the_flow_evaluation():
             assert ("asvrl/evaluation/flow.py" in sec.depends_on) != (_NO_FLOW in sec.depends_on), sec.name
 
 
-def test_only_the_hil_sections_run_the_hil_package():
+def test_only_the_hil_sections_run_the_hil_package_and_the_runtime():
     """``asvrl/deploy/hil`` is excluded from the other sections' dependencies: outside the package
     only ``asvrl hil`` (``asvrl/cli/hil.py``, which ``recipes/hil.py`` runs) and the hostile-sender
     recipe import it, and ``asvrl/deploy/__init__.py`` does not."""
     outside = [p for p in _importers(r"deploy\.hil\b|deploy import[^\n]*\bhil\b") if not p.startswith("asvrl/deploy/hil/")]
     assert outside == ["asvrl/cli/hil.py", "recipes/hil_hostile.py"], outside
+    # and the onboard runtime: run by the HIL's runtime side and the bundle-latency benchmark only
+    outside = [p for p in _importers(r"deploy\.runtime\b|\bOnboardController\b") if not p.startswith("asvrl/deploy/")]
+    assert outside == ["benchmarks/bundle_latency.py"], outside
     for sec in SECTIONS.values():
         runs_hil = any(re.search(r"recipes/hil(_hostile)?\.py|asvrl hil", c) for c in sec.commands)
+        runs_runtime = runs_hil or any("benchmarks/performance_table.py" in c for c in sec.commands)
         if "asvrl/deploy" in sec.depends_on:
             assert (_NO_HIL not in sec.depends_on) == runs_hil, sec.name
+            assert (_NO_RUNTIME not in sec.depends_on) == runs_runtime, sec.name
+    assert "bundle_latency" in (ROOT / "benchmarks" / "performance_table.py").read_text()

@@ -96,6 +96,7 @@ class OnboardController:
         self.state_path = Path(state_path) if state_path is not None else None
         self.poses = PoseHistory(horizon_s=history_s)  # (x, y, psi, roll, pitch) for latency compensation
         self._velocity = np.zeros(3)  # the latest body velocity (u, v, r)
+        self._ahead: float | None = None  # the stamp of a pose refused as ahead of the clock, since the last accepted
         mem = self.arbiter.initial_state()
         self._mem, self._tour = tuple(mem[:3]), mem[3]
         self._pending: list[tuple[float, np.ndarray]] = []  # world detections (stamp, xy)
@@ -170,12 +171,13 @@ class OnboardController:
             return self._reject(f"non-finite pose at stamp {stamp}")
         now = self._now()
         if math.isfinite(now) and stamp > now + self.pose_timeout:  # never the reference for ordering
+            self._ahead = stamp if self._ahead is None else max(self._ahead, stamp)  # the clock is suspect: tick stops
             return self._reject(f"pose stamp {stamp:.3f} ahead of the clock ({now:.3f})")
         last = self.last_pose_stamp
         if last is not None and stamp <= last:
             return self._reject(f"pose stamp {stamp:.3f} not after the last ({last:.3f})")
         self.poses.add(stamp, v[0:3], v[6:8])
-        self._velocity = v[3:6]
+        self._velocity, self._ahead = v[3:6], None
         waiting, self._waiting = self._waiting, []
         for st, px in waiting:  # detections newer than the last pose: placed now that one follows
             if st <= stamp:
@@ -305,6 +307,10 @@ class OnboardController:
             return self._zero(f"pose {age:.2f} s old")
         if age < -self.pose_timeout:
             return self._zero(f"pose {-age:.2f} s ahead of the clock (frozen or skewed clock)")
+        if self._ahead is not None and self._ahead - now > self.pose_timeout:
+            # a frozen clock: the poses beyond it are refused, so the last accepted one, within the
+            # timeout of the clock, grows old unseen; the pose that ran ahead says so
+            return self._zero(f"pose {self._ahead - now:.2f} s ahead of the clock (frozen or skewed clock)")
         pose = np.concatenate([self.poses.latest()[1][:3], self._velocity])  # (x, y, psi, u, v, r)
         goal, source = self._arbitrate(now, pose)
         if source != SOURCE_DONE and self._check_goal_timeout(now, goal, source):

@@ -44,6 +44,24 @@ def test_stale_or_future_pose_gives_zero_thrust(bundle):
     assert np.all(rt.tick() == 0) and "ahead of the clock" in rt.rejections[-1][1]
 
 
+def test_a_frozen_clock_gives_zero_thrust_once_the_poses_run_ahead_then_resumes(bundle):
+    """The clock stops at 40 s while poses keep coming at 10 Hz: those more than the 1 s timeout
+    ahead are refused, and the last accepted one (41.0 s) is never "ahead" by more than 1 s, so
+    the runtime once drove on it for as long as the clock stayed frozen (the HIL frozen-clock fault
+    measured 0.44 thrust where zero was expected). The refused poses now stop the thrusters."""
+    clk = Clock(40.0)
+    rt = runtime(bundle, clk)
+    rt.on_pose(40.0, (0, 0, 0), (0.3, 0, 0))
+    moving = []
+    for k in range(1, 16):  # poses 40.1 ... 41.5 s, the clock frozen at 40 s
+        rt.on_pose(40.0 + 0.1 * k, (0.03 * k, 0, 0), (0.3, 0, 0))
+        moving.append(bool(np.abs(rt.tick()).sum() > 0))
+    assert moving == [True] * 10 + [False] * 5  # 41.1 s is the first pose more than 1 s ahead
+    assert rt.rejections[-1][1] == "pose 1.50 s ahead of the clock (frozen or skewed clock)"
+    clk.t = 41.55  # the clock runs again: the next pose is accepted and the thrusters resume
+    assert rt.on_pose(41.6, (0.5, 0, 0), (0.3, 0, 0)) and np.abs(rt.tick()).sum() > 0
+
+
 def test_bad_input_is_rejected_with_a_reason_and_commands_stay_in_range(bundle):
     clk = Clock(0.0)
     rt = runtime(bundle, clk)
