@@ -11,10 +11,10 @@ resumable (rows already there are kept and skipped); each policy is kept as
 ``OUT/policies/CANDIDATE-seedN.pt`` (TorchScript). With ``--work DIR`` the rows and policies
 accumulate there instead (a screen of many candidates outlasts a session: a rerun resumes from
 DIR; delete it to start over after a code change) and ``OUT`` receives DIR's rows.csv and policies
-when the command's candidates are done. Several screens may share DIR (say, one per core, each
-with one thread): each (candidate, seed) is claimed by one process (``DIR/claims``; a dead
-process's claim is taken over), and a screen whose remaining jobs are others' waits for their rows
-before it exports. Candidates (``--list``):
+when the command's candidates are done. Several screens may share DIR (``--processes N`` starts N
+of them, say one per core with one thread each): each (candidate, seed) is claimed by one process
+(``DIR/claims``; a dead process's claim is taken over), and a screen whose remaining jobs are
+others' waits for their rows before it exports. Candidates (``--list``):
 
   baseline      train-authors-norate unchanged
   cog-walk      the CoG offset added to the current one at every reset (a random walk; defect)
@@ -36,6 +36,7 @@ import csv
 import dataclasses
 import os
 import shutil
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -77,7 +78,7 @@ def _done(path: Path) -> tuple[list[dict], set]:
     return rows, {(r["candidate"], int(r["seed"])) for r in rows}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--candidates", nargs="+", default=["old-thrust", "as-ran", "rescale", "cog-walk", "heading",
                                                         "200-its", "speed-min-0"])  # fmt: skip
@@ -85,8 +86,13 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", default="runs/norate_screen")
     ap.add_argument("--work", default=None, help="accumulate rows and policies here (resumable); copy them to --out at the end")
+    ap.add_argument("--processes", type=int, default=1,
+                    help="train in N processes at once (each with --threads), sharing --work (required for N > 1)")  # fmt: skip
+    ap.add_argument("--no-export", action="store_true", help=argparse.SUPPRESS)  # a helper of --processes
     ap.add_argument("--list", action="store_true", help="print the candidates and exit")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
+    if args.processes < 1 or (args.processes > 1 and args.work is None):
+        ap.error("--processes must be >= 1, and --work is required for more than one")
     import torch
     from norate_trainer import score
     from time_to_policy import run_asvrl
@@ -118,9 +124,27 @@ def main() -> None:
         print({k: row[k] for k in ("candidate", "seed", "03_s1_ER", "03_s1_NE20", "03_s2_ER", "wall_s")}, flush=True)
         return row
 
-    run_jobs([(name, seed) for name in args.candidates for seed in args.seeds], path, train_one)
-    if args.work is not None:
+    helpers = [subprocess.Popen(cmd) for cmd in helper_commands(args)]
+    try:
+        run_jobs([(name, seed) for name in args.candidates for seed in args.seeds], path, train_one)
+    except BaseException:
+        for h in helpers:
+            h.terminate()
+        raise
+    finally:
+        failed = [h.args for h in helpers if h.wait() != 0]
+    if failed:
+        raise SystemExit(f"a helper screen failed: {failed}")
+    if args.work is not None and not args.no_export:
         _export(path.parent, Path(args.out))
+
+
+def helper_commands(args: argparse.Namespace) -> list[list[str]]:
+    """The ``--processes`` - 1 helper screens: the same jobs and work folder, no export of their own."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--candidates", *args.candidates,
+           "--seeds", *map(str, args.seeds), "--threads", str(args.threads), "--out", str(args.out),
+           "--processes", "1", "--no-export"]  # fmt: skip
+    return [[*cmd, "--work", str(args.work)] for _ in range(args.processes - 1)]
 
 
 def run_jobs(jobs: list[tuple[str, int]], path: Path, train_one, poll_s: float = 20.0) -> None:

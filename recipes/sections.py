@@ -114,15 +114,15 @@ _S = [
             (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py", "benchmarks/train_vs_rsl_rl.py",
              "recipes/norate_trainer.py"), (0, 1), 800, blocks=("norate-trainer", "norate-trainer-reading")),
     Section("norate-screen", "The authors' training as it ran: candidates 2-5",
-            # 19 trainings, 3.2 h: they accumulate in {runs}/norate_screen, so an interrupted section resumes
-            # per (candidate, seed); each command copies the rows and policies so far into docs
+            # 19 trainings, two at a time (one thread each), ~1.8 h: they accumulate in {runs}/norate_screen, so
+            # an interrupted section resumes per (candidate, seed); each command copies the rows and policies into docs
             ("python recipes/norate_screen.py --candidates baseline 200-its old-thrust as-ran rescale cog-walk heading "
-             "speed-min-0 --seeds 0 1 --threads 1 --work {runs}/norate_screen --out {docs}/norate_screen",
-             "python recipes/norate_screen.py --candidates old-thrust --seeds 2 3 4 --threads 1 --work {runs}/norate_screen "
-             "--out {docs}/norate_screen"),
+             "speed-min-0 --seeds 0 1 --threads 1 --processes 2 --work {runs}/norate_screen --out {docs}/norate_screen",
+             "python recipes/norate_screen.py --candidates old-thrust --seeds 2 3 4 --threads 1 --processes 2 "
+             "--work {runs}/norate_screen --out {docs}/norate_screen"),
             ("norate_screen/rows.csv",), "norate_screen/provenance.yaml",
             (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py", "recipes/norate_trainer.py",
-             "recipes/norate_screen.py"), (0, 1), 11400, blocks=("norate-screen", "norate-screen-reading")),
+             "recipes/norate_screen.py"), (0, 1), 6600, blocks=("norate-screen", "norate-screen-reading")),
     Section("norate-long", "Training longer (300 iterations, one seed)", (
         "python -m asvrl train --condition train-authors-norate --iterations 300 --seed 0 --out {runs}/norate_long",
         "python recipes/twin_study.py --group norate_300it {runs}/norate_long/policy.pt --variants 'stage 1' "

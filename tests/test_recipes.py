@@ -2,6 +2,7 @@
 
 import csv
 import json
+from pathlib import Path
 
 import pytest
 
@@ -309,3 +310,24 @@ def test_two_norate_screens_share_a_work_folder_each_job_once(tmp_path):
     assert sorted((r["candidate"], int(r["seed"])) for r in rows) == [(n, s) for n in "abc" for s in (0, 1)]
     assert not list((work / "claims").iterdir())
     assert {int(r["by"]) for r in rows} <= {p.pid for p in procs}
+
+
+def test_norate_screen_helpers_run_the_same_jobs_in_the_same_work_folder(tmp_path):
+    import sys
+
+    sys.path.insert(0, "recipes")
+    try:
+        import norate_screen as ns
+    finally:
+        sys.path.remove("recipes")
+    import argparse
+
+    args = argparse.Namespace(candidates=["baseline", "old-thrust"], seeds=[0, 1], threads=1, out=str(tmp_path / "docs"),
+                              work=str(tmp_path / "work"), processes=3)  # fmt: skip
+    cmds = ns.helper_commands(args)
+    assert len(cmds) == 2 and cmds[0] == cmds[1] and cmds[0][0] == sys.executable
+    assert cmds[0][1:] == [str(Path(ns.__file__).resolve()), "--candidates", "baseline", "old-thrust", "--seeds", "0", "1",
+                           "--threads", "1", "--out", str(tmp_path / "docs"), "--processes", "1", "--no-export",
+                           "--work", str(tmp_path / "work")]  # fmt: skip
+    with pytest.raises(SystemExit):
+        ns.main(["--processes", "2"])  # no --work: refused
