@@ -1,6 +1,6 @@
-commit: abde46c
+commit: f09644b
 clean: true
-date: '2026-12-22'
+date: '2026-12-23'
 command: python recipes/hil_hostile.py --out docs/hil_hostile.json
 seeds: []
 config: {}
@@ -10,7 +10,7 @@ depends_on:
 - recipes/hil_hostile.py
 files:
 - docs/hil_hostile.json
-wall_s: 80.5
+wall_s: 83.5
 versions:
   asvrl: 0.1.0
   torch: 2.13.0+cpu
@@ -22,4 +22,4 @@ versions:
 machine:
   cores: 2
   cpu: AMD EPYC
-  platform: Linux-6.18.44-fc-v4990-x86_64-with-glibc2.36
+  platform: Linux-6.18.44-fc-v5701-x86_64-with-glibc2.36
