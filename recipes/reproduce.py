@@ -89,9 +89,29 @@ def order(names: list[str]) -> list[Section]:
     return done
 
 
+def missing_inputs(s: Section, docs: Path, runs: Path) -> list[str]:
+    """The ``{runs}`` paths (globs allowed) that ``s`` reads from the sections it needs and that are
+    not there: a ``{runs}/X/...`` argument is an input unless one of ``s``'s own commands writes
+    ``{runs}/X`` (``--out``/``--work``). ``runs`` is scratch, so a fresh checkout has none of them."""
+    import glob
+    import shlex
+
+    words = [shlex.split(c) for c in s.commands]
+    own = {w[i + 1].split("/")[1] for w in words for i in range(len(w) - 1)
+           if w[i] in ("--out", "--work") and w[i + 1].startswith("{runs}/")}  # fmt: skip
+    reads = [t for w in words for t in w if t.startswith("{runs}/") and t.split("/")[1] not in own]
+    return [p for p in dict.fromkeys(_fmt(t, docs, runs) for t in reads) if not glob.glob(str(ROOT / p))]
+
+
 def run_section(s: Section, docs: Path, runs: Path, threads: int | None, log) -> float:
     """Runs ``s``'s commands in order; returns the wall time. A failing command raises ``RuntimeError``
-    naming it and the log file."""
+    naming it and the log file; a missing input from a needed section raises before anything runs."""
+    missing = missing_inputs(s, docs, runs)
+    if missing:
+        raise RuntimeError(
+            f"section {s.name!r} reads {', '.join(missing)}, which the section(s) it needs ({', '.join(s.needs)}) "
+            f"leave under the runs folder and which is not there (runs/ is scratch: a fresh checkout has none): "
+            f"regenerate it with `--only {' '.join(s.needs)} --force` first")
     env = dict(os.environ)
     if threads is not None:
         env.update(OMP_NUM_THREADS=str(threads), MKL_NUM_THREADS=str(threads), ASVRL_THREADS=str(threads))

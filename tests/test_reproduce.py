@@ -148,6 +148,25 @@ def test_a_rerun_section_starts_from_empty_outputs(tmp_path, monkeypatch):
     assert (docs / "rows.txt").read_text() == "row\n"
 
 
+def test_a_section_whose_needed_runs_are_gone_says_so_before_it_runs(tmp_path):
+    # the registry's hil section reads the sweep's trial policies from the scratch runs folder
+    hil, runs, docs = SECTIONS["hil"], tmp_path / "runs", tmp_path / "docs"
+    expected = [f"{runs}/sweep_results/trials/rate_limited-seed{k}/policy.pt" for k in range(5)]
+    assert reproduce.missing_inputs(hil, docs, runs) == expected
+    with pytest.raises(RuntimeError, match=r"section 'hil' reads .*rate_limited-seed0/policy.pt.*--only sweep --force"):
+        reproduce.run_section(hil, docs, runs, None, print)
+    assert not (runs / "logs" / "hil.log").exists()  # nothing ran
+    for p in expected[:4]:
+        Path(p).parent.mkdir(parents=True)
+        Path(p).write_bytes(b"")
+    assert reproduce.missing_inputs(hil, docs, runs) == expected[4:]
+    # globs count when they match; a section's own outputs (--out {runs}/X) are not inputs
+    assert reproduce.missing_inputs(SECTIONS["norate-study"], docs, runs) == [
+        f"{runs}/sweep_results/trials/no_rate_limit-seed*/policy.pt", f"{runs}/sweep_results/trials/no_rate_limit_paperdr-seed*/policy.pt"]
+    assert reproduce.missing_inputs(SECTIONS["flow-ablation"], docs, runs) == []
+    assert reproduce.missing_inputs(SECTIONS["sweep"], docs, runs) == []
+
+
 def _importers(pattern: str) -> list[str]:
     return sorted(str(p.relative_to(ROOT)) for d in ("asvrl", "recipes", "benchmarks") for p in (ROOT / d).rglob("*.py")
                   if re.search(pattern, p.read_text()))  # fmt: skip
