@@ -1,6 +1,6 @@
-commit: 2c534d4
+commit: 502a6d6
 clean: true
-date: '2026-12-22'
+date: '2026-12-23'
 command: python benchmarks/performance_table.py --policy runs/reproduce/sweep_results/trials/rate_limited-seed0/policy.pt
   --norate-policy runs/reproduce/sweep_results/trials/no_rate_limit-seed0/policy.pt
   --csv docs/benchmarks/performance.csv
@@ -8,11 +8,13 @@ seeds: []
 config: {}
 depends_on:
 - asvrl/deploy
+- :(exclude)asvrl/deploy/hil
 - asvrl/envs
 - asvrl/transforms
 - asvrl/training
 - asvrl/perception
 - asvrl/evaluation
+- :(exclude)asvrl/evaluation/flow.py
 - asvrl/integration
 - benchmarks/performance_table.py
 - benchmarks/policy_latency.py
@@ -22,7 +24,7 @@ depends_on:
 - recipes/perception_benchmark.py
 files:
 - docs/benchmarks/performance.csv
-wall_s: 237.6
+wall_s: 219.7
 versions:
   asvrl: 0.1.0
   torch: 2.13.0+cpu
@@ -34,4 +36,4 @@ versions:
 machine:
   cores: 2
   cpu: AMD EPYC
-  platform: Linux-6.18.44-fc-v4990-x86_64-with-glibc2.36
+  platform: Linux-6.18.44-fc-v5701-x86_64-with-glibc2.36
