@@ -1,6 +1,6 @@
-commit: cb8b0f5
-clean: false
-date: '2026-12-22'
+commit: 6c7419b
+clean: true
+date: '2026-12-23'
 command: python benchmarks/time_to_policy.py --trainer asvrl rsl_rl --preset paper
   --seeds 0 1 2 3 4 --eval-every 5 --threads 2 --out docs/time_to_policy; python benchmarks/time_to_policy.py
   --trainer asvrl --preset paper --grad-clip per_network --tag paper-per-network --seeds
@@ -26,13 +26,16 @@ depends_on:
 - asvrl/spec
 - asvrl/perception
 - asvrl/deploy
+- :(exclude)asvrl/evaluation/flow.py
+- :(exclude)asvrl/deploy/hil
+- :(exclude)asvrl/deploy/runtime.py
 - benchmarks/time_to_policy.py
 - benchmarks/train_vs_rsl_rl.py
 files:
 - docs/time_to_policy/runs.csv
 - docs/time_to_policy/curves.csv
 - docs/time_to_policy/time_to_policy.png
-wall_s: 2056.3
+wall_s: 2044.1
 versions:
   asvrl: 0.1.0
   torch: 2.13.0+cpu
@@ -44,8 +47,4 @@ versions:
 machine:
   cores: 2
   cpu: AMD EPYC
-  platform: Linux-6.18.44-fc-v4990-x86_64-with-glibc2.36
-note: 'clean: false because benchmarks/train_vs_rsl_rl.py gained the interleaved update timing (update_ab,
-  --update-rounds, --no-training; main() only) during the run; what time_to_policy.py imports from it (goals_reached,
-  ClippedPolicy, make_vec_env, rsl_config, _rsl_rl) is unchanged from cb8b0f5, and nothing else under depends_on
-  changed'
+  platform: Linux-6.18.44-fc-v5701-x86_64-with-glibc2.36
