@@ -24,7 +24,9 @@ runs up to K x cores sections at once.
 from __future__ import annotations
 
 import argparse
+import glob
 import os
+import shlex
 import subprocess
 import sys
 import time
@@ -93,9 +95,6 @@ def missing_inputs(s: Section, docs: Path, runs: Path) -> list[str]:
     """The ``{runs}`` paths (globs allowed) that ``s`` reads from the sections it needs and that are
     not there: a ``{runs}/X/...`` argument is an input unless one of ``s``'s own commands writes
     ``{runs}/X`` (``--out``/``--work``). ``runs`` is scratch, so a fresh checkout has none of them."""
-    import glob
-    import shlex
-
     words = [shlex.split(c) for c in s.commands]
     own = {w[i + 1].split("/")[1] for w in words for i in range(len(w) - 1)
            if w[i] in ("--out", "--work") and w[i + 1].startswith("{runs}/")}  # fmt: skip
