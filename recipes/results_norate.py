@@ -104,7 +104,10 @@ def gap_direction_reading(docs: Path) -> tuple[list[str], Path]:
     lines = [f"- The paper's field ER is below its simulation ER in {len(field_below)} of {len(conds)} conditions "
              f"(by {gaps[0]:.2f}–{gaps[-1]:.2f} rad); ours, stage 2 against stage 1, is above in {above} of {len(conds)}.",
              f"- With the MCU ticking at 10 Hz with the commands (the stage-1 limiter's timing), stage 2 stays above stage 1 "
-             f"in {mcu} of {len(conds)} conditions: the MCU's 20 Hz ticking is not what sets the direction.",
+             f"in {mcu} of {len(conds)} conditions"
+             + (": the MCU's 20 Hz ticking is not what sets the direction." if mcu == above
+                else f", against {above} with the default twin: the MCU's ticking moves the direction in "
+                     f"{abs(above - mcu)} of them."),
              f"- Without weather, MCU timing and sensor errors, stage 2 lands within {max(outside):.2f} rad of stage 1 "
              f"outside 03/04, and more than 0.02 rad below it in {len(below)} of {len(conds)} conditions"
              + (f" ({', '.join(below)})" if below else "") + "."]  # fmt: skip

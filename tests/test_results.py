@@ -427,6 +427,13 @@ def test_norate_and_gap_direction_readings_by_hand(tmp_path):
     assert gd[0] == "- The paper's field ER is below its simulation ER in 2 of 2 conditions (by 0.03–0.09 rad); ours, stage 2 against stage 1, is above in 2 of 2."
     assert "stays above stage 1 in 2 of 2 conditions" in gd[1]
     assert gd[2].endswith("within 0.03 rad of stage 1 outside 03/04, and more than 0.02 rad below it in 1 of 2 conditions (09-DynPertStr).")
+    # the MCU at 10 Hz puts 09 below stage 1: the reading must not say the ticking does not matter
+    var[2] = (results_norate.MCU_ONLY, 0.25, 0.29)
+    (tmp_path / "gap_direction" / "rate_limited" / "rows.csv").write_text(
+        g + "".join(f"r,p0,\"{v}\",01-Ideal,{a}\nr,p0,\"{v}\",09-DynPertStr,{b}\n" for v, a, b in var))  # fmt: skip
+    gd = results_norate.gap_direction_reading(tmp_path)[0]
+    assert gd[1].endswith("stays above stage 1 in 1 of 2 conditions, against 2 with the default twin: the MCU's ticking "
+                          "moves the direction in 1 of them.")  # fmt: skip
 
 
 def test_flow_ablation_table_by_hand(tmp_path):
