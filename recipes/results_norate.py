@@ -50,7 +50,7 @@ def norate_trainer_reading(docs: Path) -> tuple[list[str], Path]:
 
 
 def norate_screen_reading(docs: Path) -> tuple[list[str], Path]:
-    rows = _rows(docs / "norate_screen" / "rows.csv")
+    rows = sorted(_rows(docs / "norate_screen" / "rows.csv"), key=lambda r: int(r["seed"]))  # jobs finish in any order
     by = {}
     for r in rows:
         by.setdefault(r["candidate"], []).append(r)
@@ -63,6 +63,11 @@ def norate_screen_reading(docs: Path) -> tuple[list[str], Path]:
         inside = [c for c in quiet if lo <= statistics.fmean(_f(by[c], "03_s1_ER")) <= hi]
         head = ("**change nothing beyond the seed spread**" if len(inside) == len(quiet)
                 else f"stay within the baseline's seeds in {len(inside)} of {len(quiet)} cases")  # fmt: skip
+        out = [c for c in quiet if c not in inside]
+        if out:
+            less = all(statistics.fmean(_f(by[c], "03_s1_ER")) < lo for c in out)
+            head += (" (" + " and ".join(f"`{c}` {statistics.fmean(_f(by[c], '03_s1_ER')):.2f}" for c in out)
+                     + (" turn less than either baseline seed; none turns more)" if less else " outside them)"))
         lines.append(f"- `{'`, `'.join(quiet)}` {head}: 03 stage-1 ER {_span([statistics.fmean(_f(by[c], '03_s1_ER')) for c in quiet])} "
                      f"(candidate means; the baseline's seeds: {', '.join(f'{x:.2f}' for x in _f(base, '03_s1_ER'))}), NE₂₀ "
                      f"{_span([statistics.fmean(_f(by[c], '03_s1_NE20')) for c in quiet], 1)}, SR {_span(_f(q, '03_s1_SR'))}, the "
@@ -82,6 +87,8 @@ def norate_screen_reading(docs: Path) -> tuple[list[str], Path]:
                      f"{statistics.fmean(_f(o, '03_s1_ER')):.2f}), NE₂₀ {_span(_f(o, '03_s1_NE20'), 0)} (the paper's "
                      f"{paper_ne:.1f}), the limiter binding on {100 * statistics.fmean(_f(o, '03_s1_limiter_binds')):.0f} % of "
                      "thruster-steps."  # fmt: skip
+                     + (" A negative ER: on average the boat rotated less than its initial bearing to the goal, so it did not turn to face its goals."
+                        if min(_f(o, "03_s1_ER")) < 0 else "")  # fmt: skip
                      + (f" The combination (`as-ran`): SR {_span(_f(by['as-ran'], '03_s1_SR'))}." if "as-ran" in by else ""))
     return lines, docs / "norate_screen" / "provenance.yaml"
 

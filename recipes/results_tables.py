@@ -233,7 +233,7 @@ def norate_screen(docs: Path) -> tuple[list[str], Path]:
     lines = ["| candidate | seeds | " + " | ".join(h for _, h, _ in _SCREEN_COLS) + " |",
              "|---|---|" + "---|" * len(_SCREEN_COLS)]  # fmt: skip
     for cand in dict.fromkeys(r["candidate"] for r in rows):
-        rs = [r for r in rows if r["candidate"] == cand]
+        rs = sorted((r for r in rows if r["candidate"] == cand), key=lambda r: int(r["seed"]))  # parallel jobs finish in any order
         cells = [_seeds_cell([float(r[k]) for r in rs], d) for k, _, d in _SCREEN_COLS]
         lines.append(f"| {cand} | {', '.join(r['seed'] for r in rs)} | " + " | ".join(cells) + " |")
     from asvrl.evaluation.ablation import PAPER_TABLE_PATH, load_paper_table

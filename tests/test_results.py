@@ -415,6 +415,16 @@ def test_norate_and_gap_direction_readings_by_hand(tmp_path):
                            "the baseline's seeds: 0.50, 0.10), NE₂₀ 36.0, SR 1.00, the limiter binding on 13 %")  # fmt: skip
     assert s[1].endswith("ER 0.50 → 0.60 and 0.10 → 0.20, NE₂₀ 40.0 → 41.0 and 35.0 → 34.0.")
     assert "SR 0.05 in stage 1 and 0.00 in stage 2, ER 2.00–4.00 (mean 3.00), NE₂₀ 120–140 (the paper's 58.5)" in s[2]
+    assert "negative ER" not in s[2]
+    # a quiet candidate below both baseline seeds, an old-thrust seed that never faced its goals; rows in any seed order
+    rows += ["cog-walk,1,0.06,36,1,1,0.43,0.07", "cog-walk,0,0.04,36,1,1,0.43,0.07", "old-thrust,2,-0.02,47,0.07,0.0,0.2,0.01"]
+    (tmp_path / "norate_screen" / "rows.csv").write_text(f"candidate,seed,{cols}\n" + "\n".join(rows[::-1]) + "\n")
+    s = results_norate.norate_screen_reading(tmp_path)[0]
+    assert s[0].startswith("- `rescale`, `cog-walk` stay within the baseline's seeds in 1 of 2 cases (`cog-walk` 0.05 turn less "
+                           "than either baseline seed; none turns more): 03 stage-1 ER 0.05–0.25 (candidate means; the "
+                           "baseline's seeds: 0.50, 0.10)")  # fmt: skip
+    assert s[1].endswith("ER 0.50 → 0.60 and 0.10 → 0.20, NE₂₀ 40.0 → 41.0 and 35.0 → 34.0.")  # seed 0 first
+    assert "A negative ER: on average the boat rotated less than its initial bearing" in s[2]
     # gap direction: two conditions, stage 2 above stage 1 in both; all off lands 0.01 above / 0.03 below
     g = "group,policy,variant,condition,ER\n"
     var = [("stage 1", 0.20, 0.30), ("stage 2 (default twin)", 0.30, 0.40), (results_norate.MCU_ONLY, 0.25, 0.35),
