@@ -134,20 +134,22 @@ def run_section(s: Section, docs: Path, runs: Path, threads: int | None, log) ->
     return time.perf_counter() - t0
 
 
-def finish(s: Section, docs: Path, runs: Path, wall_s: float) -> None:
-    """Writes ``s``'s provenance (after checking it wrote every file it promises)."""
+def finish(s: Section, docs: Path, runs: Path, wall_s: float, since: str | None = None) -> None:
+    """Writes ``s``'s provenance (after checking it wrote every file it promises); ``since``: the
+    commit it started from (a commit made while it ran is not the one that made its data)."""
     missing = [f for f in s.files if not (docs / f).exists()]
     if missing:
         raise RuntimeError(f"section {s.name!r} ran but did not write {missing} under {docs}")
     record_provenance(docs / s.provenance, "; ".join(_fmt(c, docs, runs) for c in s.commands), s.seeds,
-                      list(s.depends_on), [f"{_rel(docs)}/{f}" for f in s.files], wall_s, s.config)  # fmt: skip
+                      list(s.depends_on), [f"{_rel(docs)}/{f}" for f in s.files], wall_s, s.config, since=since)  # fmt: skip
 
 
 def one_section(name: str, docs: str, runs: str, threads: int | None) -> dict:
     """Runs and records one section (a module-level function: a Ray worker can import it)."""
     s = section(name)
+    since = _git("rev-parse", "HEAD")
     wall = run_section(s, Path(docs), Path(runs), threads, lambda m: print(m, flush=True))
-    finish(s, Path(docs), Path(runs), wall)
+    finish(s, Path(docs), Path(runs), wall, since)
     return {"section": name, "status": "regenerated", "wall_s": round(wall, 1)}
 
 

@@ -47,18 +47,22 @@ def _git(*args: str) -> str | None:
 
 
 def record_provenance(path: Path, command: str, seeds, depends_on: list[str], files: list[str], wall_s: float,
-                      config: dict | None = None, note: str | None = None) -> Path:  # fmt: skip
+                      config: dict | None = None, note: str | None = None, since: str | None = None) -> Path:  # fmt: skip
     """Writes a section's ``provenance.yaml``: what made its data, from which code, on what.
 
+    ``since``: the commit the run started from (recorded as its commit; default: HEAD now).
     ``clean``: no uncommitted change under ``depends_on`` (the code that made the data is the
-    commit's; the data files themselves, just written, do not count)."""
+    commit's; the data files themselves, just written, do not count), and no commit made during the
+    run changed anything there either."""
     import yaml
 
     from asvrl.cli.report import library_versions, machine
 
     versions = library_versions(("asvrl", "torch", "torchrl", "tensordict", "numpy", "gymnasium", "rsl-rl-lib"))
-    rec = {"commit": _git("rev-parse", "--short", "HEAD") or "unknown",
-           "clean": not bool(_git("status", "--porcelain", "--untracked-files=no", "--", *depends_on)),
+    head = _git("rev-parse", "HEAD")
+    moved = bool(since and head and since != head and _git("diff", "--name-only", since, head, "--", *depends_on) != "")
+    rec = {"commit": _git("rev-parse", "--short", since or "HEAD") or "unknown",
+           "clean": not moved and not bool(_git("status", "--porcelain", "--untracked-files=no", "--", *depends_on)),
            "date": datetime.date.today().isoformat(), "command": command, "seeds": list(seeds), "config": config or {},
            "depends_on": depends_on, "files": files, "wall_s": round(wall_s, 1), "versions": versions,
            "machine": machine()}  # fmt: skip

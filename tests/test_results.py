@@ -7,6 +7,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 spec = importlib.util.spec_from_file_location("results", ROOT / "recipes" / "results.py")
@@ -51,6 +52,23 @@ def test_a_section_is_stale_when_its_code_changed_after_its_commit():
     line = results.provenance_line({"commit": "abc1234", "clean": False, "date": "2026-12-18", "seeds": [0, 1],
                                     "wall_s": 12.0, "machine": {"cores": 2}, "command": "x"})  # fmt: skip
     assert re.fullmatch(r"\*Data: commit `abc1234` \(uncommitted changes\), 2026-12-18, seeds 0, 1, 12 s on 2 cores; `x`\.\*", line)
+
+
+def test_provenance_records_the_commit_a_run_started_from(tmp_path):
+    """A commit made while a section ran is not the one that made its data: the provenance names the
+    start commit, and is not clean when a commit during the run changed the section's code."""
+    if subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True).returncode:
+        pytest.skip("no git history here")
+    first = results._git("rev-list", "--max-parents=0", "HEAD").splitlines()[0]
+    head = results._git("rev-parse", "HEAD")
+    for since, deps in ((first, ["asvrl"]), (head, ["asvrl"]), (first, ["no/such/path"])):
+        p = results.record_provenance(tmp_path / "p.yaml", "x", [0], deps, [], 1.0, since=since)
+        rec = yaml.safe_load(p.read_text())
+        moved = since != head and results._git("diff", "--name-only", since, head, "--", *deps) != ""
+        dirty = results._git("status", "--porcelain", "--untracked-files=no", "--", *deps) != ""
+        assert rec["commit"] == since[: len(rec["commit"])] and len(rec["commit"]) >= 7
+        assert rec["clean"] is (not moved and not dirty), (since, deps)
+    assert moved is False and results._git("diff", "--name-only", first, head, "--", "asvrl") != ""  # both cases ran
 
 
 def test_env_throughput_table_by_hand(tmp_path):
