@@ -118,7 +118,28 @@ def gap_direction_reading(docs: Path) -> tuple[list[str], Path]:
              f"- Without weather, MCU timing and sensor errors, stage 2 lands within {max(outside):.2f} rad of stage 1 "
              f"outside 03/04, and more than 0.02 rad below it in {len(below)} of {len(conds)} conditions"
              + (f" ({', '.join(below)})" if below else "") + "."]  # fmt: skip
+    lines += _gap_parts(rows, conds, m)
     return lines, docs / "gap_direction" / "provenance.yaml"
+
+
+def _gap_parts(rows: list[dict], conds: list[str], m: dict) -> list[str]:
+    """How much each part of the twin adds, taken out one at a time, and how evenly the policies share it."""
+    default, calm, both = "stage 2 (default twin)", "stage 2, calm water (no weather)", "stage 2, calm water, MCU at 10 Hz"
+    total = statistics.fmean(m[c, default] - m[c, "stage 1"] for c in conds)
+    pairs = {"the weather": (default, calm), "the MCU's 20 Hz ticking": (default, MCU_ONLY),
+             "the sensor errors (weather and MCU already out)": (both, ALL_OFF)}  # fmt: skip
+    parts = {k: statistics.fmean(m[c, a] - m[c, b] for c in conds) for k, (a, b) in pairs.items()
+             if all((c, a) in m and (c, b) in m for c in conds)}  # fmt: skip
+    ranked = sorted(parts.items(), key=lambda kv: -kv[1])
+    n_rl = sum(c[:2] not in ("03", "04") for c in conds)
+    gap = {}
+    for r in rows:
+        if r["variant"] in (default, "stage 1") and r["condition"][:2] not in ("03", "04"):
+            gap.setdefault(r["policy"], []).append(float(r["ER"]) * (1 if r["variant"] == default else -1))
+    per = {Path(p).parent.name if Path(p).name == "policy.pt" else Path(p).stem: 2 * statistics.fmean(v) for p, v in gap.items()}
+    return [f"- Stage 2's mean ER above stage 1 over the {len(conds)} conditions: {total:.2f} rad. Taken out one at a time, "
+            "largest first: " + ", ".join(f"{k} {v:.2f}" for k, v in ranked) + ".",
+            f"- Per rate-limited policy (stage 2 minus stage 1, mean over its {n_rl} conditions): " + ", ".join(f"{k} {v:.2f}" for k, v in per.items()) + " rad."]  # fmt: skip
 
 
 NORATE_SECTIONS = {"norate-trainer-reading": norate_trainer_reading, "norate-screen-reading": norate_screen_reading,

@@ -455,6 +455,9 @@ def test_norate_and_gap_direction_readings_by_hand(tmp_path):
     assert gd[0] == "- The paper's field ER is below its simulation ER in 2 of 2 conditions (by 0.03–0.09 rad); ours, stage 2 against stage 1, is above in 2 of 2."
     assert "stays above stage 1 in 2 of 2 conditions" in gd[1]
     assert gd[2].endswith("within 0.03 rad of stage 1 outside 03/04, and more than 0.02 rad below it in 1 of 2 conditions (09-DynPertStr).")
+    # 0.10 above stage 1 in both; the MCU's ticking 0.05 and 0.00, the sensor errors (no "both out" variant) not given
+    assert gd[3] == "- Stage 2's mean ER above stage 1 over the 2 conditions: 0.10 rad. Taken out one at a time, largest first: the MCU's 20 Hz ticking 0.05."
+    assert gd[4] == "- Per rate-limited policy (stage 2 minus stage 1, mean over its 2 conditions): p0 0.10 rad."
     # the MCU at 10 Hz puts 09 below stage 1: the reading must not say the ticking does not matter
     var[2] = (results_norate.MCU_ONLY, 0.25, 0.29)
     (tmp_path / "gap_direction" / "rate_limited" / "rows.csv").write_text(
