@@ -136,7 +136,8 @@ def _gap_parts(rows: list[dict], conds: list[str], m: dict) -> list[str]:
     for r in rows:
         if r["variant"] in (default, "stage 1") and r["condition"][:2] not in ("03", "04"):
             gap.setdefault(r["policy"], []).append(float(r["ER"]) * (1 if r["variant"] == default else -1))
-    per = {Path(p).parent.name if Path(p).name == "policy.pt" else Path(p).stem: 2 * statistics.fmean(v) for p, v in gap.items()}
+    # each policy's sum of (+stage 2, -stage 1) over its conditions, over their number: its mean difference
+    per = {Path(p).parent.name if Path(p).name == "policy.pt" else Path(p).stem: sum(v) / n_rl for p, v in gap.items()}
     return [f"- Stage 2's mean ER above stage 1 over the {len(conds)} conditions: {total:.2f} rad. Taken out one at a time, "
             "largest first: " + ", ".join(f"{k} {v:.2f}" for k, v in ranked) + ".",
             f"- Per rate-limited policy (stage 2 minus stage 1, mean over its {n_rl} conditions): " + ", ".join(f"{k} {v:.2f}" for k, v in per.items()) + " rad."]  # fmt: skip
