@@ -65,11 +65,8 @@ def up_to_date(s: Section, docs: Path) -> bool:
     prov = st["provenance"]
     if not (prov and st["files"] and prov.get("clean") and prov.get("commit")):
         return False
-    if _git("cat-file", "-e", f"{prov['commit']}^{{commit}}") is None:
-        return False
-    moved = _git("diff", "--name-only", str(prov["commit"]), "HEAD", "--", *s.depends_on)
     dirty = _git("status", "--porcelain", "--untracked-files=no", "--", *s.depends_on)
-    return moved == "" and dirty == ""
+    return stale({"commit": str(prov["commit"]), "depends_on": list(s.depends_on)}) is False and dirty == ""
 
 
 def order(names: list[str]) -> list[Section]:

@@ -59,8 +59,7 @@ def record_provenance(path: Path, command: str, seeds, depends_on: list[str], fi
     from asvrl.cli.report import library_versions, machine
 
     versions = library_versions(("asvrl", "torch", "torchrl", "tensordict", "numpy", "gymnasium", "rsl-rl-lib"))
-    head = _git("rev-parse", "HEAD")
-    moved = bool(since and head and since != head and _git("diff", "--name-only", since, head, "--", *depends_on) != "")
+    moved = bool(since and stale({"commit": since, "depends_on": depends_on}))
     rec = {"commit": _git("rev-parse", "--short", since or "HEAD") or "unknown",
            "clean": not moved and not bool(_git("status", "--porcelain", "--untracked-files=no", "--", *depends_on)),
            "date": datetime.date.today().isoformat(), "command": command, "seeds": list(seeds), "config": config or {},
