@@ -20,8 +20,11 @@ ArduPilot SITL is used the same way: point :class:`MavlinkLink` at its UDP addre
 
 from __future__ import annotations
 
+import hashlib
+import hmac
 import math
 import socket
+import struct
 import time
 from dataclasses import dataclass
 
@@ -29,7 +32,7 @@ import numpy as np
 
 from asvrl.geometry.frames import frd_attitude_to_flu, ned_to_world, world_to_ned
 
-__all__ = ["skid_mix", "skid_unmix", "RoverRC", "MavlinkLink", "AutopilotSide", "mavlink_module"]
+__all__ = ["skid_mix", "skid_unmix", "RoverRC", "MavlinkLink", "AutopilotSide", "SigningState", "split_frames", "mavlink_module"]
 
 #: RC channel value meaning "leave this channel alone" in RC_CHANNELS_OVERRIDE
 IGNORE = 65535
@@ -91,8 +94,74 @@ class RoverRC:
         return skid_mix(clip(t), clip(s))
 
 
+#: MAVLink 2 framing: magic, header, CRC and the signature block (link id, 48-bit timestamp, 6-byte tag)
+_V2, _V1, _V2_HEADER, _V1_HEADER, _CRC, _SIGNATURE, _SIGNED = 0xFD, 0xFE, 10, 6, 2, 13, 0x01
+#: a new signed stream may start at most this far behind our own timestamp (MAVLink 2 signing: one minute)
+_NEW_STREAM_WINDOW = 60 * 100_000
+
+
+def split_frames(data: bytes) -> tuple[list[bytes], int]:
+    """The MAVLink frames of one UDP datagram and the count of bytes that frame nothing.
+
+    A datagram is read on its own: a frame cut short at its end is dropped, never completed by the
+    next datagram (one 3-byte ``FD FF 01`` must not swallow the genuine frames that follow)."""
+    frames, i, junk = [], 0, 0
+    while i < len(data):
+        magic = data[i]
+        if magic == _V2 and i + 3 <= len(data):
+            n = _V2_HEADER + data[i + 1] + _CRC + (_SIGNATURE if data[i + 2] & _SIGNED else 0)
+        elif magic == _V1 and i + 2 <= len(data):
+            n = _V1_HEADER + data[i + 1] + _CRC
+        else:
+            n = 0
+        if n == 0 or i + n > len(data):
+            return frames, junk + len(data) - i
+        frames.append(bytes(data[i : i + n]))
+        i += n
+    return frames, junk
+
+
+class SigningState:
+    """MAVLink 2 signing's receive side, checked before any state moves.
+
+    The tag is the first 6 bytes of SHA-256(key + frame up to the timestamp); per stream (link id,
+    system, component) the timestamp must strictly increase, and a new stream may start at most a
+    minute behind our own timestamp. A stream's timestamp advances only on a verified frame (pymavlink's
+    ``check_signature`` records it before the tag is checked: one forged frame stamped near 2^48
+    would lock the genuine sender out)."""
+
+    def __init__(self, key: bytes):
+        self.key, self.streams, self.timestamp = bytes(key), {}, 0
+
+    def check(self, frame: bytes, now: int) -> str | None:
+        """``None`` when ``frame`` is signed with the key and new (``now``: our own signing
+        timestamp, 10 us since 2015); else why it is refused. Only a verified frame moves the state."""
+        if frame[0] != _V2 or not frame[2] & _SIGNED or len(frame) < _V2_HEADER + _CRC + _SIGNATURE:
+            return "unsigned"
+        if not hmac.compare_digest(hashlib.sha256(self.key + frame[:-6]).digest()[:6], frame[-6:]):
+            return "bad_signature"
+        self.timestamp = max(self.timestamp, now)
+        link_id, stamp = frame[-13], int.from_bytes(frame[-12:-6], "little")
+        stream = (link_id, frame[5], frame[6])
+        last = self.streams.get(stream)
+        if (last is not None and stamp <= last) or (last is None and stamp + _NEW_STREAM_WINDOW < self.timestamp):
+            return "replayed"
+        self.streams[stream] = stamp
+        return None
+
+
+def _now_stamp() -> int:
+    """MAVLink 2 signing's clock: 10 us since 2015-01-01 00:00 UTC."""
+    return int((time.time() - 1420070400) * 1e5)
+
+
 class _Codec:
-    """One MAVLink 2 encoder / decoder over a UDP socket, signing when given a key."""
+    """MAVLink 2 over a UDP socket: one parser per peer, each datagram read on its own, signed
+    when given a key (every frame in must then be signed with it and new; see
+    :class:`SigningState`). ``dropped`` counts what is refused, by reason; nothing refused changes
+    any state."""
+
+    REASONS = ("bad_signature", "unsigned", "replayed", "malformed", "wrong_peer", "wrong_source")
 
     def __init__(self, sock: socket.socket, system: int, component: int, key: bytes | None, link_id: int):
         m = mavlink_module()
@@ -105,25 +174,50 @@ class _Codec:
                     sink.sock.sendto(data, sink.peer)
 
         self.tx = m.MAVLink(_Out(), srcSystem=system, srcComponent=component)
-        self.rx = m.MAVLink(None)
-        self.rx.robust_parsing = True
+        self.parsers: dict = {}  # peer address -> its own decoder (sequence numbers are per sender)
+        self.signing = None
         if key is not None:
             if len(key) != 32:
                 raise ValueError(f"a MAVLink signing key has 32 bytes, got {len(key)}")
-            for side in (self.tx, self.rx):
-                side.signing.secret_key = bytes(key)
-                side.signing.link_id = link_id
-                side.signing.allow_unsigned_callback = lambda mav, msgid: False
+            self.tx.signing.secret_key = bytes(key)
+            self.tx.signing.link_id = link_id
             self.tx.signing.sign_outgoing = True
-        self.dropped = {"bad_signature": 0, "malformed": 0}
+            self.signing = SigningState(key)
+        self.dropped = dict.fromkeys(self.REASONS, 0)
 
     def send(self, msg) -> None:
-        if self.tx.signing.sign_outgoing:  # 10 us since 2015-01-01, increasing
-            self.tx.signing.timestamp = max(self.tx.signing.timestamp + 1, int((time.time() - 1420070400) * 1e5))
+        if self.signing is not None:  # strictly increasing, from the wall clock
+            self.tx.signing.timestamp = max(self.tx.signing.timestamp + 1, _now_stamp())
         self.tx.send(msg)
 
+    def _parser(self, addr):
+        p = self.parsers.get(addr)
+        if p is None:
+            if len(self.parsers) >= 64:  # a flood of spoofed source addresses cannot grow this without bound
+                self.parsers.pop(next(iter(self.parsers)))
+            p = self.parsers[addr] = self.m.MAVLink(None)
+        return p
+
+    def decode(self, data: bytes, addr) -> list:
+        """The messages of one datagram from ``addr`` that pass framing, signature and CRC."""
+        frames, junk = split_frames(data)
+        if junk:
+            self.dropped["malformed"] += 1
+        out = []
+        for frame in frames:
+            if self.signing is not None:
+                why = self.signing.check(frame, _now_stamp())
+                if why is not None:
+                    self.dropped[why] += 1
+                    continue
+            try:
+                out.append(self._parser(addr).decode(bytearray(frame)))
+            except (self.m.MAVError, struct.error, KeyError, ValueError, TypeError):
+                self.dropped["malformed"] += 1
+        return out
+
     def receive(self, accept=None):
-        """Every message waiting on the socket (from ``accept`` only, when given)."""
+        """Every message waiting on the socket as (message, sender address); from ``accept`` only, when given."""
         out = []
         while True:
             try:
@@ -131,19 +225,9 @@ class _Codec:
             except (BlockingIOError, TimeoutError):
                 return out
             if accept is not None and addr != accept:
-                self.dropped["malformed"] += 1
+                self.dropped["wrong_peer"] += 1
                 continue
-            try:
-                msgs = self.rx.parse_buffer(data) or []
-            except self.m.MAVError as e:
-                self.dropped["bad_signature" if "signature" in str(e).lower() else "malformed"] += 1
-                continue
-            for msg in msgs:
-                if msg.get_type() == "BAD_DATA":  # robust parsing hands back what fails, with the reason
-                    why = str(getattr(msg, "reason", "")).lower()
-                    self.dropped["bad_signature" if "signature" in why else "malformed"] += 1
-                else:
-                    out.append((msg, addr))
+            out += [(msg, addr) for msg in self.decode(data, addr)]
 
 
 class MavlinkLink:
@@ -152,12 +236,28 @@ class MavlinkLink:
     Args:
         autopilot: the autopilot's UDP address (host, port).
         key: the 32-byte MAVLink 2 signing key (``None``: unsigned, as most boats run today).
-        rc: the RC channel mapping. target: the autopilot's (system, component).
+        rc: the RC channel mapping. target: the autopilot's (system, component): messages from
+            any other system or component (a ground station's forwarded heartbeat, a second
+            vehicle's position) are counted in ``dropped["wrong_source"]`` and ignored.
         bind: the local address to listen on.
+        clock_jump_s, clock_confirm: a message stamped more than ``clock_jump_s`` off the clock is
+            ignored (counted in ``clock_jumps``) unless ``clock_confirm`` consecutive ones agree
+            (an autopilot reboot: the clock re-anchors, counted in ``clock_reanchors``).
+        clock_rate: autopilot seconds per local second (1 on a boat; the speed-up in a
+            faster-than-real-time HIL run).
     """
 
+    #: the clock's offset is the largest of the last this many (autopilot) seconds (network delay only lowers it)
+    CLOCK_WINDOW_S = 5.0
+
     def __init__(self, autopilot: tuple[str, int], key: bytes | None = None, rc: RoverRC = RoverRC(),
-                 target: tuple[int, int] = (1, 1), bind: tuple[str, int] = ("127.0.0.1", 0)):  # fmt: skip
+                 target: tuple[int, int] = (1, 1), bind: tuple[str, int] = ("127.0.0.1", 0),
+                 clock_jump_s: float = 2.0, clock_confirm: int = 10, clock_rate: float = 1.0):  # fmt: skip
+        if not (math.isfinite(clock_jump_s) and clock_jump_s > 0 and clock_confirm >= 2):
+            raise ValueError(f"MavlinkLink: clock_jump_s must be finite and > 0 and clock_confirm >= 2, got {clock_jump_s}, {clock_confirm}")
+        if not (math.isfinite(clock_rate) and clock_rate > 0):
+            raise ValueError(f"MavlinkLink: clock_rate must be finite and > 0, got {clock_rate}")
+        self.clock_rate = float(clock_rate)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(bind)
         self.sock.setblocking(False)
@@ -168,6 +268,10 @@ class MavlinkLink:
         self.not_a_boat = 0
         self._att: tuple[float, float, float, float, float] | None = None  # (t, roll, pitch, yaw, yawspeed)
         self._offset: float | None = None  # autopilot boot time - local monotonic time [s]
+        self._window: list[tuple[float, float]] = []  # (arrival, offset) of the last CLOCK_WINDOW_S
+        self._jump: list[float] = []  # offsets of consecutive stamps off the clock
+        self.clock_jump_s, self.clock_confirm = float(clock_jump_s), int(clock_confirm)
+        self.clock_jumps = self.clock_reanchors = 0
         self._last_heartbeat = -math.inf
 
     @property
@@ -175,31 +279,62 @@ class MavlinkLink:
         return dict(self.codec.dropped)
 
     def clock(self) -> float:
-        """The autopilot's boot time now [s] (the stamps' time base), from the earliest-arriving
-        message offset (network delay only makes messages look older)."""
-        return time.monotonic() + (self._offset if self._offset is not None else math.nan)
+        """The autopilot's boot time now [s] (the stamps' time base): local monotonic time plus the
+        offset of the earliest-arriving message of the last ``CLOCK_WINDOW_S`` (network delay only
+        makes messages look older). NaN before the first stamp."""
+        return self.clock_rate * time.monotonic() + (self._offset if self._offset is not None else math.nan)
 
-    def _stamp(self, boot_ms: int) -> float:
-        t = boot_ms * 1e-3
-        off = t - time.monotonic()
-        self._offset = off if self._offset is None else max(self._offset, off)
-        return t
+    def _stamp(self, boot_ms: int) -> float | None:
+        """The boot time of a message [s], or ``None`` when it disagrees with the clock by more
+        than ``clock_jump_s`` (a glitch, another system's stamp). A jump confirmed by
+        ``clock_confirm`` consecutive messages that agree with each other is a reboot: the clock
+        re-anchors there (backwards or forwards), so no single stamp can move it."""
+        t, now = boot_ms * 1e-3, self.clock_rate * time.monotonic()
+        off = t - now
+        if self._offset is None or abs(off - self._offset) <= self.clock_jump_s:
+            self._window = [(s, o) for s, o in self._window if now - s <= self.CLOCK_WINDOW_S] + [(now, off)]
+            self._offset = max(o for _, o in self._window)  # a small glitch leaves with the window
+            self._jump = []
+            return t
+        self._jump = [o for o in self._jump if abs(o - off) <= self.clock_jump_s] + [off]
+        self.clock_jumps += 1
+        if len(self._jump) >= self.clock_confirm:
+            self._offset, self._window, self._att = max(self._jump), [(now, max(self._jump))], None
+            self._jump = []
+            self.clock_reanchors += 1
+            return t
+        return None
+
+    def _ours(self, msg) -> bool:
+        """Whether a message comes from the autopilot we fly (its system and component)."""
+        if (msg.get_srcSystem(), msg.get_srcComponent()) == tuple(self.target):
+            return True
+        self.codec.dropped["wrong_source"] += 1
+        return False
 
     def poll(self, runtime) -> int:
         """Every message waiting: the vehicle's heartbeat, attitude and position into
-        ``runtime.on_pose`` (stamped with the autopilot's boot time). Returns how many were read."""
+        ``runtime.on_pose`` (stamped with the autopilot's boot time). Only the target system and
+        component are listened to; a pose counts only once that vehicle said it is a surface boat.
+        Returns how many messages were read."""
         msgs = self.codec.receive(accept=self.codec.peer)
         m = self.codec.m
         for msg, _ in msgs:
             kind = msg.get_type()
+            if not self._ours(msg):
+                continue
             if kind == "HEARTBEAT":
                 self.vehicle_type = msg.type
                 if msg.type != m.MAV_TYPE_SURFACE_BOAT:
                     self.not_a_boat += 1
             elif kind == "ATTITUDE":
-                self._att = (self._stamp(msg.time_boot_ms), msg.roll, msg.pitch, msg.yaw, msg.yawspeed)
+                t = self._stamp(msg.time_boot_ms)
+                if t is not None:
+                    self._att = (t, msg.roll, msg.pitch, msg.yaw, msg.yawspeed)
             elif kind == "LOCAL_POSITION_NED" and self._att is not None and self.vehicle_type == m.MAV_TYPE_SURFACE_BOAT:
                 t = self._stamp(msg.time_boot_ms)
+                if t is None or self._att is None:  # off the clock, or the clock re-anchored
+                    continue
                 _, roll, pitch, yaw, yawspeed = self._att
                 x, y, psi, u, v, r = ned_to_world(msg.x, msg.y, yaw, msg.vx, msg.vy, yawspeed)
                 runtime.on_pose(t, (float(x), float(y), float(psi)), (float(u), float(v), float(r)),
@@ -224,10 +359,14 @@ class AutopilotSide:
     """The autopilot's end of the link (hardware in the loop): HEARTBEAT as a surface boat,
     ATTITUDE and LOCAL_POSITION_NED from the twin's measurements, RC overrides in, mixed into
     (left, right); without an override for ``override_timeout`` seconds (ArduPilot's
-    ``RC_OVERRIDE_TIME``) the throttle goes to zero (the failsafe)."""
+    ``RC_OVERRIDE_TIME``) the throttle goes to zero (the failsafe). Overrides and heartbeats count
+    only from the ``companion`` (system, component) and only when addressed to this autopilot
+    (``RC_CHANNELS_OVERRIDE``'s target system and component); the others are counted in
+    ``codec.dropped["wrong_source"]``."""
 
     def __init__(self, key: bytes | None = None, rc: RoverRC = RoverRC(), override_timeout: float = 1.0,
-                 system: int = 1):  # fmt: skip
+                 system: int = 1, companion: tuple[int, int] | None = None):  # fmt: skip
+        self.system, self.companion = int(system), tuple(companion) if companion is not None else (int(system), 191)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.setblocking(False)
@@ -242,7 +381,14 @@ class AutopilotSide:
         """The command of this moment (mission time ``t``): the latest override, or zero once the
         overrides stopped for ``override_timeout``; ``None`` before the first."""
         for msg, addr in self.codec.receive():
-            if msg.get_type() == "RC_CHANNELS_OVERRIDE":
+            kind = msg.get_type()
+            ours = (msg.get_srcSystem(), msg.get_srcComponent()) == self.companion
+            if kind == "RC_CHANNELS_OVERRIDE":
+                ours = ours and msg.target_system == self.system and msg.target_component in (0, 1)
+            if not ours:
+                self.codec.dropped["wrong_source"] += 1
+                continue
+            if kind == "RC_CHANNELS_OVERRIDE":
                 cmd = self.rc.command([msg.chan1_raw, msg.chan2_raw, msg.chan3_raw, msg.chan4_raw, msg.chan5_raw,
                                        msg.chan6_raw, msg.chan7_raw, msg.chan8_raw])  # fmt: skip
                 if cmd is not None:
@@ -250,7 +396,7 @@ class AutopilotSide:
                     self.latest, self.last_override = np.asarray(cmd), t
                     self.overrides += 1
                     self._failsafe = False
-            elif msg.get_type() == "HEARTBEAT":
+            elif kind == "HEARTBEAT":
                 self.codec.peer = addr
         if not math.isfinite(self.last_override):
             return None

@@ -151,8 +151,12 @@ def test_e2_small_over_mavlink_with_the_fault_injection(tmp_path, heading_bundle
     out, RC_CHANNELS_OVERRIDE in), NaN poses, a pose burst and a killed runtime: the mission still
     completes; the stale poses give zero thrust; with the runtime dead the autopilot holds the last
     override for its 0.5 s override timeout, then its failsafe zeroes the throttle (the MCU slews
-    to zero at 1 /s)."""
-    faults = HILFaults(nan_poses=(10.0,), pose_burst=(20.0, 3.0), kill_at=35.0, restart_after=3.0)
+    to zero at 1 /s). All the while an attacker sends full-astern overrides signed with another key
+    under the companion's stream id and timestamps near 2^48 (pymavlink alone would then refuse every
+    genuine override), 3-byte fragments, and the autopilot forwards a ground station's heartbeats
+    and a second boat's telemetry: all dropped, counted, and the captures unchanged."""
+    faults = HILFaults(nan_poses=(10.0,), pose_burst=(20.0, 3.0), kill_at=35.0, restart_after=3.0, hostile=20,
+                       hostile_window=(1.0, 30.0))  # fmt: skip
     r = run_hil(heading_bundle_dir, tmp_path / "run", faults, speedup=5.0, mission="E2-small", laps=2, transport="mavlink")
     assert r.targets == 5 and r.captured >= 4 and r.out_of_range == 0 and r.commands > 500
     reasons = [why for _, why in r.rejections]
@@ -164,6 +168,14 @@ def test_e2_small_over_mavlink_with_the_fault_injection(tmp_path, heading_bundle
     import json
 
     twin = json.loads((tmp_path / "run" / "twin_result.json").read_text())
-    assert twin["mavlink"]["failsafes"] >= 1 and twin["mavlink"]["dropped"] == {"bad_signature": 0, "malformed": 0}
+    assert twin["mavlink"]["failsafes"] >= 1 and r.hostile_mavlink_sent == 60
+    assert twin["mavlink"]["dropped"]["bad_signature"] == 40 and twin["mavlink"]["dropped"]["malformed"] == 20
+    assert not any(v for k, v in twin["mavlink"]["dropped"].items() if k not in ("bad_signature", "malformed"))
+    mav = r.dropped["runtime_mavlink"]
+    assert mav["wrong_peer"] == 60  # the attacker's socket is not the autopilot's address
+    # forwarded each period of the 29 s window (fewer in the 3 s pose burst): the GCS heartbeat (unsigned),
+    # the second boat's two messages (signed with the key, another system), one fragment
+    assert mav["wrong_source"] >= 2 * 250 and mav["unsigned"] >= 250 and mav["malformed"] >= 250
+    assert twin["mavlink"]["forwarded"] >= 4 * 250
     with pytest.raises(ValueError, match="transport must be"):
         run_hil(heading_bundle_dir, tmp_path / "x", transport="serial")

@@ -89,7 +89,7 @@ def test_both_ends_over_udp(signed):
         # the failsafe: overrides stop, the throttle goes to zero after the timeout
         assert ap.receive(10.3) == pytest.approx((0.75, 0.25))
         assert (ap.receive(10.6) == 0).all() and ap.failsafes == 1
-        assert link.dropped == {"bad_signature": 0, "malformed": 0}
+        assert not any(link.dropped.values()) and not any(ap.codec.dropped.values())
     finally:
         link.close()
         ap.close()
@@ -117,3 +117,173 @@ def test_a_wrong_key_or_an_unsigned_sender_is_dropped_never_acted_on():
         ap.close()
     with pytest.raises(ValueError, match="32 bytes"):
         MavlinkLink(("127.0.0.1", 9), key=b"short")
+
+
+# --- the edges: forged signatures, fragments, other systems, clock glitches -----------------------
+
+KEY = bytes(range(32))
+
+
+def _encoder(key=KEY, system=1, component=191, link_id=2, timestamp=None):
+    """pymavlink's own encoder (an independent signer): frames as a companion, a GCS or a second vehicle sends them."""
+    from asvrl.deploy.mavlink import mavlink_module
+
+    m = mavlink_module()
+    enc = m.MAVLink(None, srcSystem=system, srcComponent=component)
+    if key is not None:
+        enc.signing.secret_key, enc.signing.link_id, enc.signing.sign_outgoing = key, link_id, True
+        enc.signing.timestamp = timestamp if timestamp is not None else int((time.time() - 1420070400) * 1e5)
+    return m, enc
+
+
+def _override(enc, m, left=0.5, right=0.5, target=(1, 1)):
+    return bytes(m.MAVLink_rc_channels_override_message(*target, *RoverRC().channels(left, right)).pack(enc))
+
+
+def test_the_signature_tag_by_hand_against_pymavlinks_signer():
+    """MAVLink 2 signing: tag = SHA-256(key + frame up to and including the timestamp)[:6]; link
+    id and 48-bit little-endian timestamp before it. pymavlink's frames pass, one flipped bit fails."""
+    import hashlib
+
+    from asvrl.deploy.mavlink import SigningState, split_frames
+
+    m, enc = _encoder(timestamp=123456789)
+    frame = _override(enc, m)
+    assert frame[0] == 0xFD and frame[2] & 1 and frame[-13] == 2
+    assert int.from_bytes(frame[-12:-6], "little") == 123456789
+    assert hashlib.sha256(KEY + frame[:-6]).digest()[:6] == frame[-6:]
+    assert split_frames(frame) == ([frame], 0)
+    state = SigningState(KEY)
+    assert state.check(frame, now=123456789) is None
+    assert state.check(frame, now=123456789) == "replayed"  # the same timestamp again
+    bad = bytearray(_override(enc, m))
+    bad[12] ^= 1
+    assert state.check(bytes(bad), now=123456789) == "bad_signature"
+    assert SigningState(KEY).check(_override(_encoder(key=None)[1], m), now=0) == "unsigned"
+    # a new stream more than a minute behind our clock is a replay of an old session
+    assert SigningState(KEY).check(frame, now=123456789 + 60 * 100_000 + 1) == "replayed"
+
+
+def test_a_forged_frame_stamped_near_2_48_locks_nobody_out():
+    """A frame signed with a wrong key but with the companion's stream id (link 2, system 1,
+    component 191) and a timestamp near 2^48 moves no state: the genuine overrides after it count
+    (pymavlink's own check_signature records the stream timestamp first and rejects them all)."""
+    ap = AutopilotSide(key=KEY)
+    link = MavlinkLink(("127.0.0.1", ap.port), key=KEY)
+    raw = __import__("socket").socket(__import__("socket").AF_INET, __import__("socket").SOCK_DGRAM)
+    raw.bind(link.sock.getsockname()[:1] + (0,))
+    try:
+        m, forger = _encoder(key=bytes(32), timestamp=2**48 - 10)
+        raw.sendto(_override(forger, m, 1.0, -1.0), ("127.0.0.1", ap.port))
+        time.sleep(0.01)
+        assert ap.receive(0.0) is None and ap.codec.dropped["bad_signature"] == 1
+        for k in range(20):
+            link.send_command((0.5, 0.25))
+        time.sleep(0.02)
+        assert ap.receive(0.1) == pytest.approx((0.5, 0.25)) and ap.overrides == 20
+        # and pymavlink's parser, given the same datagrams, would have refused the genuine ones
+        m2 = __import__("asvrl.deploy.mavlink", fromlist=["x"]).mavlink_module()
+        naive = m2.MAVLink(None)
+        naive.signing.secret_key, naive.signing.allow_unsigned_callback = KEY, (lambda mav, i: False)
+        _, forger2 = _encoder(key=bytes(32), timestamp=2**48 - 10)
+        with pytest.raises(m2.MAVError):
+            naive.decode(bytearray(_override(forger2, m2)))
+        _, genuine = _encoder()
+        with pytest.raises(m2.MAVError, match="signature"):
+            naive.decode(bytearray(_override(genuine, m2)))
+    finally:
+        raw.close()
+        link.close()
+        ap.close()
+
+
+def test_a_three_byte_fragment_before_each_override_swallows_nothing():
+    ap = AutopilotSide(key=KEY)
+    link = MavlinkLink(("127.0.0.1", ap.port), key=KEY)
+    try:
+        for _ in range(20):
+            link.sock.sendto(b"\xfd\xff\x01", ("127.0.0.1", ap.port))  # the start of a 255-byte frame, cut
+            link.send_command((0.25, 0.5))
+        time.sleep(0.02)
+        assert ap.receive(0.0) == pytest.approx((0.25, 0.5))
+        assert ap.overrides == 20 and ap.codec.dropped["malformed"] == 20
+    finally:
+        link.close()
+        ap.close()
+
+
+def _send(sock, port, frames):
+    for f in frames:
+        sock.sendto(f, ("127.0.0.1", port))
+    time.sleep(0.02)
+
+
+def test_only_our_autopilot_is_listened_to():
+    """A second vehicle's LOCAL_POSITION_NED never reaches the runtime as ours, and a ground
+    station's heartbeat (system 255, MAV_TYPE_GCS) changes neither the vehicle type nor the poses."""
+    link = MavlinkLink(("127.0.0.1", 9), key=KEY)
+    ap_sock = __import__("socket").socket(__import__("socket").AF_INET, __import__("socket").SOCK_DGRAM)
+    ap_sock.bind(("127.0.0.1", 0))
+    link.codec.peer = ap_sock.getsockname()
+    rt = _Runtime()
+    m, ours = _encoder(system=1, component=1, link_id=1)
+    _, other = _encoder(system=2, component=1, link_id=1)
+    _, gcs = _encoder(system=255, component=190, link_id=3)
+    hb = lambda enc, kind: bytes(m.MAVLink_heartbeat_message(kind, m.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 4, 3).pack(enc))  # noqa: E731
+    att = lambda enc, ms: bytes(m.MAVLink_attitude_message(ms, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0).pack(enc))  # noqa: E731
+    pos = lambda enc, ms, n, e: bytes(m.MAVLink_local_position_ned_message(ms, n, e, 0.0, 0.0, 0.0, 0.0).pack(enc))  # noqa: E731
+    try:
+        _send(ap_sock, link.sock.getsockname()[1], [hb(ours, m.MAV_TYPE_SURFACE_BOAT), att(ours, 1000), pos(ours, 1000, 1.0, 2.0)])
+        link.poll(rt)
+        assert len(rt.poses) == 1 and rt.poses[0][1][:2] == pytest.approx((2.0, 1.0))  # world x = east
+        _send(ap_sock, link.sock.getsockname()[1], [att(other, 1100), pos(other, 1100, 500.0, -300.0),
+                                                    hb(gcs, m.MAV_TYPE_GCS), att(ours, 1100), pos(ours, 1100, 1.1, 2.0)])  # fmt: skip
+        link.poll(rt)
+        assert len(rt.poses) == 2 and rt.poses[1][1][:2] == pytest.approx((2.0, 1.1), abs=1e-6)
+        assert link.vehicle_type == m.MAV_TYPE_SURFACE_BOAT and link.dropped["wrong_source"] == 3
+    finally:
+        ap_sock.close()
+        link.close()
+
+
+def test_poses_only_from_a_vehicle_that_said_it_is_a_surface_boat():
+    link = MavlinkLink(("127.0.0.1", 9), key=None)
+    ap_sock = __import__("socket").socket(__import__("socket").AF_INET, __import__("socket").SOCK_DGRAM)
+    ap_sock.bind(("127.0.0.1", 0))
+    link.codec.peer = ap_sock.getsockname()
+    rt = _Runtime()
+    m, ours = _encoder(key=None, system=1, component=1)
+    port = link.sock.getsockname()[1]
+    try:
+        _send(ap_sock, port, [bytes(m.MAVLink_attitude_message(1000, 0, 0, 0, 0, 0, 0).pack(ours)),
+                              bytes(m.MAVLink_local_position_ned_message(1000, 1, 2, 0, 0, 0, 0).pack(ours))])  # fmt: skip
+        link.poll(rt)
+        assert rt.poses == []  # no heartbeat yet
+        _send(ap_sock, port, [bytes(m.MAVLink_heartbeat_message(m.MAV_TYPE_QUADROTOR, 3, 0, 0, 4, 3).pack(ours)),
+                              bytes(m.MAVLink_local_position_ned_message(1100, 1, 2, 0, 0, 0, 0).pack(ours))])  # fmt: skip
+        link.poll(rt)
+        assert rt.poses == [] and link.not_a_boat == 1
+        _send(ap_sock, port, [bytes(m.MAVLink_heartbeat_message(m.MAV_TYPE_SURFACE_BOAT, 3, 0, 0, 4, 3).pack(ours)),
+                              bytes(m.MAVLink_local_position_ned_message(1200, 1, 2, 0, 0, 0, 0).pack(ours))])  # fmt: skip
+        link.poll(rt)
+        assert len(rt.poses) == 1
+    finally:
+        ap_sock.close()
+        link.close()
+
+
+def test_one_large_boot_time_does_not_latch_the_clock_a_reboot_reanchors_it():
+    link = MavlinkLink(("127.0.0.1", 9), key=None, clock_jump_s=2.0, clock_confirm=5)
+    try:
+        t0 = time.monotonic()
+        assert link._stamp(100_000) == 100.0
+        assert link.clock() == pytest.approx(100.0 + time.monotonic() - t0, abs=0.01)
+        assert link._stamp(4_000_000_000) is None  # a glitch, another system: ignored, counted
+        assert link.clock() == pytest.approx(100.0 + time.monotonic() - t0, abs=0.01) and link.clock_jumps == 1
+        assert link._stamp(100_010) == pytest.approx(100.01)
+        for k in range(4):  # the autopilot rebooted: its boot time restarts near zero
+            assert link._stamp(50 + k) is None
+        assert link._stamp(60) == pytest.approx(0.06) and link.clock_reanchors == 1
+        assert link.clock() == pytest.approx(0.06, abs=0.01)
+    finally:
+        link.close()

@@ -41,7 +41,8 @@ class HILResult:
     distance, the commands the twin received (how many outside [-1, 1], the largest and 99th
     percentile gap between them in mission seconds), the runtime's rejections, the twin's log, and
     the datagrams each side dropped unread, by reason (``dropped["twin"]``, ``dropped["runtime"]``:
-    bad tag, replayed, stale, wrong peer, ...)."""
+    bad tag, replayed, stale, wrong peer, ...; over MAVLink also ``dropped["twin_mavlink"]`` and
+    ``dropped["runtime_mavlink"]``: bad signature, unsigned, replayed, malformed, wrong peer or source)."""
 
     mission: str
     faults: dict
@@ -60,6 +61,7 @@ class HILResult:
     wall_s: float = 0.0
     dropped: dict = field(default_factory=dict)
     hostile_sent: int = 0
+    hostile_mavlink_sent: int = 0  # per side, over MAVLink (forged overrides and poses, fragments)
     timing: list = field(default_factory=list)  # per runtime process: the bundle's timing contract against measured
 
 
@@ -108,6 +110,7 @@ def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | Non
         if started[0] != "runtime":
             raise RuntimeError("the runtime process did not start")
         hostile.targets = [port, started[2]]
+        hostile.mav_targets = [mav_port, started[3]] if mav_port is not None else []
         if not t0_box:  # the first start: the mission begins now, for both processes
             t0_box.append(time.monotonic() + 0.5)
             twin_start.put(t0_box[0])
@@ -136,21 +139,28 @@ def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | Non
         rt.kill()
     if not result.is_file():
         raise RuntimeError("the twin process ended without a result (see its stderr)")
-    return _collect(mission, f, result, out, time.monotonic() - t_wall, hostile.sent // 2)
+    res = _collect(mission, f, result, out, time.monotonic() - t_wall, hostile.sent // 2)
+    res.hostile_mavlink_sent = hostile.mav_sent // 2
+    return res
 
 
 def _collect(mission: str, f: HILFaults, result: Path, out: Path, wall_s: float, hostile_sent: int) -> HILResult:
     """The run's outcome from the twin's result file and every runtime process's log."""
     r = json.loads(result.read_text())
-    rej, dropped, timing = [], dict.fromkeys(msg.Verifier.REASONS, 0), []
+    rej, dropped, timing, mav_dropped = [], dict.fromkeys(msg.Verifier.REASONS, 0), [], {}
     for lp in sorted(out.glob("runtime_log_*.json")):
         log = json.loads(lp.read_text())
         rej += log["rejections"]
         timing.append(log.get("timing", {}))
         dropped = {k: dropped[k] + log["dropped"][k] for k in dropped}
+        for k, v in (log.get("mavlink_dropped") or {}).items():
+            mav_dropped[k] = mav_dropped.get(k, 0) + v
+    all_dropped = {"twin": r["dropped"], "runtime": dropped}
+    if "mavlink" in r:
+        all_dropped.update({"twin_mavlink": r["mavlink"]["dropped"], "runtime_mavlink": mav_dropped})
     return HILResult(mission, asdict(f), r["captured"], r["targets"], r["time_s"], r["distance_m"], r["commands"],
                      r["out_of_range"], r["max_command_gap_s"], r["command_gap_p99_s"], r["gaps_over_mcu_timeout"], rej, r["log"],
-                     r.get("final_distance", []), wall_s, {"twin": r["dropped"], "runtime": dropped},
+                     r.get("final_distance", []), wall_s, all_dropped,
                      hostile_sent, timing)  # fmt: skip
 
 
@@ -170,8 +180,9 @@ class _HostileSender:
                for i, t in enumerate(rng.uniform(a, b, n))],
             key=lambda p: p[0],
         )  # fmt: skip
-        self.sent, self.targets = 0, []
+        self.sent, self.targets, self.mav_sent, self.mav_targets = 0, [], 0, []
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM) if n else None
+        self.mav_plan = _mavlink_attack(rng, n, a, b) if n else []
 
     def send_due(self, t: float) -> None:
         while self.sock is not None and self.plan and self.plan[0][0] <= t and self.targets:
@@ -179,10 +190,40 @@ class _HostileSender:
             for port in self.targets:
                 self.sock.sendto(dgram, ("127.0.0.1", port))
                 self.sent += 1
+        while self.sock is not None and self.mav_plan and self.mav_plan[0][0] <= t and self.mav_targets:
+            dgram = self.mav_plan.pop(0)[1]
+            for port in self.mav_targets:
+                self.sock.sendto(dgram, ("127.0.0.1", port))
+                self.mav_sent += 1
 
     def close(self) -> None:
         if self.sock is not None:
             self.sock.close()
+
+
+def _mavlink_attack(rng, n: int, a: float, b: float) -> list[tuple[float, bytes]]:
+    """The MAVLink attacker (only sent when the transport is MAVLink): ``n`` full-astern overrides
+    signed with another key under the companion's stream id (link 2, system 1, component 191) and
+    timestamps near 2^48, ``n`` positions signed likewise under the autopilot's stream, and ``n``
+    3-byte fragments ``FD FF 01``; every one must be dropped and counted."""
+    from asvrl.deploy.mavlink import RoverRC, mavlink_module
+
+    m = mavlink_module()
+    wrong = bytes(rng.integers(0, 256, 32, dtype=np.uint8))
+
+    def signer(system, component, link_id):
+        enc = m.MAVLink(None, srcSystem=system, srcComponent=component)
+        enc.signing.secret_key, enc.signing.link_id, enc.signing.sign_outgoing = wrong, link_id, True
+        enc.signing.timestamp = 2**48 - 10 * n - 10
+        return enc
+
+    comp, auto = signer(1, 191, 2), signer(1, 1, 1)
+    plan = [(float(t), bytes(m.MAVLink_rc_channels_override_message(1, 1, *RoverRC().channels(-1.0, -1.0)).pack(comp)))
+            for t in rng.uniform(a, b, n)]
+    plan += [(float(t), bytes(m.MAVLink_local_position_ned_message(10**9, 500.0, -300.0, 0, 0, 0, 0).pack(auto)))
+             for t in rng.uniform(a, b, n)]
+    plan += [(float(t), b"\xfd\xff\x01") for t in rng.uniform(a, b, n)]
+    return sorted(plan, key=lambda p: p[0])
 
 
 def max_thrust(result: HILResult, t_from: float, t_to: float) -> float:

@@ -40,7 +40,13 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(("127.0.0.1", 0))
     sock.settimeout(0.002)
-    ready_q.put(("runtime", os.getpid(), sock.getsockname()[1]))
+    key = msg.load_key(key_path)
+    mav = None
+    if mav_port is not None:  # the boat's autopilot speaks MAVLink: poses from it, commands as RC overrides
+        from asvrl.deploy.mavlink import MavlinkLink
+
+        mav = MavlinkLink(("127.0.0.1", mav_port), key=key, clock_rate=speedup)
+    ready_q.put(("runtime", os.getpid(), sock.getsockname()[1], mav.sock.getsockname()[1] if mav is not None else None))
     t0 = start_q.get()
     base = mission_clock(t0, speedup)
 
@@ -52,15 +58,8 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
 
     rt = OnboardController(bundle, waypoints, laps=laps, clock=clock, state_path=state_path)
     peer = ("127.0.0.1", twin_port)
-    key = msg.load_key(key_path)
     signer, verifier = msg.Signer(key, link_id=2), msg.Verifier(key, peer=peer)
     sent: list[float] = []
-
-    mav = None
-    if mav_port is not None:  # the boat's autopilot speaks MAVLink: poses from it, commands as RC overrides
-        from asvrl.deploy.mavlink import MavlinkLink
-
-        mav = MavlinkLink(("127.0.0.1", mav_port), key=key)
     send = _sender(sock, signer, peer, clock, mav, sent)
 
     hb = Heartbeat(send, period=0.025 / speedup,
@@ -83,14 +82,14 @@ def runtime_client(bundle_dir: str, twin_port: int, ready_q, start_q, speedup: f
                 sock.sendto(signer.sign(msg.pack_stop(0, clock())), peer)
                 told_done = True
             if time.monotonic() - last_flush > 0.5:  # the log survives a kill
-                _write_log(log_path, rt, n_rx, ages, sent, verifier)
+                _write_log(log_path, rt, n_rx, ages, sent, verifier, mav)
                 last_flush = time.monotonic()
     finally:
         hb.stop()
         sock.close()
         if mav is not None:
             mav.close()
-        _write_log(log_path, rt, n_rx, ages, sent, verifier)
+        _write_log(log_path, rt, n_rx, ages, sent, verifier, mav)
 
 
 def _sender(sock, signer, peer, clock, mav, sent: list):
@@ -131,11 +130,12 @@ def _drain(sock, verifier, rt) -> tuple[int, bool]:
             stop = True
 
 
-def _write_log(path: str, rt, n_rx: int, ages: list[float], sent: list[float], verifier) -> None:
+def _write_log(path: str, rt, n_rx: int, ages: list[float], sent: list[float], verifier, mav=None) -> None:
     a = np.asarray(ages) if ages else np.full(1, np.nan)
     g = np.diff(sent) if len(sent) > 2 else np.full(1, np.nan)
     Path(path).write_text(json.dumps({"rejections": rt.rejections, "received": n_rx, "pid": os.getpid(),
                                       "dropped": dict(verifier.dropped),
+                                      "mavlink_dropped": mav.dropped if mav is not None else None,
                                       "pose_age_at_tick_s": {"median": float(np.median(a)), "p99": float(np.quantile(a, 0.99))},
                                       "send_gap_wall_s": {"max": float(g.max()), "p99": float(np.quantile(g, 0.99))},
                                       "timing": rt.timing.report()}))  # fmt: skip

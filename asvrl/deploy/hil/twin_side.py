@@ -153,6 +153,12 @@ class _MavlinkTwinLink(_TwinLink):
         self.ap = AutopilotSide(key=key, override_timeout=0.5)
         self.mav_port, self.t_now, self._k = self.ap.port, 0.0, 0
         self._seen = 0
+        self.forwarded = 0
+        if faults.hostile:  # what ArduPilot routes to the companion from its other links
+            m = self.ap.codec.m
+            self._gcs = m.MAVLink(None, srcSystem=255, srcComponent=190)  # a ground station, unsigned
+            self._other = m.MAVLink(None, srcSystem=2, srcComponent=1)  # a second boat on the same key
+            self._other.signing.secret_key, self._other.signing.link_id, self._other.signing.sign_outgoing = key, 1, True
 
     acts_on_commands = False
 
@@ -177,12 +183,30 @@ class _MavlinkTwinLink(_TwinLink):
         if any(abs(ts - tn) < dt / 2 for tn in f.nan_poses):
             p[0] = math.nan
         self.ap.send_state(mm["t"], p, mm["velocity"], mm["attitude"][:2], heartbeat=self._k % 10 == 1)
+        if f.hostile and f.hostile_window[0] <= ts < f.hostile_window[1]:
+            self._forward(mm["t"])
+
+    def _forward(self, boot_s: float) -> None:
+        """Traffic the autopilot forwards from its other links (:attr:`HILFaults.hostile`), every
+        period: a ground station's HEARTBEAT, a second boat's ATTITUDE and LOCAL_POSITION_NED at
+        (-300, 500) with a boot time 10^6 s ahead, and a 3-byte fragment of a cut radio frame."""
+        m, peer, sock = self.ap.codec.m, self.ap.codec.peer, self.ap.sock
+        if peer is None:
+            return
+        self._other.signing.timestamp = max(self._other.signing.timestamp + 1, int((time.time() - 1420070400) * 1e5))
+        ms = int(boot_s * 1e3) + 10**9
+        for data in (m.MAVLink_heartbeat_message(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 4, 3).pack(self._gcs),
+                     m.MAVLink_attitude_message(ms, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0).pack(self._other),
+                     m.MAVLink_local_position_ned_message(ms, 500.0, -300.0, 0.0, 1.0, 1.0, 0.0).pack(self._other),
+                     b"\xfd\xff\x01"):  # fmt: skip
+            sock.sendto(bytes(data), peer)
+            self.forwarded += 1
 
     def close(self) -> dict:
         out = super().close()
         self.ap.close()
         return {**out, "mavlink": {"overrides": self.ap.overrides, "failsafes": self.ap.failsafes,
-                                   "dropped": dict(self.ap.codec.dropped)}}  # fmt: skip
+                                   "dropped": dict(self.ap.codec.dropped), "forwarded": self.forwarded}}  # fmt: skip
 
 
 class _GoalTrials:
