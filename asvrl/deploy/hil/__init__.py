@@ -61,8 +61,8 @@ class HILResult:
     wall_s: float = 0.0
     dropped: dict = field(default_factory=dict)
     hostile_sent: int = 0
-    hostile_mavlink_sent: int = 0  # per side, over MAVLink (forged overrides and poses, fragments)
     timing: list = field(default_factory=list)  # per runtime process: the bundle's timing contract against measured
+    hostile_mavlink_sent: int = 0  # per side, over MAVLink (forged overrides and poses, fragments)
 
 
 def run_hil(bundle_dir: str | Path, out_dir: str | Path, faults: HILFaults | None = None, speedup: float = 4.0,
