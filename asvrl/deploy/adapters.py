@@ -59,6 +59,9 @@ class ObservationMap:
     _arrays: dict = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
+        if isinstance(self.inputs, str) or not all(isinstance(x, str) for x in self.inputs):
+            raise ValueError(f"ObservationMap: inputs must be a list of field names, got {self.inputs!r}")
+        object.__setattr__(self, "inputs", tuple(self.inputs))
         n = len(self.inputs)
         bad = [x for x in self.inputs if x not in OBS_FIELDS + DERIVED_FIELDS]
         if not n or bad:
@@ -67,16 +70,31 @@ class ObservationMap:
             v = getattr(self, key)
             if v is None:
                 continue
-            a = np.asarray(v, dtype=np.float64)
-            if a.shape != (n,) or not np.isfinite(a).all():
+            try:
+                a = np.asarray(v, dtype=np.float64) if not isinstance(v, str) else None
+            except (TypeError, ValueError):
+                a = None
+            if a is None or a.shape != (n,) or not np.isfinite(a).all():
                 raise ValueError(f"ObservationMap: {key} must be {n} finite numbers, got {v!r}")
             if key == "std" and (a <= 0).any():
                 raise ValueError("ObservationMap: std must be positive")
             self._arrays[key] = a
-        if self.clip is not None and not (math.isfinite(self.clip) and self.clip > 0):
-            raise ValueError(f"ObservationMap: clip must be positive, got {self.clip}")
-        if len(self.outputs) != 2 or not (math.isfinite(self.output_scale) and self.output_scale > 0):
-            raise ValueError("ObservationMap: outputs must be two indices and output_scale positive")
+        number = lambda x: isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)  # noqa: E731
+        if self.clip is not None and not (number(self.clip) and math.isfinite(self.clip) and self.clip > 0):
+            raise ValueError(f"ObservationMap: clip must be a positive number, got {self.clip!r}")
+        outs = self.outputs
+        if (isinstance(outs, str) or len(outs) != 2 or not all(isinstance(i, (int, np.integer)) and not isinstance(i, bool) and i >= 0 for i in outs)
+                or outs[0] == outs[1]):  # fmt: skip
+            raise ValueError(f"ObservationMap: outputs must be two different indices >= 0 (left, right), got {outs!r}")
+        object.__setattr__(self, "outputs", (int(outs[0]), int(outs[1])))
+        if not (number(self.output_scale) and math.isfinite(self.output_scale) and self.output_scale > 0):
+            raise ValueError(f"ObservationMap: output_scale must be a positive number, got {self.output_scale!r}")
+
+    def check_outputs(self, name: str, width: int) -> None:
+        """Refuses a model with fewer outputs than the map reads (one output is never broadcast to both thrusters)."""
+        if max(self.outputs) >= width:
+            raise ValueError(f"{name}: the model writes {width} output(s), the map reads (left, right) from indices "
+                             f"{list(self.outputs)}: a two-thruster policy needs both")  # fmt: skip
 
     def model_input(self, obs) -> np.ndarray:
         """The model's input ``[n]`` (float32) from this library's observation ``[8]``."""
@@ -123,10 +141,32 @@ class OnnxController:
         if width is not None and width != len(self.map.inputs):
             raise ValueError(f"{path.name}: the model reads {width} inputs, the map gives {len(self.map.inputs)}")
         self.input_name = inp.name
+        out = self.session.get_outputs()[0]
+        if out.shape and isinstance(out.shape[-1], int):
+            self.map.check_outputs(path.name, out.shape[-1])
 
     def __call__(self, obs) -> np.ndarray:
         out = self.session.run(None, {self.input_name: self.map.model_input(obs)[None]})[0]
         return self.map.command(out)
+
+
+def _finite_state(name: str, state: dict) -> None:
+    """Refuses a checkpoint with a NaN or infinite tensor (a NaN normaliser zeroes the command for
+    ever; a NaN weight drives with nothing), naming the tensor."""
+    import torch
+
+    for k, v in state.items():
+        if isinstance(v, torch.Tensor) and v.is_floating_point() and not bool(torch.isfinite(v).all()):
+            raise ValueError(f"{name}: {k} holds non-finite values (NaN or inf)")
+
+
+def _tensor(name: str, state: dict, key: str, ndim: int):
+    import torch
+
+    v = state.get(key)
+    if not isinstance(v, torch.Tensor) or v.ndim != ndim or not v.is_floating_point():
+        raise ValueError(f"{name}: {key} is missing or not a {ndim}-D float tensor")
+    return v
 
 
 def _linear(weight, bias):
@@ -167,8 +207,11 @@ class SB3Controller:
                     raise ValueError(f"{path.name}: not a Stable-Baselines3 zip (no {missing})")
                 data = json.loads(z.read("data"))
                 state = torch.load(io.BytesIO(z.read("policy.pth")), map_location="cpu", weights_only=True)
-        except (zipfile.BadZipFile, json.JSONDecodeError, RuntimeError) as e:
+        except Exception as e:  # noqa: BLE001 - a broken zip, JSON, or a pickle with code in it: the file is named
             raise ValueError(f"{path.name}: not a readable Stable-Baselines3 zip ({type(e).__name__}: {e})") from e
+        if not isinstance(data, dict) or not isinstance(state, dict):
+            raise ValueError(f"{path.name}: not a Stable-Baselines3 zip (its data or policy.pth is not a mapping)")
+        _finite_state(path.name, state)
         if not hasattr(torch.nn, activation):
             raise ValueError(f"SB3Controller: unknown activation {activation!r} (a torch.nn class name, e.g. 'Tanh')")
         self.map = obs_map if obs_map is not None else ObservationMap()
@@ -181,8 +224,15 @@ class SB3Controller:
 
         try:
             self.low, self.high = bound(space["low"]), bound(space["high"])
-        except (KeyError, TypeError, ValueError) as e:
+        except (KeyError, TypeError, ValueError, AttributeError) as e:
             raise ValueError(f"{path.name}: no plain action-space bounds in its data ({e})") from None
+        n_out = self.net[-1].out_features
+        if self.low.shape != (n_out,) or self.high.shape != (n_out,):
+            raise ValueError(f"{path.name}: the action bounds have {self.low.size} and {self.high.size} entries, action_net writes {n_out}")
+        if not (np.isfinite(self.low).all() and np.isfinite(self.high).all() and (self.low < self.high).all()):
+            raise ValueError(f"{path.name}: the action bounds must be finite with low < high, got low {self.low.tolist()}, "
+                             f"high {self.high.tolist()}")  # fmt: skip
+        self.map.check_outputs(path.name, n_out)
         width = self.net[0].in_features
         if width != len(self.map.inputs):
             raise ValueError(f"{path.name}: the policy reads {width} inputs, the map gives {len(self.map.inputs)}")
@@ -193,13 +243,23 @@ class SB3Controller:
 
         if any(k.startswith(("features_extractor.", "pi_features_extractor.")) and "flatten" not in k for k in state):
             raise ValueError(f"{name}: a features extractor with weights (not MlpPolicy's flatten) is not supported")
-        hidden = sorted({int(k.split(".")[2]) for k in state if k.startswith("mlp_extractor.policy_net.")})
+        keys = [k.split(".") for k in state if isinstance(k, str) and k.startswith("mlp_extractor.policy_net.")]
+        if any(len(k) != 4 or not k[2].isdigit() for k in keys):
+            raise ValueError(f"{name}: unexpected mlp_extractor.policy_net keys in policy.pth")
+        hidden = sorted({int(k[2]) for k in keys})
         layers = []
         for i in hidden:
-            layers += [_linear(state[f"mlp_extractor.policy_net.{i}.weight"], state[f"mlp_extractor.policy_net.{i}.bias"]), act()]
+            pre = f"mlp_extractor.policy_net.{i}"
+            layers += [_linear(_tensor(name, state, f"{pre}.weight", 2), _tensor(name, state, f"{pre}.bias", 1)), act()]
         if "action_net.weight" not in state:
             raise ValueError(f"{name}: no action_net in policy.pth")
-        return torch.nn.Sequential(*layers, _linear(state["action_net.weight"], state["action_net.bias"])).eval()
+        layers.append(_linear(_tensor(name, state, "action_net.weight", 2), _tensor(name, state, "action_net.bias", 1)))
+        net = torch.nn.Sequential(*layers).eval()
+        try:
+            net(torch.zeros(1, layers[0].in_features))
+        except RuntimeError as e:
+            raise ValueError(f"{name}: the policy network's layer shapes do not chain ({e})") from None
+        return net
 
     def __call__(self, obs) -> np.ndarray:
         import torch
@@ -235,19 +295,36 @@ class RslRlController:
         if not hasattr(torch.nn, activation):
             raise ValueError(f"RslRlController: unknown activation {activation!r} (a torch.nn class name, e.g. 'ELU')")
         sd = ck["actor_state_dict"]
-        idx = sorted({int(k.split(".")[1]) for k in sd if k.startswith("mlp.") and k.endswith(".weight")})
+        _finite_state(path.name, sd)
+        keys = [k.split(".") for k in sd if isinstance(k, str) and k.startswith("mlp.") and k.endswith(".weight")]
+        if any(len(k) != 3 or not k[1].isdigit() for k in keys):
+            raise ValueError(f"{path.name}: unexpected mlp.* keys in actor_state_dict")
+        idx = sorted({int(k[1]) for k in keys})
         if not idx:
             raise ValueError(f"{path.name}: the actor has no mlp.* layers")
         layers = []
         for n, i in enumerate(idx):
-            lin = _linear(sd[f"mlp.{i}.weight"], sd[f"mlp.{i}.bias"])
+            lin = _linear(_tensor(path.name, sd, f"mlp.{i}.weight", 2), _tensor(path.name, sd, f"mlp.{i}.bias", 1))
             layers += [lin] if n == len(idx) - 1 else [lin, getattr(torch.nn, activation)()]
         self.net = torch.nn.Sequential(*layers).eval()
-        self.mean = sd["obs_normalizer._mean"].double().reshape(-1).numpy() if "obs_normalizer._mean" in sd else None
-        self.std = sd["obs_normalizer._std"].double().reshape(-1).numpy() if "obs_normalizer._std" in sd else None
+        width = self.net[0].in_features
+        try:
+            self.net(torch.zeros(1, width))
+        except RuntimeError as e:
+            raise ValueError(f"{path.name}: the actor's layer shapes do not chain ({e})") from None
+        self.mean = self.std = None
+        if ("obs_normalizer._mean" in sd) != ("obs_normalizer._std" in sd):
+            raise ValueError(f"{path.name}: the observation normaliser has a mean or a std, not both")
+        if "obs_normalizer._mean" in sd:
+            self.mean = sd["obs_normalizer._mean"].double().reshape(-1).numpy()
+            self.std = sd["obs_normalizer._std"].double().reshape(-1).numpy()
+            if self.mean.shape != (width,) or self.std.shape != (width,) or (self.std < 0).any():
+                raise ValueError(f"{path.name}: the observation normaliser must have {width} means and {width} stds >= 0")
+        if not (math.isfinite(eps) and eps > 0):
+            raise ValueError(f"RslRlController: eps must be finite and > 0, got {eps}")
         self.eps, self.iteration = float(eps), ck.get("iter")
         self.map = obs_map if obs_map is not None else ObservationMap()
-        width = self.net[0].in_features
+        self.map.check_outputs(path.name, self.net[-1].out_features)
         if width != len(self.map.inputs):
             raise ValueError(f"{path.name}: the actor reads {width} inputs, the map gives {len(self.map.inputs)}")
 

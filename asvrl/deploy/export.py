@@ -20,7 +20,7 @@ from torch import nn
 from asvrl.checkpoint import load_checkpoint
 from asvrl.nn import policy_mlp
 
-__all__ = ["DeployedPolicy", "export_controller", "export_onnx", "mean_network_from_spec", "policy_module",
+__all__ = ["DeployedPolicy", "check_finite_weights", "export_controller", "export_onnx", "mean_network_from_spec", "policy_module",
            "ONNX_INPUT", "ONNX_OUTPUT"]  # fmt: skip
 
 #: the authors' agent contract: one input of this name, float32 [1, 8]; the first output [1, 2]
@@ -30,7 +30,9 @@ ONNX_INPUT, ONNX_OUTPUT = "obs", "action"
 class DeployedPolicy(nn.Module):
     """``obs [..., 8] -> action [..., 2]`` (float32; float64 input is cast): d clipped at
     ``max_distance`` (as on the boat), the mean network, then a clamp to the command range
-    [-1, 1]. An observation with a NaN or an infinity gives the zero command (thrusters off), never NaN."""
+    [-1, 1]. An observation with a NaN or an infinity gives the zero command (thrusters off), and
+    so does a finite one the network overflows on (u = 3e38: an infinite or NaN output): the output
+    is never NaN."""
 
     def __init__(self, net: nn.Sequential, max_distance: float = 9.0, distance_index: int = 7, obs_dim: int = 8):
         super().__init__()
@@ -43,10 +45,21 @@ class DeployedPolicy(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         obs = obs.float()  # float64 observations too (a no-op for float32)
         if bool(torch.isfinite(obs).all()):  # the usual path: one check, then the network
-            return self.net(torch.minimum(obs, self.limit)).clamp(-1.0, 1.0)
+            out = self.net(torch.minimum(obs, self.limit))
+            return torch.where(torch.isfinite(out).all(-1, keepdim=True), out.clamp(-1.0, 1.0), 0.0)  # overflowed: stop
         safe = torch.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
-        out = self.net(torch.minimum(safe, self.limit)).clamp(-1.0, 1.0)
-        return torch.where(torch.isfinite(obs).all(-1, keepdim=True), out, 0.0)
+        out = self.net(torch.minimum(safe, self.limit))
+        ok = torch.isfinite(obs).all(-1, keepdim=True) & torch.isfinite(out).all(-1, keepdim=True)
+        return torch.where(ok, out.clamp(-1.0, 1.0), 0.0)
+
+
+def check_finite_weights(module: nn.Module, what: str) -> None:
+    """Refuses a network with a NaN or infinite weight, naming the tensor (it would drive the boat
+    with NaN, or with nothing)."""
+    for name, t in module.named_parameters():
+        if t.is_floating_point() and not bool(torch.isfinite(t).all()):
+            n = int((~torch.isfinite(t)).sum())
+            raise ValueError(f"{what}: {name} holds {n} non-finite value(s) (NaN or inf); a policy with them is not exported")
 
 
 def mean_network_from_spec(spec: Mapping[str, Any], actor_state: Mapping[str, torch.Tensor]) -> nn.Sequential:
@@ -83,6 +96,7 @@ def export_controller(
     else:
         raise TypeError(f"cannot export a {type(actor).__name__}: give an actor with mean_network() or a checkpoint")
     net = net.cpu().float().eval()
+    check_finite_weights(net, str(actor) if isinstance(actor, (str, Path)) else "the actor")
     first = next(m for m in net if isinstance(m, nn.Linear))
     extra = getattr(net[0], "extra", 0)  # a feature layer in front adds inputs the observation does not hold
     module = DeployedPolicy(net, max_distance, obs_dim=first.in_features - extra).eval()
@@ -105,8 +119,9 @@ class _BranchFree(nn.Module):
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         finite = torch.isfinite(obs)
-        out = self.net(torch.minimum(torch.where(finite, obs, torch.zeros_like(obs)), self.limit)).clamp(-1.0, 1.0)
-        return torch.where(finite.all(-1, keepdim=True), out, torch.zeros_like(out))
+        out = self.net(torch.minimum(torch.where(finite, obs, torch.zeros_like(obs)), self.limit))
+        ok = finite.all(-1, keepdim=True) & torch.isfinite(out).all(-1, keepdim=True)
+        return torch.where(ok, out.clamp(-1.0, 1.0), torch.zeros_like(out))
 
 
 def policy_module(policy) -> nn.Module:
@@ -145,6 +160,7 @@ def export_onnx(policy, path: str | Path, opset: int = 17) -> Path:
     import warnings
 
     mod = policy_module(policy)
+    check_finite_weights(mod, str(policy) if isinstance(policy, (str, Path)) else "the policy")
     if isinstance(mod, DeployedPolicy):
         mod = _BranchFree(mod).eval()
     path = Path(path)

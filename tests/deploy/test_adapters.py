@@ -113,6 +113,11 @@ def _sb3_model(path):
     with torch.no_grad():  # larger weights than the init, so the clip to the action bounds matters too
         for p_ in model.policy.action_net.parameters():
             p_.mul_(500.0)
+        # biases as a trained policy has them (SB3 initialises them to zero): the policy's and the
+        # value network's differ, so a rebuild that takes one for the other is seen
+        for name, p_ in model.policy.mlp_extractor.named_parameters():
+            if name.endswith("bias"):
+                p_.copy_(torch.randn_like(p_) * (0.5 if "policy" in name else -2.0))
     model.save(str(path))
     return model
 
@@ -176,3 +181,98 @@ def test_an_rsl_rl_checkpoint_runs_as_a_controller_without_unpickling(tmp_path):
     torch.save({"actor_state_dict": {}, "x": Evil()}, tmp_path / "evil.pt")
     with pytest.raises(ValueError, match="evil.pt: not a plain rsl_rl checkpoint"):
         RslRlController(tmp_path / "evil.pt")
+
+
+def _rewrite_zip(src, dst, data=None, state=None):
+    import io
+    import json
+    import zipfile
+
+    with zipfile.ZipFile(src) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    if data is not None:
+        members["data"] = json.dumps(data(json.loads(members["data"]))).encode()
+    if state is not None:
+        buf = io.BytesIO()
+        torch.save(state(torch.load(io.BytesIO(members["policy.pth"]), weights_only=True)), buf)
+        members["policy.pth"] = buf.getvalue()
+    with zipfile.ZipFile(dst, "w") as z:
+        for n, b in members.items():
+            z.writestr(n, b)
+
+
+def test_foreign_models_that_would_run_silently_wrong_are_refused(tmp_path):
+    """An SB3 zip whose bounds have low > high (every action clipped to full astern), a
+    one-output action_net (broadcast to both thrusters), an rsl_rl normaliser with a NaN (zero
+    thrust for ever), a NaN weight: each refused, naming the file and what is wrong."""
+    from rsl_rl.models import MLPModel
+    from tensordict import TensorDict
+
+    from asvrl.deploy import RslRlController, SB3Controller
+
+    _sb3_model(tmp_path / "ok.zip")
+
+    def swap_bounds(d):
+        d["action_space"]["low"], d["action_space"]["high"] = [1.0, 1.0], [-1.0, -1.0]
+        return d
+
+    _rewrite_zip(tmp_path / "ok.zip", tmp_path / "swapped.zip", data=swap_bounds)
+    with pytest.raises(ValueError, match=r"swapped.zip: the action bounds must be finite with low < high"):
+        SB3Controller(tmp_path / "swapped.zip")
+
+    def one_output(sd):
+        sd["action_net.weight"], sd["action_net.bias"] = sd["action_net.weight"][:1], sd["action_net.bias"][:1]
+        return sd
+
+    def one_bound(d):
+        d["action_space"]["low"], d["action_space"]["high"] = [-1.0], [1.0]
+        return d
+
+    _rewrite_zip(tmp_path / "ok.zip", tmp_path / "one.zip", data=one_bound, state=one_output)
+    with pytest.raises(ValueError, match=r"one.zip: the model writes 1 output\(s\)"):
+        SB3Controller(tmp_path / "one.zip")
+
+    def nan_weight(sd):
+        sd["mlp_extractor.policy_net.0.weight"][0, 0] = float("nan")
+        return sd
+
+    _rewrite_zip(tmp_path / "ok.zip", tmp_path / "nan.zip", state=nan_weight)
+    with pytest.raises(ValueError, match=r"nan.zip: mlp_extractor.policy_net.0.weight holds non-finite"):
+        SB3Controller(tmp_path / "nan.zip")
+    _rewrite_zip(tmp_path / "ok.zip", tmp_path / "nodata.zip", data=lambda d: [1, 2])
+    with pytest.raises(ValueError, match="not a mapping"):
+        SB3Controller(tmp_path / "nodata.zip")
+
+    obs0 = TensorDict({"policy": torch.zeros(1, 8)}, batch_size=[1])
+    actor = MLPModel(obs0, {"actor": ["policy"]}, "actor", 2, [16], "elu", True,
+                     {"class_name": "rsl_rl.modules.GaussianDistribution", "init_std": 1.0, "std_type": "log"})  # fmt: skip
+    sd = {k: v.clone() for k, v in actor.state_dict().items()}
+    sd["obs_normalizer._mean"].view(-1)[3] = float("nan")
+    torch.save({"actor_state_dict": sd, "iter": 1}, tmp_path / "model_1.pt")
+    with pytest.raises(ValueError, match=r"model_1.pt: obs_normalizer._mean holds non-finite"):
+        RslRlController(tmp_path / "model_1.pt")
+    sd = {k: v for k, v in actor.state_dict().items() if k != "obs_normalizer._std"}
+    torch.save({"actor_state_dict": sd, "iter": 1}, tmp_path / "model_2.pt")
+    with pytest.raises(ValueError, match="a mean or a std, not both"):
+        RslRlController(tmp_path / "model_2.pt")
+    torch.save({"actor_state_dict": {"mlp.x.weight": torch.zeros(2, 8)}, "iter": 1}, tmp_path / "model_3.pt")
+    with pytest.raises(ValueError, match="unexpected mlp"):
+        RslRlController(tmp_path / "model_3.pt")
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"inputs": "u"}, "inputs must be a list of field names"),
+    ({"inputs": ("u", 3)}, "inputs must be a list of field names"),
+    ({"outputs": "01"}, "outputs must be two different indices"),
+    ({"outputs": (0, 0)}, "outputs must be two different indices"),
+    ({"outputs": (0, -1)}, "outputs must be two different indices"),
+    ({"scale": "12345678"}, "scale must be 8 finite numbers"),
+    ({"mean": ("a",) * 8}, "mean must be 8 finite numbers"),
+    ({"clip": "5"}, "clip must be a positive number"),
+    ({"output_scale": float("nan")}, "output_scale must be a positive number"),
+])  # fmt: skip
+def test_a_malformed_observation_map_is_named(kwargs, match):
+    from asvrl.deploy import ObservationMap
+
+    with pytest.raises(ValueError, match=match):
+        ObservationMap(**kwargs)

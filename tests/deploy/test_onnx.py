@@ -111,3 +111,45 @@ def test_a_bundle_carries_the_onnx_policy_checksummed(tmp_path):
     with pytest.raises(BundleError, match="policy.onnx: missing or its SHA-256"):
         load_bundle(out)
     assert "policy.onnx" not in load_bundle(export_bundle(actor, tmp_path / "plain"))[1]["files"]
+
+
+def test_an_observation_the_network_overflows_on_gives_the_zero_command_in_both_exports(tmp_path):
+    """u, v, r = +-3e38 are finite float32, but the first layer overflows to inf and the next to
+    inf - inf = NaN: both exports answer the zero command, as for a NaN observation."""
+    torch.manual_seed(11)
+    actor = GaussianActor()
+    with torch.no_grad():  # large weights, as a trained policy has: 3e38 overflows to inf in the first layer
+        for m in actor.net:
+            if isinstance(m, torch.nn.Linear):
+                m.weight.mul_(30.0)
+    policy = export_controller(actor, tmp_path / "policy.pt")
+    sess = _session(export_onnx(tmp_path / "policy.pt", tmp_path / "agent.onnx"))
+    sess_actor = _session(export_onnx(actor, tmp_path / "actor.onnx"))
+    overflowed = 0
+    for sign in (1.0, -1.0):
+        o = _observations(2, 12)
+        o[0, 2:5] = sign * 3e38
+        with torch.no_grad():
+            raw = actor.mean_network()(torch.from_numpy(o))[0]  # the bare network, as exported before
+        overflowed += int(not torch.isfinite(raw).all())
+        for got in (policy(torch.from_numpy(o)).numpy(), sess.run(None, {"obs": o[:1]})[0], sess_actor.run(None, {"obs": o[:1]})[0]):
+            assert np.isfinite(got).all()
+            if not torch.isfinite(raw).all():
+                np.testing.assert_array_equal(got[0], [0.0, 0.0])
+            else:
+                np.testing.assert_allclose(got[0], raw.clamp(-1, 1).numpy(), atol=1e-6)
+        assert np.abs(policy(torch.from_numpy(o)).numpy()[1]).sum() > 0  # the other row still drives
+    assert overflowed == 2  # the case this test is about happened
+
+
+def test_a_checkpoint_with_one_nan_weight_is_refused_naming_the_tensor(tmp_path):
+    actor = GaussianActor()
+    with torch.no_grad():
+        actor.net[2].weight[3, 1] = float("nan")
+    save_checkpoint({"actor": actor.state_dict(), "actor_spec": actor.spec}, tmp_path / "checkpoint.pt")
+    for export in (lambda: export_controller(tmp_path / "checkpoint.pt", tmp_path / "policy.pt"),
+                   lambda: export_onnx(tmp_path / "checkpoint.pt", tmp_path / "agent.onnx"),
+                   lambda: export_onnx(actor, tmp_path / "agent.onnx")):  # fmt: skip
+        with pytest.raises(ValueError, match=r"2\.weight holds 1 non-finite"):
+            export()
+    assert not (tmp_path / "policy.pt").exists() and not (tmp_path / "agent.onnx").exists()
