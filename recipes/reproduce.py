@@ -41,7 +41,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _fmt(cmd: str, docs: Path, runs: Path) -> str:
-    return cmd.format(docs=_rel(docs), runs=_rel(runs))
+    """A section's shell line with ``{docs}`` and ``{runs}`` filled in, each quoted for the shell."""
+    return cmd.format(docs=shlex.quote(_rel(docs)), runs=shlex.quote(_rel(runs)))
 
 
 def _rel(p: Path) -> str:
@@ -113,21 +114,38 @@ def run_section(s: Section, docs: Path, runs: Path, threads: int | None, log) ->
         env.update(OMP_NUM_THREADS=str(threads), MKL_NUM_THREADS=str(threads), ASVRL_THREADS=str(threads))
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     runs.mkdir(parents=True, exist_ok=True)
-    for f in s.files:  # the folders a command writes into; no earlier output left to append to
-        (docs / f).parent.mkdir(parents=True, exist_ok=True)
-        (docs / f).unlink(missing_ok=True)
+    # the stored files are set aside, not deleted (no earlier output left to append to): a run that
+    # fails or leaves one out puts them all back
+    kept = []
+    for f in s.files:
+        p = docs / f
+        p.parent.mkdir(parents=True, exist_ok=True)
+        if p.exists():
+            aside = p.with_name(f".{p.name}.before-rerun")
+            p.replace(aside)
+            kept.append((p, aside))
     logfile = runs / "logs" / f"{s.name}.log"
     logfile.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    with logfile.open("a") as out:
-        for cmd in s.commands:
-            line = _fmt(cmd, docs, runs)
-            log(f"[{s.name}] {line}")
-            out.write(f"$ {line}\n")
-            out.flush()
-            rc = subprocess.run(line, shell=True, cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT).returncode
-            if rc:
-                raise RuntimeError(f"section {s.name!r}: `{line}` exited {rc}; see {logfile}")
+    try:
+        with logfile.open("a") as out:
+            for cmd in s.commands:
+                line = _fmt(cmd, docs, runs)
+                log(f"[{s.name}] {line}")
+                out.write(f"$ {line}\n")
+                out.flush()
+                rc = subprocess.run(line, shell=True, cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT).returncode
+                if rc:
+                    raise RuntimeError(f"section {s.name!r}: `{line}` exited {rc}; see {logfile}")
+        missing = [f for f in s.files if not (docs / f).exists()]
+        if missing:
+            raise RuntimeError(f"section {s.name!r} ran but did not write {missing} under {docs}")
+    except BaseException:
+        for p, aside in kept:
+            aside.replace(p)
+        raise
+    for _, aside in kept:
+        aside.unlink(missing_ok=True)
     return time.perf_counter() - t0
 
 

@@ -122,6 +122,19 @@ def _readme_tag(prov_path: Path, with_staleness: bool) -> str:
 
 
 def render(name: str, docs: Path = ROOT / "docs", with_staleness: bool = True) -> str:
+    """The block ``name`` rendered from its data. Data cannot write markup of the file: an HTML
+    comment opener in it (``<!-- end: NAME -->`` in a cell) is escaped, so it never closes a block."""
+    return _render_block(name, docs, with_staleness).replace("<!--", "&lt;!--")
+
+
+def rewrite(text: str) -> str:
+    """``text`` with every block it holds rendered anew (the same text again: ``--write`` is idempotent)."""
+    for name in blocks(text):
+        text = _block(name).sub(lambda m, n=name: m.group(1) + render(n) + "\n" + m.group(3), text)
+    return text
+
+
+def _render_block(name: str, docs: Path, with_staleness: bool) -> str:
     try:
         lines, prov_path = SECTIONS[name](docs)
     except FileNotFoundError as e:  # a regeneration in progress: its section has not run yet
@@ -167,9 +180,7 @@ def main() -> None:
     for path in (RESULTS, README):
         text = path.read_text()
         if args.write:
-            for name in blocks(text):
-                text = _block(name).sub(lambda m, n=name: m.group(1) + render(n) + "\n" + m.group(3), text)
-            path.write_text(text)
+            path.write_text(rewrite(text))
         else:
             bad += [f"{path.name}:{n}" for n, body in blocks(text).items() if body != render(n)]
     if bad:

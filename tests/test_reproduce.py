@@ -197,3 +197,70 @@ def test_only_the_hil_sections_run_the_hil_package_and_the_runtime():
             assert (_NO_HIL not in sec.depends_on) == runs_hil, sec.name
             assert (_NO_RUNTIME not in sec.depends_on) == runs_runtime, sec.name
     assert "bundle_latency" in (ROOT / "benchmarks" / "performance_table.py").read_text()
+
+
+def _two_file_section(tmp_path, monkeypatch, fail: bool = False):
+    code = "import sys; open(sys.argv[1], 'w').write('new a'); open(sys.argv[2], 'w').write('new b')"
+    if fail:
+        code = "import sys; open(sys.argv[1], 'w').write('half'); sys.exit(3)"
+    cmd = f"python -c {shlex.quote(code)} {{docs}}/a.txt {{docs}}/b.txt"
+    sec = Section("two-files", "test", (cmd,), ("a.txt", "b.txt"), "two.provenance.yaml", ("recipes/reproduce.py",), (), 1)
+    monkeypatch.setitem(SECTIONS, sec.name, sec)
+    return sec
+
+
+def test_a_failing_rerun_leaves_the_stored_files_as_they_were(tmp_path, monkeypatch):
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    (docs / "a.txt").write_text("old a")
+    (docs / "b.txt").write_text("old b")
+    sec = _two_file_section(tmp_path, monkeypatch, fail=True)
+    with pytest.raises(RuntimeError, match="exited 3"):
+        reproduce.run_section(sec, docs, tmp_path / "runs", None, lambda m: None)
+    assert (docs / "a.txt").read_text() == "old a" and (docs / "b.txt").read_text() == "old b"
+    assert sorted(p.name for p in docs.iterdir()) == ["a.txt", "b.txt"]  # nothing set aside left behind
+    sec = _two_file_section(tmp_path, monkeypatch)
+    reproduce.run_section(sec, docs, tmp_path / "runs", None, lambda m: None)
+    assert (docs / "a.txt").read_text() == "new a" and sorted(p.name for p in docs.iterdir()) == ["a.txt", "b.txt"]
+
+
+def test_what_makes_a_section_current_and_what_does_not(tmp_path, monkeypatch):
+    """Up to date only with every file there, from a clean tree, with nothing under depends_on
+    changed (committed or not); --force reruns even then."""
+    docs = tmp_path / "docs"
+    sec = _two_file_section(tmp_path, monkeypatch)
+    assert reproduce.reproduce([sec.name], docs, tmp_path / "runs", progress=False)[0]["status"] == "regenerated"
+    prov = yaml.safe_load((docs / sec.provenance).read_text())
+    prov["clean"], prov["commit"] = True, results._git("rev-parse", "--short", "HEAD")
+    (docs / sec.provenance).write_text(yaml.safe_dump(prov))
+    real_git = reproduce._git
+    monkeypatch.setattr(reproduce, "_git", lambda *a: "" if a[0] == "status" else real_git(*a))  # a clean tree
+    assert reproduce.up_to_date(sec, docs)
+    assert reproduce.reproduce([sec.name], docs, tmp_path / "runs", force=True, progress=False)[0]["status"] == "regenerated"
+    (docs / sec.provenance).write_text(yaml.safe_dump({**prov, "clean": False}))  # made from a dirty tree
+    assert not reproduce.up_to_date(sec, docs)
+    (docs / sec.provenance).write_text(yaml.safe_dump(prov))
+    assert reproduce.up_to_date(sec, docs)
+    (docs / "b.txt").unlink()  # one of its files gone
+    assert not reproduce.up_to_date(sec, docs)
+    (docs / "b.txt").write_text("b")
+    # an uncommitted change under depends_on: git status names it
+    monkeypatch.setattr(reproduce, "_git", lambda *a: " M recipes/reproduce.py" if a[0] == "status" else real_git(*a))
+    assert not reproduce.up_to_date(sec, docs)
+
+
+def test_reproduce_quotes_the_folders_it_pastes_into_shell_lines(tmp_path):
+    line = reproduce._fmt("python x.py --out {docs}/t.csv --work {runs}/w", tmp_path / "my docs; rm -rf ~", tmp_path / "r$(x)")
+    words = shlex.split(line)
+    assert words[3] == f"{tmp_path}/my docs; rm -rf ~/t.csv" and words[5] == f"{tmp_path}/r$(x)/w"
+
+
+def test_a_data_cell_cannot_write_a_block_marker(monkeypatch):
+    """A cell holding ``<!-- end: NAME -->`` renders escaped: --write is idempotent and --check holds."""
+    name = next(iter(results.SECTIONS))
+    monkeypatch.setitem(results.SECTIONS, name, lambda docs: ([f"| x | <!-- end: {name} --> <!-- generated: {name} --> |"],
+                                                             ROOT / "docs" / "no.provenance.yaml"))  # fmt: skip
+    text = f"before\n<!-- generated: {name} -->\nold\n<!-- end: {name} -->\nafter\n"
+    once = results.rewrite(text)
+    assert results.rewrite(once) == once and once.count("<!--") == 2 and once.endswith("after\n")
+    assert results.blocks(once)[name] == results.render(name)

@@ -49,6 +49,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--num-envs", type=int, default=None, help="PPO envs of both runs (default the preset's)")
     ap.add_argument("--preset", choices=("paper", "fast"), default="paper",
                     help="the training configuration of both runs (asvrl.training.config.PRESETS; default paper)")
+    ap.add_argument("--force", action="store_true", help="replace the runs already in OUT (without it they are refused)")
 
 
 def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
@@ -59,7 +60,14 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
 
     iters = "200" if args.full else str(args.iterations if args.iterations is not None else
                                          PRESETS[args.preset].get("iterations", 120))  # fmt: skip
+    from asvrl.cli.train import RUN_FILES
+
+    held = [str(out / d / f) for d in ("rate_limited", "no_rate_limit") for f in RUN_FILES if (out / d / f).exists()]
+    if held and not args.force:
+        ap.error(f"{held[0]} exists: {out} holds a finished main job; --force replaces it, or give --out a new folder")
     common = ["--preset", args.preset, "--iterations", iters, "--dr", args.dr, "--seed", str(args.seed)]
+    if args.force:
+        common.append("--force")
     if args.num_envs is not None:
         common += ["--num-envs", str(args.num_envs)]
     per_it = 1.8 if args.preset == "paper" else 0.3  # s per iteration on 2 cores (RESULTS.md)

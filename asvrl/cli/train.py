@@ -9,7 +9,7 @@ evaluate the 15 paper goals in stage 1, write ``learning_curve.png`` and a summa
     asvrl train --dr paper --seeds 0 1 2 3 4              # the paper text's DR, five seeds
     asvrl train --current                # robust to current and wind (train-current)
     asvrl train --condition my-training  # any registered training condition
-    asvrl train --out runs/ppo --resume  # continue exactly
+    asvrl train --out runs/ppo --resume  # continue exactly (a finished run is never replaced without --force)
     asvrl train --config runs/ppo/config.yaml --out runs/again   # reproduce a run
 
 Every ``PPOConfig`` field is a flag (``--num-envs``, ``--lr``, ``--entropy-coef``, ...); with
@@ -75,6 +75,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--condition", default=None, help="a registered training condition by name")
     add_out(ap, "runs/ppo")
     ap.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
+    ap.add_argument("--force", action="store_true", help="replace the run already in OUT (without it, a run there is refused)")
     ap.add_argument("--tensorboard", action="store_true", help="also log to OUT/tb through torchrl")
     add_progress(ap)
     ap.add_argument("--eval-every", type=nonneg_int, default=10,
@@ -118,11 +119,19 @@ def parse(ap: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[PPOCon
     return cfg, cond
 
 
+#: what a run folder holds that a new run would replace
+RUN_FILES = ("checkpoint.pt", "checkpoint.prev.pt", "policy.pt", "config.yaml", "train_log.csv")
+
+
 def _check_out(ap, args) -> None:
-    """--resume needs a run to continue; several seeds never write into a single-seed run (nor one
-    seed into a multi-seed folder)."""
+    """--resume needs a run to continue; a run already there is never replaced without --force;
+    several seeds never write into a single-seed run (nor one seed into a multi-seed folder)."""
     out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        ap.error(f"--out {out} is a file; give a folder for the run")
     dirs = [out] if len(args.seeds) == 1 else [out / f"seed{s}" for s in args.seeds]
+    if args.resume and args.force:
+        ap.error("give --resume (continue the run) or --force (replace it), not both")
     if args.resume:
         missing = [str(d / "checkpoint.pt") for d in dirs if not (d / "checkpoint.pt").is_file()]
         if missing:
@@ -132,6 +141,10 @@ def _check_out(ap, args) -> None:
         ap.error(f"{out} holds a single-seed run; give --out a new folder for {len(args.seeds)} seeds")
     if len(args.seeds) == 1 and any(out.glob("seed*/checkpoint.pt")):
         ap.error(f"{out} holds a multi-seed run (seed*/); give --out a new folder")
+    held = [str(d / f) for d in dirs for f in RUN_FILES if (d / f).exists()]
+    if held and not args.force:
+        ap.error(f"{held[0]} exists: {out} holds a run; --resume continues it, --force replaces it, "
+                 "or give --out a new folder")  # fmt: skip
 
 
 def plot_curve(log: list[dict], path: Path, title: str) -> None:

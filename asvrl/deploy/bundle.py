@@ -21,6 +21,9 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
+import shutil
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -284,12 +287,43 @@ def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None
             evaluated with (default: from ``training_config``'s condition when it has one, else
             the rate-limited paper policy's: 10 Hz, poses at most 1 s old, no localization delay,
             0.25 s detection latency, slew 1 /s), written to the manifest's ``timing``.
+
+    The bundle is written into a new folder beside ``out_dir`` and swapped in when complete: a
+    crash or an error mid-write leaves the previous bundle as it was.
     """
+
+    final = Path(out_dir)
+    if final.exists() and not final.is_dir():
+        raise ValueError(f"export_bundle: {final} is a file, not a bundle folder")
+    final.parent.mkdir(parents=True, exist_ok=True)
+    # written beside, then swapped in: a crash mid-write leaves the previous bundle whole
+    out = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".new", dir=final.parent))
+    out.chmod(0o755)  # a plain folder once swapped in (mkdtemp makes it 0700)
+    try:
+        _write_bundle(out, policy, camera, arbiter, training_config, capacity, onnx, timing)
+    except BaseException:
+        shutil.rmtree(out, ignore_errors=True)
+        raise
+    _swap_in(out, final)
+    return final
+
+
+def _swap_in(new: Path, final: Path) -> None:
+    """``new`` takes ``final``'s place: the old folder is renamed aside first, removed last."""
+    old = None
+    if final.exists():
+        old = final.with_name(f".{final.name}.{os.getpid()}.old")
+        shutil.rmtree(old, ignore_errors=True)
+        final.rename(old)
+    new.rename(final)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def _write_bundle(out: Path, policy, camera, arbiter, training_config, capacity, onnx, timing) -> None:
     import asvrl
     from asvrl.integration import NearestEligibleArbiter
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     cam = camera if camera is not None else CameraModel()
     arb = arbiter if arbiter is not None else NearestEligibleArbiter()
     params = arb.params()
@@ -320,7 +354,6 @@ def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None
         "files": {name: _sha256(out / name) for name in names},
     }  # fmt: skip
     atomic_write_text(out / "manifest.yaml", yaml.safe_dump(manifest, sort_keys=False))
-    return out
 
 
 def load_bundle(bundle_dir: str | Path, map_location: str = "cpu") -> tuple[dict[str, torch.jit.ScriptModule], dict]:

@@ -126,3 +126,56 @@ def test_the_fast_preset_and_flags_on_top_of_it(tmp_path, monkeypatch):
           "--out", "runs/f"])  # fmt: skip
     cfg = (tmp_path / "runs/f/config.yaml").read_text()
     assert "num_envs: 32" in cfg and f"steps_per_env: {fast.steps_per_env}" in cfg and f"lr: {fast.lr}" in cfg
+
+
+def test_a_finished_run_is_never_replaced_without_force(tmp_path, monkeypatch, capsys):
+    """``asvrl train --out DIR`` over a finished run, without --resume: refused, every file as it was;
+    --force replaces it; --resume and --force together are refused; --out naming a file is refused."""
+    monkeypatch.chdir(tmp_path)
+    tiny = ["--num-envs", "32", "--iterations", "1", "--steps-per-env", "8", "--minibatches", "2", "--compile", "false",
+            "--eval-every", "0", "--no-progress", "--out", "runs/t"]  # fmt: skip
+    main(["train", *tiny])
+    run = tmp_path / "runs/t"
+    before = {f.name: f.read_bytes() for f in run.iterdir() if f.is_file()}
+    assert {"checkpoint.pt", "policy.pt", "config.yaml", "train_log.csv"} <= set(before)
+    with pytest.raises(SystemExit) as e:
+        main(["train", *tiny, "--seed", "4"])
+    assert e.value.code == 2 and "holds a run; --resume continues it, --force replaces it" in capsys.readouterr().err
+    assert {f.name: f.read_bytes() for f in run.iterdir() if f.is_file()} == before
+    with pytest.raises(SystemExit):
+        main(["train", *tiny, "--resume", "--force"])
+    assert "not both" in capsys.readouterr().err
+    main(["train", *tiny, "--seed", "4", "--force"])
+    assert "seed: 4" in (run / "config.yaml").read_text()
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(SystemExit):
+        main(["train", *tiny[:-1], "afile"])
+    assert "is a file" in capsys.readouterr().err and (tmp_path / "afile").read_text() == "x"
+    (run.parent / "m" / "rate_limited").mkdir(parents=True)
+    (run.parent / "m" / "rate_limited" / "policy.pt").write_bytes(b"x")
+    with pytest.raises(SystemExit) as e:
+        main(["reproduce", "--out", "runs/m"])
+    assert e.value.code == 2 and "holds a finished main job" in capsys.readouterr().err
+
+
+def test_a_bundle_rewritten_over_a_good_one_is_swapped_in_whole(tmp_path):
+    """Re-exporting over a good bundle writes beside and swaps: an error mid-write leaves the old
+    bundle loadable, byte for byte."""
+    import torch
+
+    from asvrl.deploy import export_bundle
+    from asvrl.deploy.bundle import load_bundle
+    from asvrl.training import GaussianActor
+
+    bundle = export_bundle(GaussianActor(), tmp_path / "bundle")
+    before = {f.name: f.read_bytes() for f in bundle.iterdir()}
+    bad = torch.nn.Sequential(torch.nn.Linear(8, 2))
+    with torch.no_grad():
+        bad[0].weight[0, 0] = float("nan")
+    with pytest.raises(ValueError, match="non-finite"):
+        export_bundle(bad, bundle, onnx=True)  # fails after controller.pt is written
+    assert {f.name: f.read_bytes() for f in bundle.iterdir()} == before
+    load_bundle(bundle)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bundle"]  # nothing left beside
+    export_bundle(GaussianActor(), bundle, onnx=True)
+    assert (bundle / "policy.onnx").is_file() and sorted(p.name for p in tmp_path.iterdir()) == ["bundle"]
