@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 import importlib
 
+from asvrl.cli._common import run_command
+
 #: command -> (module under asvrl.cli, one-line help)
 COMMANDS = {
     "train": ("train", "train the capture policy with PPO (the paper's configuration by default)"),
@@ -43,7 +45,7 @@ def main(argv: list[str] | None = None) -> None:
     args = build_parser().parse_args(argv)
     run, parser = args._run, args._parser
     del args._run, args._parser
-    run(args, parser)
+    run_command(run, args, parser)
 
 
 def command_main(name: str, argv: list[str] | None = None) -> None:
@@ -53,4 +55,4 @@ def command_main(name: str, argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(prog=f"asvrl {name}", description=mod.__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     mod.add_arguments(p)
-    mod.run(p.parse_args(argv), p)
+    run_command(mod.run, p.parse_args(argv), p)

@@ -16,7 +16,7 @@ import json
 import time
 from pathlib import Path
 
-from asvrl.cli._common import add_out, add_progress, add_seed, add_threads, start
+from asvrl.cli._common import add_out, add_progress, add_seed, add_threads, positive_float, start
 from asvrl.spec.conditions import CONDITIONS, NO_RATE_LIMIT, PAPER_CONDITIONS, load_conditions
 
 NOTES = [
@@ -43,7 +43,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--conditions-file", help="a YAML list of conditions to register first (asvrl.spec.conditions)")
     ap.add_argument("--stages", nargs="+", type=int, choices=(1, 2), default=[1, 2])
     add_seed(ap, 0, " of the evaluation's noise and weather")
-    ap.add_argument("--success-radius", type=float, default=0.15)
+    ap.add_argument("--success-radius", type=positive_float, default=0.15)
     add_threads(ap, 1)
     add_progress(ap)
 
@@ -62,10 +62,16 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
             ap.error(f"condition(s) {needs_norate} evaluate the policy trained without the rate limiter: "
                      "give it with --policy-norate")  # fmt: skip
         print(f"note: skipping {needs_norate} (they need --policy-norate)", flush=True)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     start(args)  # single-boat work: one thread (the default) is fastest
     import torch
+
+    from asvrl.deploy.export import load_policy
+
+    policies = {"rate_limited": load_policy(args.policy)}  # before anything is written
+    if args.policy_norate:
+        policies["no_rate_limit"] = load_policy(args.policy_norate)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
 
     from asvrl.evaluation import paper_goals
     from asvrl.evaluation.ablation import (
@@ -79,9 +85,6 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
     )
     from asvrl.evaluation.plots import plot_metric_bars, plot_trajectories, plot_worst_commands
 
-    policies = {"rate_limited": torch.jit.load(args.policy)}
-    if args.policy_norate:
-        policies["no_rate_limit"] = torch.jit.load(args.policy_norate)
     conditions = [c for c in args.conditions if args.policy_norate or c not in needs_norate]
     t0 = time.perf_counter()
     rows = run_ablation(policies, conditions, paper_goals(), stages=args.stages, seed=args.seed,

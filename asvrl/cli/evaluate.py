@@ -16,7 +16,7 @@ import argparse
 import csv
 from pathlib import Path
 
-from asvrl.cli._common import add_out, add_seed, add_threads, start
+from asvrl.cli._common import add_out, add_seed, add_threads, finite_float, positive_float, start
 from asvrl.spec.conditions import CONDITIONS, load_conditions
 
 #: the summary's columns (means over the goals)
@@ -29,9 +29,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                     help="condition names (default 01-Ideal); your own from --conditions-file too")  # fmt: skip
     ap.add_argument("--conditions-file", help="a YAML list of conditions to register first")
     ap.add_argument("--stages", nargs="+", type=int, choices=(1, 2), default=[1, 2])
-    ap.add_argument("--ranges", nargs="+", type=float, default=None, metavar="M",
+    ap.add_argument("--ranges", nargs="+", type=positive_float, default=None, metavar="M",
                     help="goal distances [m] (with --bearings; default: the paper's 15 goals)")  # fmt: skip
-    ap.add_argument("--bearings", nargs="+", type=float, default=None, metavar="DEG", help="goal bearings [deg]")
+    ap.add_argument("--bearings", nargs="+", type=finite_float, default=None, metavar="DEG", help="goal bearings [deg]")
     ap.add_argument("--vessel", help="a VesselParams YAML (e.g. from asvrl identify) for both stages")
     add_seed(ap, 0, " of the evaluation's noise and weather")
     add_out(ap, "runs/evaluate")
@@ -61,7 +61,9 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
 
         policy = export_controller(policy_path, Path(args.out) / "policy.pt")
     else:
-        policy = torch.jit.load(str(policy_path))
+        from asvrl.deploy.export import load_policy
+
+        policy = load_policy(policy_path)
     goals = paper_goals() if args.ranges is None else goal_set(args.ranges, args.bearings)
     vessel = VesselParams.from_yaml(args.vessel) if args.vessel else None
     out = Path(args.out)

@@ -40,6 +40,9 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
     from asvrl.perception import CameraModel
     from asvrl.spec.io import load_yaml
 
+    from asvrl.deploy.export import policy_module
+
+    policy_module(src)  # a policy this command exports, checked before anything is written
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     written = [export_controller(src, out / "policy.pt") and out / "policy.pt"]

@@ -21,7 +21,7 @@ import csv
 import re
 from pathlib import Path
 
-from asvrl.cli._common import add_out, add_seed, add_threads, start
+from asvrl.cli._common import add_out, add_seed, add_threads, bounded_float, start
 from asvrl.deploy.hil import HILFaults
 
 #: (name, faults, window where zero thrust is expected or None, what should happen)
@@ -65,10 +65,10 @@ def _dropped(dropped: dict) -> dict:
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--policy", required=True, help="policy.pt or checkpoint.pt")
     add_out(ap, "runs/hil")
-    ap.add_argument("--speedup", type=float, default=2.0,
+    ap.add_argument("--speedup", type=bounded_float(0.1, 100.0), default=2.0,
                     help="mission seconds per wall second (1: real time; on a busy 2-core machine 4 is too fast)")  # fmt: skip
     add_seed(ap, 0, " of the twin's weather and sensors")
-    ap.add_argument("--scenarios", nargs="+", default=None, help="names (default: all) or 'goals'")
+    ap.add_argument("--scenarios", nargs="+", default=None, help="names (default: all; asvrl hil --scenarios list shows them) or 'goals'")
     ap.add_argument("--transport", choices=("udp", "mavlink"), default="udp",
                     help="udp: this library's messages; mavlink: the twin speaks as an ArduPilot Rover autopilot")  # fmt: skip
     add_threads(ap, 1)
@@ -79,6 +79,10 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
         ap.error(f"policy not found: {args.policy}")
     if not args.speedup > 0:
         ap.error("--speedup must be > 0")
+    known = ["goals (nominal)", "nominal, real time", *(n for n, *_ in SCENARIOS), "goals"]
+    unknown = [n for n in (args.scenarios or []) if n not in known]
+    if unknown:
+        ap.error(f"unknown scenario(s) {unknown}; known: {known}")
     start(args)
     import torch
 
@@ -93,7 +97,9 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
     out = Path(args.out)
     bundle = export_bundle(args.policy, out / "bundle")
     rows = []
-    policy = torch.jit.load(args.policy) if args.policy.endswith("policy.pt") else None
+    from asvrl.deploy.export import policy_module
+
+    policy = policy_module(args.policy)  # a policy.pt or a checkpoint.pt, the same loader as the bundle's
     if policy is not None:  # the in-process references
         ref = run_stage2(policy, "01-Ideal", base_config=TwinConfig(weather=WeatherConfig(enabled=False)), seed=args.seed)
         rows.append({"scenario": "in-process: 15 goals (stage 2, calm)", "mission": "goals",

@@ -26,7 +26,7 @@ import argparse
 import math
 from pathlib import Path
 
-from asvrl.cli._common import add_threads, start
+from asvrl.cli._common import add_threads, positive_float, positive_int, start
 from asvrl.sysid.names import DEFAULT_FIT, PARAMETERS
 
 
@@ -57,20 +57,20 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--odom-topic", default="/local_odom", help="nav_msgs/Odometry topic of a bag")
     ap.add_argument("--drive-topic", default="/control_agent/cmd_drive",
                     help="drive command topic of a bag (heron_msgs/Drive: left, right)")  # fmt: skip
-    ap.add_argument("--period", type=float, default=None,
+    ap.add_argument("--period", type=positive_float, default=None,
                     help="a bag's control period [s] (default: the median interval of its drive commands)")  # fmt: skip
     ap.add_argument("--out", default="runs/vessel.yaml", help="identified VesselParams (YAML; default runs/vessel.yaml)")
     ap.add_argument("--fit", nargs="+", default=list(DEFAULT_FIT), choices=PARAMETERS, metavar="NAME",
                     help=f"parameters to fit (of {', '.join(PARAMETERS)})")  # fmt: skip
     ap.add_argument("--prior", help="starting VesselParams YAML (default: the nominal Kingfisher)")
-    ap.add_argument("--slew-rate", type=float, default=None,
+    ap.add_argument("--slew-rate", type=positive_float, default=None,
                     help="the MCU's slew [1/s] between logged commands and thrusters (Kingfisher: 1.0)")  # fmt: skip
-    ap.add_argument("--tick-hz", type=float, default=None, help="the MCU's tick rate [Hz] (Kingfisher: 20)")
-    ap.add_argument("--window", type=int, default=30, help="window length [rows]")
-    ap.add_argument("--stride", type=int, default=10, help="rows between window starts")
+    ap.add_argument("--tick-hz", type=positive_float, default=None, help="the MCU's tick rate [Hz] (Kingfisher: 20)")
+    ap.add_argument("--window", type=positive_int, default=30, help="window length [rows]")
+    ap.add_argument("--stride", type=positive_int, default=10, help="rows between window starts")
     ap.add_argument("--demo", metavar="DIR", help="write twin logs into DIR and identify from them")
-    ap.add_argument("--demo-logs", type=int, default=3)
-    ap.add_argument("--demo-seconds", type=float, default=120.0)
+    ap.add_argument("--demo-logs", type=positive_int, default=3)
+    ap.add_argument("--demo-seconds", type=positive_float, default=120.0)
     add_threads(ap, 1)
 
 
@@ -80,6 +80,9 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
     from asvrl.spec.io import save_yaml
     from asvrl.sysid import identify, simulate_twin_log, write_log_csv
 
+    prior = VesselParams.from_yaml(args.prior) if args.prior else VesselParams()  # read before anything is written
+    if args.out and Path(args.out).is_dir():
+        ap.error(f"--out {args.out} is a folder; give the VesselParams YAML file to write")
     paths = [Path(p) for p in args.logs]
     if args.demo:
         d = Path(args.demo)
@@ -98,7 +101,6 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
         logs = [_read_any(p, args) for p in paths]
     except (ValueError, OSError) as e:  # a log is outside input: its problem is named, not traced back
         ap.error(str(e))
-    prior = VesselParams.from_yaml(args.prior) if args.prior else VesselParams()
     res = identify(logs, prior=prior, fit=args.fit, window_steps=args.window, stride=args.stride,
                    slew_rate=args.slew_rate, tick_hz=args.tick_hz)  # fmt: skip
     out = Path(args.out)

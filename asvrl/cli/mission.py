@@ -95,7 +95,9 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
     from asvrl.integration.report import perception_stats, plot_perception, runs_table, summarize_runs, write_runs_csv
     from asvrl.spec.io import save_yaml
 
-    ctrls = [as_controller(torch.jit.load(str(p))) for p in paths]
+    from asvrl.deploy.export import load_policy
+
+    ctrls = [as_controller(load_policy(p)) for p in paths]
     out = Path(args.out)
     (out / "events").mkdir(parents=True, exist_ok=True)
     jobs = []

@@ -21,7 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from asvrl.cli._common import add_out, add_seed
+from asvrl.cli._common import add_out, add_seed, positive_int
 
 T0 = time.perf_counter()
 STAGES = 5
@@ -41,12 +41,12 @@ def command(*args: str) -> None:
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     add_out(ap, "runs/main")
     ap.add_argument("--full", action="store_true", help="the paper's 200 iterations")
-    ap.add_argument("--iterations", type=int, default=None,
+    ap.add_argument("--iterations", type=positive_int, default=None,
                     help="PPO iterations of both runs (default 120 with the paper preset, the fast preset's own)")
     ap.add_argument("--dr", choices=("paper", "authors"), default="authors",
                     help="domain randomization: the authors' training code (default) or the paper's text")  # fmt: skip
     add_seed(ap, 0, " of both training runs")
-    ap.add_argument("--num-envs", type=int, default=None, help="PPO envs of both runs (default the preset's)")
+    ap.add_argument("--num-envs", type=positive_int, default=None, help="PPO envs of both runs (default the preset's)")
     ap.add_argument("--preset", choices=("paper", "fast"), default="paper",
                     help="the training configuration of both runs (asvrl.training.config.PRESETS; default paper)")
     ap.add_argument("--force", action="store_true", help="replace the runs already in OUT (without it they are refused)")

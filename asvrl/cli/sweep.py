@@ -16,7 +16,7 @@ import argparse
 import dataclasses
 import json
 
-from asvrl.cli._common import add_out, add_progress, add_seeds, nonneg_int, positive_int
+from asvrl.cli._common import add_out, add_progress, add_seeds, bounded_float, nonneg_int, positive_int
 from asvrl.spec.conditions import CONDITIONS
 
 
@@ -26,10 +26,10 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     add_seeds(ap, None, "training seeds (default: the config's, 0 1 2 3 4)")
     ap.add_argument("--conditions", nargs="+", choices=list(CONDITIONS), metavar="CONDITION")
     ap.add_argument("--stages", type=int, nargs="+", choices=(1, 2))
-    ap.add_argument("--iterations", type=int, help="PPO iterations of every trial")
-    ap.add_argument("--num-envs", type=int, help="PPO envs of every trial")
+    ap.add_argument("--iterations", type=positive_int, help="PPO iterations of every trial")
+    ap.add_argument("--num-envs", type=positive_int, help="PPO envs of every trial")
     ap.add_argument("--threads", type=positive_int, help="CPU threads per trial (its Ray resource request)")
-    ap.add_argument("--gpu-fraction", type=float, help="GPU share per trial on a cluster with GPUs")
+    ap.add_argument("--gpu-fraction", type=bounded_float(0.0, 1.0), help="GPU share per trial on a cluster with GPUs")
     ap.add_argument("--max-retries", type=nonneg_int)
     ap.add_argument("--backend", choices=("auto", "ray", "sequential"), default="auto")
     ap.add_argument("--address", help="Ray cluster address ('auto' joins a running one); default: start a local one")

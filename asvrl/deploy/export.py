@@ -20,7 +20,8 @@ from torch import nn
 from asvrl.checkpoint import load_checkpoint
 from asvrl.nn import policy_mlp
 
-__all__ = ["DeployedPolicy", "check_finite_weights", "export_controller", "export_onnx", "mean_network_from_spec", "policy_module",
+__all__ = ["DeployedPolicy", "POLICY_FORMATS", "check_finite_weights", "export_controller", "export_onnx", "load_policy",
+           "mean_network_from_spec", "policy_kind", "policy_module",
            "ONNX_INPUT", "ONNX_OUTPUT"]  # fmt: skip
 
 #: the authors' agent contract: one input of this name, float32 [1, 8]; the first output [1, 2]
@@ -86,6 +87,12 @@ def export_controller(
         path: output file.
         max_distance: the deployed clip of the distance input d [m].
     """
+    if isinstance(actor, (str, Path)) and policy_kind(actor) == "torchscript":  # already a policy.pt: re-saved as is
+        scripted = policy_module(actor)
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        if Path(path).resolve() != Path(actor).resolve():
+            scripted.save(str(path))
+        return scripted
     if isinstance(actor, (str, Path)):
         ck = load_checkpoint(actor)
         if "actor_spec" not in ck:
@@ -124,22 +131,94 @@ class _BranchFree(nn.Module):
         return torch.where(ok, out.clamp(-1.0, 1.0), torch.zeros_like(out))
 
 
+#: what :func:`load_policy` reads, for its error message
+POLICY_FORMATS = ("a TorchScript policy.pt", "an asvrl training checkpoint.pt", "an ONNX model (.onnx)",
+                  "a Stable-Baselines3 PPO zip", "an rsl_rl checkpoint (model_<it>.pt)")  # fmt: skip
+
+
+def policy_kind(path: str | Path) -> str:
+    """What a policy file is, from its content (never by executing it): ``"torchscript"``,
+    ``"checkpoint"`` (asvrl's or another torch.save file), ``"sb3"``, ``"onnx"``; ``ValueError``
+    naming the file and what is accepted otherwise."""
+    import zipfile
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"policy not found: {path}")
+    if zipfile.is_zipfile(path):
+        try:
+            with zipfile.ZipFile(path) as z:
+                names = z.namelist()
+        except (zipfile.BadZipFile, OSError) as e:
+            raise ValueError(f"{path}: an unreadable zip ({e})") from None
+        if {"data", "policy.pth"} <= set(names):
+            return "sb3"
+        if any(n.split("/", 1)[-1].startswith("code/") for n in names):
+            return "torchscript"
+        if any(n.endswith("data.pkl") for n in names):
+            return "checkpoint"
+    else:
+        with path.open("rb") as f:
+            head = f.read(2)
+        if path.suffix == ".onnx" or head[:1] == b"\x08":  # an ONNX ModelProto starts with field 1 (ir_version)
+            return "onnx"
+    raise ValueError(f"{path} is not a policy asvrl can load; expected {', '.join(POLICY_FORMATS[:-1])} or {POLICY_FORMATS[-1]}")
+
+
+def load_policy(path: str | Path, obs_map=None):
+    """The one policy loader: any file of :data:`POLICY_FORMATS`, chosen by content, as a
+    controller of this library (``obs [.., 8] -> command [.., 2]``). asvrl's own files give a torch
+    module (TorchScript as loaded, a checkpoint as :class:`DeployedPolicy`); ONNX, SB3 and rsl_rl
+    files give their adapter (:mod:`asvrl.deploy.adapters`, through ``obs_map``). Nothing loaded
+    executes code (checkpoints with ``weights_only=True``)."""
+    kind, path = policy_kind(path), Path(path)
+    if kind == "torchscript":
+        try:
+            return torch.jit.load(str(path), map_location="cpu")
+        except RuntimeError as e:
+            raise ValueError(f"{path}: a broken TorchScript archive ({str(e).splitlines()[0]})") from None
+    if kind == "onnx":
+        from asvrl.deploy.adapters import OnnxController
+
+        return OnnxController(path, obs_map)
+    if kind == "sb3":
+        from asvrl.deploy.adapters import SB3Controller
+
+        return SB3Controller(path, obs_map)
+    from asvrl.checkpoint import CheckpointError
+
+    try:
+        ck = load_checkpoint(path)
+    except CheckpointError:
+        try:
+            raw = torch.load(str(path), map_location="cpu", weights_only=True)
+        except Exception:  # noqa: BLE001 - unreadable as plain tensors: not a policy we load
+            raw = None
+        if isinstance(raw, dict) and "actor_state_dict" in raw:
+            from asvrl.deploy.adapters import RslRlController
+
+            return RslRlController(path, obs_map)
+        raise ValueError(f"{path} is not a policy asvrl can load; expected {', '.join(POLICY_FORMATS[:-1])} or "
+                         f"{POLICY_FORMATS[-1]}") from None  # fmt: skip
+    if "actor_spec" not in ck:
+        raise ValueError(f"{path}: an asvrl checkpoint without 'actor_spec' (not a training checkpoint of this version)")
+    net = mean_network_from_spec(ck["actor_spec"], ck["actor"])
+    check_finite_weights(net, str(path))
+    return DeployedPolicy(net).eval()
+
+
 def policy_module(policy) -> nn.Module:
     """A ``policy.pt`` path, a loaded ScriptModule, a ``checkpoint.pt`` or an actor -> the deployed
-    policy module (TorchScript as loaded, else a :class:`DeployedPolicy`)."""
+    policy module (TorchScript as loaded, else a :class:`DeployedPolicy`); another kind of file is
+    refused, naming what is accepted (a foreign model is run through :func:`load_policy`, not exported)."""
     if isinstance(policy, torch.jit.ScriptModule):
         return policy
     if isinstance(policy, (str, Path)):
-        path = Path(policy)
-        if not path.is_file():
-            raise FileNotFoundError(f"policy not found: {path}")
-        try:
-            return torch.jit.load(str(path))
-        except RuntimeError:
-            ck = load_checkpoint(path)
-            if "actor_spec" not in ck:
-                raise ValueError(f"{path} is neither a TorchScript policy nor a training checkpoint") from None
-            return DeployedPolicy(mean_network_from_spec(ck["actor_spec"], ck["actor"])).eval()
+        mod = load_policy(policy)
+        if not isinstance(mod, nn.Module):
+            raise ValueError(f"{policy}: a {policy_kind(policy)} model runs as a controller (load_policy) but is not "
+                             "exported; export from a TorchScript policy.pt or a training checkpoint.pt")  # fmt: skip
+        return mod
     if hasattr(policy, "mean_network"):
         return DeployedPolicy(policy.mean_network().cpu().float()).eval()
     if isinstance(policy, nn.Module):

@@ -147,6 +147,11 @@ def save_yaml(cfg: Any, path: str | Path) -> None:
 
 
 def load_yaml(path: str | Path, cls: type[T] | None = None) -> Any:
-    """Reads YAML with ``safe_load``; builds (and type-checks) ``cls`` from it when given."""
-    data = yaml.safe_load(Path(path).read_text())
+    """Reads YAML with ``safe_load``; builds (and type-checks) ``cls`` from it when given. A file
+    that is not UTF-8 text or not YAML is a ``ValueError`` naming it."""
+    try:
+        data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, yaml.YAMLError) as e:
+        where = f" ({str(e).splitlines()[0]})" if isinstance(e, yaml.YAMLError) else ""
+        raise ValueError(f"{path} is not a YAML text file{where}") from None
     return from_dict(cls, data, f"{Path(path).name}: {cls.__name__}") if cls is not None else data

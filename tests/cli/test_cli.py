@@ -179,3 +179,54 @@ def test_a_bundle_rewritten_over_a_good_one_is_swapped_in_whole(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bundle"]  # nothing left beside
     export_bundle(GaussianActor(), bundle, onnx=True)
     assert (bundle / "policy.onnx").is_file() and sorted(p.name for p in tmp_path.iterdir()) == ["bundle"]
+
+
+@pytest.mark.parametrize("argv,expected", [
+    (["train", "--config", "missing.yaml"], "No such file or directory: 'missing.yaml'"),
+    (["train", "--config", "junk.bin"], "junk.bin"),
+    (["evaluate", "--policy", "junk.bin"], "junk.bin is not a policy asvrl can load; expected a TorchScript policy.pt"),
+    (["ablation", "--policy", "junk.bin"], "junk.bin is not a policy asvrl can load"),
+    (["mission", "--policy", "junk.bin"], "junk.bin is not a policy asvrl can load"),
+    (["export", "junk.bin", "--out", "exp"], "junk.bin is not a policy asvrl can load"),
+    (["identify", "--prior", "missing.yaml", "--demo", "demo"], "missing.yaml"),
+    (["identify", "--window", "0"], "argument --window: expected an integer >= 1, got 0"),
+    (["identify", "--stride", "0"], "argument --stride: expected an integer >= 1, got 0"),
+    (["identify", "--demo-seconds", "nan"], "argument --demo-seconds: expected a finite number, got nan"),
+    (["ablation", "--policy", "junk.bin", "--success-radius", "nan"], "argument --success-radius: expected a finite number"),
+    (["hil", "--policy", "junk.bin", "--speedup", "inf"], "argument --speedup: expected a finite number, got inf"),
+    (["hil", "--policy", "junk.bin", "--speedup", "1e-9"], "argument --speedup: expected a number in [0.1, 100]"),
+    (["hil", "--policy", "junk.bin", "--scenarios", "nope"], "unknown scenario(s) ['nope']"),
+    (["reproduce", "--iterations", "0"], "argument --iterations: expected an integer >= 1, got 0"),
+    (["train", "--out", "junk.bin"], "--out junk.bin is a file"),
+])  # fmt: skip
+def test_a_careless_input_is_one_line_and_exit_status_2_with_nothing_written(argv, expected, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "junk.bin").write_bytes(bytes(range(256)) * 4)
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    err = capsys.readouterr().err.strip()
+    assert e.value.code == 2 and "Traceback" not in err
+    assert err.splitlines()[-1].startswith(f"asvrl {argv[0]}: error: ") and expected in err.splitlines()[-1], err
+    assert all(ln.startswith(("usage:", " ")) for ln in err.splitlines()[:-1])  # argparse's usage, then the one line
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+def test_export_takes_a_policy_pt_as_its_help_says(tmp_path, monkeypatch):
+    """``asvrl export runs/x/policy.pt --onnx`` (an example of its own --help) writes the ONNX
+    model and the bundle from a TorchScript policy, the same numbers as the policy."""
+    import numpy as np
+    import onnxruntime as ort
+    import torch
+
+    from asvrl.deploy import export_controller
+    from asvrl.training import GaussianActor
+
+    monkeypatch.chdir(tmp_path)
+    policy = export_controller(GaussianActor(), tmp_path / "runs/x/policy.pt")
+    main(["export", "runs/x/policy.pt", "--onnx", "--out", "exp"])
+    for f in ("policy.pt", "kingfisher_capture.onnx", "bundle/manifest.yaml"):
+        assert (tmp_path / "exp" / f).is_file(), f
+    obs = np.random.default_rng(0).normal(0, 1, (1, 8)).astype(np.float32)
+    got = ort.InferenceSession(str(tmp_path / "exp/kingfisher_capture.onnx"), providers=["CPUExecutionProvider"]).run(None, {"obs": obs})[0]
+    np.testing.assert_allclose(got, policy(torch.from_numpy(obs)).numpy(), atol=1e-5)
