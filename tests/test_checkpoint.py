@@ -44,7 +44,9 @@ def test_sigkill_during_the_save_leaves_a_loadable_checkpoint(tmp_path, delay):
     base = ck["w"] - ck["version"]
     if previous_path(path).exists():
         prev = load_checkpoint(previous_path(path))
-        assert prev["version"] < ck["version"]
+        # killed between keeping the previous file and swapping the new one in, both are the same
+        # (the save's one window): never newer than the checkpoint, never lost
+        assert prev["version"] <= ck["version"]
         torch.testing.assert_close(prev["w"] - prev["version"], base)
     # no temporary file is mistaken for a checkpoint; at most the interrupted one is left over
     assert {p.name for p in tmp_path.iterdir() if not p.name.startswith(".")} <= {"checkpoint.pt", "checkpoint.prev.pt"}

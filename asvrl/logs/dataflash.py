@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from asvrl.geometry import frames
-from asvrl.logs.sample import to_manoeuvre_log
+from asvrl.logs.sample import check_stamps, to_manoeuvre_log
 from asvrl.sysid.logs import ManoeuvreLog
 
 __all__ = ["DataFlashFields", "read_dataflash", "ned_to_world"]
@@ -88,7 +88,10 @@ def read_dataflash(path: str | Path, fields: DataFlashFields = DataFlashFields()
     if not imu:
         raise ValueError(f"{path.name}: no {fields.imu} messages (the yaw rate)")
     e, g = np.asarray(ekf, dtype=float), np.asarray(imu, dtype=float)
+    check_stamps(path.name, fields.ekf, e[:, 0])
+    check_stamps(path.name, fields.imu, g[:, 0])  # interpolated below: unsorted stamps would give any yaw rate
     gz = np.interp(e[:, 0], g[:, 0], g[:, 1])
     x, y, psi, u, v, r = ned_to_world(e[:, 1], e[:, 2], e[:, 3], e[:, 4], e[:, 5], gz)
     odo = np.column_stack([e[:, 0], x, y, psi, u, v, r])
-    return to_manoeuvre_log(path.name, odo, np.asarray(out, dtype=float).reshape(-1, 3), period)
+    return to_manoeuvre_log(path.name, odo, np.asarray(out, dtype=float).reshape(-1, 3), period,
+                            streams=(fields.ekf, fields.outputs))  # fmt: skip

@@ -145,7 +145,7 @@ def read_bag(path: str | Path, topics: BagTopics = BagTopics(), period: float | 
     if not path.exists():
         raise FileNotFoundError(f"bag not found: {path}")
     odo, cmd = _read_topics(path, topics)
-    return to_manoeuvre_log(path.name, odo, cmd, period)
+    return to_manoeuvre_log(path.name, odo, cmd, period, streams=(topics.odometry, topics.drive))
 
 
 def _odometry(ts, t: float, pose, velocity, frame: str = "map", child: str = "base_link"):

@@ -85,3 +85,20 @@ def test_a_broken_dataflash_log_is_named(tmp_path):
     # garbage after the last message (as ArduPilot's logs often end) is skipped, not trusted
     tail = _write_dataflash(tmp_path / "tail.bin", log, extra=bytes(range(256)) * 3)
     assert len(read_dataflash(tail)) == len(log)
+
+
+def test_a_timeus_reset_is_refused_not_interleaved(tmp_path):
+    """An autopilot reboot mid-log restarts TimeUS: the two halves would interleave when sorted
+    (and they did); the reader names the stream and the index instead."""
+    from asvrl.sysid import ManoeuvreLog
+
+    log = simulate_twin_log(duration_s=20.0, seed=2)
+    half = lambda a, b: ManoeuvreLog(log.t[a:b] - log.t[a], log.command[a:b], log.pose[a:b], log.velocity[a:b])  # noqa: E731
+    first = _write_dataflash(tmp_path / "a.bin", half(0, 100), t0_us=5_000_000)
+    second = _write_dataflash(tmp_path / "b.bin", half(100, 200), t0_us=2_000_000)  # after the reboot: earlier TimeUS
+    body = second.read_bytes()
+    header_len = 4 * (3 + struct.calcsize("<BB4s16s64s"))
+    (tmp_path / "reset.bin").write_bytes(first.read_bytes() + body[header_len:])
+    with pytest.raises(ValueError, match=r"reset.bin: XKF1 stamp 100 \(2\.0+ s\) is before stamp 99"):
+        read_dataflash(tmp_path / "reset.bin")
+    assert len(read_dataflash(first)) == 100

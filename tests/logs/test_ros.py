@@ -153,3 +153,41 @@ def test_a_twin_run_identified_from_its_bags_as_from_its_csv(tmp_path):
         res = identify([read_bag(write_bag(log, tmp_path / name, ver))], fit=fit)
         for n in fit:
             assert res.values[n] == pytest.approx(ref.values[n], rel=1e-3), (name, n)
+
+
+def _bag_with_odometry_stamps(log, path, stamp_of):
+    """A ROS 2 MCAP bag by rosbags' own writer, the odometry header stamps given by ``stamp_of(i, t)``."""
+    from asvrl.logs.ros import _BagWriter, _odometry
+
+    topics = BagTopics()
+    with _BagWriter(path, 2, "mcap", topics) as bw:
+        bw.add(topics.odometry, "nav_msgs/msg/Odometry")
+        bw.add(topics.drive, topics.drive_type)
+        drive = bw.ts.types[topics.drive_type]
+        for i, (t, c, p, v) in enumerate(zip(log.t, log.command, log.pose, log.velocity)):
+            ts = 1.0e9 + stamp_of(i, t)
+            bw.write(topics.odometry, 1.0e9 + t, _odometry(bw.ts, ts, p, v))
+            bw.write(topics.drive, 1.0e9 + t, drive(left=float(c[0]), right=float(c[1])))
+    return path
+
+
+@pytest.mark.parametrize("fault,match", [
+    ("far", r"odom stamp 151 \(.*\) is before stamp 150"),  # one stamp +1e5 s: 1,000,300 rows before
+    ("far_last", r"odom stamps 298 and 299 are 100000\.\d+ s apart"),
+    ("hole", r"odom stamps 99 and 100 are 40\.1\d+ s apart"),  # 40 s missing: the fit changed silently before
+    ("duplicate", r"odom stamp 120 \(.*\) is the same as stamp 119"),
+    ("swapped", r"odom stamp 61 \(.*\) is before stamp 60"),
+])  # fmt: skip
+def test_log_time_is_checked_before_resampling(tmp_path, fault, match):
+    log = simulate_twin_log(duration_s=30.0, seed=1)
+    assert len(log) == 300
+    stamp_of = {"far": lambda i, t: t + 1e5 if i == 150 else t,
+                "far_last": lambda i, t: t + 1e5 if i == 299 else t,
+                "hole": lambda i, t: t + 40.0 if i >= 100 else t,
+                "duplicate": lambda i, t: log.t[119] if i == 120 else t,
+                "swapped": lambda i, t: log.t[61] if i == 60 else log.t[60] if i == 61 else t}[fault]  # fmt: skip
+    path = _bag_with_odometry_stamps(log, tmp_path / "bag", stamp_of)
+    with pytest.raises(ValueError, match="bag: " + match.replace("odom", "/local_odom")):
+        read_bag(path)
+    good = read_bag(_bag_with_odometry_stamps(log, tmp_path / "good", lambda i, t: t))
+    assert len(good) == 300

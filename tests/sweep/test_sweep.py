@@ -49,7 +49,8 @@ def test_ray_sweep_retries_a_killed_trial_aggregates_and_resumes(tmp_path, clust
     assert sorted(res["done"]) == ["rate_limited-seed0", "rate_limited-seed1"]
     infos = [json.loads((out / "trials" / i / "trial.json").read_text()) for i in res["done"]]
     pids = {i["pid"] for i in infos}
-    assert len(pids) == 2 and os.getpid() not in pids and int(marker.read_text()) not in pids  # worker processes
+    # worker processes, never the driver nor the killed one (two trials may share one worker: Ray reuses them)
+    assert os.getpid() not in pids and int(marker.read_text()) not in pids and len(infos) == 2
     # the summary against a hand computation from the trials' rows
     rows = [r for i in res["done"] for r in csv.DictReader(open(out / "trials" / i / "metrics.csv"))]
     summary = _summary(out / "summary.csv")
