@@ -23,8 +23,8 @@ def test_bad_flags_are_named(tmp_path):
         (("ablation.py", "--policy", "p.pt", "--conditions", "04-LDandNRL"), "give it with --policy-norate"),
         (("ablation.py", "--policy", "p.pt", "--conditions", "99-Nope"), "unknown condition(s) ['99-Nope']"),
         (("ablation.py", "--policy", "p.pt", "--stages", "3"), "invalid choice: 3"),
-        (("identify.py", "log.csv", "--tick-hz", "-20"), "--tick-hz must be a positive number, got -20.0"),
-        (("identify.py", "log.csv", "--slew-rate", "nan"), "--slew-rate must be a positive number, got nan"),
+        (("identify.py", "log.csv", "--tick-hz", "-20"), "argument --tick-hz: expected a finite number > 0, got -20"),
+        (("identify.py", "log.csv", "--slew-rate", "nan"), "argument --slew-rate: expected a finite number, got nan"),
     ):
         out = _run(*args, cwd=tmp_path)
         assert out.returncode == 2 and msg in out.stderr, (args, out.stderr[-500:])
