@@ -76,7 +76,7 @@ def test_a_hostile_bag_is_named_not_trusted(tmp_path):
     good = [(0.1 * k, 0.1 * k, 0.0, 0.0, 0.5, 0.0, 0.0, 0.5, 0.5) for k in range(20)]
     assert len(read_bag(_raw_bag(tmp_path / "ok", good))) == 20
     nan = [row if k != 7 else (row[0], float("nan"), *row[2:]) for k, row in enumerate(good)]
-    with pytest.raises(ValueError, match="1 odometry message"):
+    with pytest.raises(ValueError, match="1 /local_odom message"):
         read_bag(_raw_bag(tmp_path / "nan", nan))
     loud = [row if k != 4 else (*row[:7], 1.5, 0.0) for k, row in enumerate(good)]
     with pytest.raises(ValueError, match=r"commands must be in \[-1, 1\]; row\(s\) \[4\]"):
