@@ -153,17 +153,24 @@ def held_karp(costs: TourCosts) -> tuple[np.ndarray, float]:
 
 def _insertion(costs: TourCosts, p: np.ndarray, todo: list[int]) -> np.ndarray:
     """Cheapest insertion (turns included) of the points ``todo`` into the padded path ``p``."""
-    a, turn = costs.a, costs.turn
     todo = list(todo)
     while todo:
-        x = np.asarray(todo)[None]
-        e = np.arange(1, len(p) - 2)[:, None]  # insert between p[e] and p[e + 1]
-        pe0, pe, pe1, pe2 = p[e - 1], p[e], p[e + 1], p[e + 2]
-        delta = (a[pe, x] + a[x, pe1] - a[pe, pe1] + turn(pe0, pe, x) - turn(pe0, pe, pe1) + turn(pe, x, pe1)
-                 + turn(x, pe1, pe2) - turn(pe, pe1, pe2))  # fmt: skip
+        delta, e = _insertion_deltas(costs, p, todo)
         ei, xi = np.unravel_index(int(np.argmin(delta)), delta.shape)
-        p = np.insert(p, int(e[ei, 0]) + 1, todo.pop(int(xi)))
+        p = np.insert(p, int(e[ei]) + 1, todo.pop(int(xi)))
     return p
+
+
+def _insertion_deltas(costs: TourCosts, p: np.ndarray, todo: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """The change of cost when point ``todo[x]`` goes between ``p[e]`` and ``p[e + 1]``, for every
+    (e, x) (turns included: the one at the inserted point and the two either side), and the ``e``."""
+    a, turn = costs.a, costs.turn
+    x = np.asarray(todo)[None]
+    e = np.arange(1, len(p) - 2)[:, None]  # insert between p[e] and p[e + 1]
+    pe0, pe, pe1, pe2 = p[e - 1], p[e], p[e + 1], p[e + 2]
+    delta = (a[pe, x] + a[x, pe1] - a[pe, pe1] + turn(pe0, pe, x) - turn(pe0, pe, pe1) + turn(pe, x, pe1)
+             + turn(x, pe1, pe2) - turn(pe, pe1, pe2))  # fmt: skip
+    return delta, e[:, 0]
 
 
 def _two_opt_deltas(costs: TourCosts, p: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from asvrl.integration import TourArbiter
-from asvrl.integration.tour import TourCosts, _relocation_deltas, _two_opt_deltas, held_karp, improve_tour, plan_tour
+from asvrl.integration.tour import (TourCosts, _insertion, _insertion_deltas, _relocation_deltas, _two_opt_deltas, held_karp,
+                                   improve_tour, plan_tour)  # fmt: skip
 from tests.integration.test_tracking import seen
 
 
@@ -47,6 +48,23 @@ def test_two_opt_deltas_equal_the_change_of_the_full_cost():
         q = p.copy()
         q[a : b + 1] = q[a : b + 1][::-1]
         assert cs.path_cost(q) - cs.path_cost(p) == pytest.approx(delta, abs=1e-9)
+
+
+@pytest.mark.parametrize("end", [None, (20.0, 10.0)])
+def test_insertion_deltas_equal_the_change_of_the_full_cost(end):
+    """Cheapest insertion (what plans above 8 targets): each candidate's delta, the turn at the
+    inserted point included, is the change of the whole path's cost."""
+    rng = np.random.default_rng(7)
+    cs = TourCosts((0.0, 0.0), 0.9, rng.uniform(0, 20, (14, 2)), end, 1.5)
+    p = cs.path(rng.permutation(14)[:9])
+    todo = [i for i in range(14) if i not in set(p)]
+    d, es = _insertion_deltas(cs, p, todo)
+    for a, e in enumerate(es):
+        for b, x in enumerate(todo):
+            q = np.insert(p, e + 1, x)
+            assert cs.path_cost(q) - cs.path_cost(p) == pytest.approx(d[a, b], abs=1e-9)
+    full = _insertion(cs, p, todo)  # each step takes the cheapest: no single insertion left beats the one taken
+    assert sorted(full[2:-2].tolist()) == list(range(14))
 
 
 def test_relocation_deltas_equal_the_change_of_the_full_cost():

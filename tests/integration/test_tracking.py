@@ -85,6 +85,26 @@ def test_tentative_confirmed_and_ageing_only_in_view():
     assert trk.deleted[-1][2] == "unseen in view"
 
 
+def test_an_associated_detection_resets_the_expected_misses():
+    """A confirmed track that nearly aged out is seen again: its expected-miss count restarts at 0,
+    so it survives as long as a fresh one (the count is of misses since the last hit)."""
+    trk = TargetTracker(confirm_hits=2, max_misses=3.0)
+    pose = (0.0, 0.0, 0.0)
+    for t in (0.0, 0.5):
+        trk.update([seen((4.0, 0.0), pose, t)], pose)
+    trk.age(0.5, pose)
+    p = float(authors_detection_probability(np.array([4.0]))[0])
+    k = math.ceil(3.0 / p) - 1  # one image short of deletion
+    for j in range(1, k + 1):
+        trk.age(0.5 + 0.5 * j, pose)
+    assert len(trk.tracks) == 1 and 1.5 < trk.tracks[0].misses < 3.0  # the first image is still in the pipeline
+    t = 0.5 + 0.5 * k
+    trk.update([seen((4.0, 0.0), pose, t + 0.1)], pose)
+    assert trk.tracks[0].misses == 0.0
+    trk.age(t + 0.5, pose)  # one image after the hit: a third of the way, not over the limit
+    assert len(trk.tracks) == 1
+
+
 def test_a_single_false_detection_never_confirms():
     trk = TargetTracker()
     pose = (0.0, 0.0, 0.0)
@@ -248,12 +268,15 @@ def test_a_near_miss_revives_the_track_within_the_collection_window():
         for t in (0.0, 0.5):
             trk.update([seen((3.0, 0.0), pose, t, target=7)], pose)
         assert trk.collect(0.5, (3.0, 0.0, 0.0), radius=0.3) == [0]  # taken for collected
+        assert trk.collect(0.6, (3.0, 0.0, 0.0), radius=0.3) == []  # once: its id is never reported twice
         assert trk.confirmed == []  # not offered to the arbiters meanwhile
         ids = trk.update([seen((3.0, 0.0), pose, 2.0, target=7)], pose)  # ... but seen again: a near miss
         # window 0: a new tentative track; otherwise the old one, confirmed again
         assert ids == ([1] if window == 0 else [0])
         assert [tr.confirmed for tr in trk.tracks] == [window > 0]
         assert trk.revived == (1 if window else 0)
+        if window:  # revived: offered to the arbiters again, not left hidden
+            assert [tr.id for tr in trk.confirmed] == [0] and math.isnan(trk.tracks[0].collected_at)
     trk = TargetTracker(collect_window=3.0)
     for t in (0.0, 0.5):
         trk.update([seen((3.0, 0.0), pose, t)], pose)
