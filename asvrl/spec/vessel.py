@@ -72,6 +72,12 @@ class ThrusterParams:
                 raise ValueError(f"thrust {name} must be finite and non-decreasing in the command, got {t}")
         if self.table_right is not None and len(self.table_right) != len(self.table):
             raise ValueError(f"table_right needs the {len(self.table)} points of table, got {len(self.table_right)}")
+        try:
+            pos = [[float(c) for c in p] for p in self.positions]
+        except (TypeError, ValueError):
+            pos = None
+        if pos is None or len(pos) != 2 or any(len(p) != 2 or not all(map(math.isfinite, p)) for p in pos):
+            raise ValueError(f"positions must be ((x_left, y_left), (x_right, y_right)) in finite metres, got {self.positions!r}")
 
     @property
     def tables(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -83,8 +89,6 @@ class ThrusterParams:
         import numpy as np
 
         return np.asarray(self.table if self.table_right is None else (self.table, self.table_right), dtype=float)
-        if len(self.positions) != 2 or any(len(p) != 2 for p in self.positions):
-            raise ValueError("positions must be ((x_left, y_left), (x_right, y_right))")
 
 
 @dataclass

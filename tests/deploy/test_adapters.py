@@ -276,3 +276,12 @@ def test_a_malformed_observation_map_is_named(kwargs, match):
 
     with pytest.raises(ValueError, match=match):
         ObservationMap(**kwargs)
+
+
+def test_the_map_scales_first_then_normalises_then_clips_by_hand():
+    from asvrl.deploy import ObservationMap
+
+    m = ObservationMap(inputs=("u", "d", "beta"), scale=(2.0, 0.5, 1.0), mean=(1.0, 1.0, 0.0), std=(0.5, 2.0, 1.0), clip=1.5)
+    obs = np.array([0.1, -0.2, 0.8, 0.0, 0.0, 0.0, 1.0, 6.0])  # beta = +90 deg
+    # u: (0.8 * 2 - 1) / 0.5 = 1.2; d: (6 * 0.5 - 1) / 2 = 1.0; beta: pi / 2 = 1.5708 -> clipped to 1.5
+    np.testing.assert_allclose(m.model_input(obs), [1.2, 1.0, 1.5], rtol=1e-6)

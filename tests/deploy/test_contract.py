@@ -39,7 +39,11 @@ def test_the_manifest_declares_it_and_a_hostile_one_is_refused(tmp_path, heading
 def test_a_host_that_cannot_meet_the_contract_is_refused(heading_bundle_dir):
     wps = [(5.0, 0.0)]
     OnboardController(heading_bundle_dir, wps, control_period=0.1, pose_rate_hz=10.0)  # the contract's own
+    OnboardController(heading_bundle_dir, wps, control_period=0.104)  # within 5 % of the trained period
     for kw, why in (({"control_period": 0.2}, "the control loop runs every 0.2 s; the policy was trained at 0.1 s"),
+                    ({"control_period": 0.15}, "the control loop runs every 0.15 s"),  # 50 % slow
+                    ({"control_period": 0.05}, "the control loop runs every 0.05 s"),  # 50 % fast
+                    ({"control_period": 0.106}, "the control loop runs every 0.106 s"),
                     ({"pose_timeout": 2.0}, "poses up to 2.0 s old would be acted on; the policy allows 1.0 s"),
                     ({"pose_rate_hz": 0.5}, "poses every 2 s cannot be younger than 1.0 s")):  # fmt: skip
         with pytest.raises(ValueError, match=why):

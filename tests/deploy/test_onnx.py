@@ -153,3 +153,17 @@ def test_a_checkpoint_with_one_nan_weight_is_refused_naming_the_tensor(tmp_path)
         with pytest.raises(ValueError, match=r"2\.weight holds 1 non-finite"):
             export()
     assert not (tmp_path / "policy.pt").exists() and not (tmp_path / "agent.onnx").exists()
+
+
+def test_the_onnx_output_is_clamped_to_the_command_range_as_policy_pt(tmp_path):
+    torch.manual_seed(13)
+    actor = GaussianActor()
+    with torch.no_grad():
+        actor.net[-1].weight.mul_(40.0)  # raw outputs far outside [-1, 1]
+    obs = _observations(500, 14)
+    with torch.no_grad():
+        raw = actor.mean_network()(torch.from_numpy(obs)).numpy()
+    assert (np.abs(raw) > 1.0).mean() > 0.3
+    sess = _session(export_onnx(actor, tmp_path / "agent.onnx"))
+    got = np.concatenate([sess.run(None, {"obs": o[None]})[0] for o in obs])
+    np.testing.assert_allclose(got, np.clip(raw, -1.0, 1.0), atol=1e-5)

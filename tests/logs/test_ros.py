@@ -191,3 +191,23 @@ def test_log_time_is_checked_before_resampling(tmp_path, fault, match):
         read_bag(path)
     good = read_bag(_bag_with_odometry_stamps(log, tmp_path / "good", lambda i, t: t))
     assert len(good) == 300
+
+
+def test_only_the_named_topics_are_read(tmp_path):
+    """A bag that also holds another drive topic (a second boat, a teleop node) of the same type:
+    only the named one is taken for the boat's commands."""
+    from asvrl.logs.ros import _BagWriter, _odometry
+
+    log = simulate_twin_log(duration_s=5.0, seed=3)
+    topics = BagTopics()
+    with _BagWriter(tmp_path / "bag", 2, "mcap", topics) as bw:
+        bw.add(topics.odometry, "nav_msgs/msg/Odometry")
+        bw.add(topics.drive, topics.drive_type)
+        bw.add("/teleop/cmd_drive", topics.drive_type)
+        drive = bw.ts.types[topics.drive_type]
+        for t, c, p, v in zip(log.t, log.command, log.pose, log.velocity):
+            bw.write(topics.odometry, 1e9 + t, _odometry(bw.ts, 1e9 + t, p, v))
+            bw.write(topics.drive, 1e9 + t, drive(left=float(c[0]), right=float(c[1])))
+            bw.write("/teleop/cmd_drive", 1e9 + t + 0.01, drive(left=-1.0, right=1.0))
+    got = read_bag(tmp_path / "bag")
+    np.testing.assert_allclose(got.command, log.command, atol=1e-6)
