@@ -37,6 +37,13 @@ def test_default_condition_is_the_ideal_evaluation_condition_with_the_scalar_ste
         CaptureGymEnv(ramp, scalar=True)
 
 
+def _pilot(obs):
+    """Steers to hold the goal about 17 deg to the left (sin beta = 0.3; more right thrust turns
+    left): in the camera's view, never dead ahead where the bearing terms have their cusp."""
+    s = float(obs[6]) - 0.3
+    return np.array([0.8 - 0.4 * s, 0.8 + 0.4 * s])
+
+
 def _same_run(a_env, b_env, episodes, rng, options=None, atol=3e-4):
     """Steps both envs with the same actions; every output agrees (float32 stack vs float64 Python)."""
     o1, i1 = a_env.reset(seed=3, options=options)
@@ -49,8 +56,7 @@ def _same_run(a_env, b_env, episodes, rng, options=None, atol=3e-4):
             o2, _ = b_env.reset(options=options)
             np.testing.assert_allclose(o1, o2, atol=1e-5)
         for i in range(600):
-            # a pilot that steers at the seen bearing, with random commands mixed in
-            a = rng.uniform(-1.2, 1.2, 2) if i % 4 == 0 else np.array([0.8, 0.8 - 0.6 * o1[6]])
+            a = rng.uniform(-1.2, 1.2, 2) if i % 4 == 0 else _pilot(o1)
             r1, r2 = a_env.step(a.astype(np.float32)), b_env.step(a.astype(np.float32))
             np.testing.assert_allclose(r1[0], r2[0], atol=atol, rtol=1e-4, err_msg=f"episode {ep} step {i}")
             assert r1[1] == pytest.approx(r2[1], abs=atol)
@@ -80,6 +86,37 @@ def test_scalar_step_is_the_torch_stack_key_for_key(condition):
     fast, stack = CaptureGymEnv(condition), CaptureGymEnv(condition, scalar=False)
     assert fast.scalar and not stack.scalar
     _same_run(fast, stack, 2, np.random.default_rng(0))
+
+
+def test_scalar_step_keeps_each_thruster_on_its_own_table():
+    """A boat whose right thruster has its own (weaker, asymmetric) table: the plain-Python step
+    reads each side's table, as the stack does (the default boat's tables are equal, so a step
+    that reads the left one twice passes every other test)."""
+    from dataclasses import replace
+
+    from asvrl.spec import VesselParams
+
+    v = VesselParams()
+    right = tuple(0.6 * x if x < 0 else 0.8 * x for x in v.thrusters.table)
+    boat = replace(v, thrusters=replace(v.thrusters, table_right=right))
+    fast, stack = CaptureGymEnv("01-Ideal", vessel=boat), CaptureGymEnv("01-Ideal", vessel=boat, scalar=False)
+    assert fast.scalar
+    _same_run(fast, stack, 1, np.random.default_rng(2))
+
+
+def test_the_camera_sees_the_goal_in_the_matched_runs():
+    """The pilot of the matched runs keeps the goal in view, so the camera's frames (and the
+    perception noise of 14-CombPertStr) are compared, not only their absence."""
+    env = CaptureGymEnv("14-CombPertStr")
+    o, _ = env.reset(seed=3)
+    rng, seen = np.random.default_rng(0), []
+    for i in range(300):
+        a = rng.uniform(-1.2, 1.2, 2) if i % 4 == 0 else _pilot(o)
+        o, _, term, trunc, info = env.step(a.astype(np.float32))
+        seen.append(info["goal"].copy())
+        if term or trunc:
+            break
+    assert len({tuple(np.round(g, 6)) for g in seen}) > 3  # the perceived goal moved with fresh noisy frames
 
 
 @pytest.mark.parametrize("reference", ["heading", "course"])

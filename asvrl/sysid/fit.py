@@ -51,6 +51,20 @@ _NONNEG = {"d_lin_u", "d_lin_v", "d_lin_r", "d_quad_u", "d_quad_v", "d_quad_r", 
 _POSITIVE = {"mass", "izz"}
 
 
+def bounded_values(th: torch.Tensor, fit: tuple[str, ...], scale: dict, base: dict) -> dict[str, torch.Tensor]:
+    """The parameters of the scaled search point ``th``: damping, thrust gains and the reverse
+    factors kept >= 0, mass and inertia > 0 (the fit never leaves what a boat can be)."""
+    vals = {k: torch.tensor(float(x), dtype=torch.float64) for k, x in base.items()}
+    for i, n in enumerate(fit):
+        x = th[i] * scale[n]
+        if n in _NONNEG:
+            x = x.clamp_min(0.0)
+        elif n in _POSITIVE:
+            x = x.clamp_min(1e-3 * scale[n])
+        vals[n] = x
+    return vals
+
+
 def vessel_values(v: VesselParams) -> dict[str, float]:
     """The :data:`PARAMETERS` of a vessel."""
     dl, dq = v.planar_linear_damping, v.planar_quadratic_damping
@@ -284,15 +298,7 @@ def identify(
     theta = torch.tensor([base[n] / scale[n] for n in fit], dtype=torch.float64, requires_grad=True)
 
     def values_of(th: torch.Tensor) -> dict[str, torch.Tensor]:
-        vals = {k: torch.tensor(float(x), dtype=torch.float64) for k, x in base.items()}
-        for i, n in enumerate(fit):
-            x = th[i] * scale[n]
-            if n in _NONNEG:
-                x = x.clamp_min(0.0)
-            elif n in _POSITIVE:
-                x = x.clamp_min(1e-3 * scale[n])
-            vals[n] = x
-        return vals
+        return bounded_values(th, fit, scale, base)
 
     def residual(th: torch.Tensor) -> torch.Tensor:
         return _residuals(simulate_windows(values_of(th), x0, cmds, prior, physics_dt, decimation), target, sc)

@@ -217,3 +217,20 @@ def test_each_thrusters_reverse_thrust_is_identified_apart():
     assert res.values["rev_right"] == pytest.approx(0.6, abs=0.02)
     np.testing.assert_allclose(res.vessel.thrusters.table_right, truth.thrusters.table_right, atol=0.1)
     np.testing.assert_allclose(res.vessel.thrusters.table, truth.thrusters.table, atol=0.1)
+
+
+def test_the_fit_never_leaves_what_a_boat_can_be():
+    """Damping, thrust gains and both reverse-thrust factors stay >= 0, mass and inertia > 0,
+    whatever the search point (a negative reverse factor would push ahead when commanded astern)."""
+    import torch
+
+    from asvrl.sysid.fit import PARAMETERS, bounded_values, vessel_values
+
+    base = vessel_values(VesselParams())
+    fit = tuple(PARAMETERS)
+    scale = dict.fromkeys(fit, 1.0)
+    vals = bounded_values(torch.full((len(fit),), -5.0, dtype=torch.float64), fit, scale, base)
+    for n in ("d_lin_u", "d_lin_v", "d_lin_r", "d_quad_u", "d_quad_v", "d_quad_r", "gain_left", "gain_right", "rev_left", "rev_right"):
+        assert float(vals[n]) == 0.0, n
+    assert float(vals["mass"]) > 0 and float(vals["izz"]) > 0
+    assert float(vals["cog_x"]) == -5.0  # a signed parameter is left as it is
