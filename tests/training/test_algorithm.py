@@ -107,3 +107,23 @@ def test_the_tall_backward_is_the_same_update_bit_for_bit():
     _, reorder = _grad_norms_at_step("joint", backward="tall-reorder")
     assert torch.equal(autograd, tall)
     torch.testing.assert_close(autograd, reorder, rtol=0, atol=1e-6)
+
+
+def test_the_recorded_log_prob_is_the_gaussians_by_hand_with_a_std_not_one():
+    """The old log-prob PPO keeps is log N(a; mu, sigma) = -sum((a - mu)^2 / (2 sigma^2)) - sum(log sigma)
+    - k/2 log(2 pi), by hand, with sigma = 0.4 (at the initial sigma = 1 a wrong sum(log sigma)
+    term is invisible); and the first minibatch ratio is still exactly one."""
+    import math
+
+    torch.manual_seed(1)
+    cfg = PPOConfig(num_envs=32, steps_per_env=4, minibatches=2, epochs=1, compile=False, update_chunks=1)
+    algo = PPO.from_config(cfg)
+    with torch.no_grad():
+        algo.actor.log_std.fill_(math.log(0.4))
+    batch = _collect(algo, make_env("train", num_envs=32, seed=1), 4).reshape(-1)
+    a, mu, sigma = batch["action"], batch["old_loc"], batch["old_scale"]
+    assert torch.allclose(sigma, torch.full_like(sigma, 0.4))
+    want = (-((a - mu) ** 2) / (2 * sigma**2) - torch.log(sigma) - 0.5 * math.log(2 * math.pi)).sum(-1)
+    torch.testing.assert_close(batch["action_log_prob"].reshape(-1), want, rtol=1e-5, atol=1e-5)
+    dist = algo.loss_fn.actor_network.get_dist(batch)
+    assert torch.allclose((dist.log_prob(batch["action"]) - batch["action_log_prob"]).exp(), torch.ones(len(batch)))

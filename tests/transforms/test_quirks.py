@@ -56,6 +56,15 @@ def test_action_rescale_scales_match_the_closed_form():
     assert abs((s < 0.9).float().mean().item() - p_low) < 0.01
     # the command the env got is s * 1 (no clipping needed), the policy's action untouched
     torch.testing.assert_close(env.base_env._prev_action, s)
+    # one factor per thruster, both drawn in [m, 1] given the same m: they differ, and given m
+    # they are independent (the left and right factors correlate only through m)
+    assert (s[:, 0] != s[:, 1]).float().mean() > 0.99
+    c = torch.corrcoef(s.T)[0, 1].item()
+    # closed form: Var(s) = E[(1-m)^2]/12 + Var((1+m)/2), Cov(sL, sR) = Var((1+m)/2) = 0.15^2 / 48
+    var_m = 0.15**2 / 12
+    e_w2 = ((1 - m) ** 2).mean().item()
+    want = (var_m / 4) / (e_w2 / 12 + var_m / 4)
+    assert abs(c - want) < 0.03
 
 
 def test_action_rescale_redraws_only_reset_rows_and_clips():

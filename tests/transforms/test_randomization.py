@@ -124,6 +124,16 @@ def test_dr_and_dynamics_perturbation_compose_in_either_order():
     assert a["cog"][:, 1].std() > 0.01  # DR still draws around the perturbed value
 
 
+def test_the_kept_entries_of_a_perturbed_vector_are_the_nominal_ones_at_every_reset():
+    """thrust_gain=[0.8, None] keeps the right gain nominal (1.0): with domain randomization on top
+    it stays 1.0 x U[0.9, 1.1] at every reset, never a product of the earlier resets' draws."""
+    env = _env(64, DynamicsPerturbation(thrust_gain=[0.8, None]), DomainRandomization(DomainRandomizationConfig(), seed=9))
+    for _ in range(12):
+        env.reset()
+        right = env.base_env.params["thrust_gain"][:, 1]
+        assert ((right >= 0.9 - 1e-6) & (right <= 1.1 + 1e-6)).all(), right.min().item()
+
+
 def test_two_absolute_overrides_of_one_parameter_are_an_error():
     env = _env(2, DynamicsPerturbation(mass=40.0), DynamicsPerturbation(mass=41.0))
     with pytest.raises(ValueError, match="two transforms set the absolute value of 'mass'"):
