@@ -150,6 +150,14 @@ def test_bad_input_raises_naming_it():
         env.reset(options={"heading": 1.0})
     with pytest.raises(ValueError, match="'goal'"):
         env.reset(options={"goal": [1.0]})
+    for scalar in (True, False):  # a finite start no boat has: refused, never NaN observations
+        e = CaptureGymEnv("01-Ideal", scalar=scalar)
+        for opts, name in (({"velocity": [1e20, 0, 0]}, "velocity"), ({"pose": [3e5, 0, 0]}, "pose"),
+                           ({"goal": [0.0, -2e4]}, "goal"), ({"velocity": "fast"}, "velocity")):  # fmt: skip
+            with pytest.raises(ValueError, match=f"reset option '{name}' must"):
+                e.reset(seed=0, options=opts)
+        o, _ = e.reset(seed=0, options={"velocity": [9.0, -9.0, 9.0]})
+        assert np.isfinite(o).all() and np.isfinite(e.step(np.zeros(2, np.float32))[0]).all()
 
 
 def test_make_vec_is_a_same_step_vector_env_over_the_torch_stack():

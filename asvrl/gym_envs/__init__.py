@@ -34,6 +34,7 @@ from gymnasium.vector.utils import batch_space
 from asvrl.envs.capture import REWARD_TERMS
 from asvrl.gym_envs.scalar import ScalarCapture, scalar_supported
 from asvrl.spec import TaskParams, VesselParams
+from asvrl.spec.task import check_start_options
 from asvrl.spec.conditions import Condition, get_condition
 
 __all__ = ["CaptureGymEnv", "CaptureVectorEnv", "scalar_supported", "DEFAULT_CONDITION"]
@@ -79,16 +80,8 @@ class CaptureGymEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"pose", "velocity", "goal"}
-        if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)}; use pose, velocity, goal")
-        for k, n in (("pose", 3), ("velocity", 3), ("goal", 2)):
-            if k in options:
-                val = np.asarray(options[k], dtype=np.float64).reshape(-1)
-                if val.shape != (n,) or not np.isfinite(val).all():
-                    raise ValueError(f"reset option {k!r} must be {n} finite numbers, got {options[k]!r}")
-                options[k] = val
+        options = {k: np.asarray(v, dtype=np.float64)
+                   for k, v in check_start_options(dict(options or {}), ("pose", "velocity", "goal")).items()}
         if self._env is None or seed is not None:
             from asvrl.transforms import make_env
 

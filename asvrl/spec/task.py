@@ -9,7 +9,36 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["TaskParams", "RewardWeights", "PAPER_GOAL_RANGES", "PAPER_GOAL_BEARINGS_DEG"]
+__all__ = ["TaskParams", "RewardWeights", "PAPER_GOAL_RANGES", "PAPER_GOAL_BEARINGS_DEG", "START_LIMITS", "check_start_options"]
+
+#: what a start state given to a gymnasium env's ``reset(options=...)`` may be, per entry: positions
+#: within 10 km, headings and bearings within 100 rad, body speeds up to 10 m/s and yaw rates up
+#: to 10 rad/s (the Kingfisher tops out near 2 m/s; far beyond, float32 dynamics overflow into
+#: NaN), commands in [-1, 1], a goal range in (0, 10 km]
+START_LIMITS = {"pose": (1e4, 1e4, 100.0), "velocity": (10.0, 10.0, 10.0), "goal": (1e4, 1e4), "command": (1.0, 1.0),
+                "goal_range": (1e4,), "goal_bearing": (100.0,)}  # fmt: skip
+
+
+def check_start_options(options: dict, allowed: tuple[str, ...]) -> dict:
+    """``options`` with each entry as a tuple of floats, after checking the names (``allowed``),
+    the lengths, finiteness and :data:`START_LIMITS`; a ``ValueError`` names the entry otherwise."""
+    unknown = set(options) - set(allowed)
+    if unknown:
+        raise ValueError(f"unknown reset options {sorted(unknown)}; use {', '.join(allowed)}")
+    out = {}
+    for k, v in options.items():
+        lim = START_LIMITS[k]
+        try:
+            vals = () if isinstance(v, (str, bytes)) else tuple(float(x) for x in (v if hasattr(v, "__len__") else [v]))
+        except (TypeError, ValueError):
+            vals = ()
+        if len(vals) != len(lim) or not all(math.isfinite(x) for x in vals):
+            raise ValueError(f"reset option {k!r} must be {len(lim)} finite number(s), got {v!r}")
+        if any(abs(x) > m for x, m in zip(vals, lim)) or (k == "goal_range" and vals[0] <= 0):
+            raise ValueError(f"reset option {k!r} must lie within +-{list(lim)}{' and be > 0' if k == 'goal_range' else ''} "
+                             f"(a boat on a stretch of water), got {v!r}")  # fmt: skip
+        out[k] = vals
+    return out
 
 #: the paper's evaluation goals: every range [m] at every bearing from the start heading [deg]
 PAPER_GOAL_RANGES: tuple[float, ...] = (3.0, 6.0, 9.0)

@@ -10,6 +10,7 @@ import numpy as np
 
 from asvrl.envs.twin.episode import observation_from
 from asvrl.envs.twin.sim import KingfisherTwin
+from asvrl.spec.task import check_start_options
 from asvrl.spec.twin import TwinConfig
 
 __all__ = ["KingfisherTwinEnv"]
@@ -53,7 +54,8 @@ class KingfisherTwinEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        o = dict(options or {})
+        o = check_start_options(dict(options or {}), ("pose", "velocity", "command", "goal", "goal_range", "goal_bearing"))
+        o = {k: (v[0] if k in ("goal_range", "goal_bearing") else v) for k, v in o.items()}
         twin_seed = int(self.np_random.integers(0, 2**31 - 1))
         pose = np.asarray(o.get("pose", (0.0, 0.0, self.np_random.uniform(-math.pi, math.pi))), dtype=float)
         velocity = np.asarray(o.get("velocity", (0.0, 0.0, 0.0)), dtype=float)
