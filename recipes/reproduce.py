@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import glob
 import os
+import re
 import shlex
 import subprocess
 import sys
@@ -50,12 +51,32 @@ def _rel(p: Path) -> str:
     return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p)
 
 
+def read_provenance(path: Path) -> tuple[dict | None, str | None]:
+    """A section's provenance and, when it cannot be trusted, why (``(None, why)``): a file that is
+    not YAML, not a mapping, or whose commit is not a git hash (it is handed to git)."""
+    if not path.exists():
+        return None, None
+    try:
+        prov = _load(path)
+    except Exception as e:  # noqa: BLE001 - a YAML error, a binary file: named, never a traceback
+        return None, f"unreadable ({type(e).__name__})"
+    if not isinstance(prov, dict):
+        return None, "not a mapping"
+    commit = prov.get("commit")
+    if commit is not None and not re.fullmatch(r"[0-9a-f]{7,40}", str(commit)):
+        return None, f"commit {str(commit)[:20]!r} is not a git hash"
+    if not isinstance(prov.get("depends_on", []), list):
+        return None, "depends_on is not a list"
+    return prov, None
+
+
 def status(s: Section, docs: Path) -> dict:
-    """What is on disk for ``s``: its provenance (or None), whether every file exists, stale?"""
-    prov_path = docs / s.provenance
-    prov = _load(prov_path) if prov_path.exists() else None
+    """What is on disk for ``s``: its provenance (or None, with ``problem`` saying why when the file
+    is there but cannot be trusted: the section is then redone), whether every file exists, stale?"""
+    prov, problem = read_provenance(docs / s.provenance)
     have = all((docs / f).exists() for f in s.files)
-    return {"provenance": prov, "files": have, "stale": stale(prov, list(s.depends_on)) if prov and "depends_on" in prov else None}
+    return {"provenance": prov, "problem": problem, "files": have,
+            "stale": stale(prov, list(s.depends_on)) if prov and "depends_on" in prov else None}  # fmt: skip
 
 
 def up_to_date(s: Section, docs: Path) -> bool:
@@ -234,7 +255,7 @@ def list_sections(docs: Path) -> None:
         st = status(s, docs)
         prov = st["provenance"]
         made = f"commit {prov.get('commit', '?')}{'' if prov.get('clean') else '+'} {prov.get('date', '')}" \
-            if prov else "no provenance"  # fmt: skip
+            if prov else f"provenance {st['problem']}" if st["problem"] else "no provenance"  # fmt: skip
         flag = {True: "STALE", False: "current", None: "-"}[st["stale"]]
         total += s.est_s
         files = "files ok" if st["files"] else "files missing"

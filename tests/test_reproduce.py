@@ -264,3 +264,25 @@ def test_a_data_cell_cannot_write_a_block_marker(monkeypatch):
     once = results.rewrite(text)
     assert results.rewrite(once) == once and once.count("<!--") == 2 and once.endswith("after\n")
     assert results.blocks(once)[name] == results.render(name)
+
+
+@pytest.mark.parametrize("text,why", [
+    ("commit: [unclosed", "unreadable"),
+    ("- just\n- a list\n", "not a mapping"),
+    ("commit: --output=/tmp/x\nclean: true\n", "is not a git hash"),
+    ("commit: abcdef0\ndepends_on: asvrl\n", "depends_on is not a list"),
+])  # fmt: skip
+def test_a_corrupt_provenance_is_named_and_redone_never_a_traceback(tmp_path, monkeypatch, capsys, text, why):
+    docs = tmp_path / "docs"
+    sec = _two_file_section(tmp_path, monkeypatch)
+    docs.mkdir()
+    for f in sec.files:
+        (docs / f).write_text("x")
+    (docs / sec.provenance).write_text(text)
+    assert not reproduce.up_to_date(sec, docs)
+    reproduce.list_sections(docs)
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("two-files"))
+    assert f"provenance {why}" in line or why in line
+    (docs / sec.provenance).write_bytes(bytes(range(256)))
+    reproduce.list_sections(docs)
+    assert "provenance unreadable" in capsys.readouterr().out
