@@ -22,6 +22,7 @@ a missing topic, an unknown or malformed message, a non-finite value or a comman
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -90,13 +91,64 @@ def _stamp(msg, bag_ns: int) -> int:
     return int(bag_ns)
 
 
+_ROS1_MAGIC, _MCAP_MAGIC = b"#ROSBAG V2.0\n", b"\x89MCAP0\r\n"
+
+
+def check_bag_layout(path: Path) -> None:
+    """Checks a bag's own offsets and lengths against its size before a reader trusts them (a
+    hostile header otherwise makes the reader seek past the end or allocate exabytes): a ROS 1
+    bag's header record and ``index_pos``, every top-level MCAP record's length. ``ValueError``
+    names the file, the field and its value."""
+    files = [path] if path.is_file() else sorted(path.glob("*.mcap"))
+    for f in files:
+        size = f.stat().st_size
+        with f.open("rb") as fh:
+            head = fh.read(len(_ROS1_MAGIC))
+            if head == _ROS1_MAGIC:
+                _check_ros1(f, fh, size)
+            elif head[: len(_MCAP_MAGIC)] == _MCAP_MAGIC:
+                _check_mcap(f, fh, size)
+
+
+def _check_ros1(f: Path, fh, size: int) -> None:
+    start = len(_ROS1_MAGIC)
+    (hlen,) = struct.unpack("<I", fh.read(4).ljust(4, b"\0"))
+    if start + 4 + hlen > size:
+        raise ValueError(f"{f.name}: the bag header record claims {hlen} bytes; the file has {size}")
+    header, i = fh.read(hlen), 0
+    while i + 4 <= len(header):
+        (n,) = struct.unpack_from("<I", header, i)
+        field = header[i + 4 : i + 4 + n]
+        i += 4 + n
+        if field.startswith(b"index_pos=") and len(field) == 18:
+            (pos,) = struct.unpack_from("<Q", field, 10)
+            if pos > size:
+                raise ValueError(f"{f.name}: index_pos {pos} lies past the end of the {size}-byte file")
+
+
+def _check_mcap(f: Path, fh, size: int) -> None:
+    off = len(_MCAP_MAGIC)
+    while off + 9 <= size - len(_MCAP_MAGIC):
+        fh.seek(off)
+        op, length = struct.unpack("<BQ", fh.read(9))
+        if off + 9 + length > size:
+            raise ValueError(f"{f.name}: an MCAP record (opcode 0x{op:02x}) at byte {off} claims {length} bytes; "
+                             f"the file has {size}")  # fmt: skip
+        off += 9 + length
+        if op == 0x02:  # the footer: the end magic follows
+            return
+
+
 def _read_topics(path: Path, topics: BagTopics):
     from rosbags.highlevel import AnyReaderError
 
+    check_bag_layout(path)
     try:
         return _read_messages(path, topics)
     except AnyReaderError as e:
         raise ValueError(f"{path.name}: not a readable bag ({e})") from e
+    except (OSError, MemoryError, OverflowError, struct.error) as e:  # what a layout check cannot foresee
+        raise ValueError(f"{path.name}: not a readable bag ({type(e).__name__}: {e})") from None
 
 
 def _read_messages(path: Path, topics: BagTopics):

@@ -211,3 +211,24 @@ def test_only_the_named_topics_are_read(tmp_path):
             bw.write("/teleop/cmd_drive", 1e9 + t + 0.01, drive(left=-1.0, right=1.0))
     got = read_bag(tmp_path / "bag")
     np.testing.assert_allclose(got.command, log.command, atol=1e-6)
+
+
+def test_hostile_offsets_and_lengths_in_a_bag_are_named_before_the_reader_trusts_them(tmp_path):
+    """A ROS 1 bag whose index_pos is 2^62 (Errno 22 before) and an MCAP file whose first record
+    claims 2^60 bytes (a MemoryError before), both made from files rosbags wrote."""
+    import struct
+
+    log = simulate_twin_log(duration_s=2.0, seed=0)
+    raw = bytearray(write_bag(log, tmp_path / "a.bag", 1).read_bytes())
+    i = raw.find(b"index_pos=")
+    raw[i + 10 : i + 18] = struct.pack("<Q", 2**62)
+    (tmp_path / "bad.bag").write_bytes(raw)
+    with pytest.raises(ValueError, match=r"bad.bag: index_pos 4611686018427387904 lies past the end"):
+        read_bag(tmp_path / "bad.bag")
+    (mcap,) = write_bag(log, tmp_path / "m", 2, "mcap").glob("*.mcap")
+    raw = bytearray(mcap.read_bytes())
+    raw[9:17] = struct.pack("<Q", 2**60)
+    (tmp_path / "bad.mcap").write_bytes(raw)
+    with pytest.raises(ValueError, match=r"bad.mcap: an MCAP record \(opcode 0x01\) at byte 8 claims 1152921504606846976"):
+        read_bag(tmp_path / "bad.mcap")
+    assert len(read_bag(mcap)) == len(log) and len(read_bag(tmp_path / "a.bag")) == len(log)
