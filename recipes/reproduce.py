@@ -141,8 +141,10 @@ def run_section(s: Section, docs: Path, runs: Path, threads: int | None, log) ->
     for f in s.files:
         p = docs / f
         p.parent.mkdir(parents=True, exist_ok=True)
+        aside = p.with_name(f".{p.name}.before-rerun")
+        if aside.exists():  # a rerun killed before it could put them back: the stored file wins
+            aside.replace(p)
         if p.exists():
-            aside = p.with_name(f".{p.name}.before-rerun")
             p.replace(aside)
             kept.append((p, aside))
     logfile = runs / "logs" / f"{s.name}.log"

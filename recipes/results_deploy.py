@@ -79,24 +79,43 @@ def hil_timing(docs: Path) -> tuple[list[str], Path]:
 
 
 def hil_hostile(docs: Path) -> tuple[list[str], Path]:
-    """The E2 Small mission undisturbed and under attack: captures, times, what each side dropped."""
+    """The E2 Small mission undisturbed and under attack, over each transport: captures, times,
+    what each side dropped (over MAVLink, the library's link of the camera and the MAVLink link)."""
     data = json.loads((docs / "hil_hostile.json").read_text())
     lines = ["| run | captured | mission time [s] | hostile datagrams sent to each side | dropped at the twin | "
              "dropped at the runtime |", "|---|---|---|---|---|---|"]  # fmt: skip
-    for name, r in data["runs"].items():
-        drop = {side: ", ".join(f"{why} {n}" for why, n in r["dropped"][side].items() if n) or "0" for side in ("twin", "runtime")}
-        lines.append(f"| {name} | {r['captured']}/{r['targets']} | {r['time_s']:g} | {r['hostile_sent_per_side']} | "
-                     f"{drop['twin']} | {drop['runtime']} |")  # fmt: skip
-    quiet, hostile = data["runs"]["undisturbed"], data["runs"]["hostile"]
-    same = quiet["capture_times_s"] == hostile["capture_times_s"]
-    dropped_all = all(sum(hostile["dropped"][side].values()) == hostile["hostile_sent_per_side"] for side in ("twin", "runtime"))
-    lines += ["", f"Under attack ({10 * data['hostile']} random datagrams, {data['hostile']} crafted "
-              f"STOPs and {data['hostile']} spoofed COMMANDs per side, {data['window_s'][0]:g}–{data['window_s'][1]:g} "
-              f"mission-s, speed-up {data['speedup']:g}) every hostile datagram was "
-              f"{'dropped and counted' if dropped_all else 'NOT all dropped'}, and the capture times are "
-              f"{'identical to the undisturbed run' if same else 'not those of the undisturbed run'}: "
-              f"{', '.join(f'{t:g}' for t in hostile['capture_times_s'])} s."]  # fmt: skip
-    return lines, docs / "hil_hostile.provenance.yaml"
+    runs = data["runs"]
+    for name, r in runs.items():
+        drop = {side: ", ".join(f"{why} {n}" for s_ in (side, f"{side}_mavlink") for why, n in r["dropped"].get(s_, {}).items() if n)
+                or "0" for side in ("twin", "runtime")}  # fmt: skip
+        sent = f"{r['hostile_sent_per_side']}"
+        if r.get("hostile_mavlink_sent_per_side"):
+            sent += f" + {r['hostile_mavlink_sent_per_side']} MAVLink"
+        if r.get("forwarded_to_runtime"):
+            sent += f" (+ {r['forwarded_to_runtime']} forwarded by the autopilot to the runtime)"
+        lines.append(f"| {name} | {r['captured']}/{r['targets']} | {r['time_s']:g} | {sent} | {drop['twin']} | {drop['runtime']} |")
+    lines.append("")
+    for quiet_name, hostile_name, what in (("undisturbed", "hostile", "UDP"), ("mavlink undisturbed", "mavlink hostile", "MAVLink")):
+        if quiet_name not in runs or hostile_name not in runs:
+            continue
+        quiet, hostile = runs[quiet_name], runs[hostile_name]
+        same = quiet["capture_times_s"] == hostile["capture_times_s"]
+        d = hostile["dropped"]
+        sent = hostile["hostile_sent_per_side"] + hostile.get("hostile_mavlink_sent_per_side", 0)
+        at_twin = sum(d["twin"].values()) + sum(d.get("twin_mavlink", {}).values())
+        at_runtime = sum(d["runtime"].values()) + sum(d.get("runtime_mavlink", {}).values())
+        dropped_all = at_twin == sent and at_runtime == sent + hostile.get("forwarded_to_runtime", 0)
+        extra = (" plus, over MAVLink, forged signed overrides and positions, 3-byte fragments and the autopilot's "
+                 "forwarded ground-station heartbeats and second-boat telemetry") if what == "MAVLink" else ""  # fmt: skip
+        lines.append(f"Over {what}, under attack ({10 * data['hostile']} random datagrams, {data['hostile']} crafted "
+                     f"STOPs and {data['hostile']} spoofed COMMANDs per side{extra}, {data['window_s'][0]:g}–"
+                     f"{data['window_s'][1]:g} mission-s, speed-up {data['speedup']:g}) every hostile datagram was "
+                     f"{'dropped and counted' if dropped_all else 'NOT all dropped'}, and the capture times are "
+                     f"{'identical to the undisturbed run' if same else 'not those of the undisturbed run'}: "
+                     f"{', '.join(f'{t:g}' for t in hostile['capture_times_s'])} s"
+                     + ("." if same else f" (undisturbed: {', '.join(f'{t:g}' for t in quiet['capture_times_s'])} s).")
+                     + "\n")  # fmt: skip
+    return lines[:-1] + [lines[-1].rstrip("\n")], docs / "hil_hostile.provenance.yaml"
 
 
 DEPLOY_SECTIONS = {"hil": hil, "hil-timing": hil_timing, "hil-hostile": hil_hostile}

@@ -168,7 +168,7 @@ _S = [
             ("asvrl/integration", *_EVAL, "recipes/tour_bound.py"), (0, 1, 2, 3, 4), 900, needs=("sweep",)),
     Section("hil-hostile", "Deployment: the bundle, the onboard runtime, hardware in the loop",
             ("python recipes/hil_hostile.py --out {docs}/hil_hostile.json",), ("hil_hostile.json",),
-            "hil_hostile.provenance.yaml", ("asvrl/deploy", "asvrl/integration", "recipes/hil_hostile.py"), (), 240),
+            "hil_hostile.provenance.yaml", ("asvrl/deploy", "asvrl/integration", "recipes/hil_hostile.py"), (), 420),
     Section("hil", "Deployment: the bundle, the onboard runtime, hardware in the loop", tuple(
         f"python recipes/hil.py --policy {{runs}}/sweep_results/trials/rate_limited-seed{k}/policy.pt --speedup 4 "
         f"--seed {k} --out {{docs}}/hil/seed{k}" for k in range(5)),

@@ -219,6 +219,13 @@ def test_a_failing_rerun_leaves_the_stored_files_as_they_were(tmp_path, monkeypa
         reproduce.run_section(sec, docs, tmp_path / "runs", None, lambda m: None)
     assert (docs / "a.txt").read_text() == "old a" and (docs / "b.txt").read_text() == "old b"
     assert sorted(p.name for p in docs.iterdir()) == ["a.txt", "b.txt"]  # nothing set aside left behind
+    # a rerun killed (SIGKILL) after setting the files aside, with a half-written new one: the next
+    # run starts from the stored files again
+    (docs / "a.txt").replace(docs / ".a.txt.before-rerun")
+    (docs / "a.txt").write_text("half")
+    with pytest.raises(RuntimeError, match="exited 3"):
+        reproduce.run_section(sec, docs, tmp_path / "runs", None, lambda m: None)
+    assert (docs / "a.txt").read_text() == "old a" and sorted(p.name for p in docs.iterdir()) == ["a.txt", "b.txt"]
     sec = _two_file_section(tmp_path, monkeypatch)
     reproduce.run_section(sec, docs, tmp_path / "runs", None, lambda m: None)
     assert (docs / "a.txt").read_text() == "new a" and sorted(p.name for p in docs.iterdir()) == ["a.txt", "b.txt"]
