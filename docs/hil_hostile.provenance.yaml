@@ -1,6 +1,6 @@
-commit: f09644b
+commit: 44922ce
 clean: true
-date: '2026-12-23'
+date: '2026-12-24'
 command: python recipes/hil_hostile.py --out docs/hil_hostile.json
 seeds: []
 config: {}
@@ -10,7 +10,7 @@ depends_on:
 - recipes/hil_hostile.py
 files:
 - docs/hil_hostile.json
-wall_s: 83.5
+wall_s: 154.9
 versions:
   asvrl: 0.1.0
   torch: 2.13.0+cpu
@@ -22,4 +22,4 @@ versions:
 machine:
   cores: 2
   cpu: AMD EPYC
-  platform: Linux-6.18.44-fc-v5701-x86_64-with-glibc2.36
+  platform: Linux-6.18.44-fc-v5725-x86_64-with-glibc2.36

@@ -86,8 +86,8 @@ def hil_hostile(docs: Path) -> tuple[list[str], Path]:
              "dropped at the runtime |", "|---|---|---|---|---|---|"]  # fmt: skip
     runs = data["runs"]
     for name, r in runs.items():
-        drop = {side: ", ".join(f"{why} {n}" for s_ in (side, f"{side}_mavlink") for why, n in r["dropped"].get(s_, {}).items() if n)
-                or "0" for side in ("twin", "runtime")}  # fmt: skip
+        drop = {side: ", ".join(f"{'MAVLink ' if s_.endswith('_mavlink') else ''}{why} {n}" for s_ in (side, f"{side}_mavlink")
+                                for why, n in r["dropped"].get(s_, {}).items() if n) or "0" for side in ("twin", "runtime")}  # fmt: skip
         sent = f"{r['hostile_sent_per_side']}"
         if r.get("hostile_mavlink_sent_per_side"):
             sent += f" + {r['hostile_mavlink_sent_per_side']} MAVLink"
