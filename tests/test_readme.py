@@ -1,7 +1,11 @@
-"""Every Python block of the README runs as written, alone: each in a fresh namespace, in a fresh
-working directory (a block that needs a policy trains or builds it itself)."""
+"""Every Python block of the README runs as written, alone: each as a script of its own in a fresh
+interpreter (nothing imported before it), in an empty working directory (a block that needs a
+policy trains or builds it itself)."""
 
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -18,14 +22,16 @@ def test_the_readme_has_its_examples():
 
 
 @pytest.mark.parametrize("i", range(len(python_blocks())), ids=lambda i: f"block{i + 1}")
-def test_readme_python_block_runs_alone(i, tmp_path, monkeypatch):
+def test_readme_python_block_runs_alone(i, tmp_path):
     code = python_blocks()[i]
-    monkeypatch.chdir(tmp_path)
-    namespace: dict = {"__name__": "__readme__"}
-    try:
-        exec(compile(code, f"README.md block {i + 1}", "exec"), namespace)
-    except Exception as e:  # name the block that failed
-        raise AssertionError(f"README block {i + 1} failed alone: {type(e).__name__}: {e}\n{code}") from e
+    script = tmp_path / f"readme_block_{i + 1}.py"
+    script.write_text(code)
+    work = tmp_path / "empty"
+    work.mkdir()
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONDONTWRITEBYTECODE": "1"}
+    env.pop("PYTHONPATH", None)  # the installed package, as a user has it
+    out = subprocess.run([sys.executable, str(script)], cwd=work, env=env, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, f"README block {i + 1} failed alone:\n{out.stderr[-3000:]}\n--- the block:\n{code}"
 
 
 def test_readme_points_only_inside_the_repository():
