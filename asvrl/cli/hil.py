@@ -21,7 +21,7 @@ import csv
 import re
 from pathlib import Path
 
-from asvrl.cli._common import add_out, add_seed, add_threads, bounded_float, start
+from asvrl.cli._common import add_out, add_progress, add_seed, add_threads, bounded_float, start
 from asvrl.deploy.hil import HILFaults
 
 #: (name, faults, window where zero thrust is expected or None, what should happen)
@@ -38,6 +38,18 @@ SCENARIOS = [
     ("runtime killed at 50 s, restarted 3 s later", HILFaults(kill_at=50.0, restart_after=3.0), (51.2, 53.0),
      "the MCU's timeout stops the thrusters; the mission resumes from the saved tour"),
 ]  # fmt: skip
+
+
+def slug(name: str) -> str:
+    """A scenario's name for the command line: no spaces, no ``%`` (``"pose drops 30 %"`` ->
+    ``"pose-drops-30pct"``)."""
+    return re.sub(r"[^a-z0-9.]+", "-", name.lower().replace("%", "pct")).strip("-")
+
+
+#: every scenario ``asvrl hil --scenarios`` runs, by slug: (display name, what should happen)
+SCENARIO_NAMES = {slug(n): (n, e) for n, e in [("goals (nominal)", "the 15 paper goals: the same success as in process"),
+                                                ("nominal, real time", "all captured at 1 x; command gaps < 0.1 s"),
+                                                *((n, e) for n, _, _, e in SCENARIOS)]}  # fmt: skip
 
 
 def flag(row: dict, rows: list[dict]) -> str:
@@ -68,10 +80,12 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--speedup", type=bounded_float(0.1, 100.0), default=2.0,
                     help="mission seconds per wall second (1: real time; on a busy 2-core machine 4 is too fast)")  # fmt: skip
     add_seed(ap, 0, " of the twin's weather and sensors")
-    ap.add_argument("--scenarios", nargs="+", default=None, help="names (default: all; asvrl hil --scenarios list shows them) or 'goals'")
+    ap.add_argument("--scenarios", nargs="+", default=None, metavar="SCENARIO",
+                    help="which scenarios (default: all; `asvrl list scenarios` names them), or 'goals'")
     ap.add_argument("--transport", choices=("udp", "mavlink"), default="udp",
                     help="udp: this library's messages; mavlink: the twin speaks as an ArduPilot Rover autopilot")  # fmt: skip
     add_threads(ap, 1)
+    add_progress(ap)
 
 
 def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
@@ -79,10 +93,12 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
         ap.error(f"policy not found: {args.policy}")
     if not args.speedup > 0:
         ap.error("--speedup must be > 0")
-    known = ["goals (nominal)", "nominal, real time", *(n for n, *_ in SCENARIOS), "goals"]
-    unknown = [n for n in (args.scenarios or []) if n not in known]
+    by_slug = {**{k: v[0] for k, v in SCENARIO_NAMES.items()}, **{v[0]: v[0] for v in SCENARIO_NAMES.values()}}
+    unknown = [n for n in (args.scenarios or []) if n not in by_slug and n != "goals"]
     if unknown:
-        ap.error(f"unknown scenario(s) {unknown}; known: {known}")
+        ap.error(f"unknown scenario(s) {unknown}; known: {sorted(SCENARIO_NAMES)} or 'goals' (`asvrl list scenarios`)")
+    if args.scenarios:  # slugs and display names alike; the runs keep their display names
+        args.scenarios = [by_slug.get(n, n) for n in args.scenarios]
     start(args)
     import torch
 
@@ -112,8 +128,12 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
     todo += [(n, f, w, e, "E2-small", args.speedup) for n, f, w, e in SCENARIOS]
     if args.scenarios:
         todo = [s for s in todo if s[0] in args.scenarios or (s[4] == "goals" and "goals" in args.scenarios)]
-    for name, faults, window, expect, mission, speed in todo:
-        r = run_hil(bundle, out / "runs" / name.replace(" ", "_").replace(",", ""), faults, speedup=speed, transport=args.transport,
+    from tqdm.auto import tqdm
+
+    bar = tqdm(todo, desc="hil", unit="scenario", disable=args.no_progress, dynamic_ncols=True)
+    for name, faults, window, expect, mission, speed in bar:
+        bar.set_postfix_str(slug(name))
+        r = run_hil(bundle, out / "runs" / slug(name), faults, speedup=speed, transport=args.transport,
                     seed=args.seed, mission=mission)  # fmt: skip
         reasons = sorted({re.sub(r"-?\d+(\.\d+)?", "#", why.split(" (")[0]) for _, why in r.rejections})
         row = {"scenario": name, "mission": mission, "speedup": speed, "success": f"{r.captured}/{r.targets}", "time_s": round(r.time_s, 1),
@@ -130,7 +150,7 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
             row["final_distances"] = " ".join(f"{x:.3f}" if x == x else "miss" for x in r.final_distance)
         row["flag"] = flag(row, rows)
         rows.append(row)
-        print(row, flush=True)
+        bar.write(str(row))
     keys = list(dict.fromkeys(k for r in rows for k in r))
     with (out / "hil.csv").open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)
@@ -139,7 +159,10 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
     cols = ["scenario", "speedup", "success", "time_s", "distance_m", "outside_[-1,1]", "max_gap_s", "gap_p99_s",
             "gaps_over_0.1s", "rejections", "dropped_unread",
             "max_thrust_in_window", "expected", "flag"]  # fmt: skip
-    lines = ["# Hardware in the loop", "", f"Speed-up {args.speedup} x; policy `{args.policy}`.", "",
+    link = ("MAVLink 2, signed: the twin as an ArduPilot Rover autopilot" if args.transport == "mavlink"
+            else "this library's signed UDP datagrams")  # fmt: skip
+    lines = ["# Hardware in the loop", "", f"Speed-up {args.speedup} x; transport {args.transport} ({link}); "
+             f"policy `{args.policy}`.", "",
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]  # fmt: skip
     lines += ["| " + " | ".join(str(r.get(c, "")) for c in cols) + " |" for r in rows]
     tcols = ["scenario", "declared_period_s", "tick_period_p99_s", "declared_max_pose_age_s", "pose_age_p99_s",

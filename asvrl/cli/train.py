@@ -115,6 +115,14 @@ def parse(ap: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[PPOCon
         ap.error(str(e))
     if args.seeds is None:
         args.seeds = [cfg.seed if args.seed is None else args.seed]
+    if cfg.device != "cpu":  # before any work: a CPU build of torch has no CUDA
+        import torch
+
+        if not torch.cuda.is_available():
+            ap.error(f"--device {cfg.device}: this torch ({torch.__version__}) sees no CUDA device; use --device cpu")
+        index = int(cfg.device.split(":")[1]) if ":" in cfg.device else 0
+        if index >= torch.cuda.device_count():
+            ap.error(f"--device {cfg.device}: torch sees {torch.cuda.device_count()} CUDA device(s)")
     _check_out(ap, args)
     return cfg, cond
 

@@ -36,7 +36,8 @@ def test_the_parsers_import_no_torch_and_every_command_has_help():
 def test_one_flag_vocabulary_in_every_command():
     for name, p in _subparsers().items():
         opts = {o: a for a in p._actions for o in a.option_strings}
-        assert "--out" in opts and str(opts["--out"].default).startswith("runs/"), name
+        if name != "list":  # every command that writes (list only prints)
+            assert "--out" in opts and str(opts["--out"].default).startswith("runs/"), name
         for bad in ("--n", "--sizes", "--num_envs", "--env-count", "--nseeds", "--cpus"):
             assert bad not in opts, (name, bad)
         if "--seeds" in opts:
@@ -230,3 +231,38 @@ def test_export_takes_a_policy_pt_as_its_help_says(tmp_path, monkeypatch):
     obs = np.random.default_rng(0).normal(0, 1, (1, 8)).astype(np.float32)
     got = ort.InferenceSession(str(tmp_path / "exp/kingfisher_capture.onnx"), providers=["CPUExecutionProvider"]).run(None, {"obs": obs})[0]
     np.testing.assert_allclose(got, policy(torch.from_numpy(obs)).numpy(), atol=1e-5)
+
+
+def test_version_lists_and_help_read_as_plain_text(capsys):
+    import asvrl
+
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0 and capsys.readouterr().out.strip() == f"asvrl {asvrl.__version__}"
+    main(["list", "conditions"])
+    names = [ln.split()[0] for ln in capsys.readouterr().out.splitlines()]
+    from asvrl.spec.conditions import CONDITIONS
+
+    assert names == list(CONDITIONS) and "14-CombPertStr" in names
+    main(["list", "scenarios"])
+    slugs = [ln.split()[0] for ln in capsys.readouterr().out.splitlines()]
+    assert "pose-drops-30-pct" in slugs and all(" " not in s and "%" not in s for s in slugs)
+    main(["list", "presets"])
+    assert capsys.readouterr().out.split()[0] == "paper"
+    from asvrl.cli import build_parser
+
+    for name, p in build_parser()._subparsers._group_actions[0].choices.items():
+        text = p.format_help()
+        assert "``" not in text and ":func:" not in text and ":class:" not in text and ":mod:" not in text, name
+
+
+def test_a_cuda_device_on_a_cpu_build_is_one_line(tmp_path, monkeypatch, capsys):
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("this machine has CUDA")
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as e:
+        main(["train", "--device", "cuda", "--out", "r"])
+    assert e.value.code == 2 and "sees no CUDA device; use --device cpu" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
