@@ -63,7 +63,8 @@ def _same_run(a_env, b_env, episodes, rng, options=None, atol=3e-4):
             assert r1[2:4] == r2[2:4], (ep, i)
             for k in ("pose", "velocity", "goal"):
                 np.testing.assert_allclose(r1[4][k], r2[4][k], atol=atol, err_msg=k)
-            assert set(r1[4]) == set(r2[4]) == {"pose", "velocity", "goal", *(f"reward_{k}" for k in REWARD_TERMS)}
+            assert set(r1[4]) == set(r2[4]) == {"pose", "velocity", "goal", "is_success", *(f"reward_{k}" for k in REWARD_TERMS)}
+            assert r1[4]["is_success"] == r2[4]["is_success"] == (r1[2] and r1[4]["reward_success"] > 0)
             for k in REWARD_TERMS:
                 assert r1[4][f"reward_{k}"] == pytest.approx(r2[4][f"reward_{k}"], abs=atol), k
             o1 = r1[0]
@@ -274,3 +275,49 @@ def test_torchrl_gymenv_runs_the_registered_id_with_several_envs():
     assert td["next", "observation"].shape == (2, 4, 8)
     assert ("next", "reward_success") in td.keys(True)
     env.close()
+
+
+@pytest.mark.parametrize("scalar", [True, False])
+def test_rgb_array_frames_show_the_boat_where_it_is(scalar):
+    """The frame of the true state: the hull's pixels sit at the boat's pose, the goal's ring at
+    the goal, both by the view's own world-to-pixel map; a frame per step of an episode."""
+    from gymnasium.utils.env_checker import check_env
+
+    from asvrl.envs.view import TopDownView
+
+    env = CaptureGymEnv("01-Ideal", scalar=scalar, render_mode="rgb_array")
+    assert env.metadata["render_modes"] == ["rgb_array"] and env.metadata["render_fps"] == 10
+    obs, _ = env.reset(seed=0, options={"pose": [0.0, 0.0, 0.0], "velocity": [0.0, 0.0, 0.0], "goal": [4.0, 2.0]})
+    frames = [env.render()]
+    for _ in range(30):
+        obs, *_ = env.step(np.array([0.9, 0.9], np.float32))
+        frames.append(env.render())
+    assert all(f.shape == (480, 480, 3) and f.dtype == np.uint8 for f in frames)
+    pose, goal = env._true()
+    view = env._view
+    c, r = np.round(view.to_px(pose[:2])).astype(int)
+    assert tuple(frames[-1][r, c]) in ((235, 235, 235), (255, 170, 40))  # the hull or its net at the boat's centre
+    assert tuple(frames[0][r, c]) not in ((235, 235, 235), (255, 170, 40)) and np.hypot(*pose[:2]) > 1.0  # not there at the start
+    gc, gr = np.round(view.to_px(goal + [view.success_radius, 0.0])).astype(int)
+    assert np.abs(frames[-1][gr, gc - 1 : gc + 2].astype(int) - (240, 70, 70)).sum(-1).min() < 60  # the goal's ring
+    assert isinstance(view, TopDownView) and not np.array_equal(frames[0], frames[-1])
+    with pytest.raises(ValueError, match="render_mode must be one of"):
+        CaptureGymEnv(render_mode="human")
+    check_env(CaptureGymEnv(scalar=scalar, render_mode="rgb_array"), skip_render_check=False)
+
+
+def test_observations_stay_in_the_bounded_space_and_both_envs_share_info_keys():
+    env = CaptureGymEnv("14-CombPertStr")
+    assert env.observation_space.low[[0, 1, 5, 6, 7]].tolist() == [-1, -1, -1, -1, 0]
+    o, info0 = env.reset(seed=1)
+    rng = np.random.default_rng(1)
+    for _ in range(400):
+        o, _, term, trunc, info = env.step(rng.uniform(-1.5, 1.5, 2).astype(np.float32))
+        assert env.observation_space.contains(o), o
+        if term or trunc:
+            o, _ = env.reset()
+    venv = gym.make_vec(ID, num_envs=3, condition="14-CombPertStr")
+    venv.reset(seed=0)
+    _, _, _, _, vinfo = venv.step(np.zeros((3, 2), np.float32))
+    assert set(info) <= set(vinfo) and set(info0) == set(info)
+    assert vinfo["pose"].shape == (3, 3) and vinfo["is_success"].dtype == bool and vinfo["reward_energy"].shape == (3,)

@@ -16,7 +16,7 @@ import argparse
 import csv
 from pathlib import Path
 
-from asvrl.cli._common import add_out, add_seed, add_threads, finite_float, positive_float, start
+from asvrl.cli._common import add_out, add_progress, add_seed, add_threads, finite_float, positive_float, start
 from asvrl.spec.conditions import CONDITIONS, load_conditions
 
 #: the summary's columns (means over the goals)
@@ -33,9 +33,32 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                     help="goal distances [m] (with --bearings; default: the paper's 15 goals)")  # fmt: skip
     ap.add_argument("--bearings", nargs="+", type=finite_float, default=None, metavar="DEG", help="goal bearings [deg]")
     ap.add_argument("--vessel", help="a VesselParams YAML (e.g. from asvrl identify) for both stages")
+    ap.add_argument("--video", action="store_true",
+                    help="also write OUT/videos/stage<S>_<condition>_goal<G>.mp4: each trial from above, in real time")
     add_seed(ap, 0, " of the evaluation's noise and weather")
     add_out(ap, "runs/evaluate")
+    add_progress(ap)
     add_threads(ap, 1)
+
+
+def write_videos(res, folder: Path, success_radius: float = 0.15) -> list[Path]:
+    """One MP4 per trial of a stage result (:class:`asvrl.envs.view.TopDownView`, real time)."""
+    import numpy as np
+
+    from asvrl.envs.view import TopDownView, write_mp4
+
+    paths = []
+    for i, tr in enumerate(res.trials):
+        pose = np.asarray(tr["pose"]).reshape(-1, 3).astype(float)
+        goal = np.asarray(tr["goal"]).reshape(-1, 2)[0].astype(float)
+        cmd = np.asarray(tr["command"]).reshape(-1, 2) if "command" in tr else None
+        dt = float(np.asarray(tr.get("dt", 0.1)).reshape(-1)[0])
+        view = TopDownView(center=(pose[0, :2] + goal) / 2, success_radius=success_radius,
+                           half_width_m=max(4.0, 0.6 * float(np.hypot(*(goal - pose[0, :2]))) + 2.0))  # fmt: skip
+        frames = [view.frame(pose[k], goal, pose[: k + 1, :2], None if cmd is None else cmd[min(k, len(cmd) - 1)], k * dt)
+                  for k in range(len(pose))]  # fmt: skip
+        paths.append(write_mp4(frames, folder / f"stage{res.stage}_{res.condition}_goal{i:02d}.mp4", fps=1.0 / dt))
+    return paths
 
 
 def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
@@ -69,10 +92,18 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows, summary = [], []
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=len(args.stages) * len(args.conditions), desc="evaluate", unit="run", disable=args.no_progress)
     for stage in args.stages:
         runner = run_stage1 if stage == 1 else run_stage2
         for cond in args.conditions:
-            m = runner(policy, cond, goals, seed=args.seed, vessel=vessel).metrics
+            bar.set_postfix_str(f"stage {stage} {cond}")
+            res = runner(policy, cond, goals, seed=args.seed, vessel=vessel)
+            m = res.metrics
+            if args.video:
+                write_videos(res, out / "videos", success_radius=0.15)
+            bar.update()
             for i in range(len(goals)):
                 rows.append({"stage": stage, "condition": cond, "goal_range": goals.ranges[i],
                              "goal_bearing_deg": goals.bearings_deg[i],

@@ -42,7 +42,10 @@ __all__ = ["CaptureGymEnv", "CaptureVectorEnv", "scalar_supported", "DEFAULT_CON
 #: the condition ``gymnasium.make("asvrl/KingfisherCapture-v0")`` runs without ``condition=``
 DEFAULT_CONDITION = "01-Ideal"
 
-_OBS = gym.spaces.Box(-np.inf, np.inf, shape=(8,), dtype=np.float32)
+#: the observation [a_L, a_R, u, v, r, cos beta, sin beta, d]: the previous commands in [-1, 1]
+#: (clipped by the env), cos / sin in [-1, 1], the distance >= 0; the velocities unbounded
+_OBS = gym.spaces.Box(np.array([-1, -1, -np.inf, -np.inf, -np.inf, -1, -1, 0], np.float32),
+                      np.array([1, 1, np.inf, np.inf, np.inf, 1, 1, np.inf], np.float32), dtype=np.float32)  # fmt: skip
 _ACT = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
 
@@ -56,16 +59,27 @@ class CaptureGymEnv(gym.Env):
             forces the torch stack, ``True`` raises where the condition needs it.
 
     ``info`` carries the ``pose``, ``velocity`` and ``goal`` as the policy sees them (after the
-    condition's delay, noise and perception; the true ones where it has none) and each unweighted
+    condition's delay, noise and perception; the true ones where it has none), each unweighted
     reward term as ``reward_<term>`` (flat keys: gymnasium's vector envs and torchrl's ``GymEnv``
-    read them as they are); ``reset(options={"pose": ..., "velocity": ..., "goal": ...})`` sets the start
+    read them as they are) and ``is_success`` (the goal reached: Stable-Baselines3 logs it);
+    ``reset(options={"pose": ..., "velocity": ..., "goal": ...})`` sets the start
     state. Episodes end at ``terminated`` or ``truncated``; the next ``reset()`` starts a new one.
+
+    ``render_mode="rgb_array"``: :meth:`render` returns a top-down RGB frame of the true state
+    (:class:`asvrl.envs.view.TopDownView`: the boat, its net, its trail, the goal). There is no
+    ``"human"`` mode: OpenCV here is the headless build; write the frames with
+    :func:`asvrl.envs.view.write_mp4` and watch the file.
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, condition: str | Condition = DEFAULT_CONDITION, vessel: VesselParams | None = None,
-                 task: TaskParams | None = None, scalar: bool | None = None):  # fmt: skip
+                 task: TaskParams | None = None, scalar: bool | None = None, render_mode: str | None = None):  # fmt: skip
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.render_mode = render_mode
+        self._trail: list[tuple[float, float]] = []
+        self._view = None
         self.condition = get_condition(condition)
         self.observation_space, self.action_space = _OBS, _ACT
         ok = scalar_supported(self.condition)
@@ -91,12 +105,17 @@ class CaptureGymEnv(gym.Env):
         if self._core is not None:
             self._core.reset(options)
             self._stepped = True
-            return self._core.obs.copy(), self._core.info({k: 0.0 for k in REWARD_TERMS})
-        if options:
-            self._env.base_env.set_reset_state(
-                **{k: torch.as_tensor(v, dtype=torch.float32).reshape(1, -1) for k, v in options.items()})
-        self._td = self._env.reset()
-        return self._td["observation"][0].numpy().copy(), self._info_td(self._td)
+            obs, info = self._core.obs.copy(), {**self._core.info({k: 0.0 for k in REWARD_TERMS}), "is_success": False}
+        else:
+            if options:
+                self._env.base_env.set_reset_state(
+                    **{k: torch.as_tensor(v, dtype=torch.float32).reshape(1, -1) for k, v in options.items()})
+            self._td = self._env.reset()
+            obs, info = self._td["observation"][0].numpy().copy(), {**self._info_td(self._td), "is_success": False}
+        pose, goal = self._true()
+        self._trail = [tuple(pose[:2])]
+        self._view = None
+        return obs, info
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float32)
@@ -108,14 +127,43 @@ class CaptureGymEnv(gym.Env):
             if not self._stepped:
                 raise RuntimeError("call reset() before step()")
             reward, term, trunc, terms = self._core.step(a)
-            return self._core.obs.copy(), float(reward), term, trunc, self._core.info(terms)
-        if self._td is None:
-            raise RuntimeError("call reset() before step()")
-        self._td["action"] = torch.from_numpy(a).reshape(1, 2)
-        nxt = self._env.step(self._td)["next"]  # no auto-reset: reset() starts the next episode, as the fast path
-        self._td = nxt.exclude("reward", "done", "terminated", "truncated")
-        return (nxt["observation"][0].numpy().copy(), float(nxt["reward"][0, 0]), bool(nxt["terminated"][0, 0]),
-                bool(nxt["truncated"][0, 0]), self._info_td(nxt))  # fmt: skip
+            out = (self._core.obs.copy(), float(reward), term, trunc, self._core.info(terms))
+        else:
+            if self._td is None:
+                raise RuntimeError("call reset() before step()")
+            self._td["action"] = torch.from_numpy(a).reshape(1, 2)
+            nxt = self._env.step(self._td)["next"]  # no auto-reset: reset() starts the next episode, as the fast path
+            self._td = nxt.exclude("reward", "done", "terminated", "truncated")
+            out = (nxt["observation"][0].numpy().copy(), float(nxt["reward"][0, 0]), bool(nxt["terminated"][0, 0]),
+                   bool(nxt["truncated"][0, 0]), self._info_td(nxt))  # fmt: skip
+        out[4]["is_success"] = bool(out[4]["reward_success"] > 0)
+        if self.render_mode is not None:
+            self._trail.append(tuple(self._true()[0][:2]))
+        return out
+
+    def _true(self) -> tuple[np.ndarray, np.ndarray]:
+        """The true pose (x, y, psi) and goal (x, y) (what :meth:`render` draws)."""
+        if self._core is not None:
+            return np.asarray(self._core.eta, float), np.asarray(self._core.goal, float)
+        st = self._env.base_env.state()
+        return st["eta"][0].double().numpy(), st["goal"][0].double().numpy()
+
+    def render(self):
+        """The top-down RGB frame ``uint8 [480, 480, 3]`` of the true state (``render_mode="rgb_array"``)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() without a render_mode: make the env with render_mode='rgb_array'")
+            return None
+        if self._env is None:
+            raise RuntimeError("call reset() before render()")
+        from asvrl.envs.view import TopDownView
+
+        pose, goal = self._true()
+        if self._view is None:  # one window per episode: the start and the goal in view
+            start = np.asarray(self._trail[0])
+            self._view = TopDownView(center=(start + goal) / 2, half_width_m=max(4.0, 0.6 * float(np.hypot(*(goal - start))) + 2.0),
+                                     success_radius=self._task.success_distance)  # fmt: skip
+        prev = self._core.policy_prev if self._core is not None else self._td["prev_action"][0].numpy()
+        return self._view.frame(pose, goal, self._trail, command=prev, t=(len(self._trail) - 1) * self._task.control_dt)
 
     @staticmethod
     def _info_td(td) -> dict[str, Any]:
@@ -137,7 +185,9 @@ class CaptureVectorEnv(VectorEnv):
     ``reset(seed=s)`` rebuilds the stack with seed ``s`` (the env and every transform generator),
     so a seeded reset reproduces the whole run. ``info`` of a step holds ``final_obs`` /
     ``_final_obs`` (gymnasium's ``SAME_STEP`` convention), ``final_observation`` (dense ``[N, 8]``,
-    the pre-reset observation of every env) and ``success`` (``[N]`` bool, the success term fired).
+    the pre-reset observation of every env), the single env's keys batched (``pose``, ``velocity``,
+    ``goal`` ``[N, .]`` as seen before any reset, ``reward_<term>`` ``[N]``, ``is_success`` ``[N]``)
+    and ``success`` (``is_success`` by its older name).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
@@ -198,8 +248,11 @@ class CaptureVectorEnv(VectorEnv):
         term = nxt["terminated"].squeeze(-1).cpu().numpy()
         trunc = nxt["truncated"].squeeze(-1).cpu().numpy()
         final = nxt["observation"].cpu().numpy()
-        info: dict[str, Any] = {"final_observation": final,
-                                "success": nxt["reward_terms", "success"].squeeze(-1).cpu().numpy() > 0}  # fmt: skip
+        success = nxt["reward_terms", "success"].squeeze(-1).cpu().numpy() > 0
+        # the single env's keys, batched (pose, velocity, goal as seen; each reward term; is_success), and the vector's own
+        info: dict[str, Any] = {**{k: nxt[k].cpu().numpy() for k in ("pose", "velocity", "goal")},
+                                **{f"reward_{k}": v.squeeze(-1).cpu().numpy() for k, v in nxt["reward_terms"].items()},
+                                "is_success": success, "final_observation": final, "success": success}  # fmt: skip
         done = term | trunc
         if done.any():
             objs = np.full(self.num_envs, None, dtype=object)

@@ -20,7 +20,21 @@ __all__ = [
     "WindageParams",
     "VesselParams",
     "HydrostaticParams",
+    "HULL_FOOTPRINT",
+    "NET_OPENING",
 ]
+
+#: The Kingfisher's hull footprint on the water, (length, beam) [m], centred on the body origin
+#: (reference/kingfisher.md: a 1.35 m x 0.98 m catamaran).
+HULL_FOOTPRINT: tuple[float, float] = (1.35, 0.98)
+
+#: The net opening between the Kingfisher's hulls, body frame (x forward, y left) [m]: the hulls
+#: are 0.98 m apart outside (the twin's hydrostatic box: 1.0 m) with pontoons 0.127 m wide (its
+#: waterplane area 0.33 m^2 over 2 x 1.3 m), leaving a 0.75 m gap; less a bottle's diameter
+#: (~0.07 m) and a margin for the pontoon's rounding, a bottle whose centre is within 0.30 m of the
+#: centre line is inside. Along x the opening runs from the bows (x = +0.65 m, half the 1.3 m
+#: pontoon) back to the net's closed end, taken at x = -0.10 m just behind the boat's centre.
+NET_OPENING = {"x_min": -0.10, "x_max": 0.65, "half_width": 0.30}
 
 #: Bollard-pull thrust [N] of one thruster at commands -1.0, -0.9, ..., +1.0 (21 points).
 BOLLARD_PULL_TABLE: tuple[float, ...] = (

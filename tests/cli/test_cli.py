@@ -266,3 +266,25 @@ def test_a_cuda_device_on_a_cpu_build_is_one_line(tmp_path, monkeypatch, capsys)
         main(["train", "--device", "cuda", "--out", "r"])
     assert e.value.code == 2 and "sees no CUDA device; use --device cpu" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()
+
+
+def test_evaluate_writes_a_video_per_trial_that_opencv_reads_back(tmp_path, monkeypatch):
+    import cv2
+    import numpy as np
+    import torch
+
+    from asvrl.testing.controllers import HeadingController
+
+    monkeypatch.chdir(tmp_path)
+    torch.jit.script(HeadingController()).save(str(tmp_path / "heading.pt"))
+    main(["evaluate", "--policy", "heading.pt", "--ranges", "3", "--bearings", "0", "45", "--stages", "1", "--video",
+          "--no-progress", "--out", "ev"])  # fmt: skip
+    videos = sorted((tmp_path / "ev" / "videos").glob("*.mp4"))
+    assert [v.name for v in videos] == ["stage1_01-Ideal_goal00.mp4", "stage1_01-Ideal_goal01.mp4"]
+    cap = cv2.VideoCapture(str(videos[0]))
+    n, fps = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)), cap.get(cv2.CAP_PROP_FPS)
+    ok, first = cap.read()
+    assert ok and first.shape == (480, 480, 3) and fps == 10.0 and n > 5
+    cap.set(cv2.CAP_PROP_POS_FRAMES, n - 1)
+    ok, last = cap.read()
+    assert ok and np.abs(first.astype(int) - last.astype(int)).mean() > 0.5  # the boat moved
