@@ -15,6 +15,13 @@ Writes ``vessel.yaml`` (load it with ``VesselParams.from_yaml``) and, beside it,
 ``vessel.identification.yaml``: the fitted values with their Gauss-Newton standard deviations,
 the prior, the per-channel RMS prediction error before and after, and the settings used.
 
+The actuator between the logged commands and the thrusters: a CSV or bag log records the
+commands the Kingfisher's MCU received, and that MCU slews them (1 /s at 20 Hz:
+``asvrl.spec.twin.MCUConfig``), so that is the default for them; a DataFlash log records RCOU,
+what the autopilot sent to the thrusters, so its default is no slew. ``--slew-rate`` and
+``--tick-hz`` set another MCU, ``--no-slew`` none; logs of both kinds together need one of them.
+The model used is printed and saved with the settings.
+
 ``--demo DIR`` first writes ``--demo-logs`` logs of ``--demo-seconds`` each (3 x 120 s) of the
 stage-2 twin (random manoeuvres, sensor errors on) into DIR and identifies from them, so the
 command runs with nothing to bring.
@@ -66,12 +73,39 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--slew-rate", type=positive_float, default=None,
                     help="the MCU's slew [1/s] between logged commands and thrusters (Kingfisher: 1.0)")  # fmt: skip
     ap.add_argument("--tick-hz", type=positive_float, default=None, help="the MCU's tick rate [Hz] (Kingfisher: 20)")
+    ap.add_argument("--no-slew", action="store_true", help="the logs hold what the thrusters ran on: no MCU between")
     ap.add_argument("--window", type=positive_int, default=30, help="window length [rows]")
     ap.add_argument("--stride", type=positive_int, default=10, help="rows between window starts")
     ap.add_argument("--demo", metavar="DIR", help="write twin logs into DIR and identify from them")
     ap.add_argument("--demo-logs", type=positive_int, default=3)
     ap.add_argument("--demo-seconds", type=positive_float, default=120.0)
     add_threads(ap, 1)
+
+
+def _actuator(ap: argparse.ArgumentParser, args: argparse.Namespace, paths: list[Path]) -> str:
+    """Sets ``args.slew_rate`` / ``args.tick_hz`` from the flags or the logs' declared actuator
+    (see the module) and says which, in words."""
+    from asvrl.spec.twin import MCUConfig
+
+    if args.no_slew and (args.slew_rate is not None or args.tick_hz is not None):
+        ap.error("give --no-slew or --slew-rate / --tick-hz, not both")
+    if args.no_slew:
+        args.slew_rate = args.tick_hz = None
+        return "none (--no-slew): the logged commands are what the thrusters ran on"
+    if args.slew_rate is not None:
+        ticks = f"{args.tick_hz:g} Hz" if args.tick_hz else "one tick per log row"
+        return f"an MCU slewing {args.slew_rate:g} /s at {ticks} (--slew-rate, --tick-hz)"
+    kinds = {"dataflash" if p.suffix == ".bin" else "kingfisher" for p in paths}
+    if len(kinds) > 1:
+        ap.error("the logs are DataFlash (thruster outputs, no slew) and CSV / bags (the Kingfisher MCU's input): "
+                 "give --slew-rate and --tick-hz, or --no-slew, for all of them")  # fmt: skip
+    if kinds == {"dataflash"}:
+        args.tick_hz = None
+        return "none: a DataFlash log's RCOU is what the autopilot sent to the thrusters (--slew-rate to add an MCU)"
+    mcu = MCUConfig()
+    args.slew_rate, args.tick_hz = mcu.slew_per_s, args.tick_hz or mcu.tick_hz
+    return (f"the Kingfisher MCU, slewing {mcu.slew_per_s:g} /s at {args.tick_hz:g} Hz (asvrl.spec.twin.MCUConfig; "
+            "--slew-rate / --tick-hz for another, --no-slew for none)")
 
 
 def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
@@ -90,10 +124,10 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
         for s in range(args.demo_logs):
             write_log_csv(simulate_twin_log(duration_s=args.demo_seconds, seed=s), d / f"twin_log_{s}.csv")
             paths.append(d / f"twin_log_{s}.csv")
-        if args.slew_rate is None:
-            args.slew_rate, args.tick_hz = 1.0, 20.0  # the twin's MCU
     if not paths:
         ap.error("give at least one log (or --demo DIR)")
+    actuator = _actuator(ap, args, paths)
+    print(f"actuator model: {actuator}", flush=True)
     for flag, value in (("--slew-rate", args.slew_rate), ("--tick-hz", args.tick_hz)):
         if value is not None and not (math.isfinite(value) and value > 0):
             ap.error(f"{flag} must be a positive number, got {value}")  # before: -20 looped for ever
@@ -111,7 +145,7 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
         "parameters": {n: {"prior": res.prior[n], "fit": res.values[n], "std": res.std[n]} for n in res.values},
         "rms_before": dict(zip(("x", "y", "psi", "u", "v", "r"), res.rms_before)),
         "rms_after": dict(zip(("x", "y", "psi", "u", "v", "r"), res.rms_after)),
-        "settings": res.config,
+        "settings": res.config, "actuator": actuator,
     }  # fmt: skip
     save_yaml(report, out.with_suffix(".identification.yaml"))
     print(f"{'parameter':12s} {'prior':>9s} {'fit':>9s} {'std':>8s}")

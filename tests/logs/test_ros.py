@@ -134,6 +134,17 @@ def test_the_identify_recipe_reads_a_bag(tmp_path):
                      "gain_left", "gain_right", "--out", "vessel.yaml", cwd=tmp_path)  # fmt: skip
     assert out.returncode == 0, out.stderr[-2000:]
     assert (tmp_path / "vessel.yaml").is_file() and "d_quad_u" in out.stdout
+    # the Kingfisher's MCU slews what the bag logs: the default models it, says so, and the twin's
+    # nominal thrust gains (1.0) come back; without the slew they come back far too low
+    assert "actuator model: the Kingfisher MCU, slewing 1 /s at 20 Hz" in out.stdout
+    from asvrl.spec import VesselParams
+
+    gains = VesselParams.from_yaml(tmp_path / "vessel.yaml").thrust_gain
+    assert gains == pytest.approx((1.0, 1.0), abs=0.1), gains
+    raw = run_recipe("identify.py", "run", "--odom-topic", "/odom", "--drive-topic", "/cmd", "--fit", "d_quad_u",
+                     "gain_left", "gain_right", "--no-slew", "--out", "raw.yaml", cwd=tmp_path)  # fmt: skip
+    assert raw.returncode == 0 and "actuator model: none (--no-slew)" in raw.stdout
+    assert max(VesselParams.from_yaml(tmp_path / "raw.yaml").thrust_gain) < 0.9
     bad = run_recipe("identify.py", "run", "--out", "v.yaml", cwd=tmp_path)
     assert bad.returncode == 2 and "no topic '/local_odom'" in bad.stderr
 
