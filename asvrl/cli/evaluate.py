@@ -20,7 +20,7 @@ from asvrl.cli._common import add_out, add_progress, add_seed, add_threads, fini
 from asvrl.spec.conditions import CONDITIONS, load_conditions
 
 #: the summary's columns (means over the goals)
-SUMMARY = ("NT", "NE", "ER", "FD", "PD", "PD_path", "SR")
+SUMMARY = ("NT", "NE", "NE_20Hz", "ER", "FD", "PD", "PD_path", "SR")
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -118,7 +118,11 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
     save_yaml({"policy": str(policy_path), "conditions": args.conditions, "stages": args.stages, "seed": args.seed,
                "goals": {"ranges": list(goals.ranges), "bearings_deg": list(goals.bearings_deg)},
                "vessel": args.vessel}, out / "config.yaml")  # fmt: skip
-    cols = ["stage", "condition", *[k for k in SUMMARY if k in summary[0]]]
+    from asvrl.evaluation.metrics import PAPER_COLUMNS
+
+    # printed: the columns set beside the paper's (NE at the authors' 20 Hz, PD as the excess path);
+    # summary.csv keeps both variants, each under its own name
+    cols = ["stage", "condition", *[PAPER_COLUMNS[k] for k in ("NT", "NE", "ER", "FD", "PD", "SR") if PAPER_COLUMNS[k] in summary[0]]]
     print(" ".join(f"{c:>14s}" for c in cols))
     for r in summary:
         print(" ".join(f"{r[c]:>14}" for c in cols))

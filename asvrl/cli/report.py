@@ -22,11 +22,13 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
+from asvrl.spec.task import PAPER_COLUMNS
+
 #: a cell is within tolerance when |ours - paper| <= max(relative * |paper|, absolute floor)
 TOLERANCE = {"NT": (0.20, 0.10), "NE": (0.20, 2.0), "ER": (0.20, 0.10), "FD": (0.20, 0.02), "PD": (0.20, 0.05),
              "SR": (0.20, 0.05)}  # fmt: skip
 #: which of our columns stands for the paper's metric (NE at the authors' 20 Hz; PD as the excess path length)
-OURS = {"NT": "NT", "NE": "NE_20Hz", "ER": "ER", "FD": "FD", "PD": "PD_path", "SR": "SR"}
+OURS = PAPER_COLUMNS
 #: the paper's central robustness finding: ER of the policy trained without the rate limiter (03)
 WEAVING_ER = 1.5
 

@@ -188,9 +188,10 @@ def evaluate_goals(policy, out: Path) -> dict:
     m = run_stage1(policy, "01-Ideal", goals).metrics
     with open(out / "goals.csv", "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["goal_range", "goal_bearing_deg", "NT", "NE", "ER", "FD", "PD", "SR"])
+        cols = ("NT", "NE", "NE_20Hz", "ER", "FD", "PD", "PD_path", "SR")  # both variants, each by its own name
+        w.writerow(["goal_range", "goal_bearing_deg", *cols])
         for i in range(len(goals)):
-            w.writerow([goals.ranges[i], goals.bearings_deg[i], *[f"{float(m[k][i]):.4f}" for k in ("NT", "NE", "ER", "FD", "PD", "SR")]])
+            w.writerow([goals.ranges[i], goals.bearings_deg[i], *[f"{float(m[k][i]):.4f}" for k in cols]])
     return {"goals_reached": int((m["FD"] <= 0.15).sum()), "max_final_distance": float(m["FD"].max())}
 
 

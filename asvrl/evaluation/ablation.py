@@ -11,7 +11,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from asvrl.evaluation.goals import GoalSet, paper_goals
-from asvrl.evaluation.metrics import METRICS, episode_metrics
+from asvrl.evaluation.metrics import METRICS, PAPER_COLUMNS, episode_metrics
 from asvrl.evaluation.stage1 import run_stage1
 from asvrl.evaluation.stage2 import run_stage2
 from asvrl.spec.conditions import get_condition
@@ -137,14 +137,17 @@ def write_report(summary: list[dict], path: Path, paper: dict | None = None, not
     """Markdown: our stage 1 / stage 2 / gap beside the paper's sim / field / gap, and a reading."""
     ms = ("NT", "NE", "ER", "FD", "PD", "SR")
     lines = ["# Robustness ablation: 14 conditions x 15 goals, stage 1 and stage 2", ""]
-    lines += ["NE is the 20 Hz equivalent of the policy's commands (comparable with the paper); stage 1 plays the",
-              "paper's simulation column, stage 2 (the twin, with simulated perception) its field column.", ""]  # fmt: skip
+    lines += ["Our columns beside the paper's, one mapping everywhere (`asvrl.evaluation.metrics.PAPER_COLUMNS`): NE is",
+              "`NE_20Hz`, the 20 Hz equivalent of the policy's commands (`NE` in metrics.csv counts them at 10 Hz, half);",
+              "PD is `PD_path`, the excess path length (`PD` in metrics.csv is the paper's printed formula, ~0 by",
+              "construction). Stage 1 plays the paper's simulation column, stage 2 (the twin, with simulated",
+              "perception) its field column.", ""]  # fmt: skip
     head = "| condition | stage | " + " | ".join(ms) + " |"
     lines += [head, "|" + "---|" * (len(ms) + 2)]
     for r in summary:
         c = r["experiment"]
         for label, pre, ppre in (("ours s1", "s1", "sim"), ("ours s2", "s2", "field"), ("ours gap", "gap", "gap")):
-            vals = [r[f"{pre}_{'NE_20Hz' if m == 'NE' else m}"] for m in ms]
+            vals = [r[f"{pre}_{PAPER_COLUMNS[m]}"] for m in ms]
             lines.append(f"| {c} | {label} | " + " | ".join(_fmt(v) for v in vals) + " |")
             if paper and c in paper:
                 pv = [paper[c][f"{ppre}_{m}"] for m in ms]
@@ -156,7 +159,7 @@ def write_report(summary: list[dict], path: Path, paper: dict | None = None, not
     if base is not None:
         for stage, pre in (("stage 1", "s1"), ("stage 2", "s2")):
             worst = {}
-            for m, sign in (("NT", 1), ("NE_20Hz", 1), ("ER", 1), ("FD", 1), ("PD", 1), ("SR", -1)):
+            for m, sign in ((PAPER_COLUMNS[k], -1 if k == "SR" else 1) for k in ms):
                 deltas = [(sign * (r[f"{pre}_{m}"] - base[f"{pre}_{m}"]), r["experiment"]) for r in summary]
                 d, c = max(deltas)
                 worst[m] = (c, d)

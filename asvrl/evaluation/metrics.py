@@ -38,13 +38,15 @@ import math
 import torch
 
 from asvrl.geometry.tensor import wrap_angle
+from asvrl.spec.task import PAPER_COLUMNS  # the one mapping from the paper's columns to ours
 
-__all__ = ["METRICS", "first_crossing", "crossing", "episode_metrics", "sim_to_real_gap"]
+__all__ = ["METRICS", "PAPER_COLUMNS", "first_crossing", "crossing", "episode_metrics", "sim_to_real_gap"]
 
 #: the authors' command stream runs at 20 Hz (their MCU bridge), the period NE_20Hz counts in [s]
 AUTHORS_COMMAND_PERIOD_S = 0.05
 
 METRICS = ("NT", "NE", "ER", "FD", "PD", "SR")
+
 
 
 def _signed(positions: torch.Tensor, start: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:

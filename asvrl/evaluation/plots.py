@@ -55,14 +55,16 @@ def plot_metric_bars(summary: list[dict], path: Path, paper: dict | None = None)
     names = [r["experiment"] for r in summary]
     x = np.arange(len(names))
     fig, axes = plt.subplots(len(ms), 1, figsize=(12, 2.1 * len(ms)), sharex=True)
+    from asvrl.evaluation.metrics import PAPER_COLUMNS
+
     for ax, m in zip(axes, ms):
-        key = "NE_20Hz" if m == "NE" else m
+        key = PAPER_COLUMNS[m]  # what stands for the paper's metric: NE at 20 Hz, PD as the excess path
         ax.bar(x - 0.3, [r[f"s1_{key}"] for r in summary], 0.2, label="ours stage 1")
         ax.bar(x - 0.1, [r[f"s2_{key}"] for r in summary], 0.2, label="ours stage 2")
         if paper:
             ax.bar(x + 0.1, [paper.get(n, {}).get(f"sim_{m}", np.nan) for n in names], 0.2, label="paper sim")
             ax.bar(x + 0.3, [paper.get(n, {}).get(f"field_{m}", np.nan) for n in names], 0.2, label="paper field")
-        ax.set_ylabel(m)
+        ax.set_ylabel(m if key == m else f"{m}\n(ours: {key})", fontsize=8 if key != m else None)
     axes[0].legend(ncol=4, fontsize=8)
     axes[-1].set_xticks(x, names, rotation=45, ha="right", fontsize=8)
     fig.tight_layout()

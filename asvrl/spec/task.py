@@ -9,7 +9,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["TaskParams", "RewardWeights", "PAPER_GOAL_RANGES", "PAPER_GOAL_BEARINGS_DEG", "START_LIMITS", "check_start_options"]
+__all__ = ["TaskParams", "RewardWeights", "PAPER_GOAL_RANGES", "PAPER_GOAL_BEARINGS_DEG", "PAPER_COLUMNS", "START_LIMITS",
+           "check_start_options"]  # fmt: skip
+
+#: The one mapping from the paper's table to ours, used by every table, figure and print that sets
+#: our numbers beside the paper's: the paper's NE counts the authors' 20 Hz command stream
+#: (``NE_20Hz``; our ``NE`` is the same sum at the policy's 10 Hz, half of it), and its PD is read
+#: as the excess path length (``PD_path``; ``PD`` is the paper's printed formula, ~0 by construction).
+PAPER_COLUMNS = {"NT": "NT", "NE": "NE_20Hz", "ER": "ER", "FD": "FD", "PD": "PD_path", "SR": "SR"}
+
 
 #: what a start state given to a gymnasium env's ``reset(options=...)`` may be, per entry: positions
 #: within 10 km, headings and bearings within 100 rad, body speeds up to 10 m/s and yaw rates up

@@ -158,3 +158,27 @@ def test_both_stages_sum_the_same_commands():
     a = episode_metrics(traj(xy, [0.0] * 4, [3.0, 0.0], cmd=c1))
     b = episode_metrics(traj(xy, [0.0] * 4, [3.0, 0.0], cmd=c2))
     assert a["NE"].item() == b["NE"].item() == pytest.approx(3.0 / 3.0)
+
+
+def test_one_mapping_sets_our_columns_beside_the_papers():
+    """The paper's NE counts the authors' 20 Hz command stream and its PD reads as the excess path
+    length: every table, figure and print uses these columns for them (reference/evaluation.md)."""
+    from asvrl.cli.report import OURS
+    from asvrl.evaluation.metrics import PAPER_COLUMNS
+
+    assert PAPER_COLUMNS == {"NT": "NT", "NE": "NE_20Hz", "ER": "ER", "FD": "FD", "PD": "PD_path", "SR": "SR"}
+    assert OURS is PAPER_COLUMNS
+
+
+def test_the_ablation_report_compares_the_papers_pd_with_the_excess_path(tmp_path):
+    from asvrl.evaluation.ablation import write_report
+
+    row = {"experiment": "01-Ideal"}
+    for pre in ("s1", "s2", "gap"):
+        row.update({f"{pre}_{k}": v for k, v in (("NT", 1.1), ("NE", 16.3), ("NE_20Hz", 32.6), ("ER", 0.2), ("FD", 0.05),
+                                                  ("PD", 0.0), ("PD_path", 0.31), ("SR", 1.0))})  # fmt: skip
+    paper = {"01-Ideal": {f"{p}_{m}": 1.0 for p in ("sim", "field", "gap") for m in ("NT", "NE", "ER", "FD", "PD", "SR")}}
+    write_report([row], tmp_path / "r.md", paper)
+    ours = next(ln for ln in (tmp_path / "r.md").read_text().splitlines() if "| ours s1 |" in ln)
+    cells = [c.strip() for c in ours.split("|")[3:9]]  # NT, NE, ER, FD, PD, SR as the paper names them
+    assert float(cells[1]) == 32.6 and float(cells[4]) == 0.31  # NE_20Hz and PD_path, never NE (16.3) or PD (0)
