@@ -151,6 +151,12 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
         row["flag"] = flag(row, rows)
         rows.append(row)
         bar.write(str(row))
+    _write_outputs(out, args, rows)
+    print(f"report: {out / 'report.md'}")
+
+
+def _write_outputs(out: Path, args: argparse.Namespace, rows: list[dict]) -> None:
+    """``hil.csv`` (every column of every run) and ``report.md`` (the runs and the timing contract)."""
     keys = list(dict.fromkeys(k for r in rows for k in r))
     with (out / "hil.csv").open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)
@@ -174,4 +180,3 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
                   "| " + " | ".join(tcols) + " |", "|" + "---|" * len(tcols)]  # fmt: skip
         lines += ["| " + " | ".join(str(r.get(c, "")) for c in tcols) + " |" for r in timed]
     (out / "report.md").write_text("\n".join(lines) + "\n")
-    print(f"report: {out / 'report.md'}")

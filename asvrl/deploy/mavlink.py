@@ -240,9 +240,10 @@ class MavlinkLink:
             any other system or component (a ground station's forwarded heartbeat, a second
             vehicle's position) are counted in ``dropped["wrong_source"]`` and ignored.
         bind: the local address to listen on.
-        clock_jump_s, clock_confirm: a message stamped more than ``clock_jump_s`` off the clock is
-            ignored (counted in ``clock_jumps``) unless ``clock_confirm`` consecutive ones agree
-            (an autopilot reboot: the clock re-anchors, counted in ``clock_reanchors``).
+        clock_jump_s, clock_confirm: a message stamped more than ``clock_jump_s`` ahead of the clock
+            is ignored (counted in ``clock_jumps``) unless ``clock_confirm`` consecutive ones agree
+            (the clock re-anchors, counted in ``clock_reanchors``); one stamped behind it is kept
+            (delay, a reboot: the clock follows within ``CLOCK_WINDOW_S``).
         clock_rate: autopilot seconds per local second (1 on a boat; the speed-up in a
             faster-than-real-time HIL run).
     """
@@ -285,15 +286,18 @@ class MavlinkLink:
         return self.clock_rate * time.monotonic() + (self._offset if self._offset is not None else math.nan)
 
     def _stamp(self, boot_ms: int) -> float | None:
-        """The boot time of a message [s], or ``None`` when it disagrees with the clock by more
-        than ``clock_jump_s`` (a glitch, another system's stamp). A jump confirmed by
-        ``clock_confirm`` consecutive messages that agree with each other is a reboot: the clock
-        re-anchors there (backwards or forwards), so no single stamp can move it."""
+        """The boot time of a message [s], or ``None`` when it lies more than ``clock_jump_s``
+        ahead of the clock (a glitch, another system's stamp: one such stamp must not latch the
+        clock ahead, which would make every genuine pose look stale). A forward jump confirmed by
+        ``clock_confirm`` consecutive messages that agree with each other re-anchors the clock there.
+        A stamp behind the clock (network delay, a loaded autopilot, a reboot) is returned as it is:
+        the runtime judges its age; the clock, the largest offset of the last ``CLOCK_WINDOW_S``,
+        follows a reboot once the window has passed."""
         t, now = boot_ms * 1e-3, self.clock_rate * time.monotonic()
         off = t - now
-        if self._offset is None or abs(off - self._offset) <= self.clock_jump_s:
+        if self._offset is None or off <= self._offset + self.clock_jump_s:
             self._window = [(s, o) for s, o in self._window if now - s <= self.CLOCK_WINDOW_S] + [(now, off)]
-            self._offset = max(o for _, o in self._window)  # a small glitch leaves with the window
+            self._offset = max(o for _, o in self._window)
             self._jump = []
             return t
         self._jump = [o for o in self._jump if abs(o - off) <= self.clock_jump_s] + [off]

@@ -272,7 +272,7 @@ def test_poses_only_from_a_vehicle_that_said_it_is_a_surface_boat():
         link.close()
 
 
-def test_one_large_boot_time_does_not_latch_the_clock_a_reboot_reanchors_it():
+def test_one_large_boot_time_does_not_latch_the_clock_a_reboot_reanchors_it(monkeypatch):
     link = MavlinkLink(("127.0.0.1", 9), key=None, clock_jump_s=2.0, clock_confirm=5)
     try:
         t0 = time.monotonic()
@@ -281,9 +281,17 @@ def test_one_large_boot_time_does_not_latch_the_clock_a_reboot_reanchors_it():
         assert link._stamp(4_000_000_000) is None  # a glitch, another system: ignored, counted
         assert link.clock() == pytest.approx(100.0 + time.monotonic() - t0, abs=0.01) and link.clock_jumps == 1
         assert link._stamp(100_010) == pytest.approx(100.01)
-        for k in range(4):  # the autopilot rebooted: its boot time restarts near zero
-            assert link._stamp(50 + k) is None
-        assert link._stamp(60) == pytest.approx(0.06) and link.clock_reanchors == 1
-        assert link.clock() == pytest.approx(0.06, abs=0.01)
+        assert link._stamp(99_000) == pytest.approx(99.0)  # a late message: kept (the runtime judges its age) ...
+        assert link.clock() == pytest.approx(100.0 + time.monotonic() - t0, abs=0.01)  # ... and the clock unmoved
+        # a forward jump the autopilot holds to: re-anchored after clock_confirm agreeing stamps
+        for k in range(4):
+            assert link._stamp(500_000 + k) is None
+        assert link._stamp(500_010) == pytest.approx(500.01) and link.clock_reanchors == 1
+        assert link.clock() == pytest.approx(500.01, abs=0.01)
+        # the autopilot rebooted: its boot time restarts near zero; the clock follows once the window passed
+        monkeypatch.setattr(MavlinkLink, "CLOCK_WINDOW_S", 0.05)
+        time.sleep(0.06)
+        assert link._stamp(50) == pytest.approx(0.05)
+        assert link.clock() == pytest.approx(0.05, abs=0.01)
     finally:
         link.close()
