@@ -60,3 +60,28 @@ def test_a_stateful_controller_is_reset_before_every_trial_in_both_stages():
         assert firsts == {0: 0, 1: 0}, run.__name__  # each trial's first call saw a fresh state
         per = {t: [k for tt, k in _Stateful.log if tt == t] for t in (0, 1)}
         assert all(ks == list(range(len(ks))) for ks in per.values())  # and its own, unmixed
+
+
+def test_results_as_plain_python_and_a_batch_function_as_a_controller():
+    """A plain function over the batch, marked batched, runs in both stages; the metrics have one
+    dtype in both, summary() gives floats and table() a line per goal; an unmarked batch function
+    fails with a TypeError that says how to mark it."""
+    import numpy as np
+    import pytest
+    import torch
+
+    from asvrl.evaluation import batched, goal_set, run_stage1, run_stage2
+
+    goals = goal_set((3.0,), (0.0, 30.0))
+    steer = batched(lambda obs: torch.stack([0.5 - 0.4 * obs[:, 6], 0.5 + 0.4 * obs[:, 6]], -1))
+    results = [run(steer, "01-Ideal", goals, time_limit_s=12.0) for run in (run_stage1, run_stage2)]
+    for res in results:
+        assert {v.dtype for k, v in res.metrics.items() if k not in ("crossed", "steps")} == {torch.float64}
+        s = res.summary()
+        assert all(type(v) is float for v in s.values()) and {"NT", "NE_20Hz", "PD_path", "SR"} <= set(s)
+        assert s["NE_20Hz"] == pytest.approx(2 * s["NE"]) and s["SR"] == pytest.approx(float(np.mean(res.numpy()["SR"])))
+        lines = res.table().splitlines()
+        assert len(lines) == 3 and lines[0].split()[:3] == ["range_m", "bearing_deg", "NT"]
+    assert results[0].summary()["SR"] == 1.0  # the steering function reaches both goals in stage 1
+    with pytest.raises(TypeError, match=r"asvrl.evaluation.batched\(fn\)"):
+        run_stage1(lambda obs: torch.stack([obs[:, 6], obs[:, 6]], -1), "01-Ideal", goals, time_limit_s=2.0)
