@@ -79,7 +79,11 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--tensorboard", action="store_true", help="also log to OUT/tb through torchrl")
     add_progress(ap)
     ap.add_argument("--eval-every", type=nonneg_int, default=10,
-                    help="check the 15 paper goals every K iterations (not counted as training time; 0: off)")  # fmt: skip
+                    help="check the 15 paper goals every K iterations (not counted as training time; 0: off); the best "
+                         "policy so far is kept as OUT/best_policy.pt (most goals reached, then the smallest largest "
+                         "final distance)")  # fmt: skip
+    ap.add_argument("--early-stop", type=nonneg_int, default=0, metavar="K",
+                    help="stop once K checks in a row reach all 15 goals (0: off; needs --eval-every)")
 
 
 def parse(ap: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[PPOConfig, Condition | None]:
@@ -115,6 +119,8 @@ def parse(ap: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[PPOCon
         ap.error(str(e))
     if args.seeds is None:
         args.seeds = [cfg.seed if args.seed is None else args.seed]
+    if args.early_stop and not args.eval_every:
+        ap.error("--early-stop needs the periodic check: give --eval-every K > 0")
     if cfg.device != "cpu":  # before any work: a CPU build of torch has no CUDA
         import torch
 
@@ -215,6 +221,16 @@ def _read_progress(path: Path) -> list[dict]:
     return rows
 
 
+def _score(row: dict) -> tuple[int, float]:
+    """The periodic check's score (higher is better): goals reached, then the largest final distance, smaller."""
+    return row["goals_reached"], -row["max_final_distance"]
+
+
+def _best(rows: list[dict]) -> dict | None:
+    """The best check of ``rows`` (the earliest of equals), or None."""
+    return max(rows, key=lambda r: (_score(r), -r["iteration"])) if rows else None
+
+
 def _write_progress(path: Path, rows: list[dict]) -> None:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=["iteration", "wall_s", "goals_reached", "max_final_distance"])
@@ -241,6 +257,9 @@ def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None)
     # goal checks of an interrupted run survive --resume (rows past the checkpoint are redone)
     progress_rows = _read_progress(out / "goal_progress.csv") if args.resume else []
 
+    best = {"row": _best(progress_rows)}
+    streak = [0]
+
     def callback(it, row, actor):
         if logger is not None:
             for k, v in row.items():
@@ -248,12 +267,20 @@ def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None)
         if args.eval_every and (it % args.eval_every == 0 or it == cfg.iterations):
             m = run_stage1(export_controller(actor, out / "policy_eval.pt"), "01-Ideal", paper_goals()).metrics
             progress_rows[:] = [r for r in progress_rows if r["iteration"] < it]
-            progress_rows.append({"iteration": it, "wall_s": round(row["wall_s"], 2),
-                                  "goals_reached": int((m["FD"] <= 0.15).sum()), "max_final_distance": float(m["FD"].max())})  # fmt: skip
+            check = {"iteration": it, "wall_s": round(row["wall_s"], 2), "goals_reached": int((m["FD"] <= 0.15).sum()),
+                     "max_final_distance": float(m["FD"].max())}  # fmt: skip
+            progress_rows.append(check)
             _write_progress(out / "goal_progress.csv", progress_rows)
+            if best["row"] is None or _score(check) > _score(best["row"]):  # SB3's EvalCallback: keep the best
+                (out / "policy_eval.pt").replace(out / "best_policy.pt")
+                best["row"] = check
+            streak[0] = streak[0] + 1 if check["goals_reached"] == 15 else 0
+            if args.early_stop and streak[0] >= args.early_stop:
+                return True  # K checks in a row with every goal: stop here
 
     res = train(cfg, run_dir=out, resume=args.resume, progress=not args.no_progress, callback=callback,
                 condition=condition)  # fmt: skip
+    stopped = res.log[-1]["iteration"] if res.log and res.log[-1]["iteration"] < cfg.iterations else None
     first_all = next((r for r in progress_rows if r["goals_reached"] == 15), None)
     (out / "policy_eval.pt").unlink(missing_ok=True)
     policy = export_controller(res.actor, out / "policy.pt")
@@ -266,6 +293,11 @@ def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None)
         "final_success": last.get("success_all", last["success_rate"]), **goals,
         "all_goals_first_iteration": first_all["iteration"] if first_all else None,
         "all_goals_first_wall_s": first_all["wall_s"] if first_all else None,
+        "stopped_early_at": stopped,
+        "best_iteration": best["row"]["iteration"] if best["row"] else None,
+        "best_goals_reached": best["row"]["goals_reached"] if best["row"] else None,
+        "best_max_final_distance": best["row"]["max_final_distance"] if best["row"] else None,
+        "best_rule": "most of the 15 paper goals reached (stage 1, 01-Ideal), then the smallest largest final distance",
     }  # fmt: skip
     summary = {k: _strict(v) for k, v in summary.items()}
     text = json.dumps(summary, indent=2, allow_nan=False)

@@ -219,7 +219,8 @@ def train(
         resume: continue exactly from ``run_dir/checkpoint.pt`` (the configuration must match).
         progress: show a tqdm bar with the live return and success rate.
         callback: called as ``callback(iteration, log_row, actor)`` after every iteration; its time is
-            excluded from the logged ``wall_s``; returning ``True`` ends the training there.
+            excluded from the logged ``wall_s``; returning ``True`` ends the training there (the
+            checkpoint then saved at that iteration).
         condition: a :class:`Condition` object to train on instead of the registered ``cfg.condition``.
     """
     from asvrl.transforms import make_env  # training sits above transforms
@@ -260,7 +261,9 @@ def train(
             t_cb = time.perf_counter()
             stop = callback(it + 1, log[-1], algo.actor)
             t_start += time.perf_counter() - t_cb  # evaluation callbacks do not count as training time
-            if stop is True:  # the callback ends the run here (e.g. a benchmark's policy is solved)
+            if stop is True:  # the callback ends the run here (e.g. a benchmark's policy is solved, an early stop)
+                if run is not None and (it + 1) % cfg.checkpoint_every != 0:  # the run folder ends where training did
+                    _checkpoint(run, algo, it + 1, row["wall_s"], env, td, eps, config)
                 break
     bar.close()
     return TrainResult(algo.actor, algo.critic, log, time.perf_counter() - t_start)

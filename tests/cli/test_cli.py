@@ -288,3 +288,28 @@ def test_evaluate_writes_a_video_per_trial_that_opencv_reads_back(tmp_path, monk
     cap.set(cv2.CAP_PROP_POS_FRAMES, n - 1)
     ok, last = cap.read()
     assert ok and np.abs(first.astype(int) - last.astype(int)).mean() > 0.5  # the boat moved
+
+
+def test_the_best_check_is_kept_and_the_summary_says_which(tmp_path, monkeypatch):
+    """Every --eval-every check scores the 15 goals; best_policy.pt is the best check's policy (most
+    goals, then the smallest largest final distance, the earliest of equals), as recomputed here
+    from goal_progress.csv; --early-stop without checks is refused."""
+    import csv
+    import json
+
+    import torch
+
+    from asvrl.evaluation import paper_goals, run_stage1
+
+    monkeypatch.chdir(tmp_path)
+    main(["train", "--num-envs", "64", "--iterations", "4", "--steps-per-env", "16", "--minibatches", "2",
+          "--compile", "false", "--eval-every", "1", "--early-stop", "3", "--no-progress", "--out", "r"])  # fmt: skip
+    rows = list(csv.DictReader(open(tmp_path / "r" / "goal_progress.csv")))
+    assert [int(r["iteration"]) for r in rows] == [1, 2, 3, 4]
+    best = max(rows, key=lambda r: (int(r["goals_reached"]), -float(r["max_final_distance"]), -int(r["iteration"])))
+    s = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert s["best_iteration"] == int(best["iteration"]) and s["stopped_early_at"] is None  # 15/15 never reached
+    m = run_stage1(torch.jit.load(str(tmp_path / "r" / "best_policy.pt")), "01-Ideal", paper_goals()).metrics
+    assert float(m["FD"].max()) == pytest.approx(float(best["max_final_distance"]), rel=1e-5)
+    with pytest.raises(SystemExit):
+        main(["train", "--early-stop", "2", "--eval-every", "0", "--out", "r2"])

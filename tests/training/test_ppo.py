@@ -154,3 +154,14 @@ def test_short_training_improves_return_and_bf16_follows_the_fp32_learning():
     bf16 = [r["mean_step_reward"] for r in train(dataclasses.replace(cfg, precision="bf16"), progress=False).log]
     assert max(abs(a - b) for a, b in zip(fp32, bf16)) < 0.1, (fp32, bf16)
     assert sum(bf16[-3:]) / 3 > sum(bf16[:3]) / 3 + 0.2, bf16  # it learned, as fp32 did
+
+
+def test_a_callback_that_stops_the_run_leaves_the_checkpoint_of_that_iteration(tmp_path):
+    from asvrl.checkpoint import load_checkpoint
+
+    res = train(small(iterations=4, checkpoint_every=10), run_dir=tmp_path / "r", progress=False,
+                callback=lambda it, row, actor: it == 2)  # fmt: skip
+    assert [r["iteration"] for r in res.log] == [1, 2]
+    assert load_checkpoint(tmp_path / "r" / "checkpoint.pt")["iteration"] == 2
+    resumed = train(small(iterations=4, checkpoint_every=10), run_dir=tmp_path / "r", resume=True, progress=False)
+    assert [r["iteration"] for r in resumed.log] == [1, 2, 3, 4]  # it continues from where it stopped
