@@ -1,4 +1,4 @@
-"""Issue 25, candidates 2-5: what in the authors' training would make the no-rate-limit policy weave?
+"""Why the no-rate-limit policy does not weave here, candidates 2-5: what in the authors' training would make the no-rate-limit policy weave?
 
     python recipes/norate_screen.py --candidates old-thrust rescale --seeds 0 1 --out docs/norate_screen
 

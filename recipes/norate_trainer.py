@@ -1,4 +1,4 @@
-"""Issue 25, candidate 1: does rsl_rl's PPO (the authors' trainer) give a no-rate-limit policy that
+"""Why the no-rate-limit policy does not weave here, candidate 1: does rsl_rl's PPO (the authors' trainer) give a no-rate-limit policy that
 weaves on the rate-limited boat where asvrl's does not?
 
     python recipes/norate_trainer.py --trainer rsl_rl --seeds 0 1 --iterations 120 --out runs/norate_trainer

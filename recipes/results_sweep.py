@@ -171,8 +171,8 @@ def norate_reading(docs: Path) -> tuple[list[str], Path]:
     sd = lambda grp: f"{mu(grp, d, c3):.2f} ± {statistics.stdev(er(grp, d, c3)):.2f}"  # noqa: E731
     lines = [
         f"- **No candidate reproduces the paper's size within ±30 % (ER 1.5–2.9).** The largest mean ER of any variant "
-        f"is {best[0]:.2f} ({best[1]}, {best[2]}, {best[3]}). The largest effects are the ones issue 11 removed from the "
-        f"default twin: white sensor noise takes the stage-2 ER from {mu(g, d, c3):.2f} to {mu(g, white, c3):.2f} (03, "
+        f"is {best[0]:.2f} ({best[1]}, {best[2]}, {best[3]}). The largest effects are the ones the consistent twin removed from its "
+        f"defaults: white sensor noise takes the stage-2 ER from {mu(g, d, c3):.2f} to {mu(g, white, c3):.2f} (03, "
         f"no_rate_limit; SR in 04 {mu(g, white, c4, 'SR'):.2f}), the Otter added mass to {mu(g, otter, c3):.2f} (SR in 04 "
         f"{mu(g, otter, c4, 'SR'):.2f}). The MCU's tick phase gives {mu(g, mcu, c3):.2f}, the per-substep ramp of the "
         f"authors' training code moves stage 1 from {mu(g, 'stage 1', c3):.2f} to {mu(g, ramp, c3):.2f}, and without the "

@@ -186,7 +186,7 @@ _S = [
             ("flow/rows.csv", "flow/summary.csv", "flow/report.md", "flow/flow_polar.png"), "flow/provenance.yaml",
             (*_FLOW, "recipes/flow_study.py"), (0, 1, 2, 3, 4), 2700, needs=("sweep", "flow-training"),
             blocks=("flow-named", "flow-grid", "flow-findings", "readme-flow")),
-    Section("metric-corrections", "Metric corrections (issue 11)",
+    Section("metric-corrections", "Metric corrections",
             ("python recipes/compare_metric_versions.py --old-commit c50e485 --policy "
              "{runs}/sweep_results/trials/rate_limited-seed0/policy.pt --out {docs}/metric_corrections/table.md",),
             ("metric_corrections/table.md",), "metric_corrections/provenance.yaml",

@@ -49,7 +49,7 @@ def variants() -> dict[str, TwinConfig | None]:
         "stage 2, MCU ticks 25 ms after each command": replace(t, mcu=MCUConfig(phase_s=0.025)),
         "stage 2, Otter added mass": replace(t, added_mass=True),
         "stage 2, position error at 1.5 rad/s (velocity error 0.03 m/s)": replace(t, sensors=SensorConfig(position_omega=1.5)),
-        # issue 25's direction of the sim-to-real gap: the twin's weather and MCU taken out one at a time
+        # the direction of the sim-to-real gap: the twin's weather and MCU taken out one at a time
         "stage 2, calm water (no weather)": replace(t, weather=WeatherConfig(enabled=False)),
         "stage 2, MCU ticking at 10 Hz with the commands (stage 1's limiter)": replace(t, mcu=MCUConfig(tick_hz=10.0)),
         "stage 2, calm water, MCU at 10 Hz": replace(t, weather=WeatherConfig(enabled=False), mcu=MCUConfig(tick_hz=10.0)),

@@ -116,7 +116,7 @@ class TargetTracker:
         collect_window: a track taken for collected stays this long [s], hidden from the arbiters;
             a detection associated with it meanwhile revives it (counted in ``revived``: the boat
             passed the bottle without catching it, and it is pursued again at once instead of
-            after a new confirmation). 0: deleted at once (the behaviour before issue 28).
+            after a new confirmation). 0: deleted at once (the earlier behaviour).
 
     ``tracks`` gives :class:`Track` snapshots; the arrays behind them are private.
     """

@@ -273,7 +273,7 @@ for _name, _rl, _dr, _task, _desc in (
                   randomization=_dr, task=_task)  # fmt: skip
     )
 
-#: The authors' training code as it ran (issue 25): their DR with the CoG offset accumulated over
+#: The authors' training code as it ran (for the study of why their no-rate-limit policy weaves): their DR with the CoG offset accumulated over
 #: resets, the older thrust lookup (command -1 read as full forward thrust), the per-episode action
 #: rescaler (0.85-1.0) and the older spawn heading in [0, pi). Reproduction only, never a default.
 AS_RAN_QUIRKS = AuthorsCodeQuirks(cog_random_walk=(-0.05, 0.05), legacy_thrust_lookup=True, action_rescale=(0.85, 1.0))

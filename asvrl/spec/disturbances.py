@@ -36,7 +36,7 @@ class DomainRandomizationConfig:
         initial_command: range of each thruster's initial command (the rate limiter's state).
         initial_command_mode: ``"per_thruster"`` (the authors' env: each thruster draws its own
             command, the rate limiter starts from it, and the reset observation's previous-action
-            slot is zero) or ``"shared_observed"`` (asvrl before issue 11: one draw for both
+            slot is zero) or ``"shared_observed"`` (asvrl's earlier behaviour: one draw for both
             thrusters, also shown in the reset observation).
         initial_surge: u at reset [m/s] (paper U[-0.7, 0.7]; authors' code U[0, 0.7]).
         initial_yaw_rate: r at reset [rad/s].
@@ -91,7 +91,7 @@ class AuthorsCodeQuirks:
 
     Never a default: the paper's text and the reference notes say these must not be copied into a
     faithful model. They exist to test whether the authors' training *as it ran* explains their
-    policy (issue 25). Each ``None`` / ``False`` leaves asvrl's behaviour unchanged.
+    no-rate-limit policy. Each ``None`` / ``False`` leaves asvrl's behaviour unchanged.
 
     Attributes:
         cog_random_walk: ``(low, high)`` of the lateral CoG offset [m] *added to the current

@@ -104,7 +104,7 @@ class TaskParams:
         goal_range: (min, max) [m] of the goal distance from the start pose.
         goal_bearing: (min, max) [rad] of the goal bearing relative to the start heading.
         spawn_heading: (min, max) [rad] of the start heading (the paper: any; an older version of
-            the authors' code drew it in [0, pi), a reproduction switch of issue 25).
+            the authors' code drew it in [0, pi), a switch for reproducing that code).
         success_distance: d_thr [m]; d below it terminates the episode with success.
         rewards: reward weights and parameters.
         first_approach: also end the episode (terminated, no success) when the boat first crosses

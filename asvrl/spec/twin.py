@@ -101,7 +101,7 @@ class SensorConfig:
     (no datasheet gives them): ``position_omega`` 0.3 rad/s (errors correlated over ~5 s; velocity
     error std 0.3 * 0.02 = 0.006 m/s) and ``attitude_omega`` 0.2 rad/s (heading-rate error std
     0.1 deg/s). The datasheet's 0.03 m/s velocity accuracy is a bound on the receiver's raw Doppler
-    velocity, used by ``error_model="white"`` (the model before issue 11: independent noise on
+    velocity, used by ``error_model="white"`` (the earlier model: independent noise on
     every sample and a noise-free yaw rate). ``RESULTS.md`` measures how much the choice matters.
 
     Attributes:

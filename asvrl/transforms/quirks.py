@@ -7,7 +7,7 @@ Three small transforms, each one switch of :class:`~asvrl.spec.AuthorsCodeQuirks
 * :class:`LegacyThrustLookup` acts last, on the command the thrusters get (nearest the env);
 * :class:`CogRandomWalk` adds the accumulated CoG offset at reset.
 
-None of them is part of any default or evaluation condition (issue 25 uses them to screen whether the
+None of them is part of any default or evaluation condition (the no-rate-limit study uses them to screen whether the
 authors' training, defects included, explains their aggressive no-rate-limit policy).
 """
 
