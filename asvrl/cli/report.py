@@ -56,6 +56,19 @@ def _num(x: float, fmt: str = ".2f") -> str:
     return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
 
 
+#: the metrics where more is better (every other one of the paper's: less is better)
+HIGHER_IS_BETTER = {"SR"}
+
+
+def mark(metric: str, ours: float, paper: float, ok: bool) -> str:
+    """A cell's mark: ✓ within tolerance, else ✗ and whether ours is better or worse than the
+    paper's (lower NT, NE, ER, FD, PD and higher SR are better)."""
+    if ok:
+        return "✓"
+    better = ours > paper if metric in HIGHER_IS_BETTER else ours < paper
+    return "✗ better" if better else "✗ worse"
+
+
 def compact_table(summary: list[dict], paper: dict, stage: int) -> tuple[list[str], dict[str, int]]:
     """Markdown rows, one per condition: ours (paper) and a mark per metric; and the counts of
     cells within tolerance per metric (and ``"all"``)."""
@@ -74,7 +87,7 @@ def compact_table(summary: list[dict], paper: dict, stage: int) -> tuple[list[st
             counts[m] += ok
             counts["all"] += ok
             counts["cells"] += 1
-            cells.append(f"{_num(ours)} ({_num(ref[f'{col}_{m}'])}) {'✓' if ok else '✗'}")
+            cells.append(f"{_num(ours)} ({_num(ref[f'{col}_{m}'])}) {mark(m, ours, ref[f'{col}_{m}'], ok)}")
         lines.append(f"| {row['experiment']} | {' | '.join(cells)} |")
     return lines, counts
 
@@ -224,7 +237,8 @@ def write_main_report(out: Path, settings: str, command: str, started: str, wall
     md = ["# asvrl: the main job", "", settings, "", "## Headline", "",
           *headline(summary, paper, counts, train, missions), "",
           "## The paper and ours, condition by condition", "",
-          f"Each cell: ours (the paper's) and ✓ within tolerance ({tol}, whichever is larger) or ✗. NE is the "
+          f"Each cell: ours (the paper's) and ✓ within tolerance ({tol}, whichever is larger), or ✗ and whether ours is "
+          f"better or worse than the paper's (lower NT, NE, ER, FD, PD, higher SR). NE is the "
           "20 Hz equivalent of the authors' command stream; PD is the excess path length (`PD_path`), the "
           "variant the paper's values are compared with (the paper's own formula, zero for any monotone "
           "approach, is `PD` in `ablation/metrics.csv`). Means over the 15 paper goals.", "",
@@ -266,9 +280,13 @@ def to_html(markdown_text: str, base: Path) -> str:
         return f'src="data:image/png;base64,{base64.b64encode(path.read_bytes()).decode()}"'
 
     body = re.sub(r'src="([^":]+\.png)"', inline, body)
+    # the marks in colour: within tolerance green, outside it blue when better than the paper, red when worse
+    body = (body.replace("✗ better", '<span class="better">✗ better</span>').replace("✗ worse", '<span class="worse">✗ worse</span>')
+            .replace("✓", '<span class="ok">✓</span>'))  # fmt: skip
     style = ("body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;line-height:1.45}"
              "table{border-collapse:collapse;font-size:0.85em}td,th{border:1px solid #ccc;padding:2px 6px}"
-             "img{max-width:100%}code{background:#f3f3f3;padding:0 3px}")  # fmt: skip
+             "img{max-width:100%}code{background:#f3f3f3;padding:0 3px}"
+             ".ok{color:#1a7f37;font-weight:600}.better{color:#0550ae;font-weight:600}.worse{color:#cf222e;font-weight:600}")  # fmt: skip
     return (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>asvrl: the main job</title>"
             f"<style>{style}</style></head><body>\n{body}\n</body></html>\n")  # fmt: skip
 

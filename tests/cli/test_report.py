@@ -4,6 +4,7 @@ marks, the figures embedded in a standalone HTML page, the provenance."""
 import base64
 import math
 from html.parser import HTMLParser
+from pathlib import Path
 
 import pytest
 
@@ -72,3 +73,21 @@ def test_the_html_page_opens_alone_with_every_figure_inline(small_run):
     for src in p.srcs:
         assert src.startswith("data:image/png;base64,")
         assert base64.b64decode(src.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_mark_says_better_or_worse_than_the_paper_and_the_html_colours_it():
+    from asvrl.cli.report import compact_table, mark, to_html
+
+    assert mark("NT", 1.0, 2.0, True) == "✓"
+    assert mark("NT", 1.0, 2.0, False) == "✗ better" and mark("NT", 3.0, 2.0, False) == "✗ worse"  # lower is better
+    assert mark("SR", 0.5, 1.0, False) == "✗ worse" and mark("SR", 1.0, 0.5, False) == "✗ better"  # higher is better
+    row = {"experiment": "01-Ideal", **{f"s1_{k}": v for k, v in (("NT", 1.0), ("NE_20Hz", 80.0), ("ER", 0.1), ("FD", 0.05),
+                                                                  ("PD_path", 0.3), ("SR", 1.0))}}  # fmt: skip
+    paper = {"01-Ideal": {f"sim_{k}": v for k, v in (("NT", 1.05), ("NE", 32.5), ("ER", 0.9), ("FD", 0.05), ("PD", 0.3),
+                                                     ("SR", 1.0))}}  # fmt: skip
+    lines, counts = compact_table([row], paper, 1)
+    cells = [c.strip() for c in lines[-1].split("|")[2:-1]]
+    assert cells[1].endswith("✗ worse") and cells[2].endswith("✗ better") and cells[0].endswith("✓")
+    html = to_html("\n".join(lines), Path("."))
+    assert '<span class="worse">✗ worse</span>' in html and '<span class="better">✗ better</span>' in html
+    assert '<span class="ok">✓</span>' in html and ".worse{color:#cf222e" in html
