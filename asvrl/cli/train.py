@@ -80,10 +80,11 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     add_progress(ap)
     ap.add_argument("--eval-every", type=nonneg_int, default=10,
                     help="check the 15 paper goals every K iterations (not counted as training time; 0: off); the best "
-                         "policy so far is kept as OUT/best_policy.pt (most goals reached, then the smallest largest "
-                         "final distance)")  # fmt: skip
+                         "policy so far is kept as OUT/best_policy.pt (most goals reached, then the lowest mean NT, "
+                         "then the smallest largest final distance)")  # fmt: skip
     ap.add_argument("--early-stop", type=nonneg_int, default=0, metavar="K",
-                    help="stop once K checks in a row reach all 15 goals (0: off; needs --eval-every)")
+                    help="stop once the last K checks all reach the 15 goals and none of them cut the best mean NT "
+                         "by more than 1 %% (0: off; needs --eval-every)")
 
 
 def parse(ap: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[PPOConfig, Condition | None]:
@@ -215,15 +216,22 @@ def _read_progress(path: Path) -> list[dict]:
     for r in csv.DictReader(path.open()):
         try:
             rows.append({"iteration": int(r["iteration"]), "wall_s": float(r["wall_s"]),
-                         "goals_reached": int(r["goals_reached"]), "max_final_distance": float(r["max_final_distance"])})  # fmt: skip
+                         "goals_reached": int(r["goals_reached"]), "max_final_distance": float(r["max_final_distance"]),
+                         "mean_NT": float(r.get("mean_NT") or "nan"), "mean_ER": float(r.get("mean_ER") or "nan")})  # fmt: skip
         except (KeyError, TypeError, ValueError):
             continue
     return rows
 
 
-def _score(row: dict) -> tuple[int, float]:
-    """The periodic check's score (higher is better): goals reached, then the largest final distance, smaller."""
-    return row["goals_reached"], -row["max_final_distance"]
+#: the rule that picks the kept policy, in words (summary.json carries it)
+BEST_RULE = ("most of the 15 paper goals reached (stage 1, 01-Ideal, FD <= 0.15 m), then the lowest mean NT (a policy "
+             "that weaves or dawdles takes longer), then the smallest largest final distance")  # fmt: skip
+
+
+def _score(row: dict) -> tuple[int, float, float]:
+    """The periodic check's score (higher is better), as :data:`BEST_RULE` says."""
+    nt = row.get("mean_NT", math.nan)
+    return row["goals_reached"], -(nt if math.isfinite(nt) else math.inf), -row["max_final_distance"]
 
 
 def _best(rows: list[dict]) -> dict | None:
@@ -233,7 +241,7 @@ def _best(rows: list[dict]) -> dict | None:
 
 def _write_progress(path: Path, rows: list[dict]) -> None:
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=["iteration", "wall_s", "goals_reached", "max_final_distance"])
+    w = csv.DictWriter(buf, fieldnames=["iteration", "wall_s", "goals_reached", "max_final_distance", "mean_NT", "mean_ER"])
     w.writeheader()
     w.writerows(rows)
     atomic_write_text(path, buf.getvalue())
@@ -258,7 +266,7 @@ def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None)
     progress_rows = _read_progress(out / "goal_progress.csv") if args.resume else []
 
     best = {"row": _best(progress_rows)}
-    streak = [0]
+    gain = [max((i for i, r in enumerate(progress_rows) if r is best["row"]), default=-1)]
 
     def callback(it, row, actor):
         if logger is not None:
@@ -268,15 +276,21 @@ def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None)
             m = run_stage1(export_controller(actor, out / "policy_eval.pt"), "01-Ideal", paper_goals()).metrics
             progress_rows[:] = [r for r in progress_rows if r["iteration"] < it]
             check = {"iteration": it, "wall_s": round(row["wall_s"], 2), "goals_reached": int((m["FD"] <= 0.15).sum()),
-                     "max_final_distance": float(m["FD"].max())}  # fmt: skip
+                     "max_final_distance": float(m["FD"].max()), "mean_NT": float(m["NT"].double().mean()),
+                     "mean_ER": float(m["ER"].double().nanmean())}  # fmt: skip
             progress_rows.append(check)
             _write_progress(out / "goal_progress.csv", progress_rows)
-            if best["row"] is None or _score(check) > _score(best["row"]):  # SB3's EvalCallback: keep the best
+            old = best["row"]
+            if old is None or _score(check) > _score(old):  # SB3's EvalCallback: keep the best
                 (out / "policy_eval.pt").replace(out / "best_policy.pt")
                 best["row"] = check
-            streak[0] = streak[0] + 1 if check["goals_reached"] == 15 else 0
-            if args.early_stop and streak[0] >= args.early_stop:
-                return True  # K checks in a row with every goal: stop here
+                # patience restarts on a real gain: a goal more, or mean NT down by more than 1 %
+                if old is None or check["goals_reached"] > old["goals_reached"] or not check["mean_NT"] >= 0.99 * old["mean_NT"]:
+                    gain[0] = len(progress_rows) - 1
+            recent = progress_rows[-args.early_stop:] if args.early_stop else []
+            if (args.early_stop and len(recent) == args.early_stop and all(r["goals_reached"] == 15 for r in recent)
+                    and len(progress_rows) - 1 - gain[0] >= args.early_stop):  # fmt: skip
+                return True  # every goal in the last K checks and no real gain in them: stop here
 
     res = train(cfg, run_dir=out, resume=args.resume, progress=not args.no_progress, callback=callback,
                 condition=condition)  # fmt: skip
@@ -297,7 +311,8 @@ def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None)
         "best_iteration": best["row"]["iteration"] if best["row"] else None,
         "best_goals_reached": best["row"]["goals_reached"] if best["row"] else None,
         "best_max_final_distance": best["row"]["max_final_distance"] if best["row"] else None,
-        "best_rule": "most of the 15 paper goals reached (stage 1, 01-Ideal), then the smallest largest final distance",
+        "best_mean_NT": best["row"]["mean_NT"] if best["row"] else None,
+        "best_rule": BEST_RULE,
     }  # fmt: skip
     summary = {k: _strict(v) for k, v in summary.items()}
     text = json.dumps(summary, indent=2, allow_nan=False)

@@ -292,8 +292,8 @@ def test_evaluate_writes_a_video_per_trial_that_opencv_reads_back(tmp_path, monk
 
 def test_the_best_check_is_kept_and_the_summary_says_which(tmp_path, monkeypatch):
     """Every --eval-every check scores the 15 goals; best_policy.pt is the best check's policy (most
-    goals, then the smallest largest final distance, the earliest of equals), as recomputed here
-    from goal_progress.csv; --early-stop without checks is refused."""
+    goals, then the lowest mean NT, then the smallest largest final distance, the earliest of
+    equals), as recomputed here from goal_progress.csv; --early-stop without checks is refused."""
     import csv
     import json
 
@@ -306,10 +306,12 @@ def test_the_best_check_is_kept_and_the_summary_says_which(tmp_path, monkeypatch
           "--compile", "false", "--eval-every", "1", "--early-stop", "3", "--no-progress", "--out", "r"])  # fmt: skip
     rows = list(csv.DictReader(open(tmp_path / "r" / "goal_progress.csv")))
     assert [int(r["iteration"]) for r in rows] == [1, 2, 3, 4]
-    best = max(rows, key=lambda r: (int(r["goals_reached"]), -float(r["max_final_distance"]), -int(r["iteration"])))
+    best = max(rows, key=lambda r: (int(r["goals_reached"]), -float(r["mean_NT"]), -float(r["max_final_distance"]),
+                                    -int(r["iteration"])))  # fmt: skip
     s = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert s["best_iteration"] == int(best["iteration"]) and s["stopped_early_at"] is None  # 15/15 never reached
     m = run_stage1(torch.jit.load(str(tmp_path / "r" / "best_policy.pt")), "01-Ideal", paper_goals()).metrics
     assert float(m["FD"].max()) == pytest.approx(float(best["max_final_distance"]), rel=1e-5)
+    assert float(m["NT"].double().mean()) == pytest.approx(float(best["mean_NT"]), rel=1e-5) == s["best_mean_NT"]
     with pytest.raises(SystemExit):
         main(["train", "--early-stop", "2", "--eval-every", "0", "--out", "r2"])
