@@ -45,9 +45,11 @@ class DeployedPolicy(nn.Module):
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         obs = obs.float()  # float64 observations too (a no-op for float32)
-        if bool(torch.isfinite(obs).all()):  # the usual path: one check, then the network
-            out = self.net(torch.minimum(obs, self.limit))
-            return torch.where(torch.isfinite(out).all(-1, keepdim=True), out.clamp(-1.0, 1.0), 0.0)  # overflowed: stop
+        out = self.net(torch.minimum(obs, self.limit))
+        # the usual path, one check for both ends: the sum of a finite observation and of a finite
+        # output is finite (a NaN or an infinity anywhere, or an overflow, makes it NaN or inf)
+        if bool(torch.isfinite(obs.sum() + out.sum())):
+            return out.clamp(-1.0, 1.0)
         safe = torch.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
         out = self.net(torch.minimum(safe, self.limit))
         ok = torch.isfinite(obs).all(-1, keepdim=True) & torch.isfinite(out).all(-1, keepdim=True)
