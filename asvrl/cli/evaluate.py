@@ -35,6 +35,8 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--vessel", help="a VesselParams YAML (e.g. from asvrl identify) for both stages")
     ap.add_argument("--video", action="store_true",
                     help="also write OUT/videos/stage<S>_<condition>_goal<G>.mp4: each trial from above, in real time")
+    ap.add_argument("--replay", action="store_true",
+                    help="also write OUT/replays/stage<S>_<condition>_goal<G>.png: each trial's path and commands, with units")
     add_seed(ap, 0, " of the evaluation's noise and weather")
     add_out(ap, "runs/evaluate")
     add_progress(ap)
@@ -103,6 +105,12 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
             m = res.metrics
             if args.video:
                 write_videos(res, out / "videos", success_radius=0.15)
+            if args.replay:
+                from asvrl.evaluation.plots import plot_replay
+
+                for i, tr in enumerate(res.trials):
+                    plot_replay(tr, out / "replays" / f"stage{stage}_{cond}_goal{i:02d}.png",
+                                f"stage {stage}, {cond}: goal {goals.ranges[i]:g} m at {goals.bearings_deg[i]:g} deg")  # fmt: skip
             bar.update()
             for i in range(len(goals)):
                 rows.append({"stage": stage, "condition": cond, "goal_range": goals.ranges[i],

@@ -97,3 +97,43 @@ def plot_worst_commands(rows: list[dict], path: Path) -> dict:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return worst
+
+
+def plot_replay(trial: dict, path: Path, title: str = "", success_radius: float = 0.15) -> None:
+    """One trial as a figure: the path in the world frame (x east, y north, metres, equal axes)
+    with the start, the goal and its success circle, and the commands over time (left, right,
+    what the policy asked; what the thrusters got when the trial holds ``applied_command``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pose = np.asarray(trial["pose"]).reshape(-1, 3)
+    goal = np.asarray(trial["goal"]).reshape(-1, 2)[0]
+    dt = float(np.asarray(trial.get("dt", 0.1)).reshape(-1)[0])
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    a.plot(pose[:, 0], pose[:, 1], color="tab:blue", lw=1.5, label="boat (true position)")
+    a.plot(*pose[0, :2], "o", color="tab:blue", ms=5, label="start")
+    a.add_patch(plt.Circle(tuple(goal), success_radius, fill=False, color="tab:red"))
+    a.plot(*goal, "x", color="tab:red", ms=8, label=f"goal ({success_radius:g} m circle)")
+    a.set_xlabel("x (east) [m]")
+    a.set_ylabel("y (north) [m]")
+    a.set_aspect("equal", adjustable="datalim")
+    a.grid(alpha=0.3)
+    a.legend(fontsize=8, loc="best")
+    for key, style in (("command", "-"), ("applied_command", ":")):
+        if key in trial:
+            c = np.asarray(trial[key]).reshape(-1, 2)
+            t = dt * np.arange(len(c))
+            b.plot(t, c[:, 0], style, color="tab:green", label=f"left ({key.replace('_', ' ')})")
+            b.plot(t, c[:, 1], style, color="tab:purple", label=f"right ({key.replace('_', ' ')})")
+    b.set_xlabel("time [s]")
+    b.set_ylabel("thruster command [-1, 1]")
+    b.set_ylim(-1.05, 1.05)
+    b.grid(alpha=0.3)
+    b.legend(fontsize=8, loc="best")
+    fig.suptitle(title)
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

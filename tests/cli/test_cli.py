@@ -278,7 +278,11 @@ def test_evaluate_writes_a_video_per_trial_that_opencv_reads_back(tmp_path, monk
     monkeypatch.chdir(tmp_path)
     torch.jit.script(HeadingController()).save(str(tmp_path / "heading.pt"))
     main(["evaluate", "--policy", "heading.pt", "--ranges", "3", "--bearings", "0", "45", "--stages", "1", "--video",
-          "--no-progress", "--out", "ev"])  # fmt: skip
+          "--replay", "--no-progress", "--out", "ev"])  # fmt: skip
+    replays = sorted((tmp_path / "ev" / "replays").glob("*.png"))
+    assert [p.name for p in replays] == ["stage1_01-Ideal_goal00.png", "stage1_01-Ideal_goal01.png"]
+    img = cv2.imread(str(replays[0]))
+    assert img is not None and img.shape[1] > img.shape[0] > 300  # two panels side by side
     videos = sorted((tmp_path / "ev" / "videos").glob("*.mp4"))
     assert [v.name for v in videos] == ["stage1_01-Ideal_goal00.mp4", "stage1_01-Ideal_goal01.mp4"]
     cap = cv2.VideoCapture(str(videos[0]))
