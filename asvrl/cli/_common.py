@@ -59,14 +59,13 @@ def bounded_float(lo: float, hi: float):
 
 #: what a command's input error is (a file that is missing, unreadable or of the wrong kind, a value
 #: out of range): one line naming it and exit status 2, never a traceback (ASVRL_TRACEBACK=1 shows it)
-INPUT_ERRORS: tuple[type[BaseException], ...] = (ValueError, OSError, EOFError, MemoryError, RuntimeError, KeyError,
-                                                  IndexError)  # fmt: skip
+INPUT_ERRORS: tuple[type[BaseException], ...] = (ValueError, OSError, EOFError)
 
 
 def input_error_line(e: BaseException) -> str:
     """One line for an input error: the exception's message, its first line, with its kind when it says little."""
     text = (str(e).strip().splitlines() or [""])[0]
-    if isinstance(e, (KeyError, IndexError)) or not text or not isinstance(e, (ValueError, OSError)):
+    if not text or not isinstance(e, (ValueError, OSError)):
         return f"{type(e).__name__}: {text or 'no detail'}"
     if isinstance(e, OSError) and e.filename and str(e.filename) not in text:
         return f"{text}: {e.filename}"
