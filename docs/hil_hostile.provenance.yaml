@@ -1,4 +1,4 @@
-commit: 44922ce
+commit: 0129294
 clean: true
 date: '2026-12-24'
 command: python recipes/hil_hostile.py --out docs/hil_hostile.json
@@ -10,7 +10,7 @@ depends_on:
 - recipes/hil_hostile.py
 files:
 - docs/hil_hostile.json
-wall_s: 154.9
+wall_s: 161.3
 versions:
   asvrl: 0.1.0
   torch: 2.13.0+cpu
