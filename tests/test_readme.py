@@ -47,6 +47,7 @@ def test_user_facing_text_names_findings_not_internal_issue_numbers():
     """"Issue 25, candidate 1" means nothing to a reader: the README, RESULTS.md and the library's
     and recipes' text name what was found instead."""
     root = README.parent
-    files = [README, root / "RESULTS.md", *sorted((root / "asvrl").rglob("*.py")), *sorted((root / "recipes").rglob("*.py"))]
+    files = [README, root / "RESULTS.md", *sorted((root / "asvrl").rglob("*.py")), *sorted((root / "recipes").rglob("*.py")),
+             *sorted((root / "pipeline").rglob("*.py"))]
     hits = [f"{f.relative_to(root)}: {m.group(0)}" for f in files for m in re.finditer(r"\bissues? #?\d+", f.read_text(), re.I)]
     assert not hits, hits

@@ -1,7 +1,8 @@
 """Every result section of RESULTS.md as data: the commands that regenerate it, what it writes under
 ``docs/``, the code it depends on, its seeds and its cost on the project's 2-core machine.
 
-Read by ``recipes/reproduce.py`` (runs them) and ``recipes/results.py`` (renders their blocks).
+Read by ``pipeline.reproduce`` (runs them; ``python recipes/reproduce.py``) and ``pipeline.results`` (renders their
+blocks; ``python recipes/results.py``).
 Commands are run from the repository root; ``{docs}`` is the docs folder being written (``docs`` by
 default) and ``{runs}`` the scratch folder for policies and intermediate runs (``runs/reproduce``).
 ``needs`` names sections whose ``{runs}`` outputs a section reads (they run first).

@@ -12,13 +12,12 @@ from pathlib import Path
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "recipes"))
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "recipes"))  # the studies' scripts, whose parsers the sections' commands must pass
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-import reproduce  # noqa: E402
-import results  # noqa: E402
-from sections import _NO_FLOW, _NO_HIL, _NO_RUNTIME, SECTIONS, Section  # noqa: E402
+from pipeline import reproduce, results  # noqa: E402
+from pipeline.sections import _NO_FLOW, _NO_HIL, _NO_RUNTIME, SECTIONS, Section  # noqa: E402
 
 
 class _Parsed(Exception):

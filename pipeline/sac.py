@@ -6,7 +6,7 @@ from __future__ import annotations
 import statistics
 from pathlib import Path
 
-from results_common import ROOT, _rows
+from pipeline.common import ROOT, _rows
 
 PROV = ("search_and_capture", "provenance.yaml")
 PAPER_RUNS = ROOT / "asvrl" / "integration" / "data" / "paper_integration_runs.csv"

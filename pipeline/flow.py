@@ -7,7 +7,7 @@ from __future__ import annotations
 import statistics
 from pathlib import Path
 
-from results_common import _rows
+from pipeline.common import _rows
 
 PROV = ("flow", "provenance.yaml")
 LEARNED_SR = 0.9  # the recipe's criterion: stage-1 01-Ideal SR >= 0.9

@@ -9,10 +9,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location("results", ROOT / "recipes" / "results.py")
-results = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(results)
+from pipeline import results
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _without_staleness(text: str) -> str:
@@ -125,7 +124,7 @@ def test_sweep_trials_table_by_hand(tmp_path):
 
 
 def test_readme_bullets_by_hand(tmp_path):
-    import results_readme
+    from pipeline import readme as results_readme
 
     (tmp_path / "benchmarks").mkdir()
     (tmp_path / "benchmarks" / "gym_single_env.csv").write_text(
@@ -140,7 +139,7 @@ def test_readme_bullets_by_hand(tmp_path):
 
 
 def test_readme_ablation_bullet_by_hand(tmp_path):
-    import results_readme
+    from pipeline import readme as results_readme
 
     vals = {("rate_limited", "01-Ideal"): {"1": (2.0, 32.0, 0.15, 1.0), "2": (2.1, 34.0, 0.25, 1.0)},
             ("rate_limited", "07-ThrLoE50"): {"1": (2.2, 51.0, 0.25, 1.0), "2": (2.3, 53.0, 0.30, 0.9)},
@@ -187,7 +186,7 @@ def test_hil_table_over_policies_by_hand(tmp_path):
         d.mkdir(parents=True)
         (d / "hil.csv").write_text(f"{head}\nin-process: E2 Small,E2-small,,5/5,{t + 90},,,,,,,,\n"
                                    f"pose burst,E2-small,4.0,{5 - k}/5,{t},0,{gap},0.05,{k},{rej},{2 * k},0.0,zero thrust\n")  # fmt: skip
-    import results_deploy
+    from pipeline import deploy as results_deploy
 
     lines, _ = results_deploy.hil(tmp_path)
     assert lines[2] == "| in-process: E2 Small |  | 5/5, 5/5 | 165.0 ± 7.1 |  |  |  |  |  |  |  |  |"
@@ -199,7 +198,7 @@ def test_hil_table_over_policies_by_hand(tmp_path):
 def test_hil_timing_and_hostile_tables_by_hand(tmp_path):
     import json
 
-    import results_deploy
+    from pipeline import deploy as results_deploy
 
     head = ("scenario,declared_period_s,tick_period_p99_s,declared_max_pose_age_s,pose_age_p99_s,declared_detection_latency_s,"
             "detection_age_p99_s,declared_slew_per_s,command_slew_p99_per_s,violations_tick_period,violations_pose_age,"
@@ -225,7 +224,7 @@ def test_hil_timing_and_hostile_tables_by_hand(tmp_path):
 
 
 def test_readme_search_and_capture_bullet_by_hand(tmp_path):
-    import results_readme
+    from pipeline import readme as results_readme
 
     d = tmp_path / "search_and_capture"
     d.mkdir()
@@ -254,7 +253,7 @@ def test_gym_ppo_line_by_hand(tmp_path):
 
 
 def test_search_and_capture_findings_and_tables_by_hand(tmp_path):
-    import results_sac
+    from pipeline import sac as results_sac
 
     d = tmp_path / "search_and_capture"
     cols = ("group,arbiter,policy,seed,bottles,captured_autonomous,time_autonomous_s,total_distance_m,near_misses,"
@@ -295,7 +294,7 @@ def test_search_and_capture_findings_and_tables_by_hand(tmp_path):
 
 
 def test_flow_tables_and_findings_by_hand(tmp_path):
-    import results_flow
+    from pipeline import flow as results_flow
 
     d = tmp_path / "flow"
     (d / "training").mkdir(parents=True)
@@ -330,7 +329,7 @@ def test_flow_tables_and_findings_by_hand(tmp_path):
 
 
 def test_sysid_and_projection_blocks_by_hand(tmp_path):
-    import results_models
+    from pipeline import models as results_models
 
     head = "parameter,nominal,true,fit_mean,fit_spread_std,gauss_newton_std_mean,error_pct\n"
     calm = {"d_lin_u": (0, 2, 1.9, 0.1, 0.01, -5.0), "d_lin_r": (5, 7, 6.86, 0.02, 0.01, -2.0), "d_quad_u": (17, 21, 20.79, 0.1, 0.05, -1.0),
@@ -369,7 +368,7 @@ def test_sysid_and_projection_blocks_by_hand(tmp_path):
 
 
 def test_metric_corrections_and_pd_path_by_hand(tmp_path):
-    import results_models
+    from pipeline import models as results_models
 
     (tmp_path / "metric_corrections").mkdir()
     (tmp_path / "metric_corrections" / "table.md").write_text(
@@ -411,7 +410,7 @@ def test_time_to_policy_findings_by_hand(tmp_path):
 
 
 def test_norate_and_gap_direction_readings_by_hand(tmp_path):
-    import results_norate
+    from pipeline import norate as results_norate
 
     for d in ("norate_trainer", "norate_screen", "gap_direction/rate_limited", "gap_direction/no_rate_limit"):
         (tmp_path / d).mkdir(parents=True)
@@ -468,7 +467,7 @@ def test_norate_and_gap_direction_readings_by_hand(tmp_path):
 
 
 def test_flow_ablation_table_by_hand(tmp_path):
-    import results_flow
+    from pipeline import flow as results_flow
 
     (tmp_path / "flow_ablation").mkdir()
     cols = "group,seed,stage,condition,current_speed,current_toward_deg,wind_speed,wind_toward_deg,NT,NE_20Hz,ER,FD,PD,SR"
@@ -481,3 +480,10 @@ def test_flow_ablation_table_by_hand(tmp_path):
     assert t[0] == "| training (one seed each) | mean SR over directions at 0.1 / 0.3 m/s (worst direction at 0.3) | 01-Ideal SR |"
     assert t[2].endswith("`train-current-bow` | 0.95 / 0.35 (0.10) | 1.00 |")
     assert t[3].endswith("(the flow section's seed 0) | 1.00 / 0.90 (0.80) | 0.93 |")
+
+
+def test_the_library_never_imports_the_pipeline():
+    """The pipeline sits beside asvrl: it renders the library's results, the library knows nothing of it."""
+    lib = ROOT / "asvrl"
+    hits = [str(p.relative_to(ROOT)) for p in lib.rglob("*.py") if re.search(r"^\s*(from|import) pipeline\b", p.read_text(), re.M)]
+    assert hits == []

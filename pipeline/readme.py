@@ -10,8 +10,8 @@ from __future__ import annotations
 import statistics
 from pathlib import Path
 
-from results_common import ROOT, _paper, _rows
-from results_flow import readme_flow
+from pipeline.common import ROOT, _paper, _rows
+from pipeline.flow import readme_flow
 
 __all__ = ["README_SECTIONS"]
 

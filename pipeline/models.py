@@ -7,7 +7,7 @@ import math
 import statistics
 from pathlib import Path
 
-from results_common import _rows
+from pipeline.common import _rows
 
 #: the table's order: the excited parameters first, sway (barely excited by fixed thrusters) last
 SYSID_NAMES = {"d_lin_u": "D_l,u", "d_lin_r": "D_l,r", "d_quad_u": "D_q,u", "d_quad_r": "D_q,r", "gain_left": "thrust gain left",
@@ -132,7 +132,7 @@ def metric_corrections(docs: Path) -> tuple[list[str], Path]:
 def pd_path(docs: Path) -> tuple[list[str], Path]:
     """PD_path of the sweep's policies in stage 1 against the paper's simulated PD, per condition
     (the rate-limited variant; 03 and 04 the no-rate-limit one)."""
-    from results_common import _paper
+    from pipeline.common import _paper
 
     paper = _paper()
     ours = {}

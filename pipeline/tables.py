@@ -9,8 +9,8 @@ from __future__ import annotations
 import statistics
 from pathlib import Path
 
-from results_common import _load, _paper, _rows  # noqa: F401
-from results_sweep import field_row, norate_reading, sweep_findings, sweep_trials
+from pipeline.common import _load, _paper, _rows  # noqa: F401
+from pipeline.sweep import field_row, norate_reading, sweep_findings, sweep_trials
 
 
 # ---------------------------------------------------------------------------------------- sections

@@ -8,7 +8,7 @@ import math
 import statistics
 from pathlib import Path
 
-from results_common import _rows
+from pipeline.common import _rows
 
 
 def _hil_runs(docs: Path) -> list[list[dict]]:

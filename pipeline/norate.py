@@ -7,7 +7,7 @@ from __future__ import annotations
 import statistics
 from pathlib import Path
 
-from results_common import _paper, _rows
+from pipeline.common import _paper, _rows
 
 QUIET = ("rescale", "cog-walk", "heading", "speed-min-0")  # the candidates the screen expects to change little
 ALL_OFF = "stage 2, calm water, MCU at 10 Hz, no sensor errors"

@@ -7,7 +7,7 @@ import csv
 import statistics
 from pathlib import Path
 
-from results_common import _load, _paper, _rows
+from pipeline.common import _load, _paper, _rows
 
 __all__ = ["sweep_trials", "field_row", "sweep_findings", "norate_reading"]
 
