@@ -28,7 +28,7 @@ def test_readme_python_block_runs_alone(i, tmp_path):
     script.write_text(code)
     work = tmp_path / "empty"
     work.mkdir()
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONDONTWRITEBYTECODE": "1"}
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
     env.pop("PYTHONPATH", None)  # the installed package, as a user has it
     out = subprocess.run([sys.executable, str(script)], cwd=work, env=env, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, f"README block {i + 1} failed alone:\n{out.stderr[-3000:]}\n--- the block:\n{code}"
