@@ -34,6 +34,30 @@ def _cell(rows: list[dict], seeds: dict[str, list[str]], group: str, stage: str,
             and r["seed"] in seeds[group]]  # fmt: skip
 
 
+def every_seed(rows: list[dict]) -> dict[str, list[str]]:
+    """Per group, every seed it has (the tables average over all of them: a filter of the seeds
+    that learned may not hide one that fails a table's own target)."""
+    out: dict[str, list[str]] = {}
+    for r in rows:
+        out.setdefault(r["group"], [])
+        if r["seed"] not in out[r["group"]]:
+            out[r["group"]].append(r["seed"])
+    return out
+
+
+def _by_seed(rows: list[dict], group: str, stage: str, cond: str, m: str = "SR") -> dict[str, float]:
+    return {r["seed"]: r[m] for r in rows if r["group"] == group and r["stage"] == stage and r["condition"] == cond}
+
+
+def _pm_worst(by_seed: dict[str, float], d: int = 2) -> str:
+    """mean ± std over the seeds and the worst seed (the lowest value), e.g. ``0.94 ± 0.08 (seed 0: 0.80)``."""
+    if not by_seed:
+        return "–"
+    worst = min(by_seed, key=by_seed.get)
+    out = _pm(list(by_seed.values()), d)
+    return out if len(by_seed) == 1 else f"{out} (seed {worst}: {by_seed[worst]:.{d}f})"
+
+
 def _pm(vals: list[float], d: int = 2) -> str:
     if not vals:
         return "–"
@@ -50,7 +74,8 @@ def _seeds_line(rows: list[dict], seeds: dict[str, list[str]]) -> str:
     missing = {g: [s for s in total[g] if s not in seeds[g]] for g in seeds}
     parts = [f"{g}: {len(seeds[g])} of {len(total[g])}" + (f" (seed {', '.join(missing[g])} did not)" if missing[g] else "")
              for g in seeds]  # fmt: skip
-    return "Seeds that learned the task (stage-1 01-Ideal SR ≥ 0.9), over which the tables average: " + "; ".join(parts) + "."
+    return ("Seeds that learned the task (stage-1 01-Ideal SR ≥ 0.9): " + "; ".join(parts) + ". The tables average over "
+            "every seed and name the worst one.")  # fmt: skip
 
 
 def flow_training(docs: Path) -> tuple[list[str], Path]:
@@ -75,9 +100,9 @@ def flow_named(docs: Path) -> tuple[list[str], Path]:
         r0 = next(r for r in rows if r["condition"] == c)
         cur = f"{r0['current_speed']:.1f} m/s toward {r0['current_toward_deg']:.0f}°" if r0["current_speed"] else "–"
         wind = f"{r0['wind_speed']:.0f} m/s toward {r0['wind_toward_deg']:.0f}°" if r0["wind_speed"] else "–"
-        lines.append(f"| {c} | {cur} | {wind} | " + " | ".join(_pm(_cell(rows, seeds, g, s, c)) for s in stages for g in groups) + " |")
-    return [note, "", "Success rate, mean ± std over the seeds that learned (directions: where the water or air flows "
-            "toward, relative to the start heading; 90° = to port):", "", *lines], docs.joinpath(*PROV)
+        lines.append(f"| {c} | {cur} | {wind} | " + " | ".join(_pm_worst(_by_seed(rows, g, s, c)) for s in stages for g in groups) + " |")
+    return [note, "", "Success rate, mean ± std over every seed and (in brackets) the worst seed (directions: where the "
+            "water or air flows toward, relative to the start heading; 90° = to port):", "", *lines], docs.joinpath(*PROV)
 
 
 def _grid(rows: list[dict], seeds: dict, group: str, stage: str, speed: float) -> tuple[float, float, float] | None:
@@ -94,21 +119,35 @@ def _grid(rows: list[dict], seeds: dict, group: str, stage: str, speed: float) -
     return statistics.fmean(means.values()), means[worst], worst
 
 
+def _seed_grid(rows: list[dict], group: str, stage: str, speed: float) -> tuple[str, float] | None:
+    """The seed whose mean SR over the directions at ``speed`` is lowest, and that mean."""
+    per: dict[str, list[float]] = {}
+    for r in rows:
+        if r["condition"].startswith("cur") and r["group"] == group and r["stage"] == stage and r["current_speed"] == speed:
+            per.setdefault(r["seed"], []).append(r["SR"])
+    if not per:
+        return None
+    means = {k: statistics.fmean(v) for k, v in per.items()}
+    worst = min(means, key=means.get)
+    return worst, means[worst]
+
+
 def flow_grid(docs: Path) -> tuple[list[str], Path]:
     rows = _eval_rows(docs)
-    seeds = learned(rows)
+    seeds = every_seed(rows)
     groups, stages = _columns(rows)
     speeds = sorted({r["current_speed"] for r in rows if r["condition"].startswith("cur")})
     ndir = len({r["current_toward_deg"] for r in rows if r["condition"].startswith("cur")})
     head = [f"stage {s} {g}" for s in stages for g in groups]
-    lines = [f"Steady currents, {ndir} directions per speed: mean SR over directions (the worst direction's seed mean, "
-             "at its direction):", "", "| speed | " + " | ".join(head) + " |", "|---|" + "---|" * len(head)]  # fmt: skip
+    lines = [f"Steady currents, {ndir} directions per speed: mean SR over directions and every seed (the worst direction's "
+             "seed mean, at its direction; the worst seed's own mean over directions):", "",
+             "| speed | " + " | ".join(head) + " |", "|---|" + "---|" * len(head)]  # fmt: skip
     for sp in speeds:
         cells = []
         for s in stages:
             for g in groups:
-                v = _grid(rows, seeds, g, s, sp)
-                cells.append("–" if v is None else f"{v[0]:.2f} ({v[1]:.2f} at {v[2]:.0f}°)")
+                v, w = _grid(rows, seeds, g, s, sp), _seed_grid(rows, g, s, sp)
+                cells.append("–" if v is None else f"{v[0]:.2f} ({v[1]:.2f} at {v[2]:.0f}°; seed {w[0]}: {w[1]:.2f})")
         lines.append(f"| {sp:.2f} m/s | " + " | ".join(cells) + " |")
     return lines, docs.joinpath(*PROV)
 
@@ -117,20 +156,26 @@ def flow_findings(docs: Path, robust: str = "robust", ref: str = "paper", target
     """The target (the robust policy at SR >= 0.9 in every grid cell up to 0.3 m/s, both stages) and
     01-Ideal against the paper policy (relative difference of the seed means)."""
     rows = _eval_rows(docs)
-    seeds = learned(rows)
+    seeds = every_seed(rows)
     _, stages = _columns(rows)
     lines = []
     for s in stages:
-        cells = {}
+        cells: dict[tuple, list[float]] = {}
+        per_seed: dict[str, list[tuple[float, float, float]]] = {}
         for r in rows:
             if r["condition"].startswith("cur") and r["group"] == robust and r["stage"] == s and r["current_speed"] <= 0.3 + 1e-9:
-                cells.setdefault((r["current_speed"], r["current_toward_deg"]), [])
-                if r["seed"] in seeds[robust]:
-                    cells[r["current_speed"], r["current_toward_deg"]].append(r["SR"])
+                cells.setdefault((r["current_speed"], r["current_toward_deg"]), []).append(r["SR"])
+                per_seed.setdefault(r["seed"], []).append((r["SR"], r["current_speed"], r["current_toward_deg"]))
         low = sorted((statistics.fmean(v), sp, d) for (sp, d), v in cells.items() if v and statistics.fmean(v) < target)
-        verdict = ("**met**" if not low else f"**not met** in {len(low)} of {len(cells)} cells (lowest "
-                   f"{low[0][0]:.2f} at {low[0][1]:.2f} m/s toward {low[0][2]:.0f}°)")  # fmt: skip
-        lines.append(f"- Stage {s}: the {robust} policy at SR ≥ {target} in every steady current of the grid up to 0.3 m/s: {verdict}.")
+        verdict = ("**met** by the seed means" if not low else f"**not met** by the seed means in {len(low)} of {len(cells)} "
+                   f"cells (lowest {low[0][0]:.2f} at {low[0][1]:.2f} m/s toward {low[0][2]:.0f}°)")  # fmt: skip
+        failing = {k: sorted(v) for k, v in per_seed.items() if min(v)[0] < target}
+        each = (f"every one of {len(per_seed)} seeds meets it" if not failing else
+                f"{len(per_seed) - len(failing)} of {len(per_seed)} seeds meet it; " + "; ".join(
+                    f"seed {k}: {sum(x[0] < target for x in v)} of {len(v)} cells below (lowest {v[0][0]:.2f} at "
+                    f"{v[0][1]:.2f} m/s toward {v[0][2]:.0f}°)" for k, v in sorted(failing.items())))  # fmt: skip
+        lines.append(f"- Stage {s}: the {robust} policy at SR ≥ {target} in every steady current of the grid up to 0.3 m/s: "
+                     f"{verdict}; per seed, {each}.")  # fmt: skip
     metrics = ("NT", "NE_20Hz", "ER", "FD", "PD", "SR")
     for s in stages:
         diffs = []
@@ -149,11 +194,13 @@ def readme_flow(docs: Path) -> tuple[list[str], Path]:
     seeds = learned(rows)
     _, stages = _columns(rows)
     top = max(r["current_speed"] for r in rows if r["condition"].startswith("cur"))
-    cells = {(g, s): _grid(rows, seeds, g, s, top) for g in ("robust", "paper") for s in stages}
+    cells = {(g, s): _grid(rows, every_seed(rows), g, s, top) for g in ("robust", "paper") for s in stages}
+    worst = {s: _seed_grid(rows, "robust", s, top) for s in stages}
     n = len({r["seed"] for r in rows if r["group"] == "robust"})
     ndir = len({r["current_toward_deg"] for r in rows if r["condition"].startswith("cur")})
-    per = "; ".join(f"stage {s}: {cells['robust', s][0]:.2f} (worst direction {cells['robust', s][1]:.2f}) against the "
-                    f"paper policy's {cells['paper', s][0]:.2f}" for s in stages)  # fmt: skip
+    per = "; ".join(f"stage {s}: {cells['robust', s][0]:.2f} (worst direction {cells['robust', s][1]:.2f}; worst seed, "
+                    f"seed {worst[s][0]}, {worst[s][1]:.2f}) against the paper policy's {cells['paper', s][0]:.2f}"
+                    for s in stages)  # fmt: skip
     lines = [f"- Water current and wind (beyond the paper): policies trained in random currents and winds (`train-current`, "
              f"{len(seeds['robust'])} of {n} seeds learned the task) catch, in steady currents of {top:.1f} m/s from {ndir} "
              f"directions, a mean share of the 15 paper goals of {per}."]  # fmt: skip

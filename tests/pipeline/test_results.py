@@ -314,18 +314,26 @@ def test_flow_tables_and_findings_by_hand(tmp_path):
         "0,300.4,80000,0.8,15,60\n1,250,90000,0.1,4,\nmean,275,85000,0.45,9.5,60\n")  # fmt: skip
     train = results_flow.flow_training(tmp_path)[0]
     assert train[2:] == ["| 0 | 300 | 80,000 | 0.80 | 15 / 15 | 60 |", "| 1 | 250 | 90,000 | 0.10 | 4 / 15 | – |"]
-    named = results_flow.flow_named(tmp_path)[0]  # robust: seed 0 only
-    assert named[0].endswith("paper: 2 of 2; robust: 1 of 2 (seed 1 did not).")
-    assert "| 15-Cur20Cross | 0.2 m/s toward 90° | – | 0.60 ± 0.00 | 1.00 ± 0.00 | 0.60 ± 0.00 | 1.00 ± 0.00 |" in named
+    named = results_flow.flow_named(tmp_path)[0]  # every seed counts, the one that did not learn too
+    assert named[0].endswith("paper: 2 of 2; robust: 1 of 2 (seed 1 did not). The tables average over every seed and name the worst one.")
+    assert ("| 15-Cur20Cross | 0.2 m/s toward 90° | – | 0.60 ± 0.00 (seed 0: 0.60) | 1.00 ± 0.00 (seed 0: 1.00) | "
+            "0.60 ± 0.00 (seed 0: 0.60) | 1.00 ± 0.00 (seed 0: 1.00) |") in named  # fmt: skip
+    ideal = next(ln for ln in named if ln.startswith("| 01-Ideal |"))
+    assert ideal.startswith("| 01-Ideal | – | – | 1.00 ± 0.00 (seed 0: 1.00) | 0.60 ± 0.57 (seed 1: 0.20) |")  # the failing seed, named
     grid = results_flow.flow_grid(tmp_path)[0]
-    # paper: seeds 0 and 1 at 0.5 and 0.6 in both directions -> 0.55 (0.55 at 0°); robust: 0.8 / 1.0 -> 0.90 (0.80 at 0°)
-    assert grid[-1] == "| 0.30 m/s | 0.55 (0.55 at 0°) | 0.90 (0.80 at 0°) | 0.55 (0.55 at 0°) | 0.90 (0.80 at 0°) |"
+    # paper: seeds 0 and 1 at 0.5 and 0.6 in both directions -> 0.55 (0.55 at 0°), worst seed 0 at 0.50;
+    # robust: both seeds 0.8 / 1.0 -> 0.90 (0.80 at 0°), each seed 0.90
+    assert grid[-1] == ("| 0.30 m/s | 0.55 (0.55 at 0°; seed 0: 0.50) | 0.90 (0.80 at 0°; seed 0: 0.90) | "
+                        "0.55 (0.55 at 0°; seed 0: 0.50) | 0.90 (0.80 at 0°; seed 0: 0.90) |")  # fmt: skip
     found = results_flow.flow_findings(tmp_path)[0]
-    assert found[0].endswith("**not met** in 1 of 2 cells (lowest 0.80 at 0.30 m/s toward 0°).")  # 180° passes
-    assert found[2].endswith("NT +10 %, NE +0 %, ER +0 %, FD +0 %, SR +0 %.")  # PD: 0 in the paper policy, no ratio
+    assert found[0].endswith("**not met** by the seed means in 1 of 2 cells (lowest 0.80 at 0.30 m/s toward 0°); per seed, "
+                             "0 of 2 seeds meet it; seed 0: 1 of 2 cells below (lowest 0.80 at 0.30 m/s toward 0°); seed 1: "
+                             "1 of 2 cells below (lowest 0.80 at 0.30 m/s toward 0°).")  # 180° passes  # fmt: skip
+    # robust's still-water SR over both seeds: (1.0 + 0.2) / 2 = 0.6 against the paper's 1.0; PD: 0 in the paper policy, no ratio
+    assert found[2].endswith("NT +10 %, NE +0 %, ER +0 %, FD +0 %, SR −40 %.")
     (bullet,) = results_flow.readme_flow(tmp_path)[0]
     assert "(`train-current`, 1 of 2 seeds learned the task)" in bullet and "of 0.3 m/s from 2 directions" in bullet
-    assert "stage 1: 0.90 (worst direction 0.80) against the paper policy's 0.55; stage 2: 0.90" in bullet
+    assert "stage 1: 0.90 (worst direction 0.80; worst seed, seed 0, 0.90) against the paper policy's 0.55; stage 2: 0.90" in bullet
 
 
 def test_sysid_and_projection_blocks_by_hand(tmp_path):
