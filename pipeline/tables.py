@@ -127,8 +127,9 @@ def time_to_policy(docs: Path) -> tuple[list[str], Path]:
     rows = _rows(docs / "time_to_policy" / "runs.csv")
     groups = list(dict.fromkeys((r["trainer"], r["config"]) for r in rows))
     lines = ["| trainer | configuration | seeds at 15/15 | time to 15/15 [s], median (min–max) | env steps to 15/15, "
-             "median | s per iteration | final stage 1 NT / NE₂₀ / ER / SR | final stage 2 NT / NE₂₀ / ER / SR |",
-             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+             "median | s per iteration | final stage 1 NT / NE₂₀ / ER / SR | final stage 2 NT / NE₂₀ / ER / SR | "
+             "worst seed: highest ER, stage 1 / 2 | worst seed: lowest SR, stage 1 / 2 |",
+             "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for trainer, config in groups:
         rs = [r for r in rows if (r["trainer"], r["config"]) == (trainer, config)]
         solved = [r for r in rs if r["solve_train_s"]]
@@ -138,11 +139,16 @@ def time_to_policy(docs: Path) -> tuple[list[str], Path]:
         def m(k: str, rs=rs) -> str:
             return f"{statistics.mean(float(r[k]) for r in rs):.2f}"
 
+        def worst(k: str, pick, rs=rs) -> str:  # the seed at the extreme of k, and its value
+            r = pick(rs, key=lambda r: float(r[k]))
+            return f"{float(r[k]):.2f} (seed {r['seed']})"
+
         timing = f"{statistics.median(t):.1f} ({min(t):.1f}–{max(t):.1f})" if t else "never"
         lines.append(f"| {trainer} | {config} | {len(solved)} of {len(rs)} | {timing} | "
                      f"{f'{statistics.median(steps) / 1e6:.2f} M' if steps else '–'} | {m('s_per_iteration')} | "
                      f"{m('s1_NT')} / {m('s1_NE_20Hz')} / {m('s1_ER')} / {m('s1_SR')} | "
-                     f"{m('s2_NT')} / {m('s2_NE_20Hz')} / {m('s2_ER')} / {m('s2_SR')} |")  # fmt: skip
+                     f"{m('s2_NT')} / {m('s2_NE_20Hz')} / {m('s2_ER')} / {m('s2_SR')} | "
+                     f"{worst('s1_ER', max)} / {worst('s2_ER', max)} | {worst('s1_SR', min)} / {worst('s2_SR', min)} |")  # fmt: skip
     return lines, docs / "time_to_policy" / "provenance.yaml"
 
 

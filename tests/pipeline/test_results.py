@@ -35,8 +35,9 @@ def test_time_to_policy_table_by_hand(tmp_path):
             ["asvrl", "fast", 2, "", "", 0.3, 3, 32, 0.2, 1, 2, 34, 0.3, 0.9]]  # fmt: skip
     (d / "runs.csv").write_text("\n".join(",".join(map(str, r)) for r in [cols, *vals]) + "\n")
     lines, _ = results.time_to_policy(tmp_path)
+    # the worst seeds by hand: ER highest in seed 1 (0.3 / 0.4), SR lowest in seed 0 (a tie at 1.0) / seed 1 (0.8)
     assert lines[2] == ("| asvrl | fast | 2 of 3 | 25.0 (20.0–30.0) | 2.00 M | 0.30 | 3.00 / 32.00 / 0.20 / 1.00 | "
-                        "2.00 / 34.00 / 0.30 / 0.90 |")  # fmt: skip
+                        "2.00 / 34.00 / 0.30 / 0.90 | 0.30 (seed 1) / 0.40 (seed 1) | 1.00 (seed 0) / 0.80 (seed 1) |")  # fmt: skip
 
 
 def test_a_section_is_stale_when_its_code_changed_after_its_commit():
