@@ -112,9 +112,9 @@ class CaptureGymEnv(gym.Env):
                     **{k: torch.as_tensor(v, dtype=torch.float32).reshape(1, -1) for k, v in options.items()})
             self._td = self._env.reset()
             obs, info = self._td["observation"][0].numpy().copy(), {**self._info_td(self._td), "is_success": False}
-        pose, goal = self._true()
-        self._trail = [tuple(pose[:2])]
-        self._view = None
+        if self.render_mode is not None:  # the trail is only for render(): no state copy otherwise
+            self._trail = [tuple(self._true()[0][:2])]
+            self._view = None
         return obs, info
 
     def step(self, action):
