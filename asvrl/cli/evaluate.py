@@ -4,7 +4,8 @@
     asvrl evaluate --policy runs/ppo/policy.pt --conditions 07-ThrLoE50 14-CombPertStr --stages 2
     asvrl evaluate --policy runs/ppo/checkpoint.pt --ranges 3 6 --bearings -60 0 60 --vessel vessel.yaml
 
-The policy is a TorchScript ``policy.pt`` or a training ``checkpoint.pt`` (exported first).
+The policy is any file ``asvrl.deploy.load_policy`` reads: a TorchScript ``policy.pt``, a training
+``checkpoint.pt``, an ONNX model, a Stable-Baselines3 zip, an rsl_rl or an rl_games checkpoint.
 Writes ``OUT/metrics.csv`` (one row per stage, condition and goal: NT, NE, ER, FD, PD, PD_path,
 SR, ...), ``OUT/summary.csv`` (the means per stage and condition) and ``OUT/config.yaml``, and
 prints the summary.
@@ -24,7 +25,7 @@ SUMMARY = ("NT", "NE", "NE_20Hz", "ER", "FD", "PD", "PD_path", "SR")
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
-    ap.add_argument("--policy", required=True, help="policy.pt (TorchScript) or a training checkpoint.pt")
+    ap.add_argument("--policy", required=True, help="policy.pt, checkpoint.pt, .onnx, an SB3 zip, an rsl_rl or rl_games checkpoint")
     ap.add_argument("--conditions", nargs="+", default=["01-Ideal"], metavar="CONDITION",
                     help="condition names (default 01-Ideal); your own from --conditions-file too")  # fmt: skip
     ap.add_argument("--conditions-file", help="a YAML list of conditions to register first")

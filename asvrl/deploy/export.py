@@ -135,7 +135,8 @@ class _BranchFree(nn.Module):
 
 #: what :func:`load_policy` reads, for its error message
 POLICY_FORMATS = ("a TorchScript policy.pt", "an asvrl training checkpoint.pt", "an ONNX model (.onnx)",
-                  "a Stable-Baselines3 PPO zip", "an rsl_rl checkpoint (model_<it>.pt)")  # fmt: skip
+                  "a Stable-Baselines3 PPO zip", "an rsl_rl checkpoint (model_<it>.pt)",
+                  "an rl_games checkpoint (<name>.pth)")  # fmt: skip
 
 
 def policy_kind(path: str | Path) -> str:
@@ -170,8 +171,10 @@ def policy_kind(path: str | Path) -> str:
 def load_policy(path: str | Path, obs_map=None):
     """The one policy loader: any file of :data:`POLICY_FORMATS`, chosen by content, as a
     controller of this library (``obs [.., 8] -> command [.., 2]``). asvrl's own files give a torch
-    module (TorchScript as loaded, a checkpoint as :class:`DeployedPolicy`); ONNX, SB3 and rsl_rl
-    files give their adapter (:mod:`asvrl.deploy.adapters`, through ``obs_map``). Nothing loaded
+    module (TorchScript as loaded, a checkpoint as :class:`DeployedPolicy`); ONNX, SB3, rsl_rl and
+    rl_games files give their adapter (:mod:`asvrl.deploy.adapters`, through ``obs_map``; rl_games
+    with its usual activations, ``elu`` and a linear ``mu``: build
+    :class:`~asvrl.deploy.adapters.RlGamesController` directly for others). Nothing loaded
     executes code (checkpoints with ``weights_only=True``)."""
     kind, path = policy_kind(path), Path(path)
     if kind == "torchscript":
@@ -192,14 +195,21 @@ def load_policy(path: str | Path, obs_map=None):
     try:
         ck = load_checkpoint(path)
     except CheckpointError:
+        from asvrl.deploy.adapters import load_plain
+
         try:
-            raw = torch.load(str(path), map_location="cpu", weights_only=True)
+            raw = load_plain(path)  # tensors, plain values and NumPy scalars: never code
         except Exception:  # noqa: BLE001 - unreadable as plain tensors: not a policy we load
             raw = None
         if isinstance(raw, dict) and "actor_state_dict" in raw:
             from asvrl.deploy.adapters import RslRlController
 
             return RslRlController(path, obs_map)
+        if isinstance(raw, dict) and isinstance(raw.get("model"), dict) and any(
+                isinstance(k, str) and k.startswith("a2c_network.") for k in raw["model"]):  # fmt: skip
+            from asvrl.deploy.adapters import RlGamesController
+
+            return RlGamesController(path, obs_map)
         raise ValueError(f"{path} is not a policy asvrl can load; expected {', '.join(POLICY_FORMATS[:-1])} or "
                          f"{POLICY_FORMATS[-1]}") from None  # fmt: skip
     if "actor_spec" not in ck:

@@ -285,3 +285,92 @@ def test_the_map_scales_first_then_normalises_then_clips_by_hand():
     obs = np.array([0.1, -0.2, 0.8, 0.0, 0.0, 0.0, 1.0, 6.0])  # beta = +90 deg
     # u: (0.8 * 2 - 1) / 0.5 = 1.2; d: (6 * 0.5 - 1) / 2 = 1.0; beta: pi / 2 = 1.5708 -> clipped to 1.5
     np.testing.assert_allclose(m.model_input(obs), [1.2, 1.0, 1.5], rtol=1e-6)
+
+
+class _RlGamesReference(torch.nn.Module):
+    """rl_games' continuous A2C model as its state dict lays it out (``ModelA2CContinuousLogStd``:
+    ``a2c_network.{actor_mlp.i, mu, sigma, value}`` and ``running_mean_std.*``), with rl_games'
+    player arithmetic written out here as a second implementation to compare against."""
+
+    def __init__(self, width=8, units=(32, 16), act=torch.nn.ELU):
+        super().__init__()
+        self.a2c_network = torch.nn.Module()
+        layers, n = [], width
+        for u in units:
+            layers += [torch.nn.Linear(n, u), act()]
+            n = u
+        self.a2c_network.actor_mlp = torch.nn.Sequential(*layers)
+        self.a2c_network.mu = torch.nn.Linear(n, 2)
+        self.a2c_network.sigma = torch.nn.Parameter(torch.zeros(2))
+        self.a2c_network.value = torch.nn.Linear(n, 1)
+        self.running_mean_std = torch.nn.Module()
+        self.running_mean_std.register_buffer("running_mean", torch.linspace(-0.5, 3.0, width, dtype=torch.float64))
+        self.running_mean_std.register_buffer("running_var", torch.linspace(0.05, 4.0, width, dtype=torch.float64))
+        self.running_mean_std.register_buffer("count", torch.tensor(4096.0, dtype=torch.float64))
+
+    def act(self, obs, low=-1.0, high=1.0, mu_act=lambda x: x):
+        rms = self.running_mean_std
+        y = (obs - rms.running_mean.float()) / torch.sqrt(rms.running_var.float() + 1e-5)
+        mu = mu_act(self.a2c_network.mu(self.a2c_network.actor_mlp(torch.clamp(y, -5.0, 5.0))))
+        return torch.clamp(mu, -1.0, 1.0) * (high - low) / 2 + (high + low) / 2
+
+
+def test_an_rl_games_checkpoint_runs_as_a_controller_and_through_load_policy(tmp_path):
+    from asvrl.deploy import RlGamesController, load_policy
+
+    torch.manual_seed(3)
+    ref = _RlGamesReference()
+    with torch.no_grad():
+        ref.a2c_network.mu.weight.mul_(4.0)  # saturating outputs, so the clamp is exercised too
+    opt = torch.optim.Adam(ref.parameters())
+    # what rl_games' torch_ext.save_checkpoint writes (the NumPy scalar is why a plain weights_only load fails)
+    torch.save({"model": ref.state_dict(), "epoch": 12, "frame": 98304, "optimizer": opt.state_dict(),
+                "last_mean_rewards": np.float32(231.5), "env_state": None}, tmp_path / "ASV_Capture.pth")  # fmt: skip
+    obs = np.random.default_rng(8).normal(0, 1, (200, 8)).astype(np.float32) * 3
+    with torch.no_grad():
+        want = ref.act(torch.from_numpy(obs)).numpy()
+    ctrl = load_policy(tmp_path / "ASV_Capture.pth")
+    assert isinstance(ctrl, RlGamesController) and (ctrl.epoch, ctrl.frame) == (12, 98304)
+    got = np.stack([ctrl(o) for o in obs])
+    np.testing.assert_allclose(got, want, atol=1e-5)
+    assert (np.abs(got) == 1.0).any() and (np.abs(got) < 1.0).any()
+
+    # tanh layers, a tanh mu and a [0, 2] action range; the normaliser beside the model (older files)
+    ref2 = _RlGamesReference(units=(16,), act=torch.nn.Tanh)
+    sd = ref2.state_dict()
+    rms = {k.split(".", 1)[1]: sd.pop(k) for k in list(sd) if k.startswith("running_mean_std.")}
+    torch.save({"model": sd, "running_mean_std": rms, "epoch": 1}, tmp_path / "old.pth")
+    ctrl2 = RlGamesController(tmp_path / "old.pth", activation="tanh", mu_activation="tanh", action_low=0.0, action_high=2.0)
+    with torch.no_grad():
+        want2 = ref2.act(torch.from_numpy(obs), 0.0, 2.0, torch.tanh).clamp(-1, 1).numpy()
+    np.testing.assert_allclose(np.stack([ctrl2(o) for o in obs]), want2, atol=1e-5)
+    assert len(run_stage1(ctrl, "01-Ideal", goals=goal_set((3.0,), (0.0,)), time_limit_s=5.0).trials) == 1
+
+    class Evil:
+        def __reduce__(self):
+            return (print, ("this must never run",))
+
+    torch.save({"model": ref.state_dict(), "x": Evil()}, tmp_path / "evil.pth")
+    with pytest.raises(ValueError, match=r"evil.pth: not a plain rl_games checkpoint .*builtins.print"):
+        RlGamesController(tmp_path / "evil.pth")
+    with pytest.raises(ValueError, match="is not a policy asvrl can load"):
+        load_policy(tmp_path / "evil.pth")
+    bad = ref.state_dict()
+    bad["running_mean_std.running_var"] = -bad["running_mean_std.running_var"]
+    torch.save({"model": bad}, tmp_path / "negvar.pth")
+    with pytest.raises(ValueError, match="variances >= 0"):
+        RlGamesController(tmp_path / "negvar.pth")
+    bad = ref.state_dict()
+    bad["a2c_network.mu.bias"] = torch.full((2,), float("nan"))
+    torch.save({"model": bad}, tmp_path / "nan.pth")
+    with pytest.raises(ValueError, match=r"a2c_network.mu.bias holds non-finite"):
+        RlGamesController(tmp_path / "nan.pth")
+    bad = ref.state_dict()
+    bad["a2c_network.rnn.weight_ih_l0"] = torch.zeros(4, 4)
+    torch.save({"model": bad}, tmp_path / "rnn.pth")
+    with pytest.raises(ValueError, match=r"the network has \['rnn'\]"):
+        RlGamesController(tmp_path / "rnn.pth")
+    with pytest.raises(ValueError, match="unknown activation 'Elu'"):
+        RlGamesController(tmp_path / "ASV_Capture.pth", activation="Elu")
+    with pytest.raises(ValueError, match="the actor reads 8 inputs, the map gives 3"):
+        RlGamesController(tmp_path / "ASV_Capture.pth", obs_map=ObservationMap(inputs=("d", "u", "r")))
