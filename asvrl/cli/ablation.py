@@ -63,7 +63,6 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
                      "give it with --policy-norate")  # fmt: skip
         print(f"note: skipping {needs_norate} (they need --policy-norate)", flush=True)
     start(args)  # single-boat work: one thread (the default) is fastest
-    import torch
 
     from asvrl.deploy.export import load_policy
 

@@ -76,7 +76,6 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
     if not policy_path.is_file():
         ap.error(f"policy not found: {policy_path}")
     start(args)
-    import torch
 
     from asvrl.evaluation import goal_set, paper_goals, run_stage1, run_stage2
     from asvrl.spec import VesselParams

@@ -37,10 +37,9 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
         if importlib.util.find_spec("onnx") is None:
             ap.error("--onnx needs onnx and onnxruntime: pip install 'asvrl[onnx]'")
     from asvrl.deploy import export_bundle, export_controller, export_onnx
+    from asvrl.deploy.export import policy_module
     from asvrl.perception import CameraModel
     from asvrl.spec.io import load_yaml
-
-    from asvrl.deploy.export import policy_module
 
     policy_module(src)  # a policy this command exports, checked before anything is written
     out = Path(args.out)

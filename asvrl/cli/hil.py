@@ -100,7 +100,6 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> None:
     if args.scenarios:  # slugs and display names alike; the runs keep their display names
         args.scenarios = [by_slug.get(n, n) for n in args.scenarios]
     start(args)
-    import torch
 
     from asvrl.deploy import export_bundle
     from asvrl.deploy.contract import timing_summary

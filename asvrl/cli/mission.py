@@ -85,17 +85,15 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
         if not p.is_file():
             ap.error(f"policy not found: {p} (train one first: asvrl train, or make demo)")
     start(args)
-    import torch
     from tqdm.auto import tqdm
 
+    from asvrl.deploy.export import load_policy
     from asvrl.envs.twin import as_controller
     from asvrl.integration import run_mission
     from asvrl.integration.experiments import experiment_missions
     from asvrl.integration.plots import plot_missions
     from asvrl.integration.report import perception_stats, plot_perception, runs_table, summarize_runs, write_runs_csv
     from asvrl.spec.io import save_yaml
-
-    from asvrl.deploy.export import load_policy
 
     ctrls = [as_controller(load_policy(p)) for p in paths]
     out = Path(args.out)

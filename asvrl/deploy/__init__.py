@@ -9,5 +9,5 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     "load_policy": "export",
     "export_bundle": "bundle", "load_bundle": "bundle", "BundleError": "bundle", "OnboardController": "runtime",
     "Heartbeat": "runtime", "OnnxController": "adapters", "ObservationMap": "adapters",
-    "SB3Controller": "adapters", "RslRlController": "adapters", "RlGamesController": "adapters",
+    "SB3Controller": "adapters", "RslRlController": "adapters", "RlGamesController": "rl_games",
 })  # fmt: skip

@@ -174,7 +174,7 @@ def load_policy(path: str | Path, obs_map=None):
     module (TorchScript as loaded, a checkpoint as :class:`DeployedPolicy`); ONNX, SB3, rsl_rl and
     rl_games files give their adapter (:mod:`asvrl.deploy.adapters`, through ``obs_map``; rl_games
     with its usual activations, ``elu`` and a linear ``mu``: build
-    :class:`~asvrl.deploy.adapters.RlGamesController` directly for others). Nothing loaded
+    :class:`~asvrl.deploy.rl_games.RlGamesController` directly for others). Nothing loaded
     executes code (checkpoints with ``weights_only=True``)."""
     kind, path = policy_kind(path), Path(path)
     if kind == "torchscript":
@@ -195,7 +195,7 @@ def load_policy(path: str | Path, obs_map=None):
     try:
         ck = load_checkpoint(path)
     except CheckpointError:
-        from asvrl.deploy.adapters import load_plain
+        from asvrl.deploy.rl_games import load_plain
 
         try:
             raw = load_plain(path)  # tensors, plain values and NumPy scalars: never code
@@ -207,7 +207,7 @@ def load_policy(path: str | Path, obs_map=None):
             return RslRlController(path, obs_map)
         if isinstance(raw, dict) and isinstance(raw.get("model"), dict) and any(
                 isinstance(k, str) and k.startswith("a2c_network.") for k in raw["model"]):  # fmt: skip
-            from asvrl.deploy.adapters import RlGamesController
+            from asvrl.deploy.rl_games import RlGamesController
 
             return RlGamesController(path, obs_map)
         raise ValueError(f"{path} is not a policy asvrl can load; expected {', '.join(POLICY_FORMATS[:-1])} or "

@@ -34,8 +34,8 @@ from gymnasium.vector.utils import batch_space
 from asvrl.envs.capture import REWARD_TERMS
 from asvrl.gym_envs.scalar import ScalarCapture, scalar_supported
 from asvrl.spec import TaskParams, VesselParams
-from asvrl.spec.task import check_start_options
 from asvrl.spec.conditions import Condition, get_condition
+from asvrl.spec.task import check_start_options
 
 __all__ = ["CaptureGymEnv", "CaptureVectorEnv", "scalar_supported", "DEFAULT_CONDITION"]
 

@@ -1,5 +1,6 @@
 """The plain-data configuration at the bottom of the library: vessel, task and reward parameters,
-the twin's configuration, the evaluation and training conditions, and their YAML round trip.
+the twin's configuration, the evaluation and training conditions, obstacle layouts, and their YAML
+round trip.
 
 Nothing here imports torch (test: ``tests/spec/test_layer.py``); every other package reads it and
 it reads none of them.
@@ -23,6 +24,7 @@ from asvrl.spec.conditions import (
     save_conditions,
 )
 from asvrl.spec.io import from_dict, load_yaml, save_yaml, to_dict
+from asvrl.spec.obstacles import LAYOUTS, Disc, LayoutSampler, ObstacleLayout, Wall, get_layout
 from asvrl.spec.task import RewardWeights, TaskParams
 from asvrl.spec.twin import OTTER_ADDED_MASS_RATIOS, MCUConfig, SensorConfig, TwinConfig, WeatherConfig
 from asvrl.spec.vessel import (
@@ -40,5 +42,5 @@ __all__ = [
     "OTTER_ADDED_MASS_RATIOS", "Condition", "DomainRandomizationConfig", "AuthorsCodeQuirks", "LossOfEffectiveness", "PerceptionSpec",
     "FlowSpec", "CONDITIONS", "PAPER_CONDITIONS", "FLOW_CONDITIONS", "RATE_LIMITED", "NO_RATE_LIMIT",
     "register_condition", "get_condition", "load_conditions", "save_conditions", "to_dict", "from_dict",
-    "save_yaml", "load_yaml",
+    "save_yaml", "load_yaml", "Disc", "Wall", "ObstacleLayout", "LayoutSampler", "LAYOUTS", "get_layout",
 ]  # fmt: skip

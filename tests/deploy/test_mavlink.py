@@ -177,7 +177,7 @@ def test_a_forged_frame_stamped_near_2_48_locks_nobody_out():
         raw.sendto(_override(forger, m, 1.0, -1.0), ("127.0.0.1", ap.port))
         time.sleep(0.01)
         assert ap.receive(0.0) is None and ap.codec.dropped["bad_signature"] == 1
-        for k in range(20):
+        for _ in range(20):
             link.send_command((0.5, 0.25))
         time.sleep(0.02)
         assert ap.receive(0.1) == pytest.approx((0.5, 0.25)) and ap.overrides == 20

@@ -7,8 +7,16 @@ import numpy as np
 import pytest
 
 from asvrl.integration import TourArbiter
-from asvrl.integration.tour import (TourCosts, _insertion, _insertion_deltas, _relocation_deltas, _two_opt_deltas, held_karp,
-                                   improve_tour, plan_tour)  # fmt: skip
+from asvrl.integration.tour import (
+    TourCosts,
+    _insertion,
+    _insertion_deltas,
+    _relocation_deltas,
+    _two_opt_deltas,
+    held_karp,
+    improve_tour,  # fmt: skip
+    plan_tour,
+)
 from tests.integration.test_tracking import seen
 
 

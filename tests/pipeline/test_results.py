@@ -1,7 +1,6 @@
 """RESULTS.md's and the README's generated blocks equal what their renderers make of the data under docs/ (a hand
 edit, or a data file changed without re-rendering, fails here), and the renderers by hand."""
 
-import importlib.util
 import re
 import subprocess
 from pathlib import Path
