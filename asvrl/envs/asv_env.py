@@ -18,11 +18,18 @@ from asvrl.envs.capture import (
     goal_in_body,
     reward_bearing,
 )
+from asvrl.geometry.rays import hull_clearance, ray_cast
 from asvrl.spec import PARAM_KEYS, TaskParams, VesselParams
+from asvrl.spec.obstacles import FAR
+from asvrl.spec.vessel import HULL_FOOTPRINT
 
-__all__ = ["ASVEnv", "PARAM_KEYS", "capture_step", "CaptureState", "CapturePhysics"]
+__all__ = ["ASVEnv", "PARAM_KEYS", "capture_step", "CaptureState", "CapturePhysics", "OBSTACLE_TERMS"]
 
 _INIT_KEYS: dict[str, int] = {"pose": 3, "velocity": 3, "goal": 2, "prev_action": 2}
+#: reset entries ``("obstacles", k)`` of an env with obstacle slots: discs [N, K, 3], segments [N, M, 4]
+_OBSTACLE_KEYS: dict[str, int] = {"discs": 3, "segments": 4}
+#: the reward terms an env with obstacle slots adds (weights ``RewardWeights.collision`` and ``.proximity``)
+OBSTACLE_TERMS: tuple[str, ...] = ("collision", "proximity")
 
 
 class ASVEnv(NativeAutoReset, EnvBase):
@@ -60,6 +67,18 @@ class ASVEnv(NativeAutoReset, EnvBase):
     =================  ========  ===================================================
 
     The measurements stay over ground (``velocity`` is nu, what the RTK measures).
+
+    **Obstacles** (``obstacle_slots=(K, M)``, or ``task.obstacles`` set): each env holds up to K
+    discs and M wall segments (:mod:`asvrl.spec.obstacles`), drawn at every reset from
+    ``task.obstacles`` (a :class:`~asvrl.spec.obstacles.LayoutSampler`) or given as reset entries
+    ``("obstacles", "discs")`` [N, K, 3] and ``("obstacles", "segments")`` [N, M, 4] (padded with
+    :meth:`~asvrl.spec.obstacles.ObstacleLayout.padded`; :meth:`set_reset_state` takes them too).
+    The hull footprint (1.35 m x 0.98 m) touching one ends the episode (``terminated``, with
+    ``collision`` true; no success that step). Such an env adds ``clearance`` [N, 1] (the hull's
+    distance to the nearest obstacle [m]), ``collision`` [N, 1] and the reward terms of
+    :data:`OBSTACLE_TERMS`; :meth:`ranges` casts range beams from the true pose (what
+    :class:`~asvrl.transforms.RangeBeams` reads). Without slots nothing of this exists: the paper's
+    task, its keys and its reward are unchanged.
 
     Start states and per-env physics are chosen at reset through optional entries of the reset
     tensordict (only rows being reset are read): ``("init", k)`` for k in ``pose``, ``velocity``,
@@ -102,6 +121,7 @@ class ASVEnv(NativeAutoReset, EnvBase):
         vessel: VesselParams | None = None,
         task: TaskParams | None = None,
         compile_step: bool = False,
+        obstacle_slots: tuple[int, int] | None = None,
     ):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -127,21 +147,66 @@ class ASVEnv(NativeAutoReset, EnvBase):
         self._steps = torch.zeros(n, dtype=torch.int64, device=dev)
         self._start = torch.zeros(n, 2, **f32)  # episode start position (the first-approach line)
         self._pending: TensorDictBase | None = None
+        self.obstacle_slots = self._slots(obstacle_slots)
+        k_slots, m_slots = self.obstacle_slots
+        self._discs = torch.zeros(n, k_slots, 3, **f32)
+        self._discs[..., :2] = FAR
+        self._segments = torch.full((n, m_slots, 4), FAR, **f32)
+        self._np_rng = None
         self.compiled = bool(compile_step)
         # one graph per flow combination; ~10 s to compile the first step of each
         self._kernel = torch.compile(capture_step, dynamic=False) if compile_step else capture_step
+        # the obstacle geometry too: fused, the 32-beam cast at N = 4096 runs ~13x faster on a CPU
+        self._cast = torch.compile(ray_cast, dynamic=False) if compile_step and self.has_obstacles else ray_cast
+        self._clear = torch.compile(hull_clearance, dynamic=False) if compile_step and self.has_obstacles else hull_clearance
         self._make_specs()
         if seed is None:
             seed = int(torch.empty((), dtype=torch.int64).random_().item())
         self.set_seed(seed)
+
+    def _slots(self, slots) -> tuple[int, int]:
+        sampler = self.task.obstacles
+        if slots is None:
+            return (sampler.max_discs, sampler.max_segments) if sampler is not None else (0, 0)
+        if (isinstance(slots, (str, bytes)) or len(slots) != 2
+                or not all(isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in slots)):  # fmt: skip
+            raise ValueError(f"obstacle_slots must be two integers >= 0 (discs, segments), got {slots!r}")
+        if sampler is not None and (slots[0] < sampler.max_discs or slots[1] < sampler.max_segments):
+            raise ValueError(f"obstacle_slots {tuple(slots)} hold fewer than task.obstacles draws "
+                             f"({sampler.max_discs}, {sampler.max_segments})")  # fmt: skip
+        return int(slots[0]), int(slots[1])
+
+    @property
+    def has_obstacles(self) -> bool:
+        """Whether this env holds obstacle slots (and so its collision keys and terms)."""
+        return sum(self.obstacle_slots) > 0
+
+    def obstacles(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """Copies of the current layouts: discs ``[N, K, 3]`` and segments ``[N, M, 4]`` (world)."""
+        return self._discs.clone(), self._segments.clone()
+
+    def ranges(self, angles: torch.Tensor, max_range: float, rows: torch.Tensor | None = None) -> torch.Tensor:
+        """True ranges ``[N, B]`` [m] of beams at body angles ``angles [B]`` from the true pose to
+        the nearest obstacle, ``max_range`` where none is within it (``rows``: only those envs, ``[R, B]``)."""
+        if rows is None:
+            return self._cast(self._eta, angles.to(self.device), self._discs, self._segments, float(max_range))
+        return ray_cast(self._eta[rows], angles.to(self.device), self._discs[rows], self._segments[rows], float(max_range))
+
+    def clearance(self) -> torch.Tensor:
+        """The hull's distance ``[N]`` [m] to the nearest obstacle (<= 0: touching; inf: none)."""
+        return self._clear(self._eta, self._discs, self._segments, *HULL_FOOTPRINT)
 
     # ------------------------------------------------------------------ specs and params
     def _make_specs(self) -> None:
         n, dev = self.num_envs, self.device
         self.action_spec = Bounded(-1.0, 1.0, shape=(n, 2), device=dev)
         terms = Composite(
-            {k: Unbounded(shape=(n, 1), device=dev) for k in REWARD_TERMS}, shape=(n,), device=dev
+            {k: Unbounded(shape=(n, 1), device=dev) for k in self.reward_term_names}, shape=(n,), device=dev
         )
+        extra = {}
+        if self.has_obstacles:
+            extra = dict(clearance=Unbounded(shape=(n, 1), device=dev),
+                         collision=Categorical(2, shape=(n, 1), dtype=torch.bool, device=dev))  # fmt: skip
         self.observation_spec = Composite(
             pose=Unbounded(shape=(n, 3), device=dev),
             velocity=Unbounded(shape=(n, 3), device=dev),
@@ -149,6 +214,7 @@ class ASVEnv(NativeAutoReset, EnvBase):
             prev_action=Bounded(-1.0, 1.0, shape=(n, 2), device=dev),
             observation=Unbounded(shape=(n, 8), device=dev),
             reward_terms=terms,
+            **extra,
             shape=(n,),
             device=dev,
         )
@@ -160,6 +226,11 @@ class ASVEnv(NativeAutoReset, EnvBase):
             shape=(n,),
             device=dev,
         )
+
+    @property
+    def reward_term_names(self) -> tuple[str, ...]:
+        """The terms under ``reward_terms``: the paper's seven, and :data:`OBSTACLE_TERMS` with obstacles."""
+        return REWARD_TERMS + OBSTACLE_TERMS if self.has_obstacles else REWARD_TERMS
 
     def _nominal_params(self) -> TensorDict:
         v, n, dev = self.vessel, self.num_envs, self.device
@@ -212,7 +283,8 @@ class ASVEnv(NativeAutoReset, EnvBase):
         """The (saturated) command the thrusters received at the last step, ``[N, 2]``."""
         return self._prev_action.clone()
 
-    _SNAPSHOT = ("_eta", "_nu", "_goal", "_prev_action", "_d_prev", "_cos_beta_prev", "_steps", "_start")
+    _SNAPSHOT = ("_eta", "_nu", "_goal", "_prev_action", "_d_prev", "_cos_beta_prev", "_steps", "_start", "_discs",
+                 "_segments")  # fmt: skip
 
     def state_dict_full(self) -> dict:
         """Everything needed to continue exactly: true state, parameters and generator state."""
@@ -226,6 +298,8 @@ class ASVEnv(NativeAutoReset, EnvBase):
         for k in self._SNAPSHOT:
             if k == "_start" and k not in state:  # a snapshot from before first_approach: episodes began at reset poses
                 state = {**state, k: self._start}
+            if k in ("_discs", "_segments") and k not in state:  # a snapshot from before obstacles: open water
+                state = {**state, k: getattr(self, k)}
             if state[k].shape != getattr(self, k).shape:
                 raise ValueError(f"snapshot {k} has shape {tuple(state[k].shape)}, env has {tuple(getattr(self, k).shape)}")
             setattr(self, k, state[k].to(self.device).clone())
@@ -238,17 +312,17 @@ class ASVEnv(NativeAutoReset, EnvBase):
     def set_reset_state(self, env_mask: torch.Tensor | None = None, **entries) -> None:
         """Queues start states or parameters for the next reset of the envs in ``env_mask``.
 
-        Keyword names are the ``init`` keys (``pose``, ``velocity``, ``goal``, ``prev_action``)
-        and the :data:`PARAM_KEYS`; values are ``[N, ...]`` tensors (rows outside the mask are
+        Keyword names are the ``init`` keys (``pose``, ``velocity``, ``goal``, ``prev_action``),
+        the :data:`PARAM_KEYS` and, with obstacle slots, ``discs`` and ``segments``; values are ``[N, ...]`` tensors (rows outside the mask are
         ignored). Consumed by the next reset; useful through a ``TransformedEnv``.
         """
         n = self.num_envs
         mask = torch.ones(n, dtype=torch.bool, device=self.device) if env_mask is None else env_mask
         td = TensorDict(batch_size=[n], device=self.device)
         for k, val in entries.items():
-            group = "init" if k in _INIT_KEYS else "params" if k in PARAM_KEYS else None
+            group = "init" if k in _INIT_KEYS else "params" if k in PARAM_KEYS else "obstacles" if k in _OBSTACLE_KEYS else None
             if group is None:
-                raise KeyError(f"unknown reset entry {k!r}; use {list(_INIT_KEYS)} or {list(PARAM_KEYS)}")
+                raise KeyError(f"unknown reset entry {k!r}; use {list(_INIT_KEYS)}, {list(PARAM_KEYS)} or {list(_OBSTACLE_KEYS)}")
             val = torch.as_tensor(val, dtype=torch.float32, device=self.device)
             if not bool(torch.isfinite(val).all()):
                 raise ValueError(f"set_reset_state: {k} is not finite")
@@ -312,6 +386,8 @@ class ASVEnv(NativeAutoReset, EnvBase):
         self._start = torch.where(m, init["pose"][:, :2], self._start)
         self._prev_action = torch.where(m, init["prev_action"], self._prev_action)
         self._steps = torch.where(mask, torch.zeros_like(self._steps), self._steps)
+        if self.has_obstacles:
+            self._reset_obstacles(given, mask)
         if changed or not self._params_nominal:  # else: every row stays nominal, nothing to write
             for k, val in params.items():
                 old = self._params[k]
@@ -326,11 +402,54 @@ class ASVEnv(NativeAutoReset, EnvBase):
         zeros = torch.zeros(n, 1, device=self.device)
         out = self._measurements(d, beta_bow)
         out["reward_terms"] = TensorDict(
-            {k: zeros for k in REWARD_TERMS}, batch_size=[n], device=self.device
+            {k: zeros for k in self.reward_term_names}, batch_size=[n], device=self.device
         )
         false = torch.zeros(n, 1, dtype=torch.bool, device=self.device)
         out.update({"done": false, "terminated": false, "truncated": false.clone()})
+        if self.has_obstacles:
+            out.update(clearance=self.clearance().unsqueeze(-1), collision=false.clone())
         return out
+
+    def _reset_obstacles(self, given: TensorDictBase, mask: torch.Tensor) -> None:
+        """The layouts of the rows being reset: given as reset entries, else drawn from
+        ``task.obstacles`` around each start and goal (a NumPy generator seeded from the env's own),
+        else open water; a start whose hull touches an obstacle is refused."""
+        import numpy as np
+
+        (k_slots, m_slots), dev = self.obstacle_slots, self.device
+        rows = mask.nonzero().flatten()  # only these are drawn and checked (partial resets come nearly every step)
+        r = len(rows)
+        if r == 0:
+            return
+        sampler = self.task.obstacles
+        discs = torch.zeros(r, k_slots, 3, device=dev)
+        discs[..., :2] = FAR
+        segs = torch.full((r, m_slots, 4), FAR, device=dev)
+        if sampler is not None:
+            seed = int(torch.randint(0, 2**62, (), generator=self.rng, device=dev))
+            start = self._start[rows].cpu().double().numpy()
+            d_np, s_np = sampler.sample(np.random.default_rng(seed), self._goal[rows].cpu().double().numpy() - start)
+            d_np[..., :2] += np.where(d_np[..., 2:3] > 0, start[:, None, :], 0.0)
+            s_np += np.where(s_np[..., :1] < FAR / 2, np.tile(start, 2)[:, None, :], 0.0)
+            discs[:, : d_np.shape[1]] = torch.as_tensor(d_np, dtype=torch.float32, device=dev)
+            segs[:, : s_np.shape[1]] = torch.as_tensor(s_np, dtype=torch.float32, device=dev)
+        for key, width in _OBSTACLE_KEYS.items():
+            val = given.get(("obstacles", key), None)
+            if val is None:
+                continue
+            val = self._check_entry(("obstacles", key), val, (k_slots if key == "discs" else m_slots, width), mask)[rows]
+            if key == "discs":
+                if bool((val[..., 2] < 0).any()):
+                    raise ValueError("reset entry ('obstacles', 'discs') has a negative radius")
+                discs = val
+            else:
+                segs = val
+        clear = hull_clearance(self._eta[rows], discs, segs, *HULL_FOOTPRINT)
+        if bool((clear <= 0).any()):
+            bad = rows[clear <= 0]
+            raise ValueError(f"the start of env(s) {bad[:8].tolist()} is inside an obstacle (the hull touches it at reset)")
+        self._discs = self._discs.index_copy(0, rows, discs)
+        self._segments = self._segments.index_copy(0, rows, segs)
 
     def _check_entry(self, key, val: torch.Tensor, trailing: tuple[int, ...], mask: torch.Tensor) -> torch.Tensor:
         expected = (self.num_envs, *trailing)
@@ -416,8 +535,21 @@ class ASVEnv(NativeAutoReset, EnvBase):
         self.__dict__.update(_eta=k["eta"], _nu=k["nu"], _goal=k["goal"], _prev_action=k["action"],
                              _steps=k["steps"], _d_prev=k["d"], _cos_beta_prev=k["cos_beta"])  # fmt: skip
         out = self._measurement_entries(capture_observation_from(k["d"], k["beta_bow"], self._nu, self._prev_action))
-        out["reward_terms"] = self._td({name: k[name].unsqueeze(-1) for name in REWARD_TERMS})
-        terminated, truncated = k["terminated"].unsqueeze(-1), k["truncated"].unsqueeze(-1)
-        out.update(reward=k["reward"].unsqueeze(-1), terminated=terminated, truncated=truncated,
+        terms = {name: k[name].unsqueeze(-1) for name in REWARD_TERMS}
+        reward, terminated, truncated = k["reward"], k["terminated"], k["truncated"]
+        if self.has_obstacles:
+            w = self.task.rewards
+            clear = self.clearance()
+            hit = clear <= 0
+            near = (1.0 - clear / w.proximity_margin).clamp_min(0.0)
+            # a collision ends the episode and is never a success (the bonus that step is taken back)
+            reward = reward + w.collision * hit + w.proximity * near - w.success * (hit & (k["success"] > 0))
+            terms["success"] = torch.where(hit, 0.0, k["success"]).unsqueeze(-1)
+            terms.update(collision=hit.float().unsqueeze(-1), proximity=near.unsqueeze(-1))
+            terminated, truncated = terminated | hit, truncated & ~hit
+            out.update(clearance=clear.unsqueeze(-1), collision=hit.unsqueeze(-1))
+        out["reward_terms"] = self._td(terms)
+        terminated, truncated = terminated.unsqueeze(-1), truncated.unsqueeze(-1)
+        out.update(reward=reward.unsqueeze(-1), terminated=terminated, truncated=truncated,
                    done=terminated | truncated)  # fmt: skip
         return self._td(out)

@@ -16,7 +16,7 @@ device, post-step hooks, a subclass that changed the key layout) falls back to t
 from __future__ import annotations
 
 import torch
-from tensordict import TensorDict, TensorDictBase
+from tensordict import TensorDictBase
 
 __all__ = ["NativeAutoReset"]
 
@@ -74,7 +74,8 @@ class NativeAutoReset:
         action_keys = [k for k in action_keys if k in tensordict.keys(True)]
         done = nxt.get("done")
         if bool(done.any()):  # one host sync; free on a CPU, and resets happen nearly every step
-            fresh = self._reset(TensorDict({"_reset": done.clone()}, batch_size=self.batch_size, device=self.device))
+            # the reset sees the stepped root, as in torchrl's chain (a transform may keep the other rows' values)
+            fresh = self._reset(root.clone(False).set("_reset", done.clone()))
             keep = ~done.reshape(self.batch_size)
             # torchrl's merge: reset rows from the fresh start, others as stepped
             for key in carry:

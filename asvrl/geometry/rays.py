@@ -32,15 +32,17 @@ def ray_cast_discs(origin: torch.Tensor, dirs: torch.Tensor, discs: torch.Tensor
     """Distance along each unit ray ``dirs [N, B, 2]`` from ``origin [N, 2]`` to the first disc
     it meets, ``[N, B]`` (``inf`` if none; 0 from inside a disc)."""
     rel = discs[..., :2] - origin[:, None, :]  # [N, K, 2]
-    proj = torch.bmm(dirs, rel.transpose(1, 2))  # [N, B, K]: along-beam distance of each centre
-    r2 = discs[..., 2] * discs[..., 2]
-    c2 = (rel * rel).sum(-1)  # [N, K]
-    h = (r2 - c2)[:, None, :] + proj * proj  # r^2 - perp^2
-    sq = h.clamp_min(0.0).sqrt_()
-    far = proj + sq
-    near = (proj - sq).clamp_min_(0.0)
-    hit = (h >= 0) & (far >= 0) & (r2[:, None, :] > 0)
-    return torch.where(hit, near, torch.inf).amin(-1)
+    excess = (rel * rel).sum(-1, keepdim=True) - (discs[..., 2:3] * discs[..., 2:3])  # |c - o|^2 - r^2 [N, K, 1]
+    # [N, K, B] (discs before beams): the min over discs then reduces a leading axis, ~7x faster than the last
+    proj = torch.bmm(rel, dirs.transpose(1, 2))  # along-beam distance of each centre
+    h = torch.addcmul(-excess, proj, proj)  # r^2 - perp^2: >= 0 where the beam's line meets the disc
+    # from outside a disc a hit has proj > 0 and is t = proj - sqrt(h) >= 0; a miss (h < 0) or a
+    # disc behind (proj < 0) reads inf
+    miss = (h < 0).logical_or_(proj < 0)
+    t = proj.sub_(h.clamp_min_(0.0).sqrt_()).masked_fill_(miss, torch.inf)
+    t = t.amin(1)
+    inside = (excess[..., 0] < 0).any(-1, keepdim=True)  # a padded slot is far away with zero radius: never inside
+    return torch.where(inside, 0.0, t)
 
 
 def ray_cast_segments(origin: torch.Tensor, dirs: torch.Tensor, segments: torch.Tensor) -> torch.Tensor:

@@ -37,6 +37,7 @@ from asvrl.spec.disturbances import (
     check_finite,
 )
 from asvrl.spec.io import from_dict, to_dict
+from asvrl.spec.obstacles import RangeSensorSpec
 from asvrl.spec.task import TaskParams
 
 __all__ = [
@@ -87,6 +88,9 @@ class Condition:
             :class:`~asvrl.transforms.ActuatorRateLimit`.
         quirks: the authors' training code as it ran (:class:`AuthorsCodeQuirks`; stage 1
             training only, never a default).
+        ranges: the range beams the policy observes (:class:`~asvrl.spec.obstacles.RangeSensorSpec`,
+            appended to the observation; ``None``: the paper's 8 inputs). The obstacles themselves
+            are the task's (``task.obstacles``) or an evaluation's layouts.
     """
 
     name: str
@@ -103,6 +107,7 @@ class Condition:
     task: TaskParams | None = None
     rate_limit_substeps: bool = False
     quirks: AuthorsCodeQuirks | None = None
+    ranges: RangeSensorSpec | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:

@@ -23,7 +23,8 @@ import numpy as np
 
 from asvrl.spec.vessel import HULL_FOOTPRINT
 
-__all__ = ["Disc", "Wall", "ObstacleLayout", "LayoutSampler", "LAYOUTS", "get_layout", "HULL_RADIUS", "FAR"]
+__all__ = ["Disc", "Wall", "ObstacleLayout", "LayoutSampler", "RangeSensorSpec", "LAYOUTS", "get_layout", "HULL_RADIUS",
+           "FAR", "point_clearance"]
 
 #: the radius of the circle around the Kingfisher's 1.35 m x 0.98 m footprint (centred on the body
 #: origin): a start farther than this from every obstacle cannot touch one whatever its heading
@@ -300,3 +301,36 @@ def get_layout(name: str | ObstacleLayout) -> ObstacleLayout:
     if name not in LAYOUTS:
         raise KeyError(f"unknown obstacle layout {name!r}; known: {sorted(LAYOUTS)}")
     return LAYOUTS[name]
+
+
+@dataclass
+class RangeSensorSpec:
+    """The range beams a policy observes, as data (stage 1: :class:`~asvrl.transforms.RangeBeams`
+    and its disturbances; the manifest of an exported policy states the same numbers).
+
+    Attributes:
+        num_beams: beams, evenly over ``fov_deg`` centred on the bow.
+        fov_deg: field of view [deg] (360: all round, as a 2D lidar on a mast).
+        max_range: [m]; nothing within it reads ``max_range``.
+        noise_std: Gaussian range noise [m] (the reading kept within [0, max_range], as a sensor's).
+        dropout: chance per beam and step of no return (it reads ``max_range``).
+        latency_s: age [s] of the ranges the policy sees (whole policy periods).
+    """
+
+    num_beams: int = 32
+    fov_deg: float = 360.0
+    max_range: float = 10.0
+    noise_std: float = 0.0
+    dropout: float = 0.0
+    latency_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.num_beams, bool) or not isinstance(self.num_beams, int) or self.num_beams < 1:
+            raise ValueError(f"RangeSensorSpec.num_beams must be an integer >= 1, got {self.num_beams!r}")
+        fov, rng, std, p, lat = _finite("RangeSensorSpec fields", self.fov_deg, self.max_range, self.noise_std,
+                                        self.dropout, self.latency_s)  # fmt: skip
+        if not 0 < fov <= 360:
+            raise ValueError(f"RangeSensorSpec.fov_deg must be in (0, 360], got {fov}")
+        if rng <= 0 or std < 0 or lat < 0 or not 0 <= p < 1:
+            raise ValueError(f"RangeSensorSpec: need max_range > 0, noise_std >= 0, latency_s >= 0 and 0 <= dropout < 1 "
+                             f"(got {rng}, {std}, {lat}, {p})")  # fmt: skip

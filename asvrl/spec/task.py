@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from asvrl.spec.obstacles import LayoutSampler
+
 __all__ = ["TaskParams", "RewardWeights", "PAPER_GOAL_RANGES", "PAPER_GOAL_BEARINGS_DEG", "PAPER_COLUMNS", "START_LIMITS",
            "check_start_options"]  # fmt: skip
 
@@ -72,6 +74,10 @@ class RewardWeights:
         bearing_reference: what the bearing terms measure the goal's bearing from: ``"heading"``
             (the paper: the bow) or ``"course"`` (the velocity over ground, see
             :func:`asvrl.envs.capture.reward_bearing`; for training in currents).
+        collision: weight of the collision indicator (1 once, when the hull touches an obstacle;
+            the episode ends there). Only in an env with obstacle slots; 0 leaves the reward as it was.
+        proximity: weight of max(0, 1 - clearance / proximity_margin), each step the hull is
+            within ``proximity_margin`` [m] of an obstacle (a weight < 0 keeps it away).
     """
 
     distance_progress: float = 1.0
@@ -87,8 +93,13 @@ class RewardWeights:
     speed_min: float = 0.0
     speed_max: float = 0.6
     bearing_reference: str = "heading"
+    collision: float = 0.0
+    proximity: float = 0.0
+    proximity_margin: float = 0.5
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.proximity_margin) and self.proximity_margin > 0):
+            raise ValueError(f"proximity_margin must be finite and > 0, got {self.proximity_margin}")
         if self.bearing_reference not in ("heading", "course"):
             raise ValueError(f"bearing_reference must be 'heading' or 'course', got {self.bearing_reference!r}")
 
@@ -110,6 +121,8 @@ class TaskParams:
         first_approach: also end the episode (terminated, no success) when the boat first crosses
             the line through the goal orthogonal to the start-goal segment, the evaluation
             protocol's first approach (off in the paper's training; a missed pass can then be retried).
+        obstacles: the layout distribution of each episode (:class:`~asvrl.spec.obstacles.LayoutSampler`;
+            ``None``: open water, the paper's task). A collision of the hull ends the episode.
     """
 
     physics_dt: float = 0.02
@@ -121,6 +134,7 @@ class TaskParams:
     success_distance: float = 0.1
     rewards: RewardWeights = field(default_factory=RewardWeights)
     first_approach: bool = False
+    obstacles: LayoutSampler | None = None
 
     def __post_init__(self) -> None:
         if self.physics_dt <= 0 or self.decimation < 1:

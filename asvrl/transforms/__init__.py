@@ -26,6 +26,7 @@ from asvrl.transforms.builder import (
 )
 from asvrl.transforms.flow import WaterCurrent, Wind
 from asvrl.transforms.observation import CaptureObservation
+from asvrl.transforms.obstacles import BeamObservation, RangeBeams, RangeLatency, RangeNoise
 from asvrl.transforms.perception import PerceptionNoise
 from asvrl.transforms.randomization import DomainRandomization, DynamicsPerturbation
 from asvrl.transforms.sensing import LocalizationDelay
@@ -42,6 +43,10 @@ __all__ = [
     "Wind",
     "FlowSpec",
     "CaptureObservation",
+    "RangeBeams",
+    "RangeNoise",
+    "RangeLatency",
+    "BeamObservation",
     "CONDITIONS",
     "PAPER_CONDITIONS",
     "Condition",

@@ -27,6 +27,7 @@ from asvrl.spec.conditions import (
 from asvrl.transforms.actuation import ActuatorRateLimit, ThrusterLoE
 from asvrl.transforms.flow import WaterCurrent, Wind
 from asvrl.transforms.observation import CaptureObservation
+from asvrl.transforms.obstacles import range_transforms
 from asvrl.transforms.perception import PerceptionNoise
 from asvrl.transforms.quirks import quirk_transforms
 from asvrl.transforms.randomization import DomainRandomization, DynamicsPerturbation
@@ -58,7 +59,8 @@ def condition_transforms(condition: str | Condition, seed: int) -> list[Transfor
 
     Order: dynamics overrides, perception noise (on the true pose), domain randomization (its pose
     noise and, on the inverse path, its action noise after the limiter), localization delay, the
-    MCU rate limiter, loss of effectiveness (the command the MCU receives); the water current and
+    MCU rate limiter, loss of effectiveness (the command the MCU receives), the range beams and their
+    disturbances (a condition with ``ranges``; :func:`make_env` appends their observation); the water current and
     wind first of all (they only hold the flow the base env reads). Seeds: domain randomization
     ``seed + 7``, perception ``seed + 11``, current ``seed + 13``, wind ``seed + 17``, the rate
     limiter's per-thruster initial command (under domain randomization) ``seed + 19``. A condition's
@@ -92,6 +94,8 @@ def condition_transforms(condition: str | Condition, seed: int) -> list[Transfor
         ts.append(ActuatorRateLimit(c.rate_limit, substeps=c.rate_limit_substeps, **init))
     if c.loe is not None and c.loe.alpha > 0:
         ts.append(ThrusterLoE(c.loe.alpha, side=c.loe.side))
+    if c.ranges is not None:
+        ts.extend(range_transforms(c.ranges, seed)[0])
     return ts + far
 
 
@@ -103,6 +107,7 @@ def make_env(
     vessel: VesselParams | None = None,
     task: TaskParams | None = None,
     compile_step: bool = False,
+    obstacle_slots: tuple[int, int] | None = None,
 ) -> TransformedEnv:
     """The stage-1 env of a condition: ``ASVEnv`` + the condition's transforms +
     :class:`CaptureObservation`.
@@ -114,6 +119,8 @@ def make_env(
         num_envs, device, seed: as :class:`ASVEnv`; transforms draw from seeds derived from ``seed``.
         vessel, task: override the env's parameters (``task`` wins over the condition's).
         compile_step: compile the base env's step arithmetic (``ASVEnv(compile_step=True)``).
+        obstacle_slots: (discs, segments) the base env holds (default: what ``task.obstacles``
+            draws; an evaluation on fixed layouts gives room for them).
 
     The returned :class:`AutoResetTransformedEnv` resets done rows inside ``step_and_maybe_reset``
     (the native auto-reset; same result as torchrl's chain, less overhead).
@@ -122,8 +129,9 @@ def make_env(
     if seed is None:
         seed = int(torch.randint(0, 2**31 - 1, ()).item())
     base = ASVEnv(num_envs=num_envs, device=device, seed=seed, vessel=vessel, task=task or cond.task,
-                  compile_step=compile_step)
-    env = AutoResetTransformedEnv(base, Compose(*condition_transforms(cond, seed), CaptureObservation()))
+                  compile_step=compile_step, obstacle_slots=obstacle_slots)
+    after = range_transforms(cond.ranges, seed)[1] if cond.ranges is not None else []
+    env = AutoResetTransformedEnv(base, Compose(*condition_transforms(cond, seed), CaptureObservation(), *after))
     for t in env.transform:  # resolve every transform's timing against this env now, not mid-rollout
         if hasattr(t, "_check_timing"):
             _ = t.control_dt
