@@ -45,3 +45,30 @@ def test_scripted_equals_eager_and_rejects_bad_gains():
         LOSCaptureController(k_chi=float("nan"))
     with pytest.raises(ValueError, match="u_min"):
         LOSCaptureController(u_min=0.6, u_max=0.5)
+
+
+def test_the_gap_filter_goes_around_a_buoy_the_plain_los_hits():
+    from asvrl.baselines import LOSAvoidController
+    from asvrl.evaluation import run_stage1
+    from asvrl.evaluation.goals import GoalSet
+    from asvrl.evaluation.result import batched
+    from asvrl.geometry.rays import beam_angles
+    from asvrl.spec.obstacles import Disc, ObstacleLayout
+
+    # a mooring buoy (0.4 m) on the straight line to a bottle 8 m ahead, another to the side
+    lay = ObstacleLayout((Disc(4.0, 0.0, 0.4), Disc(4.0, 3.0, 0.4)), name="buoy on the line")
+    goals = GoalSet((8.0,), (0.0,))
+    los = LOSCaptureController()
+    plain = run_stage1(batched(lambda obs: los(obs[..., :8])), "O1-Beams", goals=goals, layout=lay)
+    avoid = run_stage1(LOSAvoidController(beam_angles(32, 2 * math.pi), 10.0), "O1-Beams", goals=goals, layout=lay)
+    assert plain.numpy()["collision"].tolist() == [1.0] and plain.numpy()["captured"].tolist() == [0.0]
+    m = avoid.numpy()
+    assert m["collision"].tolist() == [0.0] and m["captured"].tolist() == [1.0] and m["min_clearance"][0] > 0.05
+    # open water: the filter changes nothing (every beam at its maximum)
+    free = torch.zeros(1, 40)
+    free[0, 8:] = 1.0
+    free[0, :8] = torch.tensor([0.3, 0.3, 0.4, 0.0, 0.0, math.cos(0.3), math.sin(0.3), 6.0])
+    ctrl = LOSAvoidController(beam_angles(32, 2 * math.pi), 10.0)
+    assert torch.allclose(ctrl(free), los(free[:, :8]))
+    with pytest.raises(ValueError, match="look must be finite and > 0"):
+        LOSAvoidController(beam_angles(32, 2 * math.pi), 10.0, look=0.0)

@@ -187,12 +187,13 @@ def plot_curve(log: list[dict], path: Path, title: str) -> None:
     plt.close(fig)
 
 
-def evaluate_goals(policy, out: Path) -> dict:
-    """The 15 paper goals in stage 1 without disturbances (01-Ideal): first-approach metrics."""
+def evaluate_goals(policy, out: Path, condition="01-Ideal", layout=None) -> dict:
+    """The 15 paper goals in stage 1 without disturbances (01-Ideal; for a policy with range beams,
+    :func:`_check_condition`'s open water): first-approach metrics."""
     from asvrl.evaluation import paper_goals, run_stage1
 
     goals = paper_goals()
-    m = run_stage1(policy, "01-Ideal", goals).metrics
+    m = run_stage1(policy, condition, goals, layout=layout).metrics
     with open(out / "goals.csv", "w", newline="") as f:
         w = csv.writer(f)
         cols = ("NT", "NE", "NE_20Hz", "ER", "FD", "PD", "PD_path", "SR")  # both variants, each by its own name
@@ -247,6 +248,20 @@ def _write_progress(path: Path, rows: list[dict]) -> None:
     atomic_write_text(path, buf.getvalue())
 
 
+def _check_condition(condition) -> tuple:
+    """What the periodic check runs the 15 paper goals in: 01-Ideal, or, for a policy that reads
+    range beams, the same sensor in open water (an empty layout: every beam reads its maximum)."""
+    from asvrl.spec.conditions import get_condition
+    from asvrl.spec.obstacles import ObstacleLayout
+
+    c = get_condition(condition)
+    if c.ranges is None:
+        return "01-Ideal", None
+    task = dataclasses.replace(c.task, obstacles=None) if c.task is not None else None
+    return Condition("01-Ideal+beams", description="01-Ideal with the policy's range beams", ranges=c.ranges,
+                     task=task), ObstacleLayout(name="open water")  # fmt: skip
+
+
 def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None) -> dict:
     from asvrl.deploy import export_controller
     from asvrl.evaluation import paper_goals, run_stage1
@@ -267,13 +282,15 @@ def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None)
 
     best = {"row": _best(progress_rows)}
     gain = [max((i for i, r in enumerate(progress_rows) if r is best["row"]), default=-1)]
+    check_cond, check_layout = _check_condition(condition if condition is not None else cfg.condition)
 
     def callback(it, row, actor):
         if logger is not None:
             for k, v in row.items():
                 logger.log_scalar(k, v, step=it)
         if args.eval_every and (it % args.eval_every == 0 or it == cfg.iterations):
-            m = run_stage1(export_controller(actor, out / "policy_eval.pt"), "01-Ideal", paper_goals()).metrics
+            m = run_stage1(export_controller(actor, out / "policy_eval.pt"), check_cond, paper_goals(),
+                           layout=check_layout).metrics  # fmt: skip
             progress_rows[:] = [r for r in progress_rows if r["iteration"] < it]
             check = {"iteration": it, "wall_s": round(row["wall_s"], 2), "goals_reached": int((m["FD"] <= 0.15).sum()),
                      "max_final_distance": float(m["FD"].max()), "mean_NT": float(m["NT"].double().mean()),
@@ -299,7 +316,7 @@ def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None)
     (out / "policy_eval.pt").unlink(missing_ok=True)
     policy = export_controller(res.actor, out / "policy.pt")
     plot_curve(res.log, out / "learning_curve.png", f"PPO {cfg.condition}, seed {cfg.seed}")
-    goals = evaluate_goals(policy, out)
+    goals = evaluate_goals(policy, out, check_cond, check_layout)
     last = res.log[-1]
     summary = {
         "seed": cfg.seed, "wall_s": round(last["wall_s"], 1), "env_steps": int(last["env_steps"]),

@@ -56,6 +56,13 @@ class DeployedPolicy(nn.Module):
         return torch.where(ok, out.clamp(-1.0, 1.0), 0.0)
 
 
+def _obs_dim(net: nn.Sequential) -> int:
+    """The observation width a mean network reads (8, or 8 + beams; a feature layer in front adds
+    inputs the observation does not hold)."""
+    first = next(m for m in net.modules() if isinstance(m, nn.Linear))
+    return first.in_features - getattr(net[0], "extra", 0)
+
+
 def check_finite_weights(module: nn.Module, what: str) -> None:
     """Refuses a network with a NaN or infinite weight, naming the tensor (it would drive the boat
     with NaN, or with nothing)."""
@@ -106,9 +113,7 @@ def export_controller(
         raise TypeError(f"cannot export a {type(actor).__name__}: give an actor with mean_network() or a checkpoint")
     net = net.cpu().float().eval()
     check_finite_weights(net, str(actor) if isinstance(actor, (str, Path)) else "the actor")
-    first = next(m for m in net if isinstance(m, nn.Linear))
-    extra = getattr(net[0], "extra", 0)  # a feature layer in front adds inputs the observation does not hold
-    module = DeployedPolicy(net, max_distance, obs_dim=first.in_features - extra).eval()
+    module = DeployedPolicy(net, max_distance, obs_dim=_obs_dim(net)).eval()
     # freezing inlines the weights as constants and optimize_for_inference fuses what it can
     # (together ~4 us less per call on one thread)
     scripted = torch.jit.optimize_for_inference(torch.jit.freeze(torch.jit.script(module)))
@@ -216,7 +221,7 @@ def load_policy(path: str | Path, obs_map=None):
         raise ValueError(f"{path}: an asvrl checkpoint without 'actor_spec' (not a training checkpoint of this version)")
     net = mean_network_from_spec(ck["actor_spec"], ck["actor"])
     check_finite_weights(net, str(path))
-    return DeployedPolicy(net).eval()
+    return DeployedPolicy(net, obs_dim=_obs_dim(net)).eval()
 
 
 def policy_module(policy) -> nn.Module:
@@ -232,7 +237,8 @@ def policy_module(policy) -> nn.Module:
                              "exported; export from a TorchScript policy.pt or a training checkpoint.pt")  # fmt: skip
         return mod
     if hasattr(policy, "mean_network"):
-        return DeployedPolicy(policy.mean_network().cpu().float()).eval()
+        net = policy.mean_network().cpu().float()
+        return DeployedPolicy(net, obs_dim=_obs_dim(net)).eval()
     if isinstance(policy, nn.Module):
         return policy
     raise TypeError(f"cannot export a {type(policy).__name__} as the policy")

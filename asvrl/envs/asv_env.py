@@ -18,21 +18,15 @@ from asvrl.envs.capture import (
     goal_in_body,
     reward_bearing,
 )
-from asvrl.geometry.rays import hull_clearance, ray_cast
+from asvrl.envs.obstacles import _OBSTACLE_KEYS, OBSTACLE_TERMS, ObstacleSlots
 from asvrl.spec import PARAM_KEYS, TaskParams, VesselParams
-from asvrl.spec.obstacles import FAR
-from asvrl.spec.vessel import HULL_FOOTPRINT
 
 __all__ = ["ASVEnv", "PARAM_KEYS", "capture_step", "CaptureState", "CapturePhysics", "OBSTACLE_TERMS"]
 
 _INIT_KEYS: dict[str, int] = {"pose": 3, "velocity": 3, "goal": 2, "prev_action": 2}
-#: reset entries ``("obstacles", k)`` of an env with obstacle slots: discs [N, K, 3], segments [N, M, 4]
-_OBSTACLE_KEYS: dict[str, int] = {"discs": 3, "segments": 4}
-#: the reward terms an env with obstacle slots adds (weights ``RewardWeights.collision`` and ``.proximity``)
-OBSTACLE_TERMS: tuple[str, ...] = ("collision", "proximity")
 
 
-class ASVEnv(NativeAutoReset, EnvBase):
+class ASVEnv(ObstacleSlots, NativeAutoReset, EnvBase):
     """Batched planar Kingfisher capture task (stage 1 of the paper's two-stage methodology).
 
     The vessel follows the 3-DOF Fossen model of :mod:`asvrl.envs.dynamics`, integrated with
@@ -68,17 +62,13 @@ class ASVEnv(NativeAutoReset, EnvBase):
 
     The measurements stay over ground (``velocity`` is nu, what the RTK measures).
 
-    **Obstacles** (``obstacle_slots=(K, M)``, or ``task.obstacles`` set): each env holds up to K
-    discs and M wall segments (:mod:`asvrl.spec.obstacles`), drawn at every reset from
-    ``task.obstacles`` (a :class:`~asvrl.spec.obstacles.LayoutSampler`) or given as reset entries
-    ``("obstacles", "discs")`` [N, K, 3] and ``("obstacles", "segments")`` [N, M, 4] (padded with
-    :meth:`~asvrl.spec.obstacles.ObstacleLayout.padded`; :meth:`set_reset_state` takes them too).
-    The hull footprint (1.35 m x 0.98 m) touching one ends the episode (``terminated``, with
-    ``collision`` true; no success that step). Such an env adds ``clearance`` [N, 1] (the hull's
-    distance to the nearest obstacle [m]), ``collision`` [N, 1] and the reward terms of
-    :data:`OBSTACLE_TERMS`; :meth:`ranges` casts range beams from the true pose (what
-    :class:`~asvrl.transforms.RangeBeams` reads). Without slots nothing of this exists: the paper's
-    task, its keys and its reward are unchanged.
+    **Obstacles** (``obstacle_slots=(K, M)`` or ``task.obstacles``; :mod:`asvrl.envs.obstacles`): up
+    to K discs and M wall segments per env, drawn at each reset from ``task.obstacles`` or given as
+    reset entries ``("obstacles", "discs" | "segments")`` [N, K, 3] / [N, M, 4] (or via
+    :meth:`set_reset_state`). The 1.35 m x 0.98 m hull touching one ends the episode
+    (``terminated``, ``collision``, no success); such an env adds ``clearance`` [N, 1],
+    ``collision`` [N, 1], the terms of :data:`OBSTACLE_TERMS` and :meth:`ranges` (beams from the
+    true pose). Without slots the paper's task, its keys and its reward are unchanged.
 
     Start states and per-env physics are chosen at reset through optional entries of the reset
     tensordict (only rows being reset are read): ``("init", k)`` for k in ``pose``, ``velocity``,
@@ -147,56 +137,15 @@ class ASVEnv(NativeAutoReset, EnvBase):
         self._steps = torch.zeros(n, dtype=torch.int64, device=dev)
         self._start = torch.zeros(n, 2, **f32)  # episode start position (the first-approach line)
         self._pending: TensorDictBase | None = None
-        self.obstacle_slots = self._slots(obstacle_slots)
-        k_slots, m_slots = self.obstacle_slots
-        self._discs = torch.zeros(n, k_slots, 3, **f32)
-        self._discs[..., :2] = FAR
-        self._segments = torch.full((n, m_slots, 4), FAR, **f32)
-        self._np_rng = None
         self.compiled = bool(compile_step)
         # one graph per flow combination; ~10 s to compile the first step of each
         self._kernel = torch.compile(capture_step, dynamic=False) if compile_step else capture_step
-        # the obstacle geometry too: fused, the 32-beam cast at N = 4096 runs ~13x faster on a CPU
-        self._cast = torch.compile(ray_cast, dynamic=False) if compile_step and self.has_obstacles else ray_cast
-        self._clear = torch.compile(hull_clearance, dynamic=False) if compile_step and self.has_obstacles else hull_clearance
+        self._init_obstacles(obstacle_slots, compile_step)
         self._make_specs()
         if seed is None:
             seed = int(torch.empty((), dtype=torch.int64).random_().item())
         self.set_seed(seed)
 
-    def _slots(self, slots) -> tuple[int, int]:
-        sampler = self.task.obstacles
-        if slots is None:
-            return (sampler.max_discs, sampler.max_segments) if sampler is not None else (0, 0)
-        if (isinstance(slots, (str, bytes)) or len(slots) != 2
-                or not all(isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in slots)):  # fmt: skip
-            raise ValueError(f"obstacle_slots must be two integers >= 0 (discs, segments), got {slots!r}")
-        if sampler is not None and (slots[0] < sampler.max_discs or slots[1] < sampler.max_segments):
-            raise ValueError(f"obstacle_slots {tuple(slots)} hold fewer than task.obstacles draws "
-                             f"({sampler.max_discs}, {sampler.max_segments})")  # fmt: skip
-        return int(slots[0]), int(slots[1])
-
-    @property
-    def has_obstacles(self) -> bool:
-        """Whether this env holds obstacle slots (and so its collision keys and terms)."""
-        return sum(self.obstacle_slots) > 0
-
-    def obstacles(self) -> tuple[torch.Tensor, torch.Tensor]:
-        """Copies of the current layouts: discs ``[N, K, 3]`` and segments ``[N, M, 4]`` (world)."""
-        return self._discs.clone(), self._segments.clone()
-
-    def ranges(self, angles: torch.Tensor, max_range: float, rows: torch.Tensor | None = None) -> torch.Tensor:
-        """True ranges ``[N, B]`` [m] of beams at body angles ``angles [B]`` from the true pose to
-        the nearest obstacle, ``max_range`` where none is within it (``rows``: only those envs, ``[R, B]``)."""
-        if rows is None:
-            return self._cast(self._eta, angles.to(self.device), self._discs, self._segments, float(max_range))
-        return ray_cast(self._eta[rows], angles.to(self.device), self._discs[rows], self._segments[rows], float(max_range))
-
-    def clearance(self) -> torch.Tensor:
-        """The hull's distance ``[N]`` [m] to the nearest obstacle (<= 0: touching; inf: none)."""
-        return self._clear(self._eta, self._discs, self._segments, *HULL_FOOTPRINT)
-
-    # ------------------------------------------------------------------ specs and params
     def _make_specs(self) -> None:
         n, dev = self.num_envs, self.device
         self.action_spec = Bounded(-1.0, 1.0, shape=(n, 2), device=dev)
@@ -226,11 +175,6 @@ class ASVEnv(NativeAutoReset, EnvBase):
             shape=(n,),
             device=dev,
         )
-
-    @property
-    def reward_term_names(self) -> tuple[str, ...]:
-        """The terms under ``reward_terms``: the paper's seven, and :data:`OBSTACLE_TERMS` with obstacles."""
-        return REWARD_TERMS + OBSTACLE_TERMS if self.has_obstacles else REWARD_TERMS
 
     def _nominal_params(self) -> TensorDict:
         v, n, dev = self.vessel, self.num_envs, self.device
@@ -410,47 +354,6 @@ class ASVEnv(NativeAutoReset, EnvBase):
             out.update(clearance=self.clearance().unsqueeze(-1), collision=false.clone())
         return out
 
-    def _reset_obstacles(self, given: TensorDictBase, mask: torch.Tensor) -> None:
-        """The layouts of the rows being reset: given as reset entries, else drawn from
-        ``task.obstacles`` around each start and goal (a NumPy generator seeded from the env's own),
-        else open water; a start whose hull touches an obstacle is refused."""
-        import numpy as np
-
-        (k_slots, m_slots), dev = self.obstacle_slots, self.device
-        rows = mask.nonzero().flatten()  # only these are drawn and checked (partial resets come nearly every step)
-        r = len(rows)
-        if r == 0:
-            return
-        sampler = self.task.obstacles
-        discs = torch.zeros(r, k_slots, 3, device=dev)
-        discs[..., :2] = FAR
-        segs = torch.full((r, m_slots, 4), FAR, device=dev)
-        if sampler is not None:
-            seed = int(torch.randint(0, 2**62, (), generator=self.rng, device=dev))
-            start = self._start[rows].cpu().double().numpy()
-            d_np, s_np = sampler.sample(np.random.default_rng(seed), self._goal[rows].cpu().double().numpy() - start)
-            d_np[..., :2] += np.where(d_np[..., 2:3] > 0, start[:, None, :], 0.0)
-            s_np += np.where(s_np[..., :1] < FAR / 2, np.tile(start, 2)[:, None, :], 0.0)
-            discs[:, : d_np.shape[1]] = torch.as_tensor(d_np, dtype=torch.float32, device=dev)
-            segs[:, : s_np.shape[1]] = torch.as_tensor(s_np, dtype=torch.float32, device=dev)
-        for key, width in _OBSTACLE_KEYS.items():
-            val = given.get(("obstacles", key), None)
-            if val is None:
-                continue
-            val = self._check_entry(("obstacles", key), val, (k_slots if key == "discs" else m_slots, width), mask)[rows]
-            if key == "discs":
-                if bool((val[..., 2] < 0).any()):
-                    raise ValueError("reset entry ('obstacles', 'discs') has a negative radius")
-                discs = val
-            else:
-                segs = val
-        clear = hull_clearance(self._eta[rows], discs, segs, *HULL_FOOTPRINT)
-        if bool((clear <= 0).any()):
-            bad = rows[clear <= 0]
-            raise ValueError(f"the start of env(s) {bad[:8].tolist()} is inside an obstacle (the hull touches it at reset)")
-        self._discs = self._discs.index_copy(0, rows, discs)
-        self._segments = self._segments.index_copy(0, rows, segs)
-
     def _check_entry(self, key, val: torch.Tensor, trailing: tuple[int, ...], mask: torch.Tensor) -> torch.Tensor:
         expected = (self.num_envs, *trailing)
         if tuple(val.shape) != expected:
@@ -538,16 +441,7 @@ class ASVEnv(NativeAutoReset, EnvBase):
         terms = {name: k[name].unsqueeze(-1) for name in REWARD_TERMS}
         reward, terminated, truncated = k["reward"], k["terminated"], k["truncated"]
         if self.has_obstacles:
-            w = self.task.rewards
-            clear = self.clearance()
-            hit = clear <= 0
-            near = (1.0 - clear / w.proximity_margin).clamp_min(0.0)
-            # a collision ends the episode and is never a success (the bonus that step is taken back)
-            reward = reward + w.collision * hit + w.proximity * near - w.success * (hit & (k["success"] > 0))
-            terms["success"] = torch.where(hit, 0.0, k["success"]).unsqueeze(-1)
-            terms.update(collision=hit.float().unsqueeze(-1), proximity=near.unsqueeze(-1))
-            terminated, truncated = terminated | hit, truncated & ~hit
-            out.update(clearance=clear.unsqueeze(-1), collision=hit.unsqueeze(-1))
+            reward, terminated, truncated = self._obstacle_step(k["success"], terms, out, reward, terminated, truncated)
         out["reward_terms"] = self._td(terms)
         terminated, truncated = terminated.unsqueeze(-1), truncated.unsqueeze(-1)
         out.update(reward=reward.unsqueeze(-1), terminated=terminated, truncated=truncated,

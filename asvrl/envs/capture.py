@@ -15,6 +15,7 @@ from asvrl import geometry
 from asvrl.envs import dynamics as fd
 from asvrl.geometry.tensor import wrap_angle as wrap_angle_tensor
 from asvrl.spec import RewardWeights, TaskParams
+from asvrl.spec.vessel import NET_OPENING
 
 __all__ = [
     "goal_in_body",
@@ -218,8 +219,12 @@ def capture_step(action: torch.Tensor, state: CaptureState, physics: CapturePhys
     w: RewardWeights = task.rewards
     beta = reward_bearing(beta_bow, nu, w.bearing_reference)
     terms = reward_terms(w, action, nu[:, 0], d_prev, d, cos_beta_prev, beta, task.control_dt, task.success_distance)
+    if task.capture == "net":  # the bottle between the hulls, inside the net opening (body frame)
+        xb, yb = d * torch.cos(beta_bow), d * torch.sin(beta_bow)
+        inside = (xb >= NET_OPENING["x_min"]) & (xb <= NET_OPENING["x_max"]) & (yb.abs() <= NET_OPENING["half_width"])
+        terms["success"] = inside.to(d.dtype)
     reward = sum(getattr(w, name) * t for name, t in terms.items())
-    terminated = d < task.success_distance
+    terminated = terms["success"] > 0 if task.capture == "net" else d < task.success_distance
     if task.first_approach:  # past the line through the goal orthogonal to start -> goal
         crossed = ((eta[:, :2] - goal) * (goal - start)).sum(-1) >= 0
         terminated = terminated | crossed

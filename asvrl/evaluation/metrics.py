@@ -119,7 +119,12 @@ def episode_metrics(
 
     Returns:
         ``NT, NE, NE_20Hz, ER, FD, PD, PD_path, SR`` and ``crossed``, ``steps`` (samples up to and
-        including the first one at or beyond the line), ``[B]`` each.
+        including the first one at or beyond the line), ``[B]`` each. With a ``clearance`` [B, T]
+        entry (the hull's distance to the nearest obstacle, obstacles only) also ``captured`` (1
+        when the bottle entered the net opening before the crossing without a collision: the
+        missions' capture, what a bottle beside a quay is judged by; the trial ends at the capture),
+        ``collision`` (1 when the clearance reached 0 before the capture or the crossing; SR is then
+        0) and ``min_clearance`` [m] over that window.
     """
     pose, goal, cmd, dt = trajectory["pose"], trajectory["goal"], trajectory["command"], float(trajectory["dt"])
     if pose.dim() != 3 or pose.shape[-1] != 3:
@@ -162,10 +167,30 @@ def episode_metrics(
     path = _up_to_crossing(step_len, j, lam)  # the last step is straight: lam of its length
     pd_path = path - (d1 - dN)
     sr = ((dN <= success_radius) & crossed).to(pose.dtype)
-    return {
+    out = {
         "NT": nt, "NE": ne, "NE_20Hz": ne * (dt / AUTHORS_COMMAND_PERIOD_S), "ER": er, "FD": dN, "PD": pd, "PD_path": pd_path, "SR": sr,
         "crossed": crossed, "steps": j + 1,
     }  # fmt: skip
+    if "clearance" in trajectory:  # obstacles: the hull's clearance [B, T]; a collision fails the trial
+        from asvrl.spec.vessel import NET_OPENING
+
+        clear = trajectory["clearance"].to(pose.dtype)
+        # the mission's capture: the bottle inside the net opening; the trial ends there (the boat
+        # goes on to its next target) or at the first crossing, whichever comes first
+        rel = goal.unsqueeze(1) - pos
+        c, s_ = torch.cos(pose[..., 2]), torch.sin(pose[..., 2])
+        xb, yb = c * rel[..., 0] + s_ * rel[..., 1], -s_ * rel[..., 0] + c * rel[..., 1]
+        in_net = (xb >= NET_OPENING["x_min"]) & (xb <= NET_OPENING["x_max"]) & (yb.abs() <= NET_OPENING["half_width"])
+        last = torch.where(crossed, j, torch.full_like(j, T - 1))
+        first_net = torch.where(in_net.any(1), in_net.to(torch.int8).argmax(1), torch.full_like(j, T))
+        end = torch.minimum(last, first_net)
+        upto = t_idx <= end.unsqueeze(1)
+        lowest = torch.where(upto, clear, torch.full_like(clear, math.inf)).amin(1)
+        hit = lowest <= 0
+        netted = (first_net <= last) & ~hit
+        out.update(SR=torch.where(hit, torch.zeros_like(sr), sr), collision=hit.to(pose.dtype), min_clearance=lowest,
+                   captured=netted.to(pose.dtype))  # fmt: skip
+    return out
 
 
 def sim_to_real_gap(a: dict[str, torch.Tensor], b: dict[str, torch.Tensor], metrics=METRICS) -> dict[str, float]:

@@ -15,8 +15,9 @@ from asvrl.evaluation.goals import GoalSet
 
 __all__ = ["StageResult", "as_batch_controller", "as_single_controller", "batched", "reset_trial"]
 
-#: what :meth:`StageResult.summary` averages, in the paper's order, both variants of NE and PD by name
-SUMMARY_METRICS = ("NT", "NE", "NE_20Hz", "ER", "FD", "PD", "PD_path", "SR")
+#: what :meth:`StageResult.summary` averages, in the paper's order, both variants of NE and PD by name,
+#: then (runs with obstacles only) the collision rate and the mean of the trials' minimum clearance
+SUMMARY_METRICS = ("NT", "NE", "NE_20Hz", "ER", "FD", "PD", "PD_path", "SR", "captured", "collision", "min_clearance")
 
 
 @dataclass

@@ -6,6 +6,7 @@ first use (:mod:`asvrl._lazy`)."""
 from asvrl._lazy import lazy_exports
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, {
-    "BagTopics": "ros", "DRIVE_MSGDEF": "ros", "read_bag": "ros", "write_bag": "ros", "write_mission_bag": "ros",
+    "BagTopics": "ros", "DRIVE_MSGDEF": "ros", "read_bag": "ros", "read_scans": "ros", "write_bag": "ros",
+    "write_mission_bag": "ros",
     "DataFlashFields": "dataflash", "read_dataflash": "dataflash", "ned_to_world": "dataflash",
 })  # fmt: skip

@@ -31,7 +31,7 @@ import numpy as np
 from asvrl.logs.sample import to_manoeuvre_log
 from asvrl.sysid.logs import ManoeuvreLog
 
-__all__ = ["BagTopics", "DRIVE_MSGDEF", "read_bag", "write_bag", "write_mission_bag"]
+__all__ = ["BagTopics", "DRIVE_MSGDEF", "read_bag", "read_scans", "write_bag", "write_mission_bag"]
 
 #: the Heron/Kingfisher drive command (``heron_msgs/Drive``): left and right in [-1, 1]
 DRIVE_MSGDEF = "float32 left\nfloat32 right\n"
@@ -322,3 +322,41 @@ def write_mission_bag(result, path: str | Path, topics: BagTopics = BagTopics(),
         for tk, _, topic, msg in sorted(out, key=lambda m: (m[0], m[1])):
             bw.write(topic, t0 + tk, msg)
     return path
+
+
+def read_scans(path: str | Path, topic: str = "/scan") -> list:
+    """Every ``sensor_msgs/LaserScan`` on ``topic`` of a ROS 1 or ROS 2 bag, in order, as
+    :class:`~asvrl.geometry.scans.RangeScan` (REP 103 angles, REP 117 ranges; the header stamp [s]).
+    A scan whose stamps go backwards, or a malformed one, is refused naming its index."""
+    from rosbags.highlevel import AnyReader, AnyReaderError
+
+    from asvrl.geometry.scans import from_laserscan
+
+    path = Path(path)
+    _rosbags()
+    check_bag_layout(path)
+    scans = []
+    try:
+        with AnyReader([path], default_typestore=_typestore(path.suffix == ".bag", BagTopics(drive_msgdef=None))) as reader:
+            conns = [c for c in reader.connections if c.topic == topic]
+            if not conns:
+                raise ValueError(f"{path.name}: no topic {topic!r}; the bag has {sorted({c.topic for c in reader.connections})}")
+            if conns[0].msgtype != "sensor_msgs/msg/LaserScan":
+                raise ValueError(f"{path.name}: {topic!r} carries {conns[0].msgtype}, expected sensor_msgs/msg/LaserScan")
+            for i, (conn, ns, raw) in enumerate(reader.messages(connections=conns)):
+                try:
+                    m = reader.deserialize(raw, conn.msgtype)
+                except Exception as e:  # noqa: BLE001 - whatever the decoder raises, the message is named
+                    raise ValueError(f"{path.name}: LaserScan {i} on {topic} does not decode ({e})") from e
+                try:
+                    scan = from_laserscan(float(m.angle_min), float(m.angle_increment), np.asarray(m.ranges),
+                                          float(m.range_min), float(m.range_max), _stamp(m, ns) * 1e-9)  # fmt: skip
+                except ValueError as e:
+                    raise ValueError(f"{path.name}: LaserScan {i} on {topic}: {e}") from None
+                if scans and scan.stamp <= scans[-1].stamp:
+                    raise ValueError(f"{path.name}: LaserScan {i} on {topic} is stamped {scan.stamp:.6f} s, not after "
+                                     f"the previous {scans[-1].stamp:.6f} s")  # fmt: skip
+                scans.append(scan)
+    except AnyReaderError as e:
+        raise ValueError(f"{path.name}: not a readable bag ({e})") from e
+    return scans

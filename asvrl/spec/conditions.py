@@ -37,8 +37,8 @@ from asvrl.spec.disturbances import (
     check_finite,
 )
 from asvrl.spec.io import from_dict, to_dict
-from asvrl.spec.obstacles import RangeSensorSpec
-from asvrl.spec.task import TaskParams
+from asvrl.spec.obstacles import LayoutSampler, RangeSensorSpec
+from asvrl.spec.task import RewardWeights, TaskParams
 
 __all__ = [
     "DomainRandomizationConfig",
@@ -313,6 +313,31 @@ for _name, _task, _desc in (
         Condition(_name, "train", _desc, RATE_LIMITED, rate_limit=1.0, randomization=DomainRandomizationConfig.authors_code(),
                   flow=TRAIN_FLOW, task=_task)  # fmt: skip
     )
+
+# ------------------------------------------------------------------ obstacles
+#: ``train-obstacles``' task: a layout drawn per episode (a quay behind half the goals, 0.4-1.5 m
+#: from it, and up to 8 discs), capture by the net (a bottle by a quay cannot be reached by the
+#: boat's origin), a collision -10 (as much as a capture is worth) and a mild push off obstacles
+OBSTACLE_TASK = TaskParams(obstacles=LayoutSampler(), capture="net",
+                           rewards=RewardWeights(collision=-10.0, proximity=-0.1, proximity_margin=0.5))  # fmt: skip
+#: the range sensor of the obstacle-aware policy: 32 beams all round to 10 m (a 2D lidar)
+OBSTACLE_SENSOR = RangeSensorSpec()
+register_condition(
+    Condition("train-obstacles", "train", "paper DR, rate limiter, random obstacle layouts (a quay behind half the "
+              "goals, up to 8 buoys and moored boats), 32 range beams, net capture, collision -10",
+              RATE_LIMITED, rate_limit=1.0, randomization=DomainRandomizationConfig(), task=OBSTACLE_TASK,
+              ranges=OBSTACLE_SENSOR)  # fmt: skip
+)
+#: the obstacle evaluation conditions: the sensor as trained, then each of its disturbances
+OBSTACLE_CONDITIONS: tuple[str, ...] = ("O1-Beams", "O2-RangeNoise", "O3-RangeDropout", "O4-RangeLatency")
+for _name, _sensor, _desc in (
+    ("O1-Beams", OBSTACLE_SENSOR, "32 range beams as trained (the layout: the evaluation's)"),
+    ("O2-RangeNoise", replace(OBSTACLE_SENSOR, noise_std=0.1), "range noise 0.1 m on every beam"),
+    ("O3-RangeDropout", replace(OBSTACLE_SENSOR, dropout=0.2), "20 % of the beams return nothing each step"),
+    ("O4-RangeLatency", replace(OBSTACLE_SENSOR, latency_s=0.2), "the ranges 0.2 s late"),
+):  # fmt: skip
+    register_condition(Condition(_name, "obstacles", _desc, RATE_LIMITED, rate_limit=1.0,
+                                 task=replace(OBSTACLE_TASK, obstacles=None), ranges=_sensor))  # fmt: skip
 
 #: the library's own conditions: registered above, never replaced (``overwrite`` covers users' own)
 _PROTECTED = frozenset(CONDITIONS)

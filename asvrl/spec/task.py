@@ -123,6 +123,11 @@ class TaskParams:
             protocol's first approach (off in the paper's training; a missed pass can then be retried).
         obstacles: the layout distribution of each episode (:class:`~asvrl.spec.obstacles.LayoutSampler`;
             ``None``: open water, the paper's task). A collision of the hull ends the episode.
+        capture: what a success is: ``"distance"`` (the paper: d < success_distance, the boat's
+            origin on the bottle) or ``"net"`` (the bottle inside the net opening between the hulls,
+            :data:`~asvrl.spec.vessel.NET_OPENING`, as the missions decide a capture): a bottle
+            0.4 m from a quay can be netted with the hull parallel to it, never reached by the
+            origin (the hull's half beam is 0.49 m).
     """
 
     physics_dt: float = 0.02
@@ -135,8 +140,11 @@ class TaskParams:
     rewards: RewardWeights = field(default_factory=RewardWeights)
     first_approach: bool = False
     obstacles: LayoutSampler | None = None
+    capture: str = "distance"
 
     def __post_init__(self) -> None:
+        if self.capture not in ("distance", "net"):
+            raise ValueError(f"capture must be 'distance' or 'net', got {self.capture!r}")
         if self.physics_dt <= 0 or self.decimation < 1:
             raise ValueError("physics_dt must be > 0 and decimation >= 1")
         if not 0 <= self.goal_range[0] <= self.goal_range[1]:

@@ -212,7 +212,7 @@ def train(
 
     Args:
         cfg: hyperparameters.
-        env: your own env stack (batched, emitting ``observation`` [N, 8]); by default
+        env: your own env stack (batched, emitting ``observation`` [N, D]: 8, or more with appended features); by default
             ``make_env(condition or cfg.condition, cfg.num_envs, cfg.device, cfg.seed)``.
         run_dir: where ``config.yaml``, ``train_log.csv`` and ``checkpoint.pt`` go (nothing written
             when ``None``).
@@ -231,7 +231,8 @@ def train(
     cond = None if env is not None else (condition if condition is not None else get_condition(cfg.condition))
     env = env if env is not None else make_env(cond, num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed)
     horizon = getattr(getattr(getattr(env, "base_env", env), "task", None), "max_steps", 600)
-    algo, eps = PPO.from_config(cfg), _Episodes(env.batch_size[0], torch.device(cfg.device), horizon)
+    obs_dim = int(env.observation_spec["observation"].shape[-1])  # 8, or 8 + beams with a range sensor
+    algo, eps = PPO.from_config(cfg, obs_dim=obs_dim), _Episodes(env.batch_size[0], torch.device(cfg.device), horizon)
     run, config = (Path(run_dir) if run_dir is not None else None), run_config(cfg, cond)
     start_it, wall0, log, td = _start(run, config, resume, algo, env, eps)
     t_start = time.perf_counter() - wall0

@@ -348,10 +348,12 @@ def test_an_rl_games_checkpoint_runs_as_a_controller_and_through_load_policy(tmp
 
     class Evil:
         def __reduce__(self):
-            return (print, ("this must never run",))
+            import os
+
+            return (os.system, ("echo this must never run",))
 
     torch.save({"model": ref.state_dict(), "x": Evil()}, tmp_path / "evil.pth")
-    with pytest.raises(ValueError, match=r"evil.pth: not a plain rl_games checkpoint .*builtins.print"):
+    with pytest.raises(ValueError, match=r"evil.pth: not a plain rl_games checkpoint .*names code to run when loaded \(\w+\.system\)"):
         RlGamesController(tmp_path / "evil.pth")
     with pytest.raises(ValueError, match="is not a policy asvrl can load"):
         load_policy(tmp_path / "evil.pth")

@@ -121,3 +121,21 @@ def test_a_named_layout_as_reset_entries_and_its_ranges():
     assert r[0].tolist() == pytest.approx([10.0, 5.5, 5.5])
     assert r[1].tolist() == pytest.approx([5.5, 10.0, 10.0])
     assert env.clearance().tolist() == pytest.approx([5.5 - HALF_BEAM, 5.5 - HALF_LENGTH])
+
+
+def test_net_capture_succeeds_with_the_bottle_between_the_hulls():
+    # the net opening (reference: hulls 0.98 m apart outside, 0.127 m pontoons): a bottle 0.3 m ahead and 0.2 m
+    # to the side is between the hulls, 0.36 m from the origin: a capture by net, not by the paper's 0.1 m
+    goal = torch.tensor([[0.3, 0.2], [0.3, 0.45]])
+    out = {}
+    for capture in ("distance", "net"):
+        env = ASVEnv(num_envs=2, seed=0, task=TaskParams(capture=capture))
+        env.set_reset_state(pose=torch.zeros(2, 3), goal=goal)
+        td = env.reset()
+        td["action"] = torch.zeros(2, 2)
+        out[capture] = env.step(td)["next"]
+    assert out["distance"]["terminated"].sum() == 0
+    assert out["net"]["terminated"][:, 0].tolist() == [True, False]  # 0.45 m aside: outside the 0.30 m half-width
+    assert out["net"]["reward_terms", "success"][:, 0].tolist() == [1.0, 0.0]
+    with pytest.raises(ValueError, match="capture must be 'distance' or 'net'"):
+        TaskParams(capture="grab")

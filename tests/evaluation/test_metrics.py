@@ -182,3 +182,29 @@ def test_the_ablation_report_compares_the_papers_pd_with_the_excess_path(tmp_pat
     ours = next(ln for ln in (tmp_path / "r.md").read_text().splitlines() if "| ours s1 |" in ln)
     cells = [c.strip() for c in ours.split("|")[3:9]]  # NT, NE, ER, FD, PD, SR as the paper names them
     assert float(cells[1]) == 32.6 and float(cells[4]) == 0.31  # NE_20Hz and PD_path, never NE (16.3) or PD (0)
+
+
+def test_obstacle_metrics_end_at_the_capture_and_fail_a_collision():
+    import torch
+
+    from asvrl.evaluation.metrics import episode_metrics
+
+    # straight along x at 0.5 m/s to a bottle at 3 m (dt 0.1 s): the bottle enters the net (its front edge
+    # 0.65 m ahead of the origin, reference: the Kingfisher's net opening) when the origin is at 2.35 m
+    T = 80
+    x = torch.arange(T, dtype=torch.float64) * 0.05
+    pose = torch.stack((x, torch.zeros(T), torch.zeros(T)), -1).unsqueeze(0).repeat(3, 1, 1)
+    traj = {"pose": pose, "goal": torch.tensor([[3.0, 0.0]] * 3, dtype=torch.float64),
+            "command": torch.zeros(3, T, 2, dtype=torch.float64), "dt": 0.1}
+    clear = torch.full((3, T), 2.0, dtype=torch.float64)
+    clear[1, 40:] = -0.1  # contact after the capture (origin 2.0 m + ... sample 47 nets): still a capture
+    clear[2, 20:30] = -0.05  # contact on the way (sample 20, origin at 1.0 m): a collision, no capture
+    m = episode_metrics({**traj, "clearance": clear})
+    first_net = int(((3.0 - x) <= 0.65).nonzero()[0])  # hand: 3.0 - 0.05 k <= 0.65 -> k = 47
+    assert first_net == 47
+    clear[1, 40:] = 2.0
+    clear[1, 48:] = -0.1
+    m = episode_metrics({**traj, "clearance": clear})
+    assert m["captured"].tolist() == [1.0, 1.0, 0.0] and m["collision"].tolist() == [0.0, 0.0, 1.0]
+    assert m["SR"][2] == 0 and m["min_clearance"].tolist() == pytest.approx([2.0, 2.0, -0.05])
+    assert "collision" not in episode_metrics(traj)  # no clearance, no obstacle metrics: the paper's six
