@@ -12,7 +12,7 @@ changed after its commit. ``record_provenance`` writes a section's provenance be
 
 The renderers, one function per block (name -> lines, provenance file), in this package:
 ``tables`` (most tables), ``sweep`` (the sweep's readings), ``sac`` (search and capture),
-``flow`` (current and wind), ``deploy`` (hardware in the loop), ``models`` (system
+``flow`` (current and wind), ``deploy`` (hardware in the loop), ``obstacles`` (the obstacle study), ``models`` (system
 identification, projection, metric corrections), ``norate`` (the 03/04 follow-up readings) and
 ``readme`` (the README's bullets); ``common`` holds what they share.
 """
@@ -35,6 +35,7 @@ from pipeline.deploy import DEPLOY_SECTIONS  # noqa: E402
 from pipeline.flow import FLOW_SECTIONS  # noqa: E402
 from pipeline.models import MODEL_SECTIONS  # noqa: E402
 from pipeline.norate import NORATE_SECTIONS  # noqa: E402
+from pipeline.obstacles import OBSTACLE_SECTIONS  # noqa: E402
 from pipeline.readme import README_SECTIONS  # noqa: E402
 from pipeline.sac import SAC_SECTIONS  # noqa: E402
 
@@ -109,6 +110,7 @@ SECTIONS.update(SAC_SECTIONS)
 SECTIONS.update(FLOW_SECTIONS)
 SECTIONS.update(MODEL_SECTIONS)
 SECTIONS.update(NORATE_SECTIONS)
+SECTIONS.update(OBSTACLE_SECTIONS)
 
 
 def _readme_tag(prov_path: Path, with_staleness: bool) -> str:

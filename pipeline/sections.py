@@ -244,6 +244,11 @@ _S = [
             "time_to_policy/provenance.yaml", (*_TRAINING, *_EVAL, "benchmarks/time_to_policy.py",
                                                "benchmarks/train_vs_rsl_rl.py"), (0, 1, 2, 3, 4), 1700,
             blocks=("time-to-policy", "time-to-policy-findings", "readme-time-to-policy")),
+    Section("obstacles", "Obstacles (beyond the paper): quays, pontoons, moored boats",
+            ("python recipes/obstacle_study.py --seeds 0 1 2 3 4 --threads 2 --runs {runs}/obstacles --out {docs}/obstacles",),
+            ("obstacles/rows.csv", "obstacles/config.json"), "obstacles/provenance.yaml",
+            (*_TRAINING, "asvrl/evaluation", "asvrl/geometry", "asvrl/baselines.py", "asvrl/deploy/export.py",
+             "recipes/obstacle_study.py"), (0, 1, 2, 3, 4), 2400),
     Section("train-vs-rsl-rl", "Per iteration against rsl_rl, each lever in one run",
             ("python benchmarks/train_vs_rsl_rl.py --iterations 30 --eval-every 10 --backward autograd tall "
              "tall-reorder --update-rounds 8 --out {docs}/rsl_bench",),

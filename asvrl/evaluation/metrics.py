@@ -172,25 +172,33 @@ def episode_metrics(
         "crossed": crossed, "steps": j + 1,
     }  # fmt: skip
     if "clearance" in trajectory:  # obstacles: the hull's clearance [B, T]; a collision fails the trial
-        from asvrl.spec.vessel import NET_OPENING
-
-        clear = trajectory["clearance"].to(pose.dtype)
-        # the mission's capture: the bottle inside the net opening; the trial ends there (the boat
-        # goes on to its next target) or at the first crossing, whichever comes first
-        rel = goal.unsqueeze(1) - pos
-        c, s_ = torch.cos(pose[..., 2]), torch.sin(pose[..., 2])
-        xb, yb = c * rel[..., 0] + s_ * rel[..., 1], -s_ * rel[..., 0] + c * rel[..., 1]
-        in_net = (xb >= NET_OPENING["x_min"]) & (xb <= NET_OPENING["x_max"]) & (yb.abs() <= NET_OPENING["half_width"])
-        last = torch.where(crossed, j, torch.full_like(j, T - 1))
-        first_net = torch.where(in_net.any(1), in_net.to(torch.int8).argmax(1), torch.full_like(j, T))
-        end = torch.minimum(last, first_net)
-        upto = t_idx <= end.unsqueeze(1)
-        lowest = torch.where(upto, clear, torch.full_like(clear, math.inf)).amin(1)
-        hit = lowest <= 0
-        netted = (first_net <= last) & ~hit
-        out.update(SR=torch.where(hit, torch.zeros_like(sr), sr), collision=hit.to(pose.dtype), min_clearance=lowest,
-                   captured=netted.to(pose.dtype))  # fmt: skip
+        out.update(_obstacle_metrics(trajectory["clearance"].to(pose.dtype), pose, goal, j, crossed, sr))
     return out
+
+
+def _obstacle_metrics(clear, pose, goal, j, crossed, sr) -> dict:
+    """``captured``, ``collision``, ``min_clearance`` and the SR a collision zeroes (see
+    :func:`episode_metrics`)."""
+    from asvrl.spec.vessel import NET_OPENING
+
+    T = pose.shape[1]
+    pos = pose[..., :2]
+    t_idx = torch.arange(T, device=pose.device).unsqueeze(0)
+    # the mission's capture: the bottle inside the net opening; the trial ends there (the boat
+    # goes on to its next target) or at the first crossing, whichever comes first
+    rel = goal.unsqueeze(1) - pos
+    c, s_ = torch.cos(pose[..., 2]), torch.sin(pose[..., 2])
+    xb, yb = c * rel[..., 0] + s_ * rel[..., 1], -s_ * rel[..., 0] + c * rel[..., 1]
+    in_net = (xb >= NET_OPENING["x_min"]) & (xb <= NET_OPENING["x_max"]) & (yb.abs() <= NET_OPENING["half_width"])
+    last = torch.where(crossed, j, torch.full_like(j, T - 1))
+    first_net = torch.where(in_net.any(1), in_net.to(torch.int8).argmax(1), torch.full_like(j, T))
+    end = torch.minimum(last, first_net)
+    upto = t_idx <= end.unsqueeze(1)
+    lowest = torch.where(upto, clear, torch.full_like(clear, math.inf)).amin(1)
+    hit = lowest <= 0
+    netted = (first_net <= last) & ~hit
+    return {"SR": torch.where(hit, torch.zeros_like(sr), sr), "collision": hit.to(pose.dtype), "min_clearance": lowest,
+            "captured": netted.to(pose.dtype)}
 
 
 def sim_to_real_gap(a: dict[str, torch.Tensor], b: dict[str, torch.Tensor], metrics=METRICS) -> dict[str, float]:

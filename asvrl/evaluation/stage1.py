@@ -76,13 +76,11 @@ def run_stage1(
     ``command`` the policy's saturated commands [1, T, 2], ``applied_command`` what the thrusters
     got, ``measured_distance`` [1, T], ``dt`` and its ``metrics`` (NE on the policy's commands).
     ``vessel``: the boat's parameters (default: the Kingfisher; e.g. identified by
-    :mod:`asvrl.sysid`); the condition's dynamics overrides still apply on top.
-
-    Obstacles: ``layout`` (a name of :data:`~asvrl.spec.obstacles.LAYOUTS` or an
-    :class:`~asvrl.spec.obstacles.ObstacleLayout`, the same for every goal), or the condition's
-    ``task.obstacles`` sampler (a layout drawn per goal from ``seed``). Each trial then also holds
-    ``clearance`` [1, T], its layout (``discs`` [1, K, 3], ``segments`` [1, M, 4]) and its metrics ``collision`` (a collision is a failure: SR 0) and
-    ``min_clearance``; a condition with ``ranges`` hands the controller its beams too ([B, 8 + beams]).
+    :mod:`asvrl.sysid`); the condition's dynamics overrides still apply on top. Obstacles:
+    ``layout`` (a name of :data:`~asvrl.spec.obstacles.LAYOUTS` or an ``ObstacleLayout``, for every
+    goal) or the condition's ``task.obstacles`` (a layout per goal, from ``seed``); each trial then
+    holds ``clearance`` [1, T], its ``discs`` / ``segments`` and the metrics ``captured``,
+    ``collision`` and ``min_clearance``; a condition with ``ranges`` appends the beams to the input.
     """
     from asvrl.transforms import make_env
 

@@ -317,14 +317,15 @@ for _name, _task, _desc in (
 # ------------------------------------------------------------------ obstacles
 #: ``train-obstacles``' task: a layout drawn per episode (a quay behind half the goals, 0.4-1.5 m
 #: from it, and up to 8 discs), capture by the net (a bottle by a quay cannot be reached by the
-#: boat's origin), a collision -10 (as much as a capture is worth) and a mild push off obstacles
+#: boat's origin), a collision -25 (2.5 captures) and a push off obstacles within 0.5 m (chosen
+#: over -10 / -0.1 and -50 / -0.2 on the training success of one seed at 250-300 iterations)
 OBSTACLE_TASK = TaskParams(obstacles=LayoutSampler(), capture="net",
-                           rewards=RewardWeights(collision=-10.0, proximity=-0.1, proximity_margin=0.5))  # fmt: skip
+                           rewards=RewardWeights(collision=-25.0, proximity=-0.5, proximity_margin=0.5))  # fmt: skip
 #: the range sensor of the obstacle-aware policy: 32 beams all round to 10 m (a 2D lidar)
 OBSTACLE_SENSOR = RangeSensorSpec()
 register_condition(
     Condition("train-obstacles", "train", "paper DR, rate limiter, random obstacle layouts (a quay behind half the "
-              "goals, up to 8 buoys and moored boats), 32 range beams, net capture, collision -10",
+              "goals, up to 8 buoys and moored boats), 32 range beams, net capture, collision -25",
               RATE_LIMITED, rate_limit=1.0, randomization=DomainRandomizationConfig(), task=OBSTACLE_TASK,
               ranges=OBSTACLE_SENSOR)  # fmt: skip
 )

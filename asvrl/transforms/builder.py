@@ -120,7 +120,8 @@ def make_env(
         vessel, task: override the env's parameters (``task`` wins over the condition's).
         compile_step: compile the base env's step arithmetic (``ASVEnv(compile_step=True)``).
         obstacle_slots: (discs, segments) the base env holds (default: what ``task.obstacles``
-            draws; an evaluation on fixed layouts gives room for them).
+            draws; a condition with range beams and no sampler: one of each, open water until a
+            layout is given at reset; an evaluation on fixed layouts gives room for them).
 
     The returned :class:`AutoResetTransformedEnv` resets done rows inside ``step_and_maybe_reset``
     (the native auto-reset; same result as torchrl's chain, less overhead).
@@ -128,7 +129,10 @@ def make_env(
     cond = get_condition(condition)
     if seed is None:
         seed = int(torch.randint(0, 2**31 - 1, ()).item())
-    base = ASVEnv(num_envs=num_envs, device=device, seed=seed, vessel=vessel, task=task or cond.task,
+    task = task or cond.task
+    if cond.ranges is not None and obstacle_slots is None and (task is None or task.obstacles is None):
+        obstacle_slots = (1, 1)  # a sensor and nothing drawn: open water (every beam at its maximum) until a layout is given
+    base = ASVEnv(num_envs=num_envs, device=device, seed=seed, vessel=vessel, task=task,
                   compile_step=compile_step, obstacle_slots=obstacle_slots)
     after = range_transforms(cond.ranges, seed)[1] if cond.ranges is not None else []
     env = AutoResetTransformedEnv(base, Compose(*condition_transforms(cond, seed), CaptureObservation(), *after))

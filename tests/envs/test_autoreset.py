@@ -1,11 +1,14 @@
 """The native auto-reset gives torchrl's generic step_and_maybe_reset result, key for key."""
 
+from dataclasses import replace
+
 import pytest
 import torch
 from torchrl.envs.utils import check_env_specs
 
 from asvrl.envs import ASVEnv, TaskParams
-from asvrl.spec.conditions import CONDITIONS
+from asvrl.spec.conditions import CONDITIONS, get_condition
+from asvrl.spec.obstacles import LayoutSampler
 from asvrl.transforms import make_env
 
 # short episodes with near goals and first-approach ends: full, partial and no resets all occur
@@ -40,8 +43,11 @@ def test_native_autoreset_equals_torchrl_chain(name):
         def make():
             return ASVEnv(num_envs=7, seed=3, task=TASK)
     else:
+        # a condition with range beams needs obstacles to see: the short task with a layout sampler
+        task = TASK if get_condition(name).ranges is None else replace(TASK, obstacles=LayoutSampler(discs=(1, 3), max_discs=3))
+
         def make():
-            return make_env(name, 7, seed=3, task=TASK)
+            return make_env(name, 7, seed=3, task=task)
     fast, partial = _rollout(make, True)
     slow, _ = _rollout(make, False)
     assert partial >= 3  # the masked merge was exercised

@@ -105,5 +105,8 @@ def test_a_condition_carries_its_sensor():
     assert beams.angles.tolist() == pytest.approx([-math.pi / 2 + i * math.pi / 7 for i in range(8)], abs=1e-6)
     with pytest.raises(ValueError, match="RangeSensorSpec.fov_deg must be in"):
         RangeSensorSpec(fov_deg=400)
+    # a sensor and no sampler: open water, every beam at its maximum
+    water = make_env(Condition("no-obstacles", ranges=RangeSensorSpec(max_range=7.0)), num_envs=2, seed=0).reset()
+    assert (water["ranges"] == 7.0).all() and (water["observation"][:, 8:] == 1.0).all()
     with pytest.raises(ValueError, match="needs an ASVEnv with obstacle slots"):
-        make_env(Condition("no-obstacles", ranges=RangeSensorSpec()), num_envs=1, seed=0).reset()
+        TransformedEnv(ASVEnv(num_envs=1, seed=0), Compose(RangeBeams(4))).reset()
