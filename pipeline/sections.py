@@ -245,7 +245,7 @@ _S = [
                                                "benchmarks/train_vs_rsl_rl.py"), (0, 1, 2, 3, 4), 1700,
             blocks=("time-to-policy", "time-to-policy-findings", "readme-time-to-policy")),
     Section("obstacles", "Obstacles (beyond the paper): quays, pontoons, moored boats",
-            ("python recipes/obstacle_study.py --seeds 0 1 2 3 4 --threads 2 --runs {runs}/obstacles --out {docs}/obstacles",),
+            ("python recipes/obstacle_study.py --seeds 0 1 2 3 4 --threads 2 --work {runs}/obstacles --out {docs}/obstacles",),
             ("obstacles/rows.csv", "obstacles/config.json"), "obstacles/provenance.yaml",
             (*_TRAINING, "asvrl/evaluation", "asvrl/geometry", "asvrl/baselines.py", "asvrl/deploy/export.py",
              "recipes/obstacle_study.py"), (0, 1, 2, 3, 4), 2400),
