@@ -4,13 +4,14 @@
     asvrl list presets         # the training presets (asvrl train --preset NAME) and what each sets
     asvrl list scenarios       # the HIL scenarios (asvrl hil --scenarios NAME ...)
     asvrl list experiments     # the search-and-capture missions (asvrl mission --experiment NAME)
+    asvrl list layouts         # the named obstacle layouts (run_stage1(..., layout=NAME))
 """
 
 from __future__ import annotations
 
 import argparse
 
-KINDS = ("conditions", "presets", "scenarios", "experiments")
+KINDS = ("conditions", "presets", "scenarios", "experiments", "layouts")
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -32,6 +33,12 @@ def rows(kind: str) -> list[tuple[str, str]]:
         from asvrl.cli.hil import SCENARIO_NAMES
 
         return [(k, f"{name}: {expect}") for k, (name, expect) in SCENARIO_NAMES.items()] + [("goals", "both goal scenarios")]
+    if kind == "layouts":
+        from asvrl.spec.obstacles import LAYOUTS
+
+        return [(n, f"{len(lay.discs)} discs ({', '.join(sorted({d.kind for d in lay.discs}))}), "
+                    f"{len(lay.walls)} walls ({', '.join(sorted({w.kind for w in lay.walls})) or 'none'})")
+                for n, lay in LAYOUTS.items()]  # fmt: skip
     from asvrl.cli.mission import EXPERIMENT_NAMES
 
     return [(n, "") for n in EXPERIMENT_NAMES]

@@ -249,6 +249,8 @@ def test_version_lists_and_help_read_as_plain_text(capsys):
     assert "pose-drops-30-pct" in slugs and all(" " not in s and "%" not in s for s in slugs)
     main(["list", "presets"])
     assert capsys.readouterr().out.split()[0] == "paper"
+    main(["list", "layouts"])
+    assert [ln.split()[0] for ln in capsys.readouterr().out.splitlines()] == ["harbour-basin", "canal", "buoy-field"]
     from asvrl.cli import build_parser
 
     for name, p in build_parser()._subparsers._group_actions[0].choices.items():
