@@ -25,7 +25,7 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 import torch
 import torch.nn.functional as F
@@ -47,9 +47,11 @@ BUNDLE_FILES = ("controller.pt", "perception.pt", "arbiter.pt")
 #: library's (world x, y in metres with psi counter-clockwise from x; body x forward, y left; z up)
 SIGNATURES = {
     "controller.pt": {
-        "call": "forward(pose, velocity, goal, prev_command) -> command; checked(...) -> (command, policy_failed)",
+        "call": "forward(pose, velocity, goal, prev_command, ranges=None) -> command; checked(...) -> (command, policy_failed)",
         "inputs": {"pose": "[..., 3] world x, y [m], psi [rad]", "velocity": "[..., 3] body u, v [m/s], r [rad/s]",
-                   "goal": "[..., 2] world x, y [m]", "prev_command": "[..., 2] left, right in [-1, 1] (the last sent)"},
+                   "goal": "[..., 2] world x, y [m]", "prev_command": "[..., 2] left, right in [-1, 1] (the last sent)",
+                   "ranges": "[..., B] finite range beams [m] at the manifest's ranges.angles (only a policy with beams: "
+                             "without them its command is zero)"},
         "outputs": {"command": "[..., 2] float32 left, right in [-1, 1], zero where an input or the policy is not finite",
                     "policy_failed": "[..., 1] bool (checked only): the policy's own output was not finite"},
     },
@@ -78,20 +80,25 @@ class BundleError(RuntimeError):
 
 
 class ControllerModule(nn.Module):
-    """Measured pose, velocity, world goal and previous command -> clamped thruster command.
+    """Measured pose, velocity, world goal and previous command (and, for a policy that reads range
+    beams, the beams [m]) -> clamped thruster command.
 
     Always finite in [-1, 1]: a non-finite input or policy output gives zero (``checked`` also says
-    which rows were zeroed for a non-finite policy output, so the runtime can log it)."""
+    which rows were zeroed for a non-finite policy output, so the runtime can log it). A policy
+    with beams given none gets zero too (``num_beams`` says how many it reads)."""
 
-    def __init__(self, policy: nn.Module):
+    def __init__(self, policy: nn.Module, num_beams: int = 0, max_range: float = 10.0):
         super().__init__()
         self.policy = policy
+        self.num_beams, self.max_range = int(num_beams), float(max_range)
 
-    def forward(self, pose: Tensor, velocity: Tensor, goal: Tensor, prev_command: Tensor) -> Tensor:
-        return self.checked(pose, velocity, goal, prev_command)[0]
+    def forward(self, pose: Tensor, velocity: Tensor, goal: Tensor, prev_command: Tensor,
+                ranges: Optional[Tensor] = None) -> Tensor:  # noqa: UP045 (TorchScript)  # fmt: skip
+        return self.checked(pose, velocity, goal, prev_command, ranges)[0]
 
     @torch.jit.export
-    def checked(self, pose: Tensor, velocity: Tensor, goal: Tensor, prev_command: Tensor) -> tuple[Tensor, Tensor]:
+    def checked(self, pose: Tensor, velocity: Tensor, goal: Tensor, prev_command: Tensor,
+                ranges: Optional[Tensor] = None) -> tuple[Tensor, Tensor]:  # noqa: UP045 (TorchScript)  # fmt: skip
         """``(command, policy_failed)``: ``policy_failed`` [..., 1] is true where the policy's own
         output was not finite (the command there is zero)."""
         pose, velocity, goal, prev = pose.float(), velocity.float(), goal.float(), prev_command.float()
@@ -103,6 +110,14 @@ class ControllerModule(nn.Module):
         obs = torch.stack((prev[..., 0], prev[..., 1], velocity[..., 0], velocity[..., 1], velocity[..., 2],
                            torch.cos(beta), torch.sin(beta), d), -1)  # fmt: skip
         ok = torch.isfinite(obs).all(-1, keepdim=True)
+        if self.num_beams > 0:
+            if ranges is None or ranges.shape[-1] != self.num_beams:
+                beams = torch.zeros(obs.shape[:-1] + (self.num_beams,), dtype=obs.dtype, device=obs.device)
+                ok = torch.zeros_like(ok)  # a policy that reads beams, given none (or the wrong count): zero
+            else:
+                beams = ranges.float().expand(obs.shape[:-1] + (self.num_beams,)) / self.max_range
+                ok = ok & torch.isfinite(beams).all(-1, keepdim=True) & (beams >= 0).all(-1, keepdim=True)
+            obs = torch.cat((obs, beams), -1)
         raw = self.policy(torch.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0))
         failed = ok & ~torch.isfinite(raw).all(-1, keepdim=True)
         out = torch.where(ok & ~failed, raw.clamp(-1.0, 1.0), torch.zeros_like(raw))
@@ -270,7 +285,7 @@ def _timing(timing, training_config):
 
 def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None, arbiter=None,
                   training_config: dict[str, Any] | None = None, capacity: int = 64, onnx: bool = False,
-                  timing=None) -> Path:  # fmt: skip
+                  timing=None, ranges=None) -> Path:  # fmt: skip
     """Writes ``controller.pt``, ``perception.pt``, ``arbiter.pt`` and ``manifest.yaml`` (and, with
     ``onnx``, ``policy.onnx``: the policy as the authors' ROS 2 agent loads it, see
     :func:`asvrl.deploy.export_onnx`; checksummed in the manifest like the rest).
@@ -287,6 +302,11 @@ def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None
             evaluated with (default: from ``training_config``'s condition when it has one, else
             the rate-limited paper policy's: 10 Hz, poses at most 1 s old, no localization delay,
             0.25 s detection latency, slew 1 /s), written to the manifest's ``timing``.
+        ranges: the :class:`~asvrl.spec.obstacles.RangeSensorSpec` of a policy that reads range
+            beams (default: the training condition's, from ``training_config``); the manifest's
+            ``ranges`` states the beam count, their body angles, the maximum range and how old a
+            scan may be (the pose timeout of ``timing``). A policy reading more than the 8 capture
+            inputs without a sensor spec is refused.
 
     The bundle is written into a new folder beside ``out_dir`` and swapped in when complete: a
     crash or an error mid-write leaves the previous bundle as it was.
@@ -300,7 +320,7 @@ def export_bundle(policy, out_dir: str | Path, camera: CameraModel | None = None
     out = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".new", dir=final.parent))
     out.chmod(0o755)  # a plain folder once swapped in (mkdtemp makes it 0700)
     try:
-        _write_bundle(out, policy, camera, arbiter, training_config, capacity, onnx, timing)
+        _write_bundle(out, policy, camera, arbiter, training_config, capacity, onnx, timing, ranges)
     except BaseException:
         shutil.rmtree(out, ignore_errors=True)
         raise
@@ -320,15 +340,20 @@ def _swap_in(new: Path, final: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
-def _write_bundle(out: Path, policy, camera, arbiter, training_config, capacity, onnx, timing) -> None:
+def _write_bundle(out: Path, policy, camera, arbiter, training_config, capacity, onnx, timing, ranges=None) -> None:
     import asvrl
     from asvrl.integration import NearestEligibleArbiter
 
     cam = camera if camera is not None else CameraModel()
     arb = arbiter if arbiter is not None else NearestEligibleArbiter()
     params = arb.params()
+    pol = _policy_module(policy)
+    from asvrl.deploy.contract import ranges_manifest
+
+    beams = ranges_manifest(pol, ranges, training_config)
     modules = {
-        "controller.pt": ControllerModule(_policy_module(policy)).eval(),
+        "controller.pt": ControllerModule(pol, beams["num_beams"] if beams else 0,
+                                          beams["max_range"] if beams else 10.0).eval(),
         "perception.pt": PerceptionModule(cam).eval(),
         "arbiter.pt": ArbiterModule(params["tau_max"], params["r_z"], params["r_w"], params["r_d"], params["loop"],
                                     capacity).eval(),  # fmt: skip
@@ -350,6 +375,7 @@ def _write_bundle(out: Path, policy, camera, arbiter, training_config, capacity,
                         "rvec": list(cam.rvec), "tvec": list(cam.tvec), "width": cam.width, "height": cam.height},
         "arbiter": {**params, "capacity": int(capacity)},
         "timing": _timing(timing, training_config).to_dict(),
+        **({"ranges": beams} if beams else {}),
         "signatures": {name: SIGNATURES[name] for name in BUNDLE_FILES},
         "files": {name: _sha256(out / name) for name in names},
     }  # fmt: skip

@@ -164,3 +164,41 @@ def timing_summary(reports: list[dict]) -> dict:
     for k in reports[0]["violations"]:
         out[f"violations_{k}"] = sum(r["violations"][k] for r in reports)
     return out
+
+
+def ranges_manifest(policy_mod, ranges, training_config) -> dict | None:
+    """The bundle manifest's ``ranges`` of a policy that reads beams (None for the paper's 8
+    inputs): beam count, body angles, field of view, maximum range, latency."""
+    import math
+
+    import torch
+
+    from asvrl.geometry.rays import beam_angles
+    from asvrl.spec.obstacles import RangeSensorSpec
+
+    def reads(n: int) -> bool:  # the policy's width, probed (a frozen TorchScript keeps no layer objects)
+        try:
+            with torch.no_grad():
+                policy_mod(torch.zeros(1, n))
+            return True
+        except RuntimeError:
+            return False
+
+    if ranges is None:
+        cond = (training_config or {}).get("condition")
+        if isinstance(cond, dict) and cond.get("ranges"):
+            from asvrl.spec.io import from_dict
+
+            ranges = from_dict(RangeSensorSpec, cond["ranges"])
+    if reads(8):
+        if ranges is not None:
+            raise ValueError("export_bundle: a range sensor was given, but the policy reads the 8 capture inputs only")
+        return None
+    if ranges is None:
+        raise ValueError("export_bundle: the policy does not read the 8 capture inputs alone (range beams?); "
+                         "give ranges=RangeSensorSpec(...)")  # fmt: skip
+    if not reads(8 + ranges.num_beams):
+        raise ValueError(f"export_bundle: the policy does not read 8 + {ranges.num_beams} inputs (the sensor spec's beams)")
+    angles = beam_angles(ranges.num_beams, math.radians(ranges.fov_deg)).tolist()
+    return {"num_beams": ranges.num_beams, "angles_rad": [round(a, 9) for a in angles], "fov_deg": ranges.fov_deg,
+            "max_range": ranges.max_range, "latency_s": ranges.latency_s}  # fmt: skip

@@ -2,14 +2,12 @@
 (``pip install asvrl[mavlink]``).
 
 :class:`MavlinkLink` is the companion computer's side of the autopilot link for
-:class:`~asvrl.deploy.OnboardController`: it reads ``HEARTBEAT`` (the vehicle must say
-``MAV_TYPE_SURFACE_BOAT``), ``ATTITUDE`` and ``LOCAL_POSITION_NED``, turns them from NED / FRD
-into this library's frames (:mod:`asvrl.geometry.frames`) and hands the runtime timestamped poses;
-it sends the runtime's thruster commands as ``RC_CHANNELS_OVERRIDE`` through the inverse of
-ArduPilot's skid-steer mix (:func:`skid_unmix`: the autopilot mixes throttle and steering back
-into the same left and right). With a key, every message out is signed and every message in
-must be (MAVLink 2 signing: SHA-256 over a 32-byte secret, a link id and a 10 us timestamp; what
-fails is counted in ``dropped``, never acted on).
+:class:`~asvrl.deploy.OnboardController`: ``HEARTBEAT`` (the vehicle must say
+``MAV_TYPE_SURFACE_BOAT``), ``ATTITUDE`` and ``LOCAL_POSITION_NED`` become timestamped poses in
+this library's frames (:mod:`asvrl.geometry.frames`), a rangefinder's ``OBSTACLE_DISTANCE`` range
+scans; the commands go out as ``RC_CHANNELS_OVERRIDE`` through the inverse of ArduPilot's
+skid-steer mix (:func:`skid_unmix`). With a key every message out is signed and every message in
+must be (MAVLink 2 signing; what fails is counted in ``dropped``, never acted on).
 
 :class:`AutopilotSide` is the autopilot's side (for hardware in the loop: the twin speaks
 MAVLink as the boat's autopilot would, override handling and failsafe included). A real
@@ -246,6 +244,9 @@ class MavlinkLink:
             (delay, a reboot: the clock follows within ``CLOCK_WINDOW_S``).
         clock_rate: autopilot seconds per local second (1 on a boat; the speed-up in a
             faster-than-real-time HIL run).
+        rangefinder: the (system, component) whose ``OBSTACLE_DISTANCE`` goes to ``runtime.on_scan``
+            (default: the target's) when the policy reads beams; a malformed one is counted in
+            ``scans_refused``.
     """
 
     #: the clock's offset is the largest of the last this many (autopilot) seconds (network delay only lowers it)
@@ -253,7 +254,8 @@ class MavlinkLink:
 
     def __init__(self, autopilot: tuple[str, int], key: bytes | None = None, rc: RoverRC = RoverRC(),
                  target: tuple[int, int] = (1, 1), bind: tuple[str, int] = ("127.0.0.1", 0),
-                 clock_jump_s: float = 2.0, clock_confirm: int = 10, clock_rate: float = 1.0):  # fmt: skip
+                 clock_jump_s: float = 2.0, clock_confirm: int = 10, clock_rate: float = 1.0,
+                 rangefinder: tuple[int, int] | None = None):  # fmt: skip
         if not (math.isfinite(clock_jump_s) and clock_jump_s > 0 and clock_confirm >= 2):
             raise ValueError(f"MavlinkLink: clock_jump_s must be finite and > 0 and clock_confirm >= 2, got {clock_jump_s}, {clock_confirm}")
         if not (math.isfinite(clock_rate) and clock_rate > 0):
@@ -265,6 +267,7 @@ class MavlinkLink:
         self.codec = _Codec(self.sock, system=target[0], component=191, key=key, link_id=2)  # 191: onboard computer
         self.codec.peer = tuple(autopilot)
         self.rc, self.target = rc, target
+        self.rangefinder, self.scans_refused = tuple(rangefinder if rangefinder is not None else target), 0
         self.vehicle_type: int | None = None
         self.not_a_boat = 0
         self._att: tuple[float, float, float, float, float] | None = None  # (t, roll, pitch, yaw, yawspeed)
@@ -325,6 +328,12 @@ class MavlinkLink:
         m = self.codec.m
         for msg, _ in msgs:
             kind = msg.get_type()
+            if kind == "OBSTACLE_DISTANCE":  # from the rangefinder alone, and only to a policy that reads beams
+                if (msg.get_srcSystem(), msg.get_srcComponent()) != self.rangefinder:
+                    self.codec.dropped["wrong_source"] += 1
+                elif getattr(runtime, "ranges_spec", None) is not None:
+                    self._scan(msg, runtime)
+                continue
             if not self._ours(msg):
                 continue
             if kind == "HEARTBEAT":
@@ -344,6 +353,19 @@ class MavlinkLink:
                 runtime.on_pose(t, (float(x), float(y), float(psi)), (float(u), float(v), float(r)),
                                 frd_attitude_to_flu(roll, pitch))  # fmt: skip
         return len(msgs)
+
+    def _scan(self, msg, runtime) -> None:
+        """OBSTACLE_DISTANCE -> ``runtime.on_scan``, at its boot time (``time_usec`` < ~31 years) or arrival."""
+        from asvrl.geometry.scans import from_obstacle_distance
+
+        try:
+            scan = from_obstacle_distance(msg)
+        except ValueError:
+            self.scans_refused += 1
+            return
+        t = self._stamp(int(msg.time_usec) // 1000) if msg.time_usec < 10**15 else self.clock()
+        if t is not None and math.isfinite(t):
+            runtime.on_scan(t, scan)
 
     def send_command(self, command) -> None:
         """The (left, right) command as RC_CHANNELS_OVERRIDE; a HEARTBEAT (onboard controller) once a second."""

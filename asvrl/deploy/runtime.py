@@ -11,6 +11,10 @@ the controller at each :meth:`~OnboardController.tick`, and applies the onboard 
   out-of-order poses and detections for which no pose at the image time is known (a detection
   newer than the last pose waits, up to ``pose_timeout``, for the pose that follows it);
 * commands are always finite and within [-1, 1];
+* a bundle whose policy reads range beams (its manifest's ``ranges``) takes scans through
+  :meth:`~OnboardController.on_scan` (MAVLink ``OBSTACLE_DISTANCE``, ROS ``LaserScan``: see
+  :mod:`asvrl.geometry.scans`); a missing scan, or one older than ``pose_timeout``, gives zero
+  thrust like a stale pose, and the scans' non-finite readings are counted (``range_counts``);
 * a goal not reached within ``goal_timeout`` is dropped: a detection goal is forgotten and its
   spot ignored for that long, a waypoint is skipped;
 * the tour position is saved to ``state_path`` (atomically) so that a restarted runtime resumes
@@ -108,6 +112,9 @@ class OnboardController:
         self._goal_since: float | None = None
         self._goal_key = None
         self.rejections: list[tuple[float, str]] = []
+        self.ranges_spec = manifest.get("ranges")  # None: the paper's 8 inputs
+        self._scan: tuple[float, np.ndarray] | None = None  # (stamp, beams [m])
+        self.range_counts = {"nan": 0, "+inf": 0, "-inf": 0, "blind": 0}
         self.mission_done = False
         self.ticks = 0
         self.warmup()
@@ -138,9 +145,11 @@ class OnboardController:
         z3, z2 = torch.zeros(1, 3), torch.zeros(1, 2)
         mem = self.arbiter.initial_state()
         n = self.max_detections
+        beams = () if self.ranges_spec is None else (torch.full((1, self.ranges_spec["num_beams"]),
+                                                                float(self.ranges_spec["max_range"])),)  # fmt: skip
         for _ in range(calls):
             with torch.no_grad():
-                self.controller(z3, z3, z2 + 1.0, z2)
+                self.controller(z3, z3, z2 + 1.0, z2, *beams)
                 self.perception(torch.tensor([[600.0, 500.0]], dtype=torch.float64), 0.0, 0.0)
                 self.arbiter(0.0, torch.zeros(3, dtype=torch.float64), torch.zeros(n, 2, dtype=torch.float64),
                              torch.zeros(n, dtype=torch.float64), torch.zeros(n, dtype=torch.bool), *mem[:3], mem[3],
@@ -184,6 +193,25 @@ class OnboardController:
                 self._place(st, px)
             else:
                 self._waiting.append((st, px))
+        return True
+
+    def on_scan(self, stamp: float, scan) -> bool:
+        """A range scan (:class:`~asvrl.geometry.scans.RangeScan`) taken at ``stamp`` [s, the
+        clock's time base]: resampled to the policy's beams (conservatively, REP 117) and kept as
+        the latest. Refused (False, logged): no beams in the bundle, a non-finite stamp, one not
+        after the last scan's."""
+        from asvrl.geometry.scans import RangeScan, beams_from_scan
+
+        if self.ranges_spec is None:
+            return self._reject("a range scan, but the bundle's policy reads no beams")
+        if not isinstance(scan, RangeScan) or not (isinstance(stamp, (int, float)) and math.isfinite(stamp)):
+            return self._reject("a range scan needs a finite stamp and a RangeScan")
+        if self._scan is not None and stamp <= self._scan[0]:
+            return self._reject(f"range scan at {stamp:.3f} not after the last one ({self._scan[0]:.3f})")
+        beams, counts = beams_from_scan(scan, self.ranges_spec["angles_rad"], float(self.ranges_spec["max_range"]))
+        for k in self.range_counts:
+            self.range_counts[k] += counts.get(k, 0)
+        self._scan = (float(stamp), beams)
         return True
 
     @property
@@ -322,6 +350,14 @@ class OnboardController:
         self.goal = goal.numpy().copy()
         args = (torch.from_numpy(pose[None, 0:3].copy()), torch.from_numpy(pose[None, 3:6].copy()), goal.view(1, 2),
                 torch.from_numpy(self.prev.reshape(1, 2).copy()))  # fmt: skip
+        if self.ranges_spec is not None:  # a policy with beams: a fresh scan, or no thrust
+            if self._scan is None:
+                return self._zero("no range scan yet")
+            scan_age = now - self._scan[0]
+            if abs(scan_age) > self.pose_timeout:
+                return self._zero(f"range scan {scan_age:.2f} s old" if scan_age > 0 else
+                                  f"range scan {-scan_age:.2f} s ahead of the clock")  # fmt: skip
+            args = (*args, torch.from_numpy(self._scan[1][None].astype(np.float32)))
         with torch.no_grad():
             if hasattr(self.controller, "checked"):  # bundles since the policy output is checked inside
                 cmd, failed = self.controller.checked(*args)

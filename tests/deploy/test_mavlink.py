@@ -295,3 +295,43 @@ def test_one_large_boot_time_does_not_latch_the_clock_a_reboot_reanchors_it(monk
         assert link.clock() == pytest.approx(0.05, abs=0.01)
     finally:
         link.close()
+
+
+def test_obstacle_distance_from_the_rangefinder_reaches_the_runtime_as_a_scan():
+    """ArduPilot's proximity message, encoded by pymavlink: from the named rangefinder component only,
+    stamped with its boot time, a malformed one counted and dropped."""
+    import math
+
+    class ScanRuntime(_Runtime):
+        ranges_spec = {"num_beams": 4}
+
+        def __init__(self):
+            super().__init__()
+            self.scans = []
+
+        def on_scan(self, stamp, scan):
+            self.scans.append((stamp, scan))
+            return True
+
+    link = MavlinkLink(("127.0.0.1", 9), key=None, rangefinder=(1, 173))
+    ap_sock = __import__("socket").socket(__import__("socket").AF_INET, __import__("socket").SOCK_DGRAM)
+    ap_sock.bind(("127.0.0.1", 0))
+    link.codec.peer = ap_sock.getsockname()
+    rt = ScanRuntime()
+    m, lidar = _encoder(key=None, system=1, component=173)
+    _, autopilot = _encoder(key=None, system=1, component=1)
+    d = [65535] * 72
+    d[0], d[1] = 250, 901  # 2.5 m at the bow; max_distance + 1: nothing at 5 deg to the right
+    od = lambda enc, us, dist, frame=12: bytes(m.MAVLink_obstacle_distance_message(  # noqa: E731
+        us, 0, dist, 5, 20, 900, 0.0, 0.0, frame).pack(enc))  # fmt: skip
+    try:
+        _send(ap_sock, link.sock.getsockname()[1], [od(lidar, 2_000_000, d), od(autopilot, 2_100_000, d),
+                                                    od(lidar, 2_200_000, d, frame=0)])  # fmt: skip
+        link.poll(rt)
+        assert len(rt.scans) == 1 and rt.scans[0][0] == pytest.approx(2.0)
+        scan = rt.scans[0][1]
+        assert scan.ranges.tolist() == [2.5, math.inf] and np.degrees(scan.angles).tolist() == pytest.approx([0.0, -5.0])
+        assert link.scans_refused == 1 and link.dropped["wrong_source"] == 1  # the north-aligned one; the autopilot's
+    finally:
+        ap_sock.close()
+        link.close()

@@ -284,3 +284,43 @@ def test_a_non_finite_policy_output_is_zero_thrust_with_a_reason(bundle):
     assert rt.rejections[-1][1] == "the policy gave a non-finite command"
     z = torch.zeros(1, 3)
     assert ctrl(z, z, torch.ones(1, 2), torch.zeros(1, 2)).tolist() == [[0.0, 0.0]]  # controller.pt alone: zero too
+
+
+def test_a_policy_with_range_beams_takes_scans_and_stops_without_a_fresh_one(tmp_path):
+    import math
+
+    from asvrl.deploy import export_bundle
+    from asvrl.deploy.export import DeployedPolicy
+    from asvrl.geometry.scans import RangeScan
+    from asvrl.spec.obstacles import RangeSensorSpec
+
+    torch.manual_seed(0)
+    net = torch.nn.Sequential(torch.nn.Linear(12, 2), torch.nn.Tanh())  # 8 capture inputs + 4 beams
+    torch.jit.script(DeployedPolicy(net, obs_dim=12)).save(str(tmp_path / "policy.pt"))
+    spec = RangeSensorSpec(num_beams=4, max_range=8.0)
+    with pytest.raises(ValueError, match="give ranges=RangeSensorSpec"):
+        export_bundle(tmp_path / "policy.pt", tmp_path / "nob")
+    with pytest.raises(ValueError, match="does not read 8 \\+ 6 inputs"):
+        export_bundle(tmp_path / "policy.pt", tmp_path / "bad", ranges=RangeSensorSpec(num_beams=6))
+    mods, manifest = load_bundle(export_bundle(tmp_path / "policy.pt", tmp_path / "b", ranges=spec))
+    assert manifest["ranges"]["num_beams"] == 4 and manifest["ranges"]["angles_rad"] == pytest.approx(
+        [-math.pi, -math.pi / 2, 0.0, math.pi / 2])  # all round, from astern, counter-clockwise  # fmt: skip
+    clk = Clock(0.0)
+    rt = OnboardController((mods, manifest), waypoints=[(5.0, 0.0)], clock=clk)
+    rt.on_pose(0.0, (0, 0, 0), (0.3, 0, 0))
+    assert np.all(rt.tick() == 0) and rt.rejections[-1][1] == "no range scan yet"
+    # a scan every 45 deg: an obstacle 2 m ahead, one too close to measure on the left, nothing elsewhere
+    ang = np.radians(np.arange(-180, 180, 45))
+    r = np.full(8, np.inf)
+    r[4], r[6] = 2.0, -np.inf
+    assert rt.on_scan(0.05, RangeScan(ang, r, 0.2, 20.0))
+    clk.t = 0.1
+    cmd = rt.tick()
+    # the same policy by hand: the 8 capture inputs, then the beams / max range (back, right, front, left)
+    obs = torch.tensor([[0, 0, 0.3, 0, 0, 1.0, 0.0, 5.0, 8.0 / 8, 8.0 / 8, 2.0 / 8, 0.0]])
+    np.testing.assert_allclose(cmd, net(obs).clamp(-1, 1).detach().numpy()[0], atol=1e-5)
+    assert rt.range_counts == {"nan": 0, "+inf": 6, "-inf": 1, "blind": 0}
+    assert not rt.on_scan(0.05, RangeScan(ang, r, 0.2, 20.0)) and "not after the last one" in rt.rejections[-1][1]
+    rt.on_pose(1.0, (0, 0, 0), (0.3, 0, 0))
+    clk.t = 1.1  # a fresh pose, a scan 1.05 s old: no thrust, as for a stale pose
+    assert np.all(rt.tick() == 0) and rt.rejections[-1][1] == "range scan 1.05 s old"
