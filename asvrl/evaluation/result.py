@@ -141,14 +141,14 @@ def as_batch_controller(controller: Callable) -> Callable[[torch.Tensor], torch.
 
 
 def as_single_controller(controller: Callable) -> Callable[[np.ndarray], np.ndarray]:
-    """``obs [8] -> command [2]`` (NumPy) from a torch module, a :func:`batched` function (called
+    """``obs [8] (or [8 + beams]) -> command [2]`` (NumPy) from a torch module, a :func:`batched` function (called
     on a batch of one) or a NumPy callable: the twin's one adapter."""
     if getattr(controller, "batched", False) and not _is_torch(controller):
         whole = as_batch_controller(controller)
 
         def one(obs: np.ndarray) -> np.ndarray:
             with torch.no_grad():
-                return whole(torch.as_tensor(np.asarray(obs, dtype=np.float32)).view(1, 8)).view(2).numpy()
+                return whole(torch.as_tensor(np.asarray(obs, dtype=np.float32)).view(1, -1)).view(2).numpy()
 
         return one
     return as_controller(controller)

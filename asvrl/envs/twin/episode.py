@@ -10,7 +10,8 @@ One control step ``k = 0 .. steps``:
    goal); ``None`` ends the episode (``"no_goal"``). Without a ``goal_source`` the controller
    brings its own goal (the HIL runtime across the link) and gets no observation.
 3. The observation ``[a_L, a_R, u, v, r, cos beta, sin beta, d]`` from the measurement, the goal and
-   the previous command; the sample is recorded.
+   the previous command, and ``features(t, m)`` appended when given (a range sensor's beams); the
+   sample is recorded.
 4. The episode ends at ``k == steps`` (``"time_limit"``), on a hull failure, or when ``stop(k, rec)``
    gives a reason; the last command is then recorded as zero padding.
 5. ``command = controller(obs)``, clipped to [-1, 1]. ``None`` sends nothing (the MCU's timeout
@@ -59,7 +60,7 @@ def as_controller(controller) -> Callable[[np.ndarray], np.ndarray]:
 
     def single(obs: np.ndarray) -> np.ndarray:
         with torch.no_grad():
-            return controller(torch.from_numpy(np.asarray(obs, dtype=np.float32)).view(1, 8)).view(2).numpy()
+            return controller(torch.from_numpy(np.asarray(obs, dtype=np.float32)).view(1, -1)).view(2).numpy()
 
     return single
 
@@ -119,7 +120,7 @@ def run_episode(twin: KingfisherTwin, controller: Callable, goal_source: Callabl
                 steps: int, *, before: Callable[[int, float], str | None] | None = None,
                 stop: Callable[[int, EpisodeRecord], str | None] | None = None,
                 after: Callable[[int, np.ndarray | None], None] | None = None, prev_command=(0.0, 0.0),
-                record_final: bool = True) -> EpisodeRecord:  # fmt: skip
+                record_final: bool = True, features: Callable[[float, dict], np.ndarray] | None = None) -> EpisodeRecord:  # fmt: skip
     """Drives ``twin`` (already reset) with ``controller`` for at most ``steps`` control periods.
 
     Args:
@@ -129,7 +130,7 @@ def run_episode(twin: KingfisherTwin, controller: Callable, goal_source: Callabl
         goal_source: ``(t, measured) -> goal (x, y)`` or ``None`` to end the episode.
         steps: control periods; the sample after the last one is recorded only with
             ``record_final`` (the episode's end state).
-        before, stop, after: the caller's hooks (see the module docstring).
+        before, stop, after, features: the caller's hooks (see the module docstring).
         prev_command: the observation's previous command at the start.
 
     Returns:
@@ -153,6 +154,8 @@ def run_episode(twin: KingfisherTwin, controller: Callable, goal_source: Callabl
                 rec.end = "no_goal"
                 return rec
             obs = observation_from(m["pose"], m["velocity"], goal, prev)
+            if features is not None:
+                obs = np.concatenate([obs, np.asarray(features(twin.state.t, m), dtype=np.float32)])
         _record(rec, twin, m, goal, obs)
         reason = "time_limit" if k == steps else twin.failure or (stop(k, rec) if stop is not None else None)
         if reason:
