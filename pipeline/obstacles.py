@@ -84,4 +84,29 @@ def obstacles(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "obstacles" / "provenance.yaml"
 
 
-OBSTACLE_SECTIONS = {"obstacles": obstacles}
+def obstacles_stage2(docs: Path) -> tuple[list[str], Path]:
+    """Both stages on the same drawn layouts: per controller and stage, the seeds' mean and worst."""
+    rows = _rows(docs / "obstacles_stage2" / "rows.csv")
+    n = int(rows[0]["trials"])
+    seeds = sorted({int(r["seed"]) for r in rows if r["controller"] == "policy"})
+    lines = [f"The same {n} trials in both stages (a layout drawn per trial around its goal, O1-Beams): stage 1's "
+             "batched env with its beams, stage 2's twin with its own hull collision check and its own lidar (360 "
+             "beams at 10 Hz, 2 cm noise, 1 % dropouts, 50 ms latency) read through the boat's scan-to-beams path. "
+             f"The policy: {len(seeds)} seed{'s' if len(seeds) != 1 else ''} (mean, and the worst seed).", "",
+             "| controller | stage | captured | SR | collision rate | min clearance [m] | NT [s/m] |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for ctrl in dict.fromkeys(r["controller"] for r in rows):
+        for stage in ("1", "2"):
+            rs = [r for r in rows if r["controller"] == ctrl and r["stage"] == stage]
+            lines.append(f"| {ctrl} | {stage} | {_cell([_f(r, 'captured') for r in rs], min)} | "
+                         f"{_cell([_f(r, 'SR') for r in rs], min)} | {_cell([_f(r, 'collision') for r in rs], max)} | "
+                         f"{_cell([_f(r, 'min_clearance') for r in rs], min, 2)} | {_cell([_f(r, 'NT') for r in rs], max, 2)} |")  # fmt: skip
+    gap = [abs(_f(a, "captured") - _f(b, "captured")) for s in seeds
+           for a in rows if a["controller"] == "policy" and int(a["seed"]) == s and a["stage"] == "1"
+           for b in rows if b["controller"] == "policy" and int(b["seed"]) == s and b["stage"] == "2"]  # fmt: skip
+    if gap:
+        lines += ["", f"The stage gap in captures, per seed: {', '.join(f'{g:.3f}' for g in gap)} (largest {max(gap):.3f})."]
+    return lines, docs / "obstacles_stage2" / "provenance.yaml"
+
+
+OBSTACLE_SECTIONS = {"obstacles": obstacles, "obstacles-stage2": obstacles_stage2}

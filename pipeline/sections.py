@@ -249,6 +249,12 @@ _S = [
             ("obstacles/rows.csv", "obstacles/config.json"), "obstacles/provenance.yaml",
             (*_TRAINING, "asvrl/evaluation", "asvrl/geometry", "asvrl/baselines.py", "asvrl/deploy/export.py",
              "recipes/obstacle_study.py"), (0, 1, 2, 3, 4), 2400),
+    Section("obstacles-stage2", "Obstacles (beyond the paper): quays, pontoons, moored boats",
+            ("python recipes/obstacle_stage2.py --policies {runs}/obstacles --seeds 0 1 2 3 4 --layouts 8 --threads 2 "
+             "--out {docs}/obstacles_stage2",),
+            ("obstacles_stage2/rows.csv",), "obstacles_stage2/provenance.yaml",
+            (*_TRAINING, "asvrl/evaluation", "asvrl/geometry", "asvrl/baselines.py", "asvrl/deploy/export.py",
+             "recipes/obstacle_stage2.py", _NO_FLOW), (0, 1, 2, 3, 4), 1100, needs=("obstacles",)),
     Section("train-vs-rsl-rl", "Per iteration against rsl_rl, each lever in one run",
             ("python benchmarks/train_vs_rsl_rl.py --iterations 30 --eval-every 10 --backward autograd tall "
              "tall-reorder --update-rounds 8 --out {docs}/rsl_bench",),

@@ -27,7 +27,7 @@ from asvrl.spec.conditions import Condition, get_condition
 from asvrl.spec.obstacles import ObstacleLayout, get_layout
 from asvrl.spec.vessel import VesselParams
 
-__all__ = ["run_stage2_trial", "run_stage2"]
+__all__ = ["run_stage2_trial", "run_stage2", "trial_layout"]
 
 
 def cond_of(condition) -> Condition:
@@ -198,13 +198,13 @@ def run_stage2(
         reset_trial(controller, i)
         traj = run_stage2_trial(policy, cond, goals.ranges[i], goals.bearings_deg[i], seed=seed * 1000 + i,
                                 time_limit_s=time_limit_s, start_speed=start_speed, base_config=base_config,
-                                layout=_trial_layout(cond, layout, goals, i, seed * 1000 + i))  # fmt: skip
+                                layout=trial_layout(cond, layout, goals, i, seed * 1000 + i))  # fmt: skip
         traj["metrics"] = episode_metrics(traj, success_radius=success_radius)
         trials.append(traj)
     return StageResult(2, cond.name, goals, trials)
 
 
-def _trial_layout(cond: Condition, layout, goals: GoalSet, i: int, seed: int) -> ObstacleLayout | None:
+def trial_layout(cond: Condition, layout, goals: GoalSet, i: int, seed: int) -> ObstacleLayout | None:
     """The layout of trial ``i``: the one given, or one drawn from the condition's sampler around
     its goal (start frame), or none."""
     if layout is not None:
