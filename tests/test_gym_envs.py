@@ -321,3 +321,17 @@ def test_observations_stay_in_the_bounded_space_and_both_envs_share_info_keys():
     _, _, _, _, vinfo = venv.step(np.zeros((3, 2), np.float32))
     assert set(info) <= set(vinfo) and set(info0) == set(info)
     assert vinfo["pose"].shape == (3, 3) and vinfo["is_success"].dtype == bool and vinfo["reward_energy"].shape == (3,)
+
+
+def test_an_obstacle_condition_appends_its_beams_to_the_gym_observation():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("asvrl/KingfisherCapture-v0", condition="train-obstacles")
+    assert env.observation_space.shape == (40,) and not env.unwrapped.scalar  # 8 + 32 beams, on the torch stack
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs) and (obs[8:] <= 1).all()
+    obs, *_, info = env.step(np.zeros(2, np.float32))
+    assert "reward_collision" in info and env.observation_space.contains(obs)
+    check_env(env.unwrapped, skip_render_check=True)
+    vec = gym.make_vec("asvrl/KingfisherCapture-v0", num_envs=2, condition="train-obstacles")
+    assert vec.reset(seed=1)[0].shape == (2, 40)

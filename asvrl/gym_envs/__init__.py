@@ -49,6 +49,16 @@ _OBS = gym.spaces.Box(np.array([-1, -1, -np.inf, -np.inf, -np.inf, -1, -1, 0], n
 _ACT = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
 
+def observation_space(condition: Condition) -> gym.spaces.Box:
+    """The observation space of a condition: the 8 capture inputs, then, with a range sensor, its
+    beams as range / max range in [0, 1]."""
+    if condition.ranges is None:
+        return _OBS
+    b = condition.ranges.num_beams
+    return gym.spaces.Box(np.concatenate([_OBS.low, np.zeros(b, np.float32)]),
+                          np.concatenate([_OBS.high, np.ones(b, np.float32)]), dtype=np.float32)  # fmt: skip
+
+
 class CaptureGymEnv(gym.Env):
     """One Kingfisher on the stage-1 capture task under a condition (see the module docstring).
 
@@ -81,7 +91,7 @@ class CaptureGymEnv(gym.Env):
         self._trail: list[tuple[float, float]] = []
         self._view = None
         self.condition = get_condition(condition)
-        self.observation_space, self.action_space = _OBS, _ACT
+        self.observation_space, self.action_space = observation_space(self.condition), _ACT
         ok = scalar_supported(self.condition)
         if scalar and not ok:
             raise ValueError(f"condition {self.condition.name!r} needs the torch stack (scalar=False)")
@@ -204,8 +214,8 @@ class CaptureVectorEnv(VectorEnv):
             task = replace(base, episode_length_s=max_episode_steps * base.control_dt)
         self.num_envs = num_envs
         self.condition = get_condition(condition)
-        self.single_observation_space, self.single_action_space = _OBS, _ACT
-        self.observation_space = batch_space(_OBS, num_envs)
+        self.single_observation_space, self.single_action_space = observation_space(self.condition), _ACT
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(_ACT, num_envs)
         self._kw = dict(device=device, vessel=vessel, task=task, compile_step=compile_step)
         self._env, self._td = None, None

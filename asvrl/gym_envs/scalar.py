@@ -35,9 +35,10 @@ __all__ = ["ScalarCapture", "scalar_supported"]
 
 def scalar_supported(condition: Condition) -> bool:
     """Whether the plain-Python step covers ``condition``: every condition without the
-    per-substep rate-limiter ramp or the authors' code quirks (the paper's 14, the current and wind
-    ones, the training stacks)."""
-    return not condition.rate_limit_substeps and (condition.quirks is None or not condition.quirks.active)
+    per-substep rate-limiter ramp, the authors' code quirks or obstacles (the paper's 14, the
+    current and wind ones, the training stacks)."""
+    obstacles = condition.ranges is not None or (condition.task is not None and condition.task.obstacles is not None)
+    return not condition.rate_limit_substeps and (condition.quirks is None or not condition.quirks.active) and not obstacles
 
 
 def _row(t: torch.Tensor) -> list[float]:
