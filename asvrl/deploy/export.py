@@ -244,12 +244,28 @@ def policy_module(policy) -> nn.Module:
     raise TypeError(f"cannot export a {type(policy).__name__} as the policy")
 
 
+def _width(mod: nn.Module) -> int:
+    """How many inputs a policy module reads: 8, else probed up to 8 + 360 beams."""
+    if isinstance(mod, DeployedPolicy):
+        return int(mod.limit.shape[0])
+    for n in (8, *range(9, 8 + 361)):
+        try:
+            with torch.no_grad():
+                mod(torch.zeros(1, n))
+            return n
+        except RuntimeError:
+            continue
+    raise ValueError("export_onnx: the policy reads none of 8 .. 368 inputs")
+
+
 def export_onnx(policy, path: str | Path, opset: int = 17) -> Path:
     """Writes ``policy`` (anything :func:`policy_module` takes) as the ONNX model of the authors'
     ROS 2 agent: input :data:`ONNX_INPUT` float32 ``[1, 8]``, output :data:`ONNX_OUTPUT`
     ``[1, 2]``, the distance input clipped at the policy's 9 m and the output clamped to [-1, 1]
-    as their agent does (both idempotent, so their clipping and ours agree). The file is checked
-    with ``onnx.checker`` before it is kept (``onnx`` needed: ``pip install asvrl[onnx]``)."""
+    as their agent does (both idempotent, so their clipping and ours agree). A policy that reads
+    range beams (8 + B inputs) is written with input ``[1, 8 + B]``: the 8, then the beams as range
+    / max range (the bundle's manifest states them). The file is checked with ``onnx.checker``
+    before it is kept (``onnx`` needed: ``pip install asvrl[onnx]``)."""
     try:
         import onnx
     except ImportError as e:  # pragma: no cover - the extra is installed by make test
@@ -258,6 +274,7 @@ def export_onnx(policy, path: str | Path, opset: int = 17) -> Path:
 
     mod = policy_module(policy)
     check_finite_weights(mod, str(policy) if isinstance(policy, (str, Path)) else "the policy")
+    width = _width(mod)
     if isinstance(mod, DeployedPolicy):
         mod = _BranchFree(mod).eval()
     path = Path(path)
@@ -265,15 +282,15 @@ def export_onnx(policy, path: str | Path, opset: int = 17) -> Path:
     tmp = path.with_name(path.name + ".tmp")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the legacy exporter's deprecation notice; it is the one for ScriptModules
-        torch.onnx.export(mod, (torch.zeros(1, 8),), str(tmp), dynamo=False, opset_version=opset,
+        torch.onnx.export(mod, (torch.zeros(1, width),), str(tmp), dynamo=False, opset_version=opset,
                           input_names=[ONNX_INPUT], output_names=[ONNX_OUTPUT])  # fmt: skip
     model = onnx.load(str(tmp))
     onnx.checker.check_model(model, full_check=True)
     (inp,), out = model.graph.input, model.graph.output
     dims = [d.dim_value for d in inp.type.tensor_type.shape.dim]
-    if inp.name != ONNX_INPUT or dims != [1, 8] or inp.type.tensor_type.elem_type != onnx.TensorProto.FLOAT:
+    if inp.name != ONNX_INPUT or dims != [1, width] or inp.type.tensor_type.elem_type != onnx.TensorProto.FLOAT:
         tmp.unlink()
-        raise ValueError(f"export_onnx: the model's input is {inp.name!r} {dims}, not the agent's 'obs' [1, 8] float32")
+        raise ValueError(f"export_onnx: the model's input is {inp.name!r} {dims}, not 'obs' [1, {width}] float32")
     if [d.dim_value for d in out[0].type.tensor_type.shape.dim] != [1, 2]:
         tmp.unlink()
         raise ValueError("export_onnx: the model's first output is not [1, 2] (left, right)")

@@ -167,3 +167,21 @@ def test_the_onnx_output_is_clamped_to_the_command_range_as_policy_pt(tmp_path):
     sess = _session(export_onnx(actor, tmp_path / "agent.onnx"))
     got = np.concatenate([sess.run(None, {"obs": o[None]})[0] for o in obs])
     np.testing.assert_allclose(got, np.clip(raw, -1.0, 1.0), atol=1e-5)
+
+
+def test_a_policy_with_range_beams_exports_its_wider_input(tmp_path):
+    import onnxruntime as ort
+
+    from asvrl.deploy import export_onnx
+    from asvrl.deploy.export import DeployedPolicy
+
+    torch.manual_seed(1)
+    net = torch.nn.Sequential(torch.nn.Linear(12, 16), torch.nn.ELU(), torch.nn.Linear(16, 2))  # 8 + 4 beams
+    torch.jit.script(DeployedPolicy(net, obs_dim=12)).save(str(tmp_path / "policy.pt"))
+    path = export_onnx(tmp_path / "policy.pt", tmp_path / "beams.onnx")
+    sess = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+    assert sess.get_inputs()[0].shape == [1, 12]
+    x = np.random.default_rng(3).uniform(-1, 1, (1, 12)).astype(np.float32)
+    x[0, 7] = 12.0  # beyond the 9 m clip of the distance input, as the boat's policy sees it
+    want = net(torch.from_numpy(np.minimum(x, [[np.inf] * 7 + [9.0] + [np.inf] * 4]).astype(np.float32))).clamp(-1, 1)
+    np.testing.assert_allclose(sess.run(None, {"obs": x})[0], want.detach().numpy(), atol=1e-6)
