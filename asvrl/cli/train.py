@@ -82,6 +82,10 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                     help="check the 15 paper goals every K iterations (not counted as training time; 0: off); the best "
                          "policy so far is kept as OUT/best_policy.pt (most goals reached, then the lowest mean NT, "
                          "then the smallest largest final distance)")  # fmt: skip
+    ap.add_argument("--validate", metavar="SUITE", help="also check a validation suite every K iterations (its 'every'): "
+                    "'default' (01-Ideal, loss of effectiveness, delay, currents in 8 directions; asvrl.training."
+                    "validation.default_suite) or a suite YAML; logged per cell to OUT/validation.csv, the best "
+                    "checkpoint by the suite kept as OUT/best_validated_policy.pt, its cost in the summary")
     ap.add_argument("--early-stop", type=nonneg_int, default=0, metavar="K",
                     help="stop once the last K checks all reach the 15 goals and none of them cut the best mean NT "
                          "by more than 1 %% (0: off; needs --eval-every)")
@@ -262,6 +266,47 @@ def _check_condition(condition) -> tuple:
                      task=task), ObstacleLayout(name="open water")  # fmt: skip
 
 
+class _SuiteCheck:
+    """The validation suite during training (``--validate``): a row per cell and check in
+    ``validation.csv``, the best checkpoint by :data:`~asvrl.training.validation.SCORE_RULE`."""
+
+    def __init__(self, spec: str, condition, out: Path):
+        from asvrl.spec.io import load_yaml
+        from asvrl.training.validation import ValidationSuite, default_suite
+
+        self.suite = default_suite(condition) if spec == "default" else load_yaml(spec, ValidationSuite)
+        self.out, self.rows, self.cost_s, self.best = out, [], 0.0, None
+
+    def __call__(self, it: int, final: bool, actor) -> None:
+        from asvrl.deploy import export_controller
+        from asvrl.training.validation import suite_score, validate
+
+        if it % self.suite.every and not final:
+            return
+        rows, cost = validate(export_controller(actor, self.out / "policy_validate.pt"), self.suite)
+        self.cost_s += cost
+        self.rows += [{"iteration": it, **r} for r in rows]
+        keys = list(dict.fromkeys(k for r in self.rows for k in r))
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=keys)
+        w.writeheader()
+        w.writerows(self.rows)
+        atomic_write_text(self.out / "validation.csv", buf.getvalue())
+        score = suite_score(rows)
+        if self.best is None or score > self.best[1]:
+            (self.out / "policy_validate.pt").replace(self.out / "best_validated_policy.pt")
+            self.best = (it, score)
+        (self.out / "policy_validate.pt").unlink(missing_ok=True)
+
+    def summary(self, train_wall_s: float) -> dict:
+        from asvrl.training.validation import SCORE_RULE
+
+        it, score = self.best if self.best else (None, (math.nan,) * 3)
+        return {"validated_best_iteration": it, "validated_worst_cell_SR": score[0], "validated_mean_SR": score[1],
+                "validation_s": round(self.cost_s, 1), "validation_cost_fraction": round(self.cost_s / train_wall_s, 3),
+                "validation_rule": SCORE_RULE, "validation_cells": len(self.suite.cells)}  # fmt: skip
+
+
 def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None) -> dict:
     from asvrl.deploy import export_controller
     from asvrl.evaluation import paper_goals, run_stage1
@@ -283,11 +328,15 @@ def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None)
     best = {"row": _best(progress_rows)}
     gain = [max((i for i, r in enumerate(progress_rows) if r is best["row"]), default=-1)]
     check_cond, check_layout = _check_condition(condition if condition is not None else cfg.condition)
+    spec = getattr(args, "validate", None)
+    suite = _SuiteCheck(spec, condition if condition is not None else cfg.condition, out) if spec else None
 
     def callback(it, row, actor):
         if logger is not None:
             for k, v in row.items():
                 logger.log_scalar(k, v, step=it)
+        if suite is not None:
+            suite(it, it == cfg.iterations, actor)
         if args.eval_every and (it % args.eval_every == 0 or it == cfg.iterations):
             m = run_stage1(export_controller(actor, out / "policy_eval.pt"), check_cond, paper_goals(),
                            layout=check_layout).metrics  # fmt: skip
@@ -330,6 +379,7 @@ def run_one(cfg: PPOConfig, out: Path, args, condition: Condition | None = None)
         "best_max_final_distance": best["row"]["max_final_distance"] if best["row"] else None,
         "best_mean_NT": best["row"]["mean_NT"] if best["row"] else None,
         "best_rule": BEST_RULE,
+        **(suite.summary(last["wall_s"]) if suite is not None else {}),
     }  # fmt: skip
     summary = {k: _strict(v) for k, v in summary.items()}
     text = json.dumps(summary, indent=2, allow_nan=False)

@@ -60,9 +60,21 @@ def test_mission_experiments_are_the_librarys():
 
 def test_train_export_evaluate_from_the_command_line(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
+    from asvrl.spec import save_yaml
+    from asvrl.training.validation import ValidationCell, ValidationSuite
+
+    save_yaml(ValidationSuite([ValidationCell("one goal", "02-LocDelay", (3.0,), (0.0,))], every=1), tmp_path / "suite.yaml")
     main(["train", "--num-envs", "64", "--iterations", "2", "--steps-per-env", "8", "--minibatches", "2",
-          "--compile", "false", "--eval-every", "0", "--no-progress", "--out", "runs/t", "--seed", "3"])  # fmt: skip
+          "--compile", "false", "--eval-every", "0", "--no-progress", "--out", "runs/t", "--seed", "3",
+          "--validate", "suite.yaml"])  # fmt: skip
     assert (tmp_path / "runs/t/policy.pt").is_file() and "seed: 3" in (tmp_path / "runs/t/config.yaml").read_text()
+    import json
+
+    val = (tmp_path / "runs/t/validation.csv").read_text().splitlines()
+    assert val[0].startswith("iteration,cell,goals_reached,SR,mean_NT") and len(val) == 3  # a check after each iteration
+    s = json.loads((tmp_path / "runs/t/summary.json").read_text())
+    assert s["validated_best_iteration"] in (1, 2) and s["validation_cells"] == 1 and s["validation_s"] > 0
+    assert (tmp_path / "runs/t/best_validated_policy.pt").is_file()
     main(["export", "runs/t/checkpoint.pt", "--out", "runs/x", "--onnx"])
     for f in ("policy.pt", "kingfisher_capture.onnx", "bundle/manifest.yaml", "bundle/controller.pt"):
         assert (tmp_path / "runs/x" / f).is_file(), f
