@@ -21,7 +21,7 @@ from asvrl.cli._common import add_out, add_progress, add_seed, add_threads, fini
 from asvrl.spec.conditions import CONDITIONS, load_conditions
 
 #: the summary's columns (means over the goals)
-SUMMARY = ("NT", "NE", "NE_20Hz", "ER", "FD", "PD", "PD_path", "SR")
+SUMMARY = ("NT", "NE", "NE_20Hz", "ER", "FD", "PD", "PD_path", "SR", "captured", "collision", "min_clearance")
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -34,6 +34,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                     help="goal distances [m] (with --bearings; default: the paper's 15 goals)")  # fmt: skip
     ap.add_argument("--bearings", nargs="+", type=finite_float, default=None, metavar="DEG", help="goal bearings [deg]")
     ap.add_argument("--vessel", help="a VesselParams YAML (e.g. from asvrl identify) for both stages")
+    ap.add_argument("--layout", help="obstacles for every goal, both stages: a named layout (asvrl list layouts) or an "
+                    "ObstacleLayout YAML; adds captured, collision and min_clearance (a policy with range beams: "
+                    "use an obstacle condition, e.g. O1-Beams)")  # fmt: skip
     ap.add_argument("--video", action="store_true",
                     help="also write OUT/videos/stage<S>_<condition>_goal<G>.mp4: each trial from above, in real time")
     ap.add_argument("--replay", action="store_true",
@@ -91,6 +94,12 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
         policy = load_policy(policy_path)
     goals = paper_goals() if args.ranges is None else goal_set(args.ranges, args.bearings)
     vessel = VesselParams.from_yaml(args.vessel) if args.vessel else None
+    layout = None
+    if args.layout:
+        from asvrl.spec.io import load_yaml
+        from asvrl.spec.obstacles import LAYOUTS, ObstacleLayout
+
+        layout = LAYOUTS[args.layout] if args.layout in LAYOUTS else load_yaml(args.layout, ObstacleLayout)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows, summary = [], []
@@ -101,7 +110,7 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
         runner = run_stage1 if stage == 1 else run_stage2
         for cond in args.conditions:
             bar.set_postfix_str(f"stage {stage} {cond}")
-            res = runner(policy, cond, goals, seed=args.seed, vessel=vessel)
+            res = runner(policy, cond, goals, seed=args.seed, vessel=vessel, layout=layout)
             m = res.metrics
             if args.video:
                 write_videos(res, out / "videos", success_radius=0.15)
@@ -125,7 +134,7 @@ def run(args: argparse.Namespace, ap: argparse.ArgumentParser) -> Path:
             w.writerows(table)
     save_yaml({"policy": str(policy_path), "conditions": args.conditions, "stages": args.stages, "seed": args.seed,
                "goals": {"ranges": list(goals.ranges), "bearings_deg": list(goals.bearings_deg)},
-               "vessel": args.vessel}, out / "config.yaml")  # fmt: skip
+               "vessel": args.vessel, "layout": args.layout}, out / "config.yaml")  # fmt: skip
     from asvrl.evaluation.metrics import PAPER_COLUMNS
 
     # printed: the columns set beside the paper's (NE at the authors' 20 Hz, PD as the excess path);
