@@ -109,4 +109,20 @@ def obstacles_stage2(docs: Path) -> tuple[list[str], Path]:
     return lines, docs / "obstacles_stage2" / "provenance.yaml"
 
 
+def readme_obstacles(docs: Path) -> tuple[list[str], Path]:
+    """The README's bullet: the policy against the classical baseline on the held-out layouts (O1)."""
+    rows = _rows(docs / "obstacles" / "rows.csv")
+    pol = [r for r in rows if r["controller"] == "policy" and r["condition"] == "O1-Beams" and r["set"] == "layouts"]
+    gap = next(r for r in rows if r["controller"] == "LOS + gap filter" and r["condition"] == "O1-Beams" and r["set"] == "layouts")
+    cap, col = [_f(r, "captured") for r in pol], [_f(r, "collision") for r in pol]
+    met = sum(c >= TARGET_SR and k <= TARGET_COLLISION for c, k in zip(cap, col))
+    lines = [f"- Obstacles (beyond the paper, stage 1): on {int(gap['trials'])} held-out trials (random quays, buoys and "
+             f"moored boats around the 15 paper goals) the obstacle-aware policy ({len(pol)} seeds, 32 range beams) nets "
+             f"{sum(cap) / len(cap):.2f} of the bottles (worst seed {min(cap):.2f}) with a collision rate of "
+             f"{sum(col) / len(col):.3f} (worst {max(col):.3f}), against the line-of-sight baseline with a gap filter on "
+             f"the same beams: {_f(gap, 'captured'):.2f} and {_f(gap, 'collision'):.3f}; {met} of {len(pol)} seeds meet "
+             f"the targets (≥ {TARGET_SR} netted, ≤ {TARGET_COLLISION:.0%} collisions)."]  # fmt: skip
+    return lines, docs / "obstacles" / "provenance.yaml"
+
+
 OBSTACLE_SECTIONS = {"obstacles": obstacles, "obstacles-stage2": obstacles_stage2}

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from pipeline.common import ROOT, _paper, _rows
 from pipeline.flow import readme_flow
+from pipeline.obstacles import readme_obstacles
 
 __all__ = ["README_SECTIONS"]
 
@@ -203,4 +204,4 @@ def sac(docs: Path) -> tuple[list[str], Path]:
 
 README_SECTIONS = {"readme-paper-run": paper_run, "readme-ablation": ablation, "readme-twin": twin, "readme-sysid": sysid, "readme-pitch": pitch, "readme-gym": gym,
                    "readme-time-to-policy": time_to_policy, "readme-rsl-bench": rsl_bench, "readme-sac": sac,
-                   "readme-flow": readme_flow}  # fmt: skip
+                   "readme-flow": readme_flow, "readme-obstacles": readme_obstacles}  # fmt: skip
