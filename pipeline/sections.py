@@ -248,7 +248,7 @@ _S = [
             ("python recipes/obstacle_study.py --seeds 0 1 2 3 4 --threads 2 --work {runs}/obstacles --out {docs}/obstacles",),
             ("obstacles/rows.csv", "obstacles/config.json"), "obstacles/provenance.yaml",
             (*_TRAINING, "asvrl/evaluation", "asvrl/geometry", "asvrl/baselines.py", "asvrl/deploy/export.py",
-             "recipes/obstacle_study.py"), (0, 1, 2, 3, 4), 2400, blocks=("obstacles", "readme-obstacles")),
+             "recipes/obstacle_study.py", _NO_FLOW), (0, 1, 2, 3, 4), 2400, blocks=("obstacles", "readme-obstacles")),
     Section("obstacles-stage2", "Obstacles (beyond the paper): quays, pontoons, moored boats",
             ("python recipes/obstacle_stage2.py --policies {runs}/obstacles --seeds 0 1 2 3 4 --layouts 8 --threads 2 "
              "--out {docs}/obstacles_stage2",),
