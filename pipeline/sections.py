@@ -250,7 +250,7 @@ _S = [
             (*_TRAINING, "asvrl/evaluation", "asvrl/geometry", "asvrl/baselines.py", "asvrl/deploy/export.py",
              "recipes/obstacle_study.py", _NO_FLOW), (0, 1, 2, 3, 4), 2400, blocks=("obstacles", "readme-obstacles")),
     Section("obstacles-stage2", "Obstacles (beyond the paper): quays, pontoons, moored boats",
-            ("python recipes/obstacle_stage2.py --policies {runs}/obstacles --seeds 0 1 2 3 4 --layouts 8 --threads 2 "
+            ("python recipes/obstacle_stage2.py --policies {runs}/obstacles --seeds 0 1 2 3 4 --layouts 8 --threads 1 "
              "--out {docs}/obstacles_stage2",),
             ("obstacles_stage2/rows.csv",), "obstacles_stage2/provenance.yaml",
             (*_TRAINING, "asvrl/evaluation", "asvrl/geometry", "asvrl/baselines.py", "asvrl/deploy/export.py",

@@ -315,6 +315,9 @@ class RangeSensorSpec:
         noise_std: Gaussian range noise [m] (the reading kept within [0, max_range], as a sensor's).
         dropout: chance per beam and step of no return (it reads ``max_range``).
         latency_s: age [s] of the ranges the policy sees (whole policy periods).
+        rays_per_beam: rays cast per beam, spread over its sector, the beam reading their minimum
+            (gym-auv's sector pooling; 1: one ray along each beam, what ``train-obstacles`` uses:
+            a 0.4 m buoy falls between two of 32 rays beyond ~2 m).
     """
 
     num_beams: int = 32
@@ -323,8 +326,11 @@ class RangeSensorSpec:
     noise_std: float = 0.0
     dropout: float = 0.0
     latency_s: float = 0.0
+    rays_per_beam: int = 1
 
     def __post_init__(self) -> None:
+        if isinstance(self.rays_per_beam, bool) or not isinstance(self.rays_per_beam, int) or self.rays_per_beam < 1:
+            raise ValueError(f"RangeSensorSpec.rays_per_beam must be an integer >= 1, got {self.rays_per_beam!r}")
         if isinstance(self.num_beams, bool) or not isinstance(self.num_beams, int) or self.num_beams < 1:
             raise ValueError(f"RangeSensorSpec.num_beams must be an integer >= 1, got {self.num_beams!r}")
         fov, rng, std, p, lat = _finite("RangeSensorSpec fields", self.fov_deg, self.max_range, self.noise_std,

@@ -41,16 +41,27 @@ def _range_sensor(transform: Transform) -> RangeBeams:
 
 class RangeBeams(Transform):
     """``ranges`` [N, num_beams] [m]: beams evenly over ``fov`` [rad] centred on the bow, cast from
-    the true pose against the base env's obstacles, ``max_range`` where nothing is within it.
+    the true pose against the base env's obstacles, ``max_range`` where nothing is within it. With
+    ``rays_per_beam`` k > 1 each beam is the minimum of k rays spread evenly over its sector
+    (centred on the beam), so what lies between two beams is not missed.
 
     The base env must hold obstacle slots (``ASVEnv(obstacle_slots=...)`` or ``task.obstacles``)."""
 
-    def __init__(self, num_beams: int = 32, fov: float = 2 * math.pi, max_range: float = 10.0):
+    def __init__(self, num_beams: int = 32, fov: float = 2 * math.pi, max_range: float = 10.0, rays_per_beam: int = 1):
         if not (math.isfinite(max_range) and max_range > 0):
             raise ValueError(f"RangeBeams.max_range must be finite and > 0, got {max_range}")
+        if isinstance(rays_per_beam, bool) or not isinstance(rays_per_beam, int) or rays_per_beam < 1:
+            raise ValueError(f"RangeBeams.rays_per_beam must be an integer >= 1, got {rays_per_beam!r}")
         self.angles = beam_angles(int(num_beams), float(fov))
-        self.num_beams, self.fov, self.max_range = int(num_beams), float(fov), float(max_range)
+        self.num_beams, self.fov, self.max_range, self.k = int(num_beams), float(fov), float(max_range), int(rays_per_beam)
+        spacing = (2 * math.pi / num_beams) if fov >= 2 * math.pi - 1e-9 else (fov / max(num_beams - 1, 1))
+        offsets = (torch.arange(self.k, dtype=torch.float32) + 0.5) / self.k - 0.5  # within (-1/2, 1/2) of a sector
+        self._rays = (self.angles[:, None] + spacing * offsets[None, :]).reshape(-1)  # [B * k], beam-major
         super().__init__(in_keys=[], out_keys=["ranges"])
+
+    def _ranges(self, base, rows=None):
+        r = base.ranges(self._rays, self.max_range, rows=rows)
+        return r if self.k == 1 else r.view(*r.shape[:-1], self.num_beams, self.k).amin(-1)
 
     def _base(self):
         base = getattr(self.parent, "base_env", None)
@@ -59,8 +70,7 @@ class RangeBeams(Transform):
         return base
 
     def _cast(self, td: TensorDictBase) -> TensorDictBase:
-        base = self._base()
-        td.set("ranges", base.ranges(self.angles, self.max_range))
+        td.set("ranges", self._ranges(self._base()))
         return td
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
@@ -74,7 +84,7 @@ class RangeBeams(Transform):
         # a partial reset (nearly every step in training): only the reset rows are cast, the others keep theirs
         out = prev.clone()
         rows_ = mask.nonzero().flatten()
-        out[rows_] = self._base().ranges(self.angles, self.max_range, rows=rows_)
+        out[rows_] = self._ranges(self._base(), rows_)
         tensordict_reset.set("ranges", out)
         return tensordict_reset
 
@@ -203,7 +213,7 @@ class BeamObservation(Transform):
 def range_transforms(spec, seed: int) -> tuple[list[Transform], list[Transform]]:
     """The transforms of a :class:`~asvrl.spec.obstacles.RangeSensorSpec`: those before
     ``CaptureObservation`` (beams, noise ``seed + 23``, latency) and the one after it."""
-    near: list[Transform] = [RangeBeams(spec.num_beams, math.radians(spec.fov_deg), spec.max_range)]
+    near: list[Transform] = [RangeBeams(spec.num_beams, math.radians(spec.fov_deg), spec.max_range, spec.rays_per_beam)]
     if spec.noise_std > 0 or spec.dropout > 0:
         near.append(RangeNoise(spec.noise_std, spec.dropout, seed=seed + 23))
     if spec.latency_s > 0:

@@ -110,3 +110,24 @@ def test_a_condition_carries_its_sensor():
     assert (water["ranges"] == 7.0).all() and (water["observation"][:, 8:] == 1.0).all()
     with pytest.raises(ValueError, match="needs an ASVEnv with obstacle slots"):
         TransformedEnv(ASVEnv(num_envs=1, seed=0), Compose(RangeBeams(4))).reset()
+
+
+def test_sector_pooling_sees_a_buoy_between_two_beams():
+    import torch
+
+    from asvrl.envs import ASVEnv
+
+    # a 0.2 m buoy 4 m out at 5.6 deg: midway between the 0 and 11.25 deg beams of 32 (hand: its edge subtends
+    # asin(0.2 / 4) = 2.9 deg, so neither ray meets it); with 4 rays a beam, one of them does
+    x, y = 4 * math.cos(math.radians(5.625)), 4 * math.sin(math.radians(5.625))
+    out = {}
+    for k in (1, 4):
+        env = TransformedEnv(ASVEnv(num_envs=1, seed=0, obstacle_slots=(1, 0)),
+                             Compose(RangeBeams(32, max_range=8.0, rays_per_beam=k), CaptureObservation(), BeamObservation()))  # fmt: skip
+        env.base_env.set_reset_state(pose=torch.zeros(1, 3), discs=torch.tensor([[[x, y, 0.2]]]))
+        out[k] = env.reset()["ranges"][0]
+    assert (out[1] == 8.0).all()
+    hit = out[4][16:18]  # the beams at 0 and 11.25 deg: the buoy straddles both sectors' edge
+    assert hit.min() == pytest.approx(3.8, abs=0.05) and (out[4] <= out[1]).all()
+    with pytest.raises(ValueError, match="rays_per_beam must be an integer >= 1"):
+        RangeBeams(8, rays_per_beam=0)
