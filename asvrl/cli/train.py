@@ -268,18 +268,18 @@ def _check_condition(condition) -> tuple:
 
 class _SuiteCheck:
     """The validation suite during training (``--validate``): a row per cell and check in
-    ``validation.csv``, the best checkpoint by :data:`~asvrl.training.validation.SCORE_RULE`."""
+    ``validation.csv``, the best checkpoint by :data:`~asvrl.evaluation.validation.SCORE_RULE`."""
 
     def __init__(self, spec: str, condition, out: Path):
         from asvrl.spec.io import load_yaml
-        from asvrl.training.validation import ValidationSuite, default_suite
+        from asvrl.evaluation.validation import ValidationSuite, default_suite
 
         self.suite = default_suite(condition) if spec == "default" else load_yaml(spec, ValidationSuite)
         self.out, self.rows, self.cost_s, self.best = out, [], 0.0, None
 
     def __call__(self, it: int, final: bool, actor) -> None:
         from asvrl.deploy import export_controller
-        from asvrl.training.validation import suite_score, validate
+        from asvrl.evaluation.validation import suite_score, validate
 
         if it % self.suite.every and not final:
             return
@@ -299,7 +299,7 @@ class _SuiteCheck:
         (self.out / "policy_validate.pt").unlink(missing_ok=True)
 
     def summary(self, train_wall_s: float) -> dict:
-        from asvrl.training.validation import SCORE_RULE
+        from asvrl.evaluation.validation import SCORE_RULE
 
         it, score = self.best if self.best else (None, (math.nan,) * 3)
         return {"validated_best_iteration": it, "validated_worst_cell_SR": score[0], "validated_mean_SR": score[1],

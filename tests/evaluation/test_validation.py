@@ -6,7 +6,7 @@ import pytest
 
 from asvrl.baselines import LOSCaptureController
 from asvrl.spec import load_yaml, save_yaml
-from asvrl.training.validation import ValidationCell, ValidationSuite, default_suite, flow_cells, suite_score, validate
+from asvrl.evaluation.validation import ValidationCell, ValidationSuite, default_suite, flow_cells, suite_score, validate
 
 
 def test_a_suite_round_trips_and_refuses_bad_cells(tmp_path):
