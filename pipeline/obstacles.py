@@ -80,7 +80,7 @@ def obstacles(docs: Path) -> tuple[list[str], Path]:
               f"{TARGET_COLLISION:.0%}, ≥ {TARGET_NEAR_WALL} captured by a wall, the 15 open-water goals with NT within "
               f"10 % of the plain policy's). Against the gap-filter baseline on the same trials (O1): collisions "
               f"{mean('collision'):.3f} against {_f(best_classical, 'collision'):.3f}, NT {mean('NT'):.2f} against "
-              f"{_f(best_classical, 'NT'):.2f} s/m. Stage 2 (the twin's own obstacles and lidar) is not measured yet."]  # fmt: skip
+              f"{_f(best_classical, 'NT'):.2f} s/m."]  # fmt: skip
     return lines, docs / "obstacles" / "provenance.yaml"
 
 
