@@ -21,6 +21,8 @@ _TRAINING = ["asvrl/training", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "
 #: runs them (tests/test_reproduce.py checks who imports them)
 _NO_FLOW, _NO_HIL = ":(exclude)asvrl/evaluation/flow.py", ":(exclude)asvrl/deploy/hil"
 _NO_RUNTIME = ":(exclude)asvrl/deploy/runtime.py"
+#: the validation suite and its earlier place: run by ``asvrl train --validate`` only (a test checks who imports it)
+_NO_VALIDATION = (":(exclude)asvrl/evaluation/validation.py", ":(exclude)asvrl/training/validation.py")
 _EVAL = ["asvrl/evaluation", "asvrl/envs", "asvrl/transforms", "asvrl/spec", "asvrl/perception", "asvrl/deploy", _NO_FLOW,
          _NO_HIL, _NO_RUNTIME]  # fmt: skip
 _FLOW = [p for p in _EVAL if p != _NO_FLOW] + ["asvrl/evaluation/flow.py"]
@@ -248,13 +250,14 @@ _S = [
             ("python recipes/obstacle_study.py --seeds 0 1 2 3 4 --threads 2 --work {runs}/obstacles --out {docs}/obstacles",),
             ("obstacles/rows.csv", "obstacles/config.json"), "obstacles/provenance.yaml",
             (*_TRAINING, "asvrl/evaluation", "asvrl/geometry", "asvrl/baselines.py", "asvrl/deploy/export.py",
-             "recipes/obstacle_study.py", _NO_FLOW), (0, 1, 2, 3, 4), 2400, blocks=("obstacles", "readme-obstacles")),
+             "recipes/obstacle_study.py", _NO_FLOW, *_NO_VALIDATION), (0, 1, 2, 3, 4), 2400,
+            blocks=("obstacles", "readme-obstacles")),
     Section("obstacles-stage2", "Obstacles (beyond the paper): quays, pontoons, moored boats",
             ("python recipes/obstacle_stage2.py --policies {runs}/obstacles --seeds 0 1 2 3 4 --layouts 8 --threads 1 "
              "--out {docs}/obstacles_stage2",),
             ("obstacles_stage2/rows.csv",), "obstacles_stage2/provenance.yaml",
             (*_TRAINING, "asvrl/evaluation", "asvrl/geometry", "asvrl/baselines.py", "asvrl/deploy/export.py",
-             "recipes/obstacle_stage2.py", _NO_FLOW), (0, 1, 2, 3, 4), 1100, needs=("obstacles",)),
+             "recipes/obstacle_stage2.py", _NO_FLOW, *_NO_VALIDATION), (0, 1, 2, 3, 4), 1100, needs=("obstacles",)),
     Section("train-vs-rsl-rl", "Per iteration against rsl_rl, each lever in one run",
             ("python benchmarks/train_vs_rsl_rl.py --iterations 30 --eval-every 10 --backward autograd tall "
              "tall-reorder --update-rounds 8 --out {docs}/rsl_bench",),

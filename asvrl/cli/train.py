@@ -271,8 +271,8 @@ class _SuiteCheck:
     ``validation.csv``, the best checkpoint by :data:`~asvrl.evaluation.validation.SCORE_RULE`."""
 
     def __init__(self, spec: str, condition, out: Path):
-        from asvrl.spec.io import load_yaml
         from asvrl.evaluation.validation import ValidationSuite, default_suite
+        from asvrl.spec.io import load_yaml
 
         self.suite = default_suite(condition) if spec == "default" else load_yaml(spec, ValidationSuite)
         self.out, self.rows, self.cost_s, self.best = out, [], 0.0, None

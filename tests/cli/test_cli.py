@@ -60,8 +60,8 @@ def test_mission_experiments_are_the_librarys():
 
 def test_train_export_evaluate_from_the_command_line(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    from asvrl.spec import save_yaml
     from asvrl.evaluation.validation import ValidationCell, ValidationSuite
+    from asvrl.spec import save_yaml
 
     save_yaml(ValidationSuite([ValidationCell("one goal", "02-LocDelay", (3.0,), (0.0,))], every=1), tmp_path / "suite.yaml")
     main(["train", "--num-envs", "64", "--iterations", "2", "--steps-per-env", "8", "--minibatches", "2",

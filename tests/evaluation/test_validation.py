@@ -5,8 +5,15 @@ import math
 import pytest
 
 from asvrl.baselines import LOSCaptureController
+from asvrl.evaluation.validation import (
+    ValidationCell,
+    ValidationSuite,
+    default_suite,
+    flow_cells,
+    suite_score,
+    validate,
+)
 from asvrl.spec import load_yaml, save_yaml
-from asvrl.evaluation.validation import ValidationCell, ValidationSuite, default_suite, flow_cells, suite_score, validate
 
 
 def test_a_suite_round_trips_and_refuses_bad_cells(tmp_path):

@@ -6,6 +6,7 @@ import argparse
 import importlib.util
 import re
 import shlex
+import subprocess
 import sys
 from pathlib import Path
 
@@ -83,7 +84,11 @@ def test_registry_covers_every_rendered_block_and_is_well_formed():
         assert s.files and s.provenance and s.est_s > 0
         assert all(n in SECTIONS for n in s.needs), s.name
         paths = [d.split(")", 1)[1] if d.startswith(":(") else d for d in s.depends_on]  # a pathspec exclusion names a path too
-        assert all((ROOT / d).exists() for d in paths), (s.name, [d for d in paths if not (ROOT / d).exists()])
+        # an exclusion may name a module that moved away since (git knows it): its data predate the move
+        gone = [d for d in paths if not (ROOT / d).exists()]
+        moved = [d for d in gone if any(e.endswith(")" + d) for e in s.depends_on) and subprocess.run(
+            ["git", "-C", str(ROOT), "log", "-1", "--format=%h", "--", d], capture_output=True, text=True).stdout.strip()]  # fmt: skip
+        assert gone == moved, (s.name, [d for d in gone if d not in moved])
     # dependency order: a needed section runs first when both are asked
     names = [s.name for s in reproduce.order(["norate-study", "sweep", "stage-gap"])]
     assert names.index("sweep") < names.index("norate-study")
@@ -178,6 +183,12 @@ def test_only_the_flow_study_imports_the_flow_evaluation():
     for sec in SECTIONS.values():  # a section depending on asvrl/evaluation names flow.py either way
         if "asvrl/evaluation" in sec.depends_on:
             assert ("asvrl/evaluation/flow.py" in sec.depends_on) != (_NO_FLOW in sec.depends_on), sec.name
+
+
+def test_only_train_runs_the_validation_suite():
+    """The validation suite is excluded from the obstacle sections' dependencies: only ``asvrl train``
+    (``asvrl/cli/train.py``) imports it."""
+    assert _importers(r"evaluation\.validation\b|evaluation import[^\n]*\bvalidation\b") == ["asvrl/cli/train.py"]
 
 
 def test_only_the_hil_sections_run_the_hil_package_and_the_runtime():
