@@ -48,7 +48,7 @@ def main() -> None:
     ap.add_argument("--goals", type=int, default=15)
     ap.add_argument("--layout-seed", type=int, default=9000)
     ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--out", default="docs/obstacles_stage2")
+    ap.add_argument("--out", default="runs/obstacle_stage2")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     out = Path(args.out)

@@ -20,7 +20,7 @@ a collision (``captured``); ``SR`` (the paper's: within 0.15 m of the bottle at 
 collision) is reported beside it. Stage 2 (the twin's own obstacles and lidar) is not in this
 study yet.
 
-    python recipes/obstacle_study.py --seeds 0 1 2 3 4 --out docs/obstacles
+    python recipes/obstacle_study.py --seeds 0 1 2 3 4 --out docs/obstacles   # what the results pipeline runs
 """
 
 from __future__ import annotations
@@ -92,7 +92,7 @@ def main() -> None:
     ap.add_argument("--layout-seed", type=int, default=9000)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--work", default="runs/obstacles", help="where the trained policies go")
-    ap.add_argument("--out", default="docs/obstacles")
+    ap.add_argument("--out", default="runs/obstacle_study")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     out, runs = Path(args.out), Path(args.work)

@@ -133,9 +133,11 @@ def test_scalar_step_matches_the_torch_stack_from_a_given_start(reference):
 def test_scalar_supported_is_every_registered_condition_but_the_as_ran_ones():
     from asvrl.spec.conditions import CONDITIONS
 
-    # none ramps its limiter per substep; the authors'-code quirks (issue 25) run on the torch stack only
+    # none ramps its limiter per substep; the authors'-code quirks and the obstacle conditions (range beams,
+    # collisions) run on the torch stack only
     unsupported = [k for k, c in CONDITIONS.items() if not scalar_supported(c)]
-    assert unsupported == ["train-authors-asran", "train-authors-norate-asran"]
+    assert unsupported == ["train-authors-asran", "train-authors-norate-asran", "train-obstacles", "O1-Beams",
+                           "O2-RangeNoise", "O3-RangeDropout", "O4-RangeLatency"]
 
 
 def test_bad_input_raises_naming_it():
