@@ -1,4 +1,4 @@
-commit: a0a3671
+commit: 530a613
 clean: true
 date: '2026-12-24'
 command: python recipes/obstacle_stage2.py --policies runs/reproduce/obstacles --seeds
@@ -22,9 +22,11 @@ depends_on:
 - asvrl/deploy/export.py
 - recipes/obstacle_stage2.py
 - :(exclude)asvrl/evaluation/flow.py
+- :(exclude)asvrl/evaluation/validation.py
+- :(exclude)asvrl/training/validation.py
 files:
 - docs/obstacles_stage2/rows.csv
-wall_s: 830.3
+wall_s: 773.3
 versions:
   asvrl: 0.1.0
   torch: 2.13.0+cpu
