@@ -29,6 +29,25 @@ from asvrl.transforms._common import OwnGenerator, StatefulTransform, Timed, res
 __all__ = ["RangeBeams", "RangeNoise", "RangeLatency", "BeamObservation", "range_transforms"]
 
 
+class _OnOutput(Transform):
+    """A transform that applies :meth:`_sense` to the env's output at reset and at every step."""
+
+    def _sense(self, td: TensorDictBase) -> TensorDictBase:
+        raise NotImplementedError
+
+    def _step(self, tensordict, next_tensordict):
+        return self._sense(next_tensordict)
+
+    def _reset(self, tensordict, tensordict_reset):
+        return self._sense(tensordict_reset)
+
+    def _reset_env_preprocess(self, tensordict):
+        return tensordict
+
+    def forward(self, tensordict):  # outside an env (stored data): nothing to sense
+        return tensordict
+
+
 def _range_sensor(transform: Transform) -> RangeBeams:
     """The :class:`RangeBeams` below ``transform`` in its stack (``ValueError`` if none)."""
     parent = transform.parent
@@ -100,7 +119,7 @@ class RangeBeams(Transform):
         return tensordict
 
 
-class RangeNoise(OwnGenerator, Transform):
+class RangeNoise(OwnGenerator, _OnOutput):
     """Range noise: Gaussian ``std`` [m] on every beam (the reading kept in [0, max_range], as a
     sensor reports it) and, with probability ``dropout`` per beam and step, no return (the beam
     reads ``max_range``: nothing seen, the failure a lidar has on dark or wet surfaces)."""
@@ -113,7 +132,7 @@ class RangeNoise(OwnGenerator, Transform):
         self.std, self.dropout, self._seed = float(std), float(dropout), seed
         super().__init__(in_keys=["ranges"], out_keys=["ranges"])
 
-    def _perturb(self, td: TensorDictBase) -> TensorDictBase:
+    def _sense(self, td: TensorDictBase) -> TensorDictBase:
         r = td.get("ranges")
         top = _range_sensor(self).max_range
         g = self._g(r.device)
@@ -123,18 +142,6 @@ class RangeNoise(OwnGenerator, Transform):
             r = torch.where(torch.rand(r.shape, generator=g, device=r.device) < self.dropout, top, r)
         td.set("ranges", r)
         return td
-
-    def _step(self, tensordict, next_tensordict):
-        return self._perturb(next_tensordict)
-
-    def _reset(self, tensordict, tensordict_reset):
-        return self._perturb(tensordict_reset)
-
-    def _reset_env_preprocess(self, tensordict):
-        return tensordict
-
-    def forward(self, tensordict):
-        return tensordict
 
 
 class RangeLatency(Timed, StatefulTransform):
@@ -177,14 +184,14 @@ class RangeLatency(Timed, StatefulTransform):
         return tensordict_reset
 
 
-class BeamObservation(Transform):
+class BeamObservation(_OnOutput):
     """Appends ``ranges / max_range`` (in [0, 1]) to ``observation``: [N, 8] -> [N, 8 + B]. Put it
     after :class:`~asvrl.transforms.CaptureObservation`."""
 
     def __init__(self):
         super().__init__(in_keys=["observation", "ranges"], out_keys=["observation"])
 
-    def _append(self, td: TensorDictBase) -> TensorDictBase:
+    def _sense(self, td: TensorDictBase) -> TensorDictBase:
         obs = td.get("observation")
         if obs.shape[-1] != 8:
             raise ValueError(f"BeamObservation: the observation has {obs.shape[-1]} entries, expected the capture "
@@ -192,22 +199,10 @@ class BeamObservation(Transform):
         td.set("observation", torch.cat((obs, td.get("ranges") / _range_sensor(self).max_range), -1))
         return td
 
-    def _step(self, tensordict, next_tensordict):
-        return self._append(next_tensordict)
-
-    def _reset(self, tensordict, tensordict_reset):
-        return self._append(tensordict_reset)
-
-    def _reset_env_preprocess(self, tensordict):
-        return tensordict
-
     def transform_observation_spec(self, observation_spec):
         b = observation_spec["ranges"].shape[-1]
         observation_spec["observation"] = Unbounded(shape=(*observation_spec.shape, 8 + b), device=observation_spec.device)
         return observation_spec
-
-    def forward(self, tensordict):
-        return tensordict
 
 
 def range_transforms(spec, seed: int) -> tuple[list[Transform], list[Transform]]:

@@ -23,19 +23,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from asvrl.envs.twin.model import rotation
 from asvrl.geometry.scans import RangeScan
 from asvrl.spec.obstacles import FAR, ObstacleLayout
 from asvrl.spec.vessel import HULL_FOOTPRINT
 
 __all__ = ["TwinObstacles", "Lidar2D", "LidarConfig"]
-
-
-def _rot(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """Body -> world rotation (z-y-x Euler, Fossen's J1; the twin's axes: x forward, y left, z up)."""
-    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])  # fmt: skip
 
 
 def _seg_point(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -86,7 +79,7 @@ class TwinObstacles:
         """The hull's waterline rectangle ``[4, 2]`` on the water plane at the 6-DOF pose ``eta``."""
         hl, hb = HULL_FOOTPRINT[0] / 2, HULL_FOOTPRINT[1] / 2
         corners = np.array([[hl, hb, 0.0], [-hl, hb, 0.0], [-hl, -hb, 0.0], [hl, -hb, 0.0]])
-        w = corners @ _rot(eta[3], eta[4], eta[5]).T
+        w = corners @ rotation(eta[3], eta[4], eta[5]).T
         return w[:, :2] + np.asarray(eta[:2], dtype=np.float64)
 
     def clearance(self, eta: np.ndarray) -> float:
@@ -188,7 +181,7 @@ class Lidar2D:
     def scan(self, t: float, eta: np.ndarray) -> RangeScan:
         """One scan at the pose ``eta`` (6-DOF): each beam in the tilted scan plane, projected on the water."""
         c = self.cfg
-        R = _rot(eta[3], eta[4], eta[5])
+        R = rotation(eta[3], eta[4], eta[5])
         origin = np.asarray(eta[:3], dtype=np.float64) + R @ np.array([0.0, 0.0, c.height])  # up the mast (z up)
         r = np.empty(c.beams)
         for i, a in enumerate(self.angles):
