@@ -1,4 +1,4 @@
-commit: 530a613
+commit: 8c1d789
 clean: true
 date: '2026-12-24'
 command: python recipes/obstacle_stage2.py --policies runs/reproduce/obstacles --seeds
@@ -26,7 +26,7 @@ depends_on:
 - :(exclude)asvrl/training/validation.py
 files:
 - docs/obstacles_stage2/rows.csv
-wall_s: 773.3
+wall_s: 741.3
 versions:
   asvrl: 0.1.0
   torch: 2.13.0+cpu
